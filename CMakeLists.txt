@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.22)
+project(imualign VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(IMUALIGN_BUILD_TESTS "Build the test suite" ON)
+option(IMUALIGN_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(IMUALIGN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(ImualignDependencies)
+include(ImualignTargets)
+
+add_subdirectory(lib/imualign)
+add_subdirectory(apps/imualign)
+
+if(IMUALIGN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(IMUALIGN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+include(ImualignInstall)

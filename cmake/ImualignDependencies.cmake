@@ -1,0 +1,29 @@
+# Every dependency is a Debian package; a missing one stops configuration with the package to install.
+function(imualign_require_package name debian_package)
+  find_package(${name} ${ARGN} QUIET)
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "imualign: ${name} not found. Install the Debian package '${debian_package}' "
+                        "(apt-get install ${debian_package}) or run scripts/setup.")
+  endif()
+endfunction()
+
+imualign_require_package(Eigen3 libeigen3-dev 3.3 NO_MODULE)
+# libnlopt-cxx-dev installs its config as cmake/nlopt_cxx/NLoptConfig.cmake (target NLopt::nlopt_cxx).
+find_package(NLopt CONFIG QUIET NAMES NLopt
+             PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+if(NOT NLopt_FOUND OR NOT TARGET NLopt::nlopt_cxx)
+  message(FATAL_ERROR "imualign: NLopt (C++) not found. Install the Debian package 'libnlopt-cxx-dev' "
+                      "(apt-get install libnlopt-cxx-dev) or run scripts/setup.")
+endif()
+imualign_require_package(yaml-cpp libyaml-cpp-dev)
+imualign_require_package(CLI11 libcli11-dev CONFIG)
+imualign_require_package(fmt libfmt-dev)
+imualign_require_package(Boost libboost-math-dev 1.71)
+imualign_require_package(nlohmann_json nlohmann-json3-dev 3.2)
+imualign_require_package(Threads libc6-dev)
+if(IMUALIGN_BUILD_TESTS)
+  imualign_require_package(GTest libgtest-dev)
+endif()
+if(IMUALIGN_BUILD_BENCHMARKS)
+  imualign_require_package(benchmark libbenchmark-dev)
+endif()

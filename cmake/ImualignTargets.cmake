@@ -1,0 +1,47 @@
+# One warnings function for every target of the project.
+function(imualign_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  if(IMUALIGN_WARNINGS_AS_ERRORS)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# imualign_stage(name DEPS dep...): a library of one pipeline stage, alias imualign::name.
+# Sources are the .cpp files of lib/imualign/<name>/.
+function(imualign_stage name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(sources)
+    add_library(imualign_${name} ${sources})
+    set_target_properties(imualign_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    set(scope PUBLIC)
+    imualign_set_warnings(imualign_${name})
+  else()
+    add_library(imualign_${name} INTERFACE)  # a header-only stage
+    set(scope INTERFACE)
+  endif()
+  add_library(imualign::${name} ALIAS imualign_${name})
+  set_target_properties(imualign_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(imualign_${name} ${scope}
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/lib> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(imualign_${name} ${scope} ${ARG_DEPS})
+  set_property(GLOBAL APPEND PROPERTY IMUALIGN_STAGES imualign_${name})
+endfunction()
+
+# imualign_tests(stage LIBS lib...): one gtest executable per tests/<stage>/*_test.cpp,
+# registered with CTest as <stage>/<name>.
+function(imualign_tests stage)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/*_test.cpp)
+  foreach(source ${test_sources})
+    get_filename_component(base ${source} NAME_WE)
+    string(REGEX REPLACE "_test$" "" short ${base})
+    set(target test_${stage}_${short})
+    add_executable(${target} ${source})
+    target_link_libraries(${target} PRIVATE ${ARG_LIBS} imualign_test_support GTest::gtest GTest::gtest_main)
+    imualign_set_warnings(${target})
+    add_test(NAME ${stage}/${short} COMMAND ${target})
+    set_tests_properties(${stage}/${short} PROPERTIES
+      ENVIRONMENT "IMUALIGN_SOURCE_DIR=${PROJECT_SOURCE_DIR};IMUALIGN_BINARY=$<TARGET_FILE:imualign>")
+  endforeach()
+endfunction()

@@ -1,0 +1,51 @@
+#pragma once
+// Constant sensor-to-cluster alignment ct_from_sensor (the paper's R^{OS}) from angular velocities:
+// omega_in_ct_body ~ R (omega_in_sensor - b). Closed-form rotation from vector pairs (Hol 2011, Theorem 4.1;
+// quaternion eigenvector form of Horn 1987 / Davenport), alternated with a least-squares gyroscope bias b
+// until both settle.
+#include <string>
+#include <vector>
+
+#include "imualign/core/butterworth.h"
+#include "imualign/core/series.h"
+
+namespace imualign {
+
+/// One recording's paired rates: gyroscope in the sensor frame and optical body rate of the tracked bone,
+/// expressed in CT coordinates (the cluster's rigid frame). Both are filtered by the caller or by the estimator.
+struct AlignmentSegment {
+  Series3 omega_in_sensor;  ///< rad/s, raw gyroscope
+  Series3 omega_in_ct;      ///< rad/s, optical body rate in the CT frame
+  ValidMask valid;          ///< samples usable in both
+};
+
+struct AlignmentOptions {
+  LowPassOptions low_pass{};      ///< same zero-phase filter on both signals before fitting (default 10 Hz)
+  bool estimate_bias = true;      ///< joint constant gyroscope bias per segment
+  int max_iterations = 50;        ///< alternations of rotation and bias
+  double tolerance_rad = 1e-12;   ///< stop when the rotation changes by less than this (rad) in one alternation
+  double min_rate_rad_s = 0.05;   ///< rotation identifiable only if the optical rate exceeds this on enough samples
+  void validate() const;
+};
+
+struct AlignmentResult {
+  Eigen::Quaterniond ct_from_sensor = Eigen::Quaterniond::Identity();
+  std::vector<Eigen::Vector3d> bias_in_sensor;  ///< rad/s, one per segment (zero when not estimated)
+  bool converged = false;
+  bool identifiable = false;   ///< false when the rates span less than two directions
+  std::string termination;
+  int iterations = 0;
+  double residual_rms_rad_s = 0.0;  ///< RMS of |omega_in_ct - R (omega_in_sensor - b)| over samples used
+  int samples_used = 0;
+};
+
+/// Pooled fit: one rotation over all segments, one bias per segment. filter_inputs applies options.low_pass
+/// to both signals of each segment first (at sample_rate_hz).
+AlignmentResult estimate_sensor_alignment(const std::vector<AlignmentSegment>& segments, double sample_rate_hz,
+                                          const AlignmentOptions& options = {});
+
+/// Closed-form rotation R minimising sum |a_i - R b_i|^2 (Hol 2011, Thm 4.1): the eigenvector of the
+/// largest eigenvalue of the 4x4 matrix built from quaternion products; returns a_from_b.
+Eigen::Quaterniond rotation_from_vector_pairs(const Series3& a, const Series3& b, const ValidMask& valid = {});
+
+}  // namespace imualign

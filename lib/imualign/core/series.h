@@ -1,0 +1,17 @@
+#pragma once
+// Sampled signals. One row per sample; rows are consecutive samples at the study's sample rate.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+namespace imualign {
+
+/// N x 3 signal, one sample per row (angular velocity, acceleration, a marker trajectory).
+using Series3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+/// One orientation per sample (quaternion convention: see geometry/rotation.h).
+using RotationSeries = std::vector<Eigen::Quaterniond>;
+/// Per-sample validity; 1 = usable, 0 = not (a tracking gap, a filtered-out sample).
+using ValidMask = std::vector<std::uint8_t>;
+
+}  // namespace imualign

@@ -1,0 +1,41 @@
+#pragma once
+// Per-frame pose of a bone from its optical marker cluster: lab_from_ct by rigid registration of the
+// CT pin-marker coordinates onto the measured marker positions.
+#include <string>
+#include <vector>
+
+#include "imualign/core/study.h"
+
+namespace imualign {
+
+enum class GapInterpolation { none, linear, cubic };
+
+struct TrackingOptions {
+  int max_gap_samples = 10;  ///< longest gap (samples) bridged by interpolation; default 10; 0 disables
+  GapInterpolation interpolation = GapInterpolation::cubic;  ///< cubic: natural cubic through 2 samples each side
+  void validate() const;
+};
+
+struct ClusterTrack {
+  RotationSeries lab_from_ct_rotation;  ///< per frame; identity where invalid
+  Series3 lab_from_ct_translation;      ///< metres; NaN where invalid
+  ValidMask valid;                      ///< 1 where >= 3 usable markers gave a proper fit
+  Eigen::VectorXd fit_rms_m;            ///< per-frame RMS residual; NaN where invalid
+  std::vector<int> interpolated_samples;  ///< per marker: number of samples filled by interpolation
+};
+
+/// Tracks one bone. Markers of `cluster` are looked up by name in `markers`; throws InputError when absent.
+ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<NamedPoint>& cluster,
+                           const TrackingOptions& options = {});
+
+/// Fills gaps of at most max_gap_samples in one trajectory (NaN rows) in place; returns samples filled.
+/// Gaps touching either end of the recording are never extrapolated.
+int interpolate_gaps(Series3& trajectory, const TrackingOptions& options);
+
+/// Body-frame angular velocity omega_in_body from orientations lab_from_body sampled at sample_rate_hz,
+/// by central rotation differences: omega_t = log(R_{t-1}^T R_{t+1}) / (2 dt) (one-sided at the ends and
+/// next to invalid frames). A sample is valid only when the frames it uses are valid.
+Series3 body_rate_from_orientations(const RotationSeries& lab_from_body, const ValidMask& valid,
+                                    double sample_rate_hz, ValidMask* rate_valid);
+
+}  // namespace imualign

@@ -1,0 +1,60 @@
+#pragma once
+// Hinge joint model of the knee (Seel et al. 2012), two implementations compared in Weygers et al. 2021:
+//   Eq. (2)  e_t = ||omega_T x j_T|| - ||omega_F x j_F||                       (1 residual per sample)
+//   Eq. (3)  e_t = (omega_T x j_T) - R_t (omega_F x j_F),  R_t = tibia_sensor_from_femur_sensor   (3 per sample)
+// Axes are parametrised in spherical coordinates j = (cos phi cos theta, cos phi sin theta, sin phi),
+// x = (theta_F, phi_F, theta_T, phi_T). The cost is 1/2 sum e_t^2.
+#include <string>
+
+#include "imualign/core/series.h"
+
+namespace imualign {
+
+enum class HingeSolver { gauss_newton, nlopt };
+
+struct HingeOptions {
+  HingeSolver solver = HingeSolver::gauss_newton;  ///< gauss_newton (analytic Jacobian) or nlopt (LBFGS on the same cost)
+  int max_iterations = 100;            ///< cap on Gauss-Newton iterations per start
+  double relative_tolerance = 1e-10;   ///< stop when the cost decreases by less than this fraction of itself
+  double armijo_c1 = 1e-4;             ///< sufficient-decrease constant of the backtracking line search
+  int max_backtracks = 30;             ///< halvings of the step before the line search gives up
+  double cross_guard = 1e-9;           ///< |omega x j| below this (rad/s) contributes a zero Jacobian row (Eq. 2)
+  int multi_starts = 6;                ///< deterministic starting points (plus each start's sign flip)
+  double min_rate_rad_s = 0.1;         ///< a window whose relative rate RMS is below this is not identifiable
+  double distinct_minimum_deg = 1.0;   ///< two minima whose femur axes differ by more than this are distinct
+  void validate() const;
+};
+
+struct HingeResult {
+  Eigen::Vector3d axis_femur_in_sensor = Eigen::Vector3d::UnitX();  ///< j_F, unit, in the femur sensor frame
+  Eigen::Vector3d axis_tibia_in_sensor = Eigen::Vector3d::UnitX();  ///< j_T, unit, in the tibia sensor frame
+  bool converged = false;
+  bool identifiable = false;
+  std::string termination;
+  int iterations = 0;           ///< iterations of the winning start
+  double final_cost = 0.0;      ///< 1/2 sum e^2
+  double residual_rms = 0.0;    ///< rad/s
+  int samples_used = 0;
+  double second_minimum_cost = 0.0;        ///< lowest cost among distinct minima other than the best (NaN if none)
+  double second_minimum_angle_deg = 0.0;   ///< angle between best and second femur axes (NaN if none)
+};
+
+/// Paper Eq. (2): no relative orientation needed.
+HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                const HingeOptions& options = {});
+
+/// Paper Eq. (3): with the relative orientation R_t = tibia_sensor_from_femur_sensor at each sample.
+HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                    const RotationSeries& tibia_sensor_from_femur_sensor,
+                                    const HingeOptions& options = {});
+
+/// Residuals and Jacobian (rows per sample: 1 for Eq. 2, 3 for Eq. 3) at x = (theta_F, phi_F, theta_T, phi_T):
+/// exposed for the central-difference tests.
+void hinge_norm_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                          const Eigen::Vector4d& x, Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian,
+                          double cross_guard = 1e-9);
+void hinge_rotation_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                              const RotationSeries& tibia_sensor_from_femur_sensor, const Eigen::Vector4d& x,
+                              Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian);
+
+}  // namespace imualign

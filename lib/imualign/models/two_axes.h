@@ -1,0 +1,44 @@
+#pragma once
+// Two-dominant-axes model of the knee (Norden et al. 2018, as described in Weygers et al. 2021, Sect. 2.5, Eq. 4):
+//   omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T = alpha l^{S_F} + beta J^{S_F} + gamma R^{S_F S_T} k^{S_T}.
+// l (femur flexion axis) is the dominant direction of omega_r in the femur sensor frame; k (tibia rotation
+// axis) the dominant direction, in the tibia sensor frame, of what remains after removing the l component.
+#include <string>
+
+#include "imualign/core/series.h"
+
+namespace imualign {
+
+struct TwoAxesOptions {
+  int block_size = 21;           ///< samples per update (paper: every 21 samples)
+  double low_pass_gain = 0.2;    ///< first-order low-pass on the axis estimate: a <- unit(a + g (m - a)), g in (0, 1]
+  double min_rate_rad_s = 0.1;   ///< relative rate (rad/s) below which a sample is skipped
+  double min_remainder_rate_rad_s = 0.02;  ///< remainder rate (rad/s) below which a sample is skipped for k
+  void validate() const;
+};
+
+struct TwoAxesResult {
+  Eigen::Vector3d axis_femur_in_sensor = Eigen::Vector3d::UnitX();  ///< l^{S_F}, unit, femur sensor frame
+  Eigen::Vector3d axis_tibia_in_sensor = Eigen::Vector3d::UnitZ();  ///< k^{S_T}, unit, tibia sensor frame
+  bool converged = false;       ///< both axes received updates (and, for PCA, eigenvalues are separated)
+  bool identifiable = false;
+  std::string termination;
+  int iterations = 0;           ///< blocks used for updates
+  double final_cost = 0.0;      ///< mean squared relative rate not explained by l (rad^2/s^2)
+  double residual_rms = 0.0;    ///< sqrt of final_cost
+  int samples_used = 0;
+  double eigenvalue_ratio = 0.0;  ///< PCA: second / first eigenvalue of the l scatter (0 for iterative)
+};
+
+/// Iterative, block-wise estimate (Norden et al. 2018).
+TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                const RotationSeries& tibia_sensor_from_femur_sensor,
+                                const TwoAxesOptions& options = {});
+
+/// Batch optimum of the same criterion: principal eigenvector of sum omega_r omega_r^T in the femur sensor
+/// frame, then of the remainder's scatter in the tibia sensor frame.
+TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                    const RotationSeries& tibia_sensor_from_femur_sensor,
+                                    const TwoAxesOptions& options = {});
+
+}  // namespace imualign

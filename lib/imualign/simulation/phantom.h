@@ -1,0 +1,37 @@
+#pragma once
+// The digital cadaver phantom: a left or right leg with bone-pin IMUs and marker clusters, moved by a
+// Grood & Suntay knee with configurable mechanical axes and secondary kinematics, producing the paper's
+// 3 planes x 3 excitations x 2 RoM design with known truth. Deterministic for a seed on every machine.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "imualign/core/study.h"
+
+namespace imualign {
+
+/// Phantom parameters. The implementation defines the fields (geometry, kinematics, noise, protocol);
+/// every field has a unit and a default from the literature, documented in docs/phantom.md.
+struct PhantomConfig;
+
+}  // namespace imualign
+
+#include "imualign/simulation/phantom_config.h"
+#include "imualign/simulation/phantom_truth.h"
+
+namespace imualign {
+
+/// Presets: "paper" (default), "hinge" (pure hinge about the anatomical flexion axis, no noise),
+/// "offset" (pure hinge about an axis with known plane offsets, mild noise). Throws InputError otherwise.
+PhantomConfig phantom_preset(const std::string& name);
+std::vector<std::string> phantom_preset_names();
+
+struct PhantomStudy {
+  Study study;
+  PhantomTruth truth;
+};
+
+/// Simulates the whole study. Same config and seed give bit-identical output on every machine.
+PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed);
+
+}  // namespace imualign
