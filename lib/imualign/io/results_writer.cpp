@@ -1,0 +1,98 @@
+#include "imualign/io/results_writer.h"
+
+#include <Eigen/Core>
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace imualign {
+
+const char* const kWindowsCsvHeader =
+    "trial,plane,excitation,rom_deg,window,start,model,axis,x,y,z,err_deg,err_transverse_deg,err_frontal_deg,"
+    "err_sagittal_deg,sensor_x,sensor_y,sensor_z,cost,iterations,converged,identifiable,samples_used,"
+    "invalid_frames,termination";
+const char* const kAlignmentCsvHeader =
+    "trial,bone,qw,qx,qy,qz,bias_x,bias_y,bias_z,rms_rad_s,angle_to_pooled_deg,samples_used,converged,identifiable";
+
+namespace {
+
+// 10 significant digits: far below any error of interest, stable across platforms for the same double.
+std::string num(double v) {
+  if (!std::isfinite(v)) return "";
+  return fmt::format("{:.10g}", v);
+}
+std::string opt(const std::optional<double>& v) { return v ? num(*v) : std::string(); }
+
+// Termination texts are free text: keep them one CSV field.
+std::string csv_text(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c == '\n' ? ' ' : c;
+  }
+  return q + "\"";
+}
+
+}  // namespace
+
+std::string windows_csv(const PipelineResult& result) {
+  std::string out = std::string(kWindowsCsvHeader) + "\n";
+  for (const WindowRecord& r : result.windows) {
+    const Eigen::Vector3d& a = r.error.axis_in_anat;
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.trial.id,
+                       to_string(r.trial.plane), to_string(r.trial.excitation), num(r.trial.rom_deg), r.window,
+                       r.start, to_string(r.model), to_string(r.axis), num(a.x()), num(a.y()), num(a.z()),
+                       num(r.error.err_deg), opt(r.error.transverse_deg), opt(r.error.frontal_deg),
+                       opt(r.error.sagittal_deg), num(r.axis_in_sensor.x()), num(r.axis_in_sensor.y()),
+                       num(r.axis_in_sensor.z()), num(r.cost), r.iterations, r.converged ? 1 : 0,
+                       r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames, csv_text(r.termination));
+  }
+  return out;
+}
+
+std::string alignment_csv(const PipelineResult& result) {
+  std::string out = std::string(kAlignmentCsvHeader) + "\n";
+  for (const AlignmentRecord& a : result.alignments) {
+    Eigen::Quaterniond q = a.ct_from_sensor.normalized();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for q ~ -q, so tables compare by eye
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", a.label, to_string(a.bone), num(q.w()),
+                       num(q.x()), num(q.y()), num(q.z()), num(a.bias_in_sensor.x()), num(a.bias_in_sensor.y()),
+                       num(a.bias_in_sensor.z()), num(a.residual_rms_rad_s), num(a.angle_to_pooled_deg),
+                       a.samples_used, a.converged ? 1 : 0, a.identifiable ? 1 : 0);
+  }
+  return out;
+}
+
+nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration) {
+  nlohmann::json j;
+  j["configuration"] = configuration;
+  j["versions"] = {{"imualign", "0.1.0"},
+                   {"eigen", fmt::format("{}.{}.{}", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION)},
+                   {"fmt", FMT_VERSION},
+                   {"nlohmann_json", fmt::format("{}.{}.{}", NLOHMANN_JSON_VERSION_MAJOR, NLOHMANN_JSON_VERSION_MINOR,
+                                                 NLOHMANN_JSON_VERSION_PATCH)},
+                   {"compiler", __VERSION__}};
+  nlohmann::json timing = nlohmann::json::array();
+  for (const auto& t : result.timings) timing.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  j["timing"] = timing;
+  nlohmann::json tracking = nlohmann::json::array();
+  for (const auto& t : result.tracking)
+    tracking.push_back({{"trial", t.trial},
+                        {"samples", t.samples},
+                        {"invalid_frames_femur", t.invalid_femur},
+                        {"invalid_frames_tibia", t.invalid_tibia},
+                        {"median_fit_rms_femur_mm", t.fit_rms_femur_mm},
+                        {"median_fit_rms_tibia_mm", t.fit_rms_tibia_mm},
+                        {"interpolated_marker_samples", t.interpolated_samples}});
+  j["tracking"] = tracking;
+  nlohmann::json flagged = nlohmann::json::array();
+  for (const auto& f : result.flagged)
+    flagged.push_back({{"trial", f.trial}, {"window", f.window}, {"model", f.model}, {"axis", f.axis},
+                       {"reason", f.reason}});
+  j["flagged"] = flagged;
+  j["windows"] = result.windows.size();
+  return j;
+}
+
+}  // namespace imualign

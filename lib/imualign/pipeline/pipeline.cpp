@@ -1,0 +1,344 @@
+#include "imualign/pipeline/pipeline.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "imualign/core/error.h"
+#include "imualign/geometry/anatomical_frame.h"
+#include "imualign/geometry/rotation.h"
+
+namespace imualign {
+
+std::string to_string(AnatomicalAxis axis) {
+  return axis == AnatomicalAxis::femur_flexion ? "femur_flexion" : "tibia_rotation";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// A window whose valid frames are fewer than this fraction of its length is not fitted at all.
+constexpr double kMinValidFraction = 0.5;
+
+struct TrackedTrial {
+  ClusterTrack femur;
+  ClusterTrack tibia;
+  Series3 omega_femur_in_ct;
+  Series3 omega_tibia_in_ct;
+  ValidMask rate_valid_femur;
+  ValidMask rate_valid_tibia;
+};
+
+double median_mm(const Eigen::VectorXd& rms_m) {
+  std::vector<double> v;
+  for (Eigen::Index i = 0; i < rms_m.size(); ++i)
+    if (std::isfinite(rms_m[i])) v.push_back(rms_m[i] * 1000.0);
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+int count_invalid(const ValidMask& m) {
+  return static_cast<int>(std::count(m.begin(), m.end(), std::uint8_t{0}));
+}
+
+TrackedTrial track_trial(const Trial& trial, const Specimen& specimen, const PipelineOptions& options,
+                         double sample_rate_hz) {
+  TrackedTrial t;
+  t.femur = track_cluster(trial.markers, specimen.femur.cluster, options.tracking);
+  t.tibia = track_cluster(trial.markers, specimen.tibia.cluster, options.tracking);
+  t.omega_femur_in_ct =
+      body_rate_from_orientations(t.femur.lab_from_ct_rotation, t.femur.valid, sample_rate_hz, &t.rate_valid_femur);
+  t.omega_tibia_in_ct =
+      body_rate_from_orientations(t.tibia.lab_from_ct_rotation, t.tibia.valid, sample_rate_hz, &t.rate_valid_tibia);
+  return t;
+}
+
+struct BoneAlignment {
+  AlignmentResult pooled;
+  std::vector<AlignmentResult> per_trial;
+};
+
+BoneAlignment align_bone(const Study& study, const std::vector<TrackedTrial>& tracked, Bone bone,
+                         const PipelineOptions& options) {
+  std::vector<AlignmentSegment> segments;
+  segments.reserve(study.trials.size());
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const bool femur = bone == Bone::femur;
+    AlignmentSegment s;
+    s.omega_in_sensor = femur ? study.trials[i].imu_femur.gyr_rad_s : study.trials[i].imu_tibia.gyr_rad_s;
+    s.omega_in_ct = femur ? tracked[i].omega_femur_in_ct : tracked[i].omega_tibia_in_ct;
+    s.valid = femur ? tracked[i].rate_valid_femur : tracked[i].rate_valid_tibia;
+    segments.push_back(std::move(s));
+  }
+  BoneAlignment out;
+  out.pooled = estimate_sensor_alignment(segments, study.sample_rate_hz, options.alignment);
+  for (const auto& s : segments)
+    out.per_trial.push_back(estimate_sensor_alignment({s}, study.sample_rate_hz, options.alignment));
+  return out;
+}
+
+// Everything the models need for one trial, after alignment.
+struct AlignedTrial {
+  Eigen::Quaterniond femur_ct_from_sensor;
+  Eigen::Quaterniond tibia_ct_from_sensor;
+  Eigen::Vector3d femur_bias;
+  Eigen::Vector3d tibia_bias;
+};
+
+struct WindowTask {
+  std::size_t trial = 0;
+  int window = 0;
+  int start = 0;
+};
+
+struct WindowOutput {
+  std::vector<WindowRecord> records;
+  std::vector<FlaggedWindow> flags;
+};
+
+WindowRecord make_record(const WindowTask& task, const Trial& trial, ModelKind model, AnatomicalAxis axis,
+                         const Eigen::Vector3d& axis_in_sensor, const Eigen::Matrix3d& anat_from_sensor) {
+  WindowRecord r;
+  r.trial_index = task.trial;
+  r.trial = trial.info;
+  r.window = task.window;
+  r.start = task.start;
+  r.model = model;
+  r.axis = axis;
+  const Eigen::Vector3d raw_in_anat = anat_from_sensor * axis_in_sensor.normalized();
+  r.error = axis_error(axis, raw_in_anat);
+  const double sign = raw_in_anat.dot(truth_axis_in_anat(axis)) < 0.0 ? -1.0 : 1.0;
+  r.axis_in_sensor = sign * axis_in_sensor.normalized();
+  return r;
+}
+
+WindowOutput run_window(const WindowTask& task, const Study& study, const TrackedTrial& tracked,
+                        const AlignedTrial& aligned, const AnatomicalFrames& frames, const PipelineOptions& options) {
+  WindowOutput out;
+  const Trial& trial = study.trials[task.trial];
+  const int length = study.windows.length;
+
+  std::vector<int> samples;
+  samples.reserve(static_cast<std::size_t>(length));
+  for (int k = task.start; k < task.start + length; ++k)
+    if (tracked.femur.valid[static_cast<std::size_t>(k)] && tracked.tibia.valid[static_cast<std::size_t>(k)])
+      samples.push_back(k);
+  const int invalid = length - static_cast<int>(samples.size());
+  if (invalid > 0) {
+    out.flags.push_back({trial.info.id, task.window, "", "",
+                         fmt::format("{} of {} frames without a valid optical pose of femur or tibia", invalid,
+                                     length)});
+  }
+  if (static_cast<double>(samples.size()) < kMinValidFraction * length) {
+    out.flags.back().reason += "; window not fitted";
+    return out;
+  }
+
+  const auto n = static_cast<Eigen::Index>(samples.size());
+  Series3 omega_femur(n, 3), omega_tibia(n, 3);
+  RotationSeries tibia_sensor_from_femur_sensor(static_cast<std::size_t>(n));
+  const Eigen::Vector3d bias_f = options.remove_bias ? aligned.femur_bias : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d bias_t = options.remove_bias ? aligned.tibia_bias : Eigen::Vector3d::Zero();
+  const Eigen::Quaterniond tibia_sensor_from_ct = aligned.tibia_ct_from_sensor.conjugate();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(samples[static_cast<std::size_t>(i)]);
+    omega_femur.row(i) = trial.imu_femur.gyr_rad_s.row(static_cast<Eigen::Index>(k)) - bias_f.transpose();
+    omega_tibia.row(i) = trial.imu_tibia.gyr_rad_s.row(static_cast<Eigen::Index>(k)) - bias_t.transpose();
+    // tibia_sensor_from_femur_sensor = sensor_from_ct_T * ct_from_lab_T * lab_from_ct_F * ct_from_sensor_F
+    tibia_sensor_from_femur_sensor[static_cast<std::size_t>(i)] =
+        (tibia_sensor_from_ct * tracked.tibia.lab_from_ct_rotation[k].conjugate() *
+         tracked.femur.lab_from_ct_rotation[k] * aligned.femur_ct_from_sensor)
+            .normalized();
+  }
+
+  const Eigen::Matrix3d femur_anat_from_sensor =
+      frames.femur_anat_from_ct.rotation() * aligned.femur_ct_from_sensor.toRotationMatrix();
+  const Eigen::Matrix3d tibia_anat_from_sensor =
+      frames.tibia_anat_from_ct.rotation() * aligned.tibia_ct_from_sensor.toRotationMatrix();
+
+  auto fill_diagnostics = [&](WindowRecord& r, const auto& result) {
+    r.cost = result.final_cost;
+    r.iterations = result.iterations;
+    r.converged = result.converged;
+    r.identifiable = result.identifiable;
+    r.termination = result.termination;
+    r.samples_used = result.samples_used;
+    r.invalid_frames = invalid;
+    if (!result.converged || !result.identifiable)
+      out.flags.push_back({trial.info.id, task.window, to_string(r.model), to_string(r.axis),
+                           fmt::format("{}{}", result.converged ? "" : "not converged; ",
+                                       result.identifiable ? result.termination
+                                                           : "not identifiable: " + result.termination)});
+  };
+
+  for (ModelKind model : study.models) {
+    if (model == ModelKind::hinge_norm || model == ModelKind::hinge_rotation) {
+      const HingeResult h = model == ModelKind::hinge_norm
+                                ? estimate_hinge_norm(omega_femur, omega_tibia, options.hinge)
+                                : estimate_hinge_rotation(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor,
+                                                          options.hinge);
+      WindowRecord r = make_record(task, trial, model, AnatomicalAxis::femur_flexion, h.axis_femur_in_sensor,
+                                   femur_anat_from_sensor);
+      fill_diagnostics(r, h);
+      out.records.push_back(std::move(r));
+    } else {
+      const TwoAxesResult a =
+          model == ModelKind::two_axes
+              ? estimate_two_axes(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor, options.two_axes)
+              : estimate_two_axes_pca(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor, options.two_axes);
+      WindowRecord rf = make_record(task, trial, model, AnatomicalAxis::femur_flexion, a.axis_femur_in_sensor,
+                                    femur_anat_from_sensor);
+      fill_diagnostics(rf, a);
+      out.records.push_back(std::move(rf));
+      WindowRecord rt = make_record(task, trial, model, AnatomicalAxis::tibia_rotation, a.axis_tibia_in_sensor,
+                                    tibia_anat_from_sensor);
+      fill_diagnostics(rt, a);
+      out.records.push_back(std::move(rt));
+    }
+  }
+  return out;
+}
+
+// Runs fn(i) for i in [0, count) on `jobs` threads; each i writes only its own slot, so the outcome does not
+// depend on the number of threads. The first exception is rethrown after all workers stop.
+template <typename Fn>
+void parallel_for(std::size_t count, int jobs, Fn fn) {
+  const auto workers = static_cast<std::size_t>(std::max(1, jobs));
+  if (workers == 1 || count < 2) {
+    for (std::size_t i = 0; i < count; ++i) fn(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::atomic<bool> failed{false};
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < std::min(workers, count); ++w) {
+    pool.emplace_back([&] {
+      for (std::size_t i = next++; i < count && !failed; i = next++) {
+        try {
+          fn(i);
+        } catch (...) {
+          if (!failed.exchange(true)) error = std::current_exception();
+        }
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
+
+PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
+  options.validate();
+  require(!study.trials.empty(), "study has no trials");
+  require(study.windows.length > 0 && study.windows.count > 0 && study.windows.offset >= 0,
+          "windows need length > 0, count > 0 and offset >= 0");
+  const int needed = study.windows.offset + study.windows.count * study.windows.length;
+  for (const Trial& trial : study.trials) {
+    const auto n = trial.imu_femur.gyr_rad_s.rows();
+    if (n < needed)
+      throw InputError(fmt::format("trial {}: {} samples, but {} windows of {} from sample {} need {}", trial.info.id,
+                                   n, study.windows.count, study.windows.length, study.windows.offset, needed));
+    require(trial.imu_tibia.gyr_rad_s.rows() == n && trial.markers.time_s.size() == n,
+            fmt::format("trial {}: IMU and marker recordings differ in length", trial.info.id));
+  }
+
+  PipelineResult result;
+  auto t0 = Clock::now();
+  const AnatomicalFrames frames = anatomical_frames(study.specimen);
+  result.timings.push_back({"anatomical_frames", seconds_since(t0)});
+
+  t0 = Clock::now();
+  std::vector<TrackedTrial> tracked(study.trials.size());
+  parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
+    tracked[i] = track_trial(study.trials[i], study.specimen, options, study.sample_rate_hz);
+  });
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    TrialTracking tt;
+    tt.trial = study.trials[i].info.id;
+    tt.samples = static_cast<int>(tracked[i].femur.valid.size());
+    tt.invalid_femur = count_invalid(tracked[i].femur.valid);
+    tt.invalid_tibia = count_invalid(tracked[i].tibia.valid);
+    tt.fit_rms_femur_mm = median_mm(tracked[i].femur.fit_rms_m);
+    tt.fit_rms_tibia_mm = median_mm(tracked[i].tibia.fit_rms_m);
+    for (int c : tracked[i].femur.interpolated_samples) tt.interpolated_samples += c;
+    for (int c : tracked[i].tibia.interpolated_samples) tt.interpolated_samples += c;
+    result.tracking.push_back(tt);
+  }
+  result.timings.push_back({"cluster_tracking", seconds_since(t0)});
+
+  t0 = Clock::now();
+  BoneAlignment femur_alignment, tibia_alignment;
+  parallel_for(2, run.jobs, [&](std::size_t b) {
+    if (b == 0)
+      femur_alignment = align_bone(study, tracked, Bone::femur, options);
+    else
+      tibia_alignment = align_bone(study, tracked, Bone::tibia, options);
+  });
+  for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
+    const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
+    const AlignmentResult& p = bone_alignment->pooled;
+    AlignmentRecord pooled{"pooled", bone, p.ct_from_sensor, Eigen::Vector3d::Constant(std::nan("")),
+                           p.residual_rms_rad_s, 0.0, p.samples_used, p.converged, p.identifiable};
+    result.alignments.push_back(pooled);
+    if (!p.converged || !p.identifiable)
+      result.flagged.push_back({"pooled", 0, "", to_string(bone),
+                                "pooled sensor-to-cluster alignment: " + p.termination});
+  }
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
+      const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
+      const AlignmentResult& a = bone_alignment->per_trial[i];
+      const Eigen::Vector3d bias = options.alignment_mode == AlignmentMode::pooled
+                                       ? bone_alignment->pooled.bias_in_sensor[i]
+                                       : a.bias_in_sensor.front();
+      result.alignments.push_back({study.trials[i].info.id, bone, a.ct_from_sensor, bias, a.residual_rms_rad_s,
+                                   rotation_angle_between_deg(a.ct_from_sensor, bone_alignment->pooled.ct_from_sensor),
+                                   a.samples_used, a.converged, a.identifiable});
+      if (options.alignment_mode == AlignmentMode::per_trial && (!a.converged || !a.identifiable))
+        result.flagged.push_back({study.trials[i].info.id, 0, "", to_string(bone),
+                                  "per-trial sensor-to-cluster alignment: " + a.termination});
+    }
+  }
+  std::vector<AlignedTrial> aligned(study.trials.size());
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const bool pooled = options.alignment_mode == AlignmentMode::pooled;
+    aligned[i].femur_ct_from_sensor =
+        pooled ? femur_alignment.pooled.ct_from_sensor : femur_alignment.per_trial[i].ct_from_sensor;
+    aligned[i].tibia_ct_from_sensor =
+        pooled ? tibia_alignment.pooled.ct_from_sensor : tibia_alignment.per_trial[i].ct_from_sensor;
+    aligned[i].femur_bias =
+        pooled ? femur_alignment.pooled.bias_in_sensor[i] : femur_alignment.per_trial[i].bias_in_sensor.front();
+    aligned[i].tibia_bias =
+        pooled ? tibia_alignment.pooled.bias_in_sensor[i] : tibia_alignment.per_trial[i].bias_in_sensor.front();
+  }
+  result.timings.push_back({"sensor_alignment", seconds_since(t0)});
+
+  t0 = Clock::now();
+  std::vector<WindowTask> tasks;
+  for (std::size_t i = 0; i < study.trials.size(); ++i)
+    for (int w = 0; w < study.windows.count; ++w)
+      tasks.push_back({i, w + 1, study.windows.offset + w * study.windows.length});
+  std::vector<WindowOutput> outputs(tasks.size());
+  parallel_for(tasks.size(), run.jobs, [&](std::size_t k) {
+    const WindowTask& task = tasks[k];
+    outputs[k] = run_window(task, study, tracked[task.trial], aligned[task.trial], frames, options);
+  });
+  for (auto& o : outputs) {
+    for (auto& r : o.records) result.windows.push_back(std::move(r));
+    for (auto& f : o.flags) result.flagged.push_back(std::move(f));
+  }
+  result.timings.push_back({"models_and_evaluation", seconds_since(t0)});
+  return result;
+}
+
+}  // namespace imualign

@@ -1,0 +1,12 @@
+#include "imualign/pipeline/pipeline_options.h"
+
+namespace imualign {
+
+void PipelineOptions::validate() const {
+  tracking.validate();
+  alignment.validate();
+  hinge.validate();
+  two_axes.validate();
+}
+
+}  // namespace imualign

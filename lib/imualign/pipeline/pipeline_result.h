@@ -1,0 +1,78 @@
+#pragma once
+// What the validation pipeline produces for a study: alignments, per-window axis errors, flags and timings.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "imualign/core/study.h"
+#include "imualign/evaluation/axis_error.h"
+
+namespace imualign {
+
+/// One sensor-to-cluster alignment: pooled over trials (label "pooled") or of one trial (label = trial id).
+struct AlignmentRecord {
+  std::string label;
+  Bone bone = Bone::femur;
+  Eigen::Quaterniond ct_from_sensor = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d bias_in_sensor = Eigen::Vector3d::Zero();  ///< rad/s; pooled rows carry NaN (biases are per trial)
+  double residual_rms_rad_s = 0.0;
+  double angle_to_pooled_deg = 0.0;  ///< 0 for the pooled row
+  int samples_used = 0;
+  bool converged = false;
+  bool identifiable = false;
+};
+
+/// One estimated axis of one model in one window, with its errors against the anatomical truth.
+struct WindowRecord {
+  std::size_t trial_index = 0;
+  TrialInfo trial;
+  int window = 0;  ///< 1-based window number within the trial
+  int start = 0;   ///< first sample (0-based)
+  ModelKind model = ModelKind::hinge_norm;
+  AnatomicalAxis axis = AnatomicalAxis::femur_flexion;
+  AxisError error;                     ///< includes the sign-corrected axis in anatomical coordinates
+  Eigen::Vector3d axis_in_sensor;      ///< the same axis in its bone's sensor frame, same sign as error.axis_in_anat
+  double cost = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  bool identifiable = false;
+  std::string termination;
+  int samples_used = 0;
+  int invalid_frames = 0;  ///< frames of this window without a valid optical pose of either bone
+};
+
+/// A window reported rather than silently used.
+struct FlaggedWindow {
+  std::string trial;
+  int window = 0;
+  std::string model;  ///< empty when the flag concerns the window as a whole
+  std::string axis;
+  std::string reason;
+};
+
+struct TrialTracking {
+  std::string trial;
+  int samples = 0;
+  int invalid_femur = 0;
+  int invalid_tibia = 0;
+  double fit_rms_femur_mm = 0.0;  ///< median per-frame marker fit RMS
+  double fit_rms_tibia_mm = 0.0;
+  int interpolated_samples = 0;   ///< marker samples filled by gap interpolation, both bones
+};
+
+struct StageTiming {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+struct PipelineResult {
+  std::vector<AlignmentRecord> alignments;  ///< pooled rows first, then per trial, femur before tibia
+  std::vector<WindowRecord> windows;        ///< trial, window, model, axis order
+  std::vector<FlaggedWindow> flagged;
+  std::vector<TrialTracking> tracking;
+  std::vector<StageTiming> timings;
+};
+
+std::string to_string(AnatomicalAxis axis);
+
+}  // namespace imualign
