@@ -16,3 +16,4 @@ imualign_tests(pipeline LIBS imualign::pipeline imualign::simulation imualign::i
 imualign_tests(io LIBS imualign::io)
 imualign_tests(report LIBS imualign::report)
 imualign_tests(cli LIBS imualign::io)
+imualign_tests(sweep LIBS imualign::io imualign::sweep)
