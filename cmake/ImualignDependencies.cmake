@@ -27,3 +27,12 @@ endif()
 if(IMUALIGN_BUILD_BENCHMARKS)
   imualign_require_package(benchmark libbenchmark-dev)
 endif()
+# PLplot (C API, svg device) draws the report's figures; Debian ships no CMake config for it, so pkg-config.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(PLPLOT QUIET IMPORTED_TARGET plplot)
+endif()
+if(NOT PLPLOT_FOUND)
+  message(FATAL_ERROR "imualign: PLplot not found. Install the Debian package 'libplplot-dev' "
+                      "(apt-get install libplplot-dev) or run scripts/setup.")
+endif()
