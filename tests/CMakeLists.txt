@@ -1,7 +1,7 @@
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(imualign_test_support ${support_sources})
 target_include_directories(imualign_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(imualign_test_support PUBLIC imualign::geometry GTest::gtest)
+target_link_libraries(imualign_test_support PUBLIC imualign::geometry GTest::gtest GTest::gmock)
 target_compile_definitions(imualign_test_support PUBLIC IMUALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 imualign_set_warnings(imualign_test_support)
 
