@@ -12,7 +12,8 @@ enum class GapInterpolation { none, linear, cubic };
 
 struct TrackingOptions {
   int max_gap_samples = 10;  ///< longest gap (samples) bridged by interpolation; default 10; 0 disables
-  GapInterpolation interpolation = GapInterpolation::cubic;  ///< cubic: natural cubic through 2 samples each side
+  /// default cubic: the cubic polynomial through 2 seen samples each side of a gap (linear where fewer are seen)
+  GapInterpolation interpolation = GapInterpolation::cubic;
   void validate() const;
 };
 

@@ -14,7 +14,13 @@ struct RigidFit {
 /// Fits target_i ~ R source_i + t over columns i. Columns with a NaN in either set are skipped.
 RigidFit fit_rigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target);
 
-/// Smallest singular value of the centred point set divided by its largest: ~0 for collinear points.
+/// Second-largest singular value of the centred point set divided by its largest: ~0 for collinear (or
+/// coincident) points. (The smallest singular value would be 0 for every planar set, e.g. any 3 markers,
+/// which register fine.) Columns with a NaN are skipped; 0 for fewer than 2 usable points.
 double point_spread_ratio(const Eigen::Matrix3Xd& points);
+
+/// fit_rigid refuses source sets with point_spread_ratio below this: the rotation about the line through
+/// (near-)collinear points is then undetermined. 1e-3 is a 0.1 mm offset from a line over a 10 cm cluster.
+constexpr double kMinPointSpreadRatio = 1e-3;
 
 }  // namespace imualign

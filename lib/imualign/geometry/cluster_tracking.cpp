@@ -1,0 +1,148 @@
+#include "imualign/geometry/cluster_tracking.h"
+
+#include <cmath>
+#include <limits>
+
+#include "imualign/core/error.h"
+#include "imualign/geometry/rigid_registration.h"
+#include "imualign/geometry/rotation.h"
+
+namespace imualign {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Cubic through (t_k, y_k), k = 0..3, evaluated at t (Lagrange form); exact for polynomials up to degree 3.
+Eigen::RowVector3d lagrange_cubic(const double (&t)[4], const Eigen::RowVector3d (&y)[4], double at) {
+  Eigen::RowVector3d value = Eigen::RowVector3d::Zero();
+  for (int k = 0; k < 4; ++k) {
+    double w = 1.0;
+    for (int m = 0; m < 4; ++m)
+      if (m != k) w *= (at - t[m]) / (t[k] - t[m]);
+    value += w * y[k];
+  }
+  return value;
+}
+
+}  // namespace
+
+void TrackingOptions::validate() const {
+  require(max_gap_samples >= 0, "tracking: max_gap_samples must be >= 0, got " + std::to_string(max_gap_samples));
+}
+
+int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
+  options.validate();
+  if (options.max_gap_samples == 0 || options.interpolation == GapInterpolation::none) return 0;
+  const Eigen::Index n = trajectory.rows();
+  std::vector<bool> seen(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) seen[i] = trajectory.row(i).allFinite();
+  int filled = 0;
+  Eigen::Index i = 0;
+  while (i < n) {
+    if (seen[i]) {
+      ++i;
+      continue;
+    }
+    const Eigen::Index first = i;
+    while (i < n && !seen[i]) ++i;
+    const Eigen::Index last = i - 1;  // gap is [first, last]
+    const Eigen::Index length = last - first + 1;
+    if (first == 0 || last == n - 1 || length > options.max_gap_samples) continue;  // never extrapolate
+    const Eigen::Index before = first - 1, after = last + 1;
+    const bool cubic = options.interpolation == GapInterpolation::cubic && before >= 1 && seen[before - 1] &&
+                       after + 1 < n && seen[after + 1];
+    if (cubic) {
+      const double t[4] = {double(before - 1), double(before), double(after), double(after + 1)};
+      const Eigen::RowVector3d y[4] = {trajectory.row(before - 1), trajectory.row(before), trajectory.row(after),
+                                       trajectory.row(after + 1)};
+      for (Eigen::Index k = first; k <= last; ++k) trajectory.row(k) = lagrange_cubic(t, y, double(k));
+    } else {
+      const Eigen::RowVector3d a = trajectory.row(before), b = trajectory.row(after);
+      for (Eigen::Index k = first; k <= last; ++k) {
+        const double s = double(k - before) / double(after - before);
+        trajectory.row(k) = (1.0 - s) * a + s * b;
+      }
+    }
+    filled += static_cast<int>(length);
+  }
+  return filled;
+}
+
+ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<NamedPoint>& cluster,
+                           const TrackingOptions& options) {
+  options.validate();
+  require(cluster.size() >= 3, "track_cluster: a cluster needs at least 3 markers, got " +
+                                   std::to_string(cluster.size()));
+  require(markers.names.size() == markers.positions_in_lab.size(),
+          "track_cluster: marker recording has " + std::to_string(markers.names.size()) + " names but " +
+              std::to_string(markers.positions_in_lab.size()) + " trajectories");
+  std::vector<Series3> trajectories;
+  Eigen::Matrix3Xd source(3, static_cast<Eigen::Index>(cluster.size()));
+  Eigen::Index n = -1;
+  for (std::size_t m = 0; m < cluster.size(); ++m) {
+    const int index = markers.index_of(cluster[m].name);
+    if (index < 0) throw InputError("marker recording has no trajectory for cluster marker '" + cluster[m].name + "'");
+    const Series3& p = markers.positions_in_lab[static_cast<std::size_t>(index)];
+    if (n < 0) n = p.rows();
+    require(p.rows() == n, "track_cluster: marker '" + cluster[m].name + "' has " + std::to_string(p.rows()) +
+                               " samples, expected " + std::to_string(n));
+    trajectories.push_back(p);
+    source.col(static_cast<Eigen::Index>(m)) = cluster[m].position_in_ct;
+  }
+  require(markers.time_s.size() == 0 || markers.time_s.size() == n,
+          "track_cluster: marker time has " + std::to_string(markers.time_s.size()) + " samples, trajectories " +
+              std::to_string(n));
+
+  ClusterTrack track;
+  for (Series3& p : trajectories) track.interpolated_samples.push_back(interpolate_gaps(p, options));
+  track.lab_from_ct_rotation.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
+  track.lab_from_ct_translation = Series3::Constant(n, 3, kNaN);
+  track.valid.assign(static_cast<std::size_t>(n), 0);
+  track.fit_rms_m = Eigen::VectorXd::Constant(n, kNaN);
+  Eigen::Matrix3Xd target(3, source.cols());
+  for (Eigen::Index t = 0; t < n; ++t) {
+    for (std::size_t m = 0; m < trajectories.size(); ++m)
+      target.col(static_cast<Eigen::Index>(m)) = trajectories[m].row(t).transpose();
+    const RigidFit fit = fit_rigid(source, target);
+    if (!fit.ok) continue;
+    track.lab_from_ct_rotation[t] = Eigen::Quaterniond(fit.target_from_source.linear()).normalized();
+    track.lab_from_ct_translation.row(t) = fit.target_from_source.translation().transpose();
+    track.fit_rms_m[t] = fit.rms_m;
+    track.valid[t] = 1;
+  }
+  return track;
+}
+
+Series3 body_rate_from_orientations(const RotationSeries& lab_from_body, const ValidMask& valid,
+                                    double sample_rate_hz, ValidMask* rate_valid) {
+  require(std::isfinite(sample_rate_hz) && sample_rate_hz > 0.0, "body_rate_from_orientations: sample rate must be positive");
+  const auto n = static_cast<Eigen::Index>(lab_from_body.size());
+  require(valid.empty() || static_cast<Eigen::Index>(valid.size()) == n,
+          "body_rate_from_orientations: valid mask has " + std::to_string(valid.size()) + " entries for " +
+              std::to_string(n) + " orientations");
+  auto ok = [&](Eigen::Index t) { return t >= 0 && t < n && (valid.empty() || valid[t]); };
+  // omega = log(R_a^T R_b) / ((b - a) dt), the body-frame rate over [a, b].
+  auto rate = [&](Eigen::Index a, Eigen::Index b) -> Eigen::Vector3d {
+    const Eigen::Quaterniond delta = lab_from_body[a].conjugate() * lab_from_body[b];
+    return rotation_vector_from_quaternion(delta) * (sample_rate_hz / double(b - a));
+  };
+  Series3 omega = Series3::Constant(n, 3, kNaN);
+  if (rate_valid) rate_valid->assign(static_cast<std::size_t>(n), 0);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    if (!ok(t)) continue;
+    Eigen::Vector3d w;
+    if (ok(t - 1) && ok(t + 1))
+      w = rate(t - 1, t + 1);
+    else if (ok(t + 1))
+      w = rate(t, t + 1);
+    else if (ok(t - 1))
+      w = rate(t - 1, t);
+    else
+      continue;  // an isolated valid frame has no rate
+    omega.row(t) = w.transpose();
+    if (rate_valid) (*rate_valid)[t] = 1;
+  }
+  return omega;
+}
+
+}  // namespace imualign
