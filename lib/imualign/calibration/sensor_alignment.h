@@ -21,10 +21,16 @@ struct AlignmentSegment {
 
 struct AlignmentOptions {
   LowPassOptions low_pass{};      ///< same zero-phase filter on both signals before fitting (default 10 Hz)
+  bool filter_inputs = true;      ///< apply low_pass to both signals of each segment; default true
   bool estimate_bias = true;      ///< joint constant gyroscope bias per segment
   int max_iterations = 50;        ///< alternations of rotation and bias
   double tolerance_rad = 1e-12;   ///< stop when the rotation changes by less than this (rad) in one alternation
   double min_rate_rad_s = 0.05;   ///< rotation identifiable only if the optical rate exceeds this on enough samples
+  int min_moving_samples = 100;   ///< "enough": samples with |omega_in_ct| > min_rate_rad_s; default 100
+  /// sigma_2 / sigma_1 of the rate cross-covariance B = sum a s^T (per-segment centred when estimating biases),
+  /// dimensionless, default 1e-3: below it the rotation about the dominant rate direction is not determined.
+  /// (Independent noise on the two signals adds only ~sqrt(N) sigma^2 to B, so noise alone does not pass.)
+  double min_direction_ratio = 1e-3;
   void validate() const;
 };
 
@@ -37,10 +43,14 @@ struct AlignmentResult {
   int iterations = 0;
   double residual_rms_rad_s = 0.0;  ///< RMS of |omega_in_ct - R (omega_in_sensor - b)| over samples used
   int samples_used = 0;
+  int moving_samples = 0;          ///< samples used with |omega_in_ct| > min_rate_rad_s
+  double direction_ratio = 0.0;    ///< sigma_2 / sigma_1 of the rate cross-covariance (see min_direction_ratio)
 };
 
 /// Pooled fit: one rotation over all segments, one bias per segment. filter_inputs applies options.low_pass
-/// to both signals of each segment first (at sample_rate_hz).
+/// to both signals of each segment first (at sample_rate_hz), on each run of valid samples. Samples with a
+/// non-finite value in either signal are treated as invalid. Throws InputError when a segment's signals and
+/// mask differ in length.
 AlignmentResult estimate_sensor_alignment(const std::vector<AlignmentSegment>& segments, double sample_rate_hz,
                                           const AlignmentOptions& options = {});
 
