@@ -1,0 +1,247 @@
+#include "imualign/io/pipeline_options_yaml.h"
+
+#include <fmt/format.h>
+
+#include <functional>
+#include <variant>
+#include <vector>
+
+namespace imualign {
+namespace {
+
+template <class E>
+struct EnumNames;
+template <>
+struct EnumNames<GapInterpolation> {
+  static constexpr std::pair<GapInterpolation, const char*> values[] = {
+      {GapInterpolation::none, "none"}, {GapInterpolation::linear, "linear"}, {GapInterpolation::cubic, "cubic"}};
+};
+template <>
+struct EnumNames<AlignmentMode> {
+  static constexpr std::pair<AlignmentMode, const char*> values[] = {{AlignmentMode::pooled, "pooled"},
+                                                                      {AlignmentMode::per_trial, "per_trial"}};
+};
+template <>
+struct EnumNames<HingeSolver> {
+  static constexpr std::pair<HingeSolver, const char*> values[] = {{HingeSolver::gauss_newton, "gauss_newton"},
+                                                                    {HingeSolver::nlopt, "nlopt"}};
+};
+
+template <class E>
+std::string enum_name(E v) {
+  for (const auto& [value, name] : EnumNames<E>::values)
+    if (value == v) return name;
+  return "?";
+}
+template <class E>
+std::vector<std::string> enum_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : EnumNames<E>::values) names.emplace_back(entry.second);
+  return names;
+}
+template <class E>
+E enum_value(const std::string& name) {
+  for (const auto& [value, n] : EnumNames<E>::values)
+    if (name == n) return value;
+  return EnumNames<E>::values[0].first;  // unreachable after get_choice
+}
+
+using FieldRef = std::variant<int*, double*, bool*, GapInterpolation*, AlignmentMode*, HingeSolver*>;
+
+struct Field {
+  const char* section;  ///< "" for a top-level key
+  const char* key;
+  const char* comment;  ///< meaning, symbol, unit; the default is appended from PipelineOptions{}
+  std::function<FieldRef(PipelineOptions&)> ref;
+};
+
+const std::vector<Field>& fields() {
+  using O = PipelineOptions;
+  static const std::vector<Field> table = {
+      {"tracking", "max_gap_samples", "longest marker gap bridged by interpolation, samples; 0 disables",
+       [](O& o) -> FieldRef { return &o.tracking.max_gap_samples; }},
+      {"tracking", "interpolation", "gap filling: none | linear | cubic (natural cubic through 2 samples each side)",
+       [](O& o) -> FieldRef { return &o.tracking.interpolation; }},
+      {"", "alignment",
+       "pooled: one ct_from_sensor per bone from all trials (bias still per trial) | per_trial: each trial alone",
+       [](O& o) -> FieldRef { return &o.alignment_mode; }},
+      {"alignment_options", "cutoff_hz",
+       "f_c, Hz: zero-phase Butterworth low-pass on gyroscope and optical rates before the fit",
+       [](O& o) -> FieldRef { return &o.alignment.low_pass.cutoff_hz; }},
+      {"alignment_options", "order", "Butterworth order of one filter pass (applied forward and backward)",
+       [](O& o) -> FieldRef { return &o.alignment.low_pass.order; }},
+      {"alignment_options", "estimate_bias", "estimate a constant gyroscope bias per trial jointly with the rotation",
+       [](O& o) -> FieldRef { return &o.alignment.estimate_bias; }},
+      {"alignment_options", "max_iterations", "cap on alternations of rotation and bias",
+       [](O& o) -> FieldRef { return &o.alignment.max_iterations; }},
+      {"alignment_options", "tolerance_rad", "stop when the rotation changes by less than this in one alternation, rad",
+       [](O& o) -> FieldRef { return &o.alignment.tolerance_rad; }},
+      {"alignment_options", "min_rate_rad_s", "optical rate needed for a sample to identify the rotation, rad/s",
+       [](O& o) -> FieldRef { return &o.alignment.min_rate_rad_s; }},
+      {"", "remove_bias", "subtract the alignment stage's gyroscope bias before the models",
+       [](O& o) -> FieldRef { return &o.remove_bias; }},
+      {"hinge", "solver", "gauss_newton (analytic Jacobian) | nlopt (LBFGS on the same cost)",
+       [](O& o) -> FieldRef { return &o.hinge.solver; }},
+      {"hinge", "max_iterations", "cap on Gauss-Newton iterations per start",
+       [](O& o) -> FieldRef { return &o.hinge.max_iterations; }},
+      {"hinge", "relative_tolerance", "stop when the cost decreases by less than this fraction of itself",
+       [](O& o) -> FieldRef { return &o.hinge.relative_tolerance; }},
+      {"hinge", "armijo_c1", "sufficient-decrease constant c1 of the backtracking line search",
+       [](O& o) -> FieldRef { return &o.hinge.armijo_c1; }},
+      {"hinge", "max_backtracks", "halvings of the step before the line search gives up",
+       [](O& o) -> FieldRef { return &o.hinge.max_backtracks; }},
+      {"hinge", "cross_guard", "|omega x j| below this contributes a zero Jacobian row (Eq. 2), rad/s",
+       [](O& o) -> FieldRef { return &o.hinge.cross_guard; }},
+      {"hinge", "multi_starts", "deterministic starting points (each also run with its sign flip)",
+       [](O& o) -> FieldRef { return &o.hinge.multi_starts; }},
+      {"hinge", "min_rate_rad_s", "a window whose relative rate RMS is below this is not identifiable, rad/s",
+       [](O& o) -> FieldRef { return &o.hinge.min_rate_rad_s; }},
+      {"hinge", "distinct_minimum_deg", "minima whose femur axes differ by more than this are distinct, deg",
+       [](O& o) -> FieldRef { return &o.hinge.distinct_minimum_deg; }},
+      {"two_axes", "block_size", "samples per axis update (paper: 21)",
+       [](O& o) -> FieldRef { return &o.two_axes.block_size; }},
+      {"two_axes", "low_pass_gain", "g in (0, 1]: first-order low-pass on the axis estimate, a <- unit(a + g (m - a))",
+       [](O& o) -> FieldRef { return &o.two_axes.low_pass_gain; }},
+      {"two_axes", "min_rate_rad_s", "relative rate below which a sample is skipped, rad/s",
+       [](O& o) -> FieldRef { return &o.two_axes.min_rate_rad_s; }},
+      {"two_axes", "min_remainder_rate_rad_s", "remainder rate below which a sample is skipped for k, rad/s",
+       [](O& o) -> FieldRef { return &o.two_axes.min_remainder_rate_rad_s; }},
+  };
+  return table;
+}
+
+const std::vector<std::string>& sections() {
+  static const std::vector<std::string> names = {"tracking", "alignment_options", "hinge", "two_axes"};
+  return names;
+}
+
+std::string value_text(const FieldRef& ref) {
+  return std::visit(
+      [](auto* p) -> std::string {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
+        else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, double>) return fmt::format("{}", *p);
+        else return enum_name(*p);
+      },
+      ref);
+}
+
+nlohmann::json value_json(const FieldRef& ref) {
+  return std::visit(
+      [](auto* p) -> nlohmann::json {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, bool> || std::is_same_v<T, int> || std::is_same_v<T, double>) return *p;
+        else return enum_name(*p);
+      },
+      ref);
+}
+
+void parse_value(const YamlDocument& doc, const YAML::Node& node, const std::string& what, const FieldRef& ref) {
+  std::visit(
+      [&](auto* p) {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, bool>) *p = doc.get_bool(node, what);
+        else if constexpr (std::is_same_v<T, int>) *p = doc.get_int(node, what);
+        else if constexpr (std::is_same_v<T, double>) *p = doc.get_double(node, what);
+        else *p = enum_value<T>(doc.get_choice(node, what, enum_names<T>()));
+      },
+      ref);
+}
+
+/// Runs a validate() and reports its InputError at `at`.
+template <class F>
+void validate_at(const YamlDocument& doc, const YAML::Node& at, std::string_view what, F&& check) {
+  try {
+    check();
+  } catch (const InputError& e) {
+    doc.fail(at, fmt::format("{}: {}", what, e.message()));
+  }
+}
+
+}  // namespace
+
+PipelineOptions parse_pipeline_options(const YamlDocument& doc, const YAML::Node& node,
+                                       std::optional<double> sample_rate_hz, std::string_view what) {
+  PipelineOptions options;
+  // Keys of the top level: the sections and the top-level scalars, in table order.
+  std::vector<std::string> top = sections();
+  for (const Field& f : fields())
+    if (*f.section == '\0') top.emplace_back(f.key);
+  doc.check_keys(node, top, what);
+  if (node.IsNull() || !node.IsDefined()) return options;
+
+  for (const std::string& section : sections()) {
+    const auto section_node = doc.optional(node, section);
+    if (!section_node) continue;
+    std::vector<std::string> keys;
+    for (const Field& f : fields())
+      if (f.section == section) keys.emplace_back(f.key);
+    doc.check_keys(*section_node, keys, yaml_path(what, section));
+  }
+  for (const Field& f : fields()) {
+    const bool top_level = *f.section == '\0';
+    const auto parent = top_level ? std::optional<YAML::Node>(node) : doc.optional(node, f.section);
+    if (!parent || parent->IsNull()) continue;
+    const auto value = doc.optional(*parent, f.key);
+    if (!value) continue;
+    parse_value(doc, *value, yaml_path(top_level ? std::string(what) : yaml_path(what, f.section), f.key),
+                f.ref(options));
+  }
+
+  const auto at = [&](const char* section) {
+    const auto n = doc.optional(node, section);
+    return n ? *n : node;
+  };
+  validate_at(doc, at("tracking"), yaml_path(what, "tracking"), [&] { options.tracking.validate(); });
+  validate_at(doc, at("alignment_options"), yaml_path(what, "alignment_options"), [&] {
+    options.alignment.validate();
+    if (sample_rate_hz) options.alignment.low_pass.validate(*sample_rate_hz);
+  });
+  validate_at(doc, at("hinge"), yaml_path(what, "hinge"), [&] { options.hinge.validate(); });
+  validate_at(doc, at("two_axes"), yaml_path(what, "two_axes"), [&] { options.two_axes.validate(); });
+  validate_at(doc, node, what, [&] { options.validate(); });
+  return options;
+}
+
+PipelineOptions read_pipeline_options_file(const std::filesystem::path& path, const std::string& display_name) {
+  const YamlDocument doc = YamlDocument::load(path, display_name);
+  doc.check_keys(doc.root(), {"pipeline"}, "");
+  return parse_pipeline_options(doc, doc.required(doc.root(), "pipeline", ""));
+}
+
+std::string pipeline_options_to_yaml(const PipelineOptions& options, bool with_comments) {
+  PipelineOptions copy = options;
+  PipelineOptions defaults;
+  constexpr std::size_t kCommentColumn = 40;
+  std::string out;
+  if (with_comments)
+    out +=
+        "# imualign pipeline options and their defaults. Paste under `pipeline:` in study.yaml; every key is\n"
+        "# optional and unknown keys are errors. See docs/study-format.md.\n";
+  out += "pipeline:\n";
+  std::string current_section;
+  for (const Field& f : fields()) {
+    const std::string section = f.section;
+    if (!section.empty() && section != current_section) out += fmt::format("  {}:\n", section);
+    current_section = section;
+    std::string line = fmt::format("{}{}: {}", section.empty() ? "  " : "    ", f.key, value_text(f.ref(copy)));
+    if (with_comments) {
+      if (line.size() + 1 < kCommentColumn) line.resize(kCommentColumn - 1, ' ');
+      line += fmt::format(" # {} (default {})", f.comment, value_text(f.ref(defaults)));
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
+nlohmann::json pipeline_options_to_json(const PipelineOptions& options) {
+  PipelineOptions copy = options;
+  nlohmann::json out = nlohmann::json::object();
+  for (const Field& f : fields()) {
+    if (*f.section == '\0') out[f.key] = value_json(f.ref(copy));
+    else out[f.section][f.key] = value_json(f.ref(copy));
+  }
+  return out;
+}
+
+}  // namespace imualign

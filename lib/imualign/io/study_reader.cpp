@@ -1,0 +1,437 @@
+#include "imualign/io/study_reader.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "imualign/geometry/rigid_registration.h"
+#include "imualign/io/csv.h"
+#include "imualign/io/pipeline_options_yaml.h"
+#include "imualign/io/yaml_util.h"
+
+namespace imualign {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+const std::vector<std::string> kImuHeader = {"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"};
+const std::vector<std::string> kFemurLandmarks = {"FHC", "FMCC", "FLCC"};
+const std::vector<std::string> kTibiaLandmarks = {"TMCC", "TLCC", "TAC"};
+
+std::string joined(const std::vector<std::string>& items, std::string_view sep = ", ") {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? std::string(sep) : "") + items[i];
+  return out;
+}
+
+/// Path of a study file as shown to the user: the study folder as given, joined with the relative path.
+std::string display_path(const fs::path& root, const fs::path& relative) {
+  return (root.empty() ? relative : root / relative).lexically_normal().string();
+}
+
+double gyroscope_factor(const std::string& unit) { return unit == "deg/s" ? kDegToRad : 1.0; }
+double accelerometer_factor(const std::string& unit) { return unit == "g" ? kStandardGravity_m_s2 : 1.0; }
+double length_factor(const std::string& unit) { return unit == "mm" ? 1e-3 : 1.0; }
+
+std::vector<NamedPoint> read_points(const YamlDocument& doc, const YAML::Node& map, const std::string& what,
+                                    double to_m) {
+  doc.require_map(map, what);
+  std::vector<NamedPoint> points;
+  std::set<std::string> seen;
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const std::string name = doc.get_string(it->first, what);
+    if (!seen.insert(name).second) doc.fail(it->first, fmt::format("{}: duplicate name '{}'", what, name));
+    if (name.empty() || name.find_first_of(", \t\"") != std::string::npos)
+      doc.fail(it->first, fmt::format("{}: name '{}' must be non-empty without commas, spaces or quotes", what, name));
+    points.push_back({name, doc.get_vector3(it->second, yaml_path(what, name)) * to_m});
+  }
+  return points;
+}
+
+/// Rejects a cluster whose pin markers are fewer than 3, coincident or (near-)collinear.
+void check_cluster(const YamlDocument& doc, const YAML::Node& node, const std::string& what,
+                   const std::vector<NamedPoint>& cluster) {
+  if (cluster.size() < 3)
+    doc.fail(node, fmt::format("{}: expected 3 or more pin markers, found {}", what, cluster.size()));
+  Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(cluster.size()));
+  for (std::size_t i = 0; i < cluster.size(); ++i) points.col(static_cast<Eigen::Index>(i)) = cluster[i].position_in_ct;
+  const double spread_m = std::sqrt((points.colwise() - points.rowwise().mean()).colwise().squaredNorm().mean());
+  if (spread_m < kMinClusterSpread_m)
+    doc.fail(node, fmt::format("{}: pin markers coincide (RMS distance from their centroid {:.3g} mm, expected at "
+                               "least {:.3g} mm)",
+                               what, spread_m * 1e3, kMinClusterSpread_m * 1e3));
+  const double ratio = point_spread_ratio(points);
+  if (ratio < kMinClusterSpreadRatio)
+    doc.fail(node, fmt::format("{}: pin markers are collinear (spread ratio {:.3g}, expected at least {}): "
+                               "their rotation about the marker line cannot be tracked",
+                               what, ratio, kMinClusterSpreadRatio));
+}
+
+BoneSpecimen read_bone(const YamlDocument& doc, const YAML::Node& node, const std::string& what,
+                       const std::vector<std::string>& required_landmarks, double to_m) {
+  doc.check_keys(node, {"landmarks", "cluster"}, what);
+  BoneSpecimen bone;
+  const YAML::Node landmarks = doc.required(node, "landmarks", what);
+  bone.landmarks = read_points(doc, landmarks, yaml_path(what, "landmarks"), to_m);
+  for (const std::string& name : required_landmarks) {
+    const bool present = std::any_of(bone.landmarks.begin(), bone.landmarks.end(),
+                                     [&](const NamedPoint& p) { return p.name == name; });
+    if (!present)
+      doc.fail(landmarks, fmt::format("{}.landmarks: missing landmark '{}' (required: {})", what, name,
+                                      joined(required_landmarks)));
+  }
+  const YAML::Node cluster = doc.required(node, "cluster", what);
+  bone.cluster = read_points(doc, cluster, yaml_path(what, "cluster"), to_m);
+  check_cluster(doc, cluster, yaml_path(what, "cluster"), bone.cluster);
+  return bone;
+}
+
+Specimen read_specimen_document(const YamlDocument& doc, std::string* units) {
+  const YAML::Node& root = doc.root();
+  doc.check_keys(root, {"side", "units", "femur", "tibia"}, "");
+  Specimen specimen;
+  specimen.side = *parse_side(doc.get_choice(doc.required(root, "side", ""), "side", {"left", "right"}));
+  const std::string unit = doc.get_choice(doc.required(root, "units", ""), "units", {"mm", "m"});
+  if (units) *units = unit;
+  const double to_m = length_factor(unit);
+  specimen.femur = read_bone(doc, doc.required(root, "femur", ""), "femur", kFemurLandmarks, to_m);
+  specimen.tibia = read_bone(doc, doc.required(root, "tibia", ""), "tibia", kTibiaLandmarks, to_m);
+  const YAML::Node tibia_cluster = root["tibia"]["cluster"];
+  for (const NamedPoint& t : specimen.tibia.cluster)
+    for (const NamedPoint& f : specimen.femur.cluster)
+      if (t.name == f.name)
+        doc.fail(tibia_cluster, fmt::format("tibia.cluster: marker name '{}' is also used in femur.cluster; marker "
+                                            "names must be unique (they name the columns of the marker CSV)",
+                                            t.name));
+  return specimen;
+}
+
+/// Time checks within one file: strictly increasing, interval within half a sample of 1 / sample_rate_hz.
+void check_time_column(const CsvTable& table, int column, double sample_rate_hz) {
+  const double dt = 1.0 / sample_rate_hz;
+  for (std::size_t r = 1; r < table.rows; ++r) {
+    const double prev = table.at(r - 1, static_cast<std::size_t>(column));
+    const double t = table.at(r, static_cast<std::size_t>(column));
+    if (!(t > prev))
+      throw InputError(table.file, CsvTable::line_of_row(r),
+                       fmt::format("time_s not strictly increasing: {} s follows {} s on line {}", t, prev,
+                                   CsvTable::line_of_row(r - 1)));
+    if (std::abs((t - prev) - dt) > 0.5 * dt)
+      throw InputError(table.file, CsvTable::line_of_row(r),
+                       fmt::format("time_s step {:.6g} s from line {} does not match sample_rate_hz {} (expected "
+                                   "{:.6g} s within half a sample)",
+                                   t - prev, CsvTable::line_of_row(r - 1), sample_rate_hz, dt));
+  }
+}
+
+CsvTable read_imu_csv(const fs::path& path, const std::string& display, double sample_rate_hz) {
+  CsvTable table = read_csv(
+      path,
+      [&](const std::vector<std::string>& header) {
+        if (header != kImuHeader)
+          throw InputError(display, 1, fmt::format("wrong IMU header: expected '{}', found '{}'",
+                                                   joined(kImuHeader, ","), joined(header, ",")));
+        return std::vector<CsvColumn>(header.size(), CsvColumn::number);
+      },
+      display);
+  check_time_column(table, 0, sample_rate_hz);
+  return table;
+}
+
+struct MarkerColumns {
+  std::vector<std::string> names;          ///< cluster markers, femur then tibia
+  std::vector<std::array<int, 3>> column;  ///< x, y, z column of each
+};
+
+CsvTable read_marker_csv(const fs::path& path, const std::string& display, const std::vector<std::string>& names,
+                         const std::string& specimen_display, double sample_rate_hz, MarkerColumns& columns) {
+  CsvTable table = read_csv(
+      path,
+      [&](const std::vector<std::string>& header) {
+        if (header.empty() || header[0] != "time_s")
+          throw InputError(display, 1,
+                           fmt::format("wrong marker header: expected 'time_s' first, then <name>_x,<name>_y,<name>_z "
+                                       "for every cluster marker; found '{}'",
+                                       header.empty() ? "" : header[0]));
+        std::vector<CsvColumn> kinds(header.size(), CsvColumn::ignore);
+        kinds[0] = CsvColumn::number;
+        columns.names = names;
+        columns.column.clear();
+        for (const std::string& name : names) {
+          std::array<int, 3> idx{};
+          for (int k = 0; k < 3; ++k) {
+            const std::string col = name + "_" + "xyz"[k];
+            const auto first = std::find(header.begin(), header.end(), col);
+            if (first == header.end())
+              throw InputError(display, 1,
+                               fmt::format("wrong marker header: missing column '{}' for cluster marker {} of {}; "
+                                           "expected time_s then {}_x,{}_y,{}_z for every cluster marker",
+                                           col, name, specimen_display, name, name, name));
+            if (std::find(first + 1, header.end(), col) != header.end())
+              throw InputError(display, 1, fmt::format("wrong marker header: column '{}' appears twice", col));
+            idx[static_cast<std::size_t>(k)] = static_cast<int>(first - header.begin());
+            kinds[static_cast<std::size_t>(idx[static_cast<std::size_t>(k)])] = CsvColumn::number_or_gap;
+          }
+          columns.column.push_back(idx);
+        }
+        return kinds;
+      },
+      display);
+  check_time_column(table, 0, sample_rate_hz);
+  return table;
+}
+
+ImuRecording to_imu(const CsvTable& t, double gyr_factor, double acc_factor) {
+  const auto n = static_cast<Eigen::Index>(t.rows);
+  ImuRecording imu;
+  imu.time_s.resize(n);
+  imu.gyr_rad_s.resize(n, 3);
+  imu.acc_m_s2.resize(n, 3);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const auto row = static_cast<std::size_t>(r);
+    imu.time_s[r] = t.at(row, 0);
+    for (int k = 0; k < 3; ++k) {
+      imu.gyr_rad_s(r, k) = t.at(row, static_cast<std::size_t>(1 + k)) * gyr_factor;
+      imu.acc_m_s2(r, k) = t.at(row, static_cast<std::size_t>(4 + k)) * acc_factor;
+    }
+  }
+  return imu;
+}
+
+MarkerRecording to_markers(const CsvTable& t, const MarkerColumns& columns, double to_m,
+                           std::vector<MarkerGaps>& gaps) {
+  const auto n = static_cast<Eigen::Index>(t.rows);
+  MarkerRecording m;
+  m.time_s.resize(n);
+  for (Eigen::Index r = 0; r < n; ++r) m.time_s[r] = t.at(static_cast<std::size_t>(r), 0);
+  m.names = columns.names;
+  gaps.clear();
+  for (std::size_t i = 0; i < columns.names.size(); ++i) {
+    Series3 p(n, 3);
+    MarkerGaps g;
+    g.name = columns.names[i];
+    int run = 0;
+    for (Eigen::Index r = 0; r < n; ++r) {
+      bool gap = false;
+      for (int k = 0; k < 3; ++k) {
+        const double v = t.at(static_cast<std::size_t>(r), static_cast<std::size_t>(columns.column[i][k]));
+        p(r, k) = v * to_m;
+        gap = gap || std::isnan(v);
+      }
+      if (gap) {
+        p.row(r).setConstant(std::numeric_limits<double>::quiet_NaN());
+        ++g.gap_samples;
+        if (run == 0) ++g.gap_runs;
+        g.longest_gap = std::max(g.longest_gap, ++run);
+      } else {
+        run = 0;
+      }
+    }
+    m.positions_in_lab.push_back(std::move(p));
+    gaps.push_back(g);
+  }
+  return m;
+}
+
+/// Same row count and the same time_s within half a sample as the reference file.
+void check_synchronised(const CsvTable& reference, const CsvTable& other, double sample_rate_hz,
+                        const std::string& trial_id) {
+  if (other.rows != reference.rows) {
+    const bool other_longer = other.rows > reference.rows;
+    const CsvTable& longer = other_longer ? other : reference;
+    const CsvTable& shorter = other_longer ? reference : other;
+    throw InputError(longer.file, CsvTable::line_of_row(shorter.rows),
+                     fmt::format("trial {}: {} data rows, but {} has {}; the IMU and marker files of a trial must "
+                                 "have the same row count",
+                                 trial_id, longer.rows, shorter.file, shorter.rows));
+  }
+  const double half_sample = 0.5 / sample_rate_hz;
+  for (std::size_t r = 0; r < other.rows; ++r) {
+    const double a = reference.at(r, 0);
+    const double b = other.at(r, 0);
+    if (std::abs(a - b) > half_sample)
+      throw InputError(other.file, CsvTable::line_of_row(r),
+                       fmt::format("trial {}: time_s {} s differs from {} s in {} (line {}) by more than half a "
+                                   "sample ({} s); the files of a trial must be synchronised",
+                                   trial_id, b, a, reference.file, CsvTable::line_of_row(r), half_sample));
+  }
+}
+
+}  // namespace
+
+Specimen read_specimen(const fs::path& specimen_yaml, const std::string& display_name) {
+  const YamlDocument doc = YamlDocument::load(specimen_yaml, display_name);
+  return read_specimen_document(doc, nullptr);
+}
+
+LoadedStudy read_study(const fs::path& study_yaml) {
+  LoadedStudy loaded;
+  loaded.study_file = study_yaml;
+  loaded.root = study_yaml.parent_path();
+  const fs::path& root = loaded.root;
+  const YamlDocument doc = YamlDocument::load(study_yaml);
+  const YAML::Node& top = doc.root();
+  doc.require_map(top, "");
+
+  // The format comes first: a different version's keys would otherwise be reported as unknown.
+  const YAML::Node format = doc.required(top, "format", "");
+  if (doc.get_string(format, "format") != kStudyFormat)
+    doc.fail(format, fmt::format("format: expected '{}', found '{}'", kStudyFormat, format.Scalar()));
+  doc.check_keys(top, {"format", "name", "specimen", "sample_rate_hz", "units", "windows", "models", "pipeline",
+                       "output", "trials"},
+                 "");
+
+  Study& study = loaded.study;
+  if (const auto name = doc.optional(top, "name")) {
+    study.name = doc.get_string(*name, "name");
+  } else {
+    std::error_code ec;
+    study.name = fs::weakly_canonical(fs::absolute(root.empty() ? fs::path(".") : root), ec).filename().string();
+  }
+
+  const YAML::Node rate = doc.required(top, "sample_rate_hz", "");
+  study.sample_rate_hz = doc.get_double(rate, "sample_rate_hz");
+  if (study.sample_rate_hz <= 0.0)
+    doc.fail(rate, fmt::format("sample_rate_hz: expected a positive number, found {}", rate.Scalar()));
+
+  const YAML::Node units = doc.required(top, "units", "");
+  doc.check_keys(units, {"gyroscope", "accelerometer", "markers"}, "units");
+  loaded.units.gyroscope =
+      doc.get_choice(doc.required(units, "gyroscope", "units"), "units.gyroscope", {"rad/s", "deg/s"});
+  loaded.units.accelerometer =
+      doc.get_choice(doc.required(units, "accelerometer", "units"), "units.accelerometer", {"m/s^2", "g"});
+  loaded.units.markers = doc.get_choice(doc.required(units, "markers", "units"), "units.markers", {"mm", "m"});
+
+  if (const auto windows = doc.optional(top, "windows")) {
+    doc.check_keys(*windows, {"length", "count", "offset"}, "windows");
+    const auto get = [&](const char* key, int& value, int minimum, const char* expected) {
+      if (const auto n = doc.optional(*windows, key)) {
+        value = doc.get_int(*n, yaml_path("windows", key));
+        if (value < minimum) doc.fail(*n, fmt::format("windows.{}: expected {}, found {}", key, expected, value));
+      }
+    };
+    get("length", study.windows.length, 1, "a positive number of samples");
+    get("count", study.windows.count, 1, "a positive number of windows");
+    get("offset", study.windows.offset, 0, "a number of samples >= 0");
+  }
+
+  if (const auto models = doc.optional(top, "models")) {
+    if (!models->IsSequence() || models->size() == 0)
+      doc.fail(*models, "models: expected a non-empty list of hinge_norm, hinge_rotation, two_axes, two_axes_pca");
+    study.models.clear();
+    for (const YAML::Node& m : *models) {
+      const ModelKind kind = *parse_model(
+          doc.get_choice(m, "models", {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"}));
+      if (std::find(study.models.begin(), study.models.end(), kind) != study.models.end())
+        doc.fail(m, fmt::format("models: '{}' is listed twice", m.Scalar()));
+      study.models.push_back(kind);
+    }
+  }
+
+  loaded.pipeline =
+      parse_pipeline_options(doc, doc.optional(top, "pipeline").value_or(YAML::Node()), study.sample_rate_hz);
+
+  fs::path output = "results";
+  if (const auto out = doc.optional(top, "output")) {
+    output = doc.get_string(*out, "output");
+    if (output.empty()) doc.fail(*out, "output: expected a folder name relative to the study folder, found nothing");
+    if (output.is_absolute())
+      doc.fail(*out, fmt::format("output: expected a folder relative to the study folder, found the absolute path "
+                                 "'{}'",
+                                 output.string()));
+  }
+  loaded.output_dir = (root / output).lexically_normal();
+
+  const YAML::Node specimen_node = doc.required(top, "specimen", "");
+  const fs::path specimen_relative = doc.get_string(specimen_node, "specimen");
+  loaded.specimen_file = root / specimen_relative;
+  const std::string specimen_display = display_path(root, specimen_relative);
+  if (!fs::is_regular_file(loaded.specimen_file))
+    doc.fail(specimen_node, fmt::format("specimen: file not found: {}", specimen_display));
+  std::string specimen_units;
+  study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units);
+  loaded.units.specimen = specimen_units;
+
+  std::vector<std::string> marker_names;
+  for (const auto* bone : {&study.specimen.femur, &study.specimen.tibia})
+    for (const NamedPoint& p : bone->cluster) marker_names.push_back(p.name);
+
+  const YAML::Node trials = doc.required(top, "trials", "");
+  if (!trials.IsSequence() || trials.size() == 0) doc.fail(trials, "trials: expected a non-empty list of trials");
+  std::map<std::string, long> id_lines;
+  const double gyr_factor = gyroscope_factor(loaded.units.gyroscope);
+  const double acc_factor = accelerometer_factor(loaded.units.accelerometer);
+  const double marker_factor = length_factor(loaded.units.markers);
+  const WindowSpec& w = study.windows;
+  const long samples_needed = static_cast<long>(w.offset) + static_cast<long>(w.count) * w.length;
+
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    const YAML::Node t = trials[i];
+    const std::string what = fmt::format("trials[{}]", i);
+    doc.check_keys(t, {"id", "plane", "excitation", "rom_deg", "imu_femur", "imu_tibia", "markers"}, what);
+    Trial trial;
+    TrialInfo& info = trial.info;
+    const YAML::Node id = doc.required(t, "id", what);
+    info.id = doc.get_string(id, yaml_path(what, "id"));
+    if (info.id.empty()) doc.fail(id, fmt::format("{}.id: expected a non-empty trial id", what));
+    if (const auto [it, inserted] = id_lines.emplace(info.id, yaml_line(id)); !inserted)
+      doc.fail(id, fmt::format("{}.id: duplicate trial id '{}' (first used on line {})", what, info.id, it->second));
+    const std::string trial_what = "trial " + info.id;
+    info.plane = *parse_plane(
+        doc.get_choice(doc.required(t, "plane", what), trial_what + ": plane", {"vertical", "horizontal", "mixed"}));
+    info.excitation = *parse_excitation(
+        doc.get_choice(doc.required(t, "excitation", what), trial_what + ": excitation", {"slow", "fast", "mixed"}));
+    const YAML::Node rom = doc.required(t, "rom_deg", what);
+    info.rom_deg = doc.get_double(rom, trial_what + ": rom_deg");
+    if (info.rom_deg <= 0.0)
+      doc.fail(rom, fmt::format("{}: rom_deg: expected a positive range of motion in degrees, found {}", trial_what,
+                                rom.Scalar()));
+
+    TrialSource source;
+    source.line = yaml_line(t);
+    const auto file = [&](const char* key, fs::path& resolved, std::string& display) {
+      const YAML::Node n = doc.required(t, key, what);
+      const fs::path relative = doc.get_string(n, fmt::format("{}: {}", trial_what, key));
+      resolved = root / relative;
+      display = display_path(root, relative);
+      if (!fs::is_regular_file(resolved))
+        doc.fail(n, fmt::format("{}: {} file not found: {}", trial_what, key, display));
+    };
+    std::string femur_display, tibia_display, markers_display;
+    file("imu_femur", source.imu_femur, femur_display);
+    file("imu_tibia", source.imu_tibia, tibia_display);
+    file("markers", source.markers, markers_display);
+
+    const CsvTable femur = read_imu_csv(source.imu_femur, femur_display, study.sample_rate_hz);
+    const CsvTable tibia = read_imu_csv(source.imu_tibia, tibia_display, study.sample_rate_hz);
+    MarkerColumns columns;
+    const CsvTable markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display,
+                                             study.sample_rate_hz, columns);
+    if (femur.rows == 0) throw InputError(femur_display, 2, trial_what + ": no data rows after the header");
+    check_synchronised(femur, tibia, study.sample_rate_hz, info.id);
+    check_synchronised(femur, markers, study.sample_rate_hz, info.id);
+    if (static_cast<long>(femur.rows) < samples_needed)
+      doc.fail(t, fmt::format("{}: {} samples, but windows need offset + count x length = {} + {} x {} = {} samples",
+                              trial_what, femur.rows, w.offset, w.count, w.length, samples_needed));
+
+    trial.imu_femur = to_imu(femur, gyr_factor, acc_factor);
+    trial.imu_tibia = to_imu(tibia, gyr_factor, acc_factor);
+    TrialInventory inventory;
+    trial.markers = to_markers(markers, columns, marker_factor, inventory.markers);
+    inventory.samples = static_cast<int>(femur.rows);
+    inventory.duration_s = static_cast<double>(femur.rows) / study.sample_rate_hz;
+
+    study.trials.push_back(std::move(trial));
+    loaded.sources.push_back(std::move(source));
+    loaded.inventory.push_back(std::move(inventory));
+  }
+  return loaded;
+}
+
+}  // namespace imualign

@@ -1,0 +1,75 @@
+#pragma once
+// Reads and validates a study folder in the format imualign-study/1 (docs/study-format.md): study.yaml,
+// the specimen file and every trial's CSV files, converting all values to SI units. Reading never writes.
+// Every problem is an InputError naming the file and line (YAML node mark, 1-based CSV line) and what was
+// expected.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "imualign/core/study.h"
+#include "imualign/pipeline/pipeline_options.h"
+
+namespace imualign {
+
+/// The format string required in study.yaml.
+inline constexpr const char* kStudyFormat = "imualign-study/1";
+
+/// Units of the files as declared in study.yaml / specimen.yaml.
+struct StudyUnits {
+  std::string gyroscope = "rad/s";        ///< rad/s | deg/s
+  std::string accelerometer = "m/s^2";    ///< m/s^2 | g (g = 9.80665 m/s^2)
+  std::string markers = "mm";             ///< mm | m
+  std::string specimen = "mm";            ///< mm | m
+};
+
+/// Where a trial came from: paths as written in study.yaml, resolved against the study folder.
+struct TrialSource {
+  std::filesystem::path imu_femur;
+  std::filesystem::path imu_tibia;
+  std::filesystem::path markers;
+  long line = 0;  ///< line of the trial's entry in study.yaml
+};
+
+/// Gaps of one marker in one trial (a gap sample has no usable x, y, z).
+struct MarkerGaps {
+  std::string name;
+  int gap_samples = 0;  ///< samples without the marker
+  int gap_runs = 0;     ///< maximal runs of consecutive gap samples
+  int longest_gap = 0;  ///< samples in the longest run
+};
+
+struct TrialInventory {
+  int samples = 0;
+  double duration_s = 0.0;          ///< samples / sample_rate_hz
+  std::vector<MarkerGaps> markers;  ///< cluster markers, femur then tibia, in specimen order
+};
+
+struct LoadedStudy {
+  Study study;
+  PipelineOptions pipeline;
+  StudyUnits units;
+  std::filesystem::path study_file;     ///< the study.yaml given
+  std::filesystem::path root;           ///< folder of study.yaml; every path of the study is relative to it
+  std::filesystem::path specimen_file;  ///< resolved specimen path
+  std::filesystem::path output_dir;     ///< root / output; not created by reading
+  std::vector<TrialSource> sources;     ///< one per trial, same order as study.trials
+  std::vector<TrialInventory> inventory;  ///< one per trial, same order as study.trials
+};
+
+/// Reads and validates the whole study (all CSV files). Throws InputError on the first problem.
+LoadedStudy read_study(const std::filesystem::path& study_yaml);
+
+/// Reads and validates a specimen file on its own (units mm | m, converted to metres).
+Specimen read_specimen(const std::filesystem::path& specimen_yaml, const std::string& display_name = {});
+
+/// Smallest accepted point_spread_ratio (geometry/rigid_registration.h: second over first singular value of the
+/// centred CT pin-marker coordinates) of a cluster. Below it the markers lie within 5% of their spread from one
+/// line: on a ~50 mm cluster that is ~2.5 mm, a few times the CT marker noise (0.5-1 mm), so the rotation about
+/// that line would be tracked to tens of degrees at best.
+inline constexpr double kMinClusterSpreadRatio = 0.05;
+/// RMS distance of the pin markers from their centroid (metres) below which they count as coincident:
+/// 1 mm is about the CT marker noise.
+inline constexpr double kMinClusterSpread_m = 1e-3;
+
+}  // namespace imualign
