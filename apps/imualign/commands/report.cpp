@@ -1,0 +1,42 @@
+// `imualign report RESULTS_DIR`: regenerates summary.md, report.html and figures/ from the tables of a results
+// folder, without rerunning any model.
+#include <cstdio>
+
+#include "commands/command.h"
+#include "imualign/report/report.h"
+
+namespace imualign::cli {
+namespace {
+
+struct ReportCommandOptions {
+  std::string results_dir;
+  std::string paper_values;  ///< empty: config/paper-values.yaml found beside the binary
+  std::string group_factor = "plane";
+};
+
+const CommandRegistration kRegistration{
+    "report", "Write summary.md, report.html and figures/ from an existing results folder",
+    [](CLI::App& sub, const GlobalOptions& global) -> std::function<int()> {
+      auto opts = std::make_shared<ReportCommandOptions>();
+      sub.add_option("results_dir", opts->results_dir, "Results folder holding windows.csv (and stats.csv, ...)")
+          ->required();
+      sub.add_option("--paper-values", opts->paper_values, "The paper's published values (config/paper-values.yaml)");
+      sub.add_option("--group-by", opts->group_factor, "Trial groups of the axis figures")
+          ->check(CLI::IsMember({"plane", "excitation", "rom_deg"}));
+      return [opts, &global]() {
+        report::ReportOptions options;
+        options.paper_values = opts->paper_values;
+        options.figures.group_factor = opts->group_factor;
+        const report::ReportFiles files = report::write_report(opts->results_dir, options);
+        if (!global.quiet) {
+          std::size_t reproduced = 0;
+          for (const auto& f : files.findings) reproduced += f.reproduced ? 1 : 0;
+          std::printf("report: %s (%zu figures); paper findings reproduced: %zu of %zu\n",
+                      files.report_html.string().c_str(), files.figures.size(), reproduced, files.findings.size());
+        }
+        return kSuccess;
+      };
+    }};
+
+}  // namespace
+}  // namespace imualign::cli

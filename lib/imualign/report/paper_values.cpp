@@ -1,0 +1,108 @@
+#include "imualign/report/paper_values.h"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cstdlib>
+#include <system_error>
+
+#include "imualign/core/error.h"
+#include "imualign/report/results_tables.h"
+
+namespace imualign::report {
+namespace {
+
+std::string text(const YAML::Node& node, const char* key, const std::string& file, bool required = true) {
+  const YAML::Node v = node[key];
+  if (!v) {
+    if (!required) return {};
+    throw InputError(file, node.Mark().line + 1, fmt::format("missing key '{}'", key));
+  }
+  return v.as<std::string>();
+}
+
+double number(const YAML::Node& node, const char* key, const std::string& file) {
+  const YAML::Node v = node[key];
+  if (!v) throw InputError(file, node.Mark().line + 1, fmt::format("missing key '{}'", key));
+  try {
+    return v.as<double>();
+  } catch (const YAML::Exception&) {
+    throw InputError(file, v.Mark().line + 1, fmt::format("'{}' must be a number", key));
+  }
+}
+
+std::string key_of(const YAML::Node& node, const std::string& file) {
+  std::string level = text(node, "level", file, false);
+  const std::string factor = text(node, "factor", file, false);
+  if (factor == "rom_deg") level = normalise_rom(level);
+  return cell_key(text(node, "model", file), text(node, "axis", file), text(node, "component", file), factor, level);
+}
+
+}  // namespace
+
+const PaperCell* PaperValues::cell(const std::string& key) const {
+  const auto it = cells.find(key);
+  return it == cells.end() ? nullptr : &it->second;
+}
+
+const PaperComparison* PaperValues::comparison(const std::string& key) const {
+  const auto it = comparisons.find(key);
+  return it == comparisons.end() ? nullptr : &it->second;
+}
+
+std::string cell_key(const std::string& model, const std::string& axis, const std::string& component,
+                     const std::string& factor, const std::string& level) {
+  std::string key = model + "/" + axis + "/" + component;
+  if (!factor.empty()) key += "/" + factor + "/" + level;
+  return key;
+}
+
+PaperValues load_paper_values(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw InputError(file, 0, "cannot read the paper values file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, e.mark.line + 1, e.msg);
+  }
+  PaperValues values;
+  try {
+    values.citation = text(root, "citation", file);
+    for (const YAML::Node& c : root["cells"]) {
+      const std::string key = key_of(c, file);
+      if (!values.cells.emplace(key, PaperCell{number(c, "mean_deg", file), number(c, "sd_deg", file),
+                                               text(c, "source", file)})
+               .second)
+        throw InputError(file, c.Mark().line + 1, fmt::format("duplicate cell {}", key));
+    }
+    for (const YAML::Node& c : root["comparisons"])
+      values.comparisons[key_of(c, file)] = PaperComparison{text(c, "p", file), text(c, "source", file)};
+    for (const YAML::Node& f : root["findings"])
+      values.findings[text(f, "id", file)] =
+          PaperFinding{text(f, "sentence", file), text(f, "paper", file), text(f, "source", file)};
+    for (const YAML::Node& s : root["figure_only"]) values.figure_only.push_back(s.as<std::string>());
+  } catch (const YAML::Exception& e) {
+    throw InputError(file, e.mark.line + 1, e.msg);
+  }
+  return values;
+}
+
+std::optional<std::filesystem::path> find_paper_values() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  if (const char* dir = std::getenv("IMUALIGN_CONFIG_DIR")) candidates.push_back(fs::path(dir) / "paper-values.yaml");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    candidates.push_back(exe.parent_path() / ".." / "config" / "paper-values.yaml");
+    candidates.push_back(exe.parent_path() / ".." / "share" / "imualign" / "paper-values.yaml");
+  }
+  candidates.push_back(fs::path("config") / "paper-values.yaml");
+  for (const fs::path& p : candidates)
+    if (fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec);
+  return std::nullopt;
+}
+
+}  // namespace imualign::report

@@ -1,0 +1,546 @@
+#include "imualign/report/report.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "imualign/core/error.h"
+#include "imualign/io/atomic_output.h"
+#include "imualign/report/descriptives.h"
+#include "imualign/report/paper_values.h"
+#include "imualign/report/results_tables.h"
+
+namespace imualign::report {
+namespace {
+
+// A table rendered both as HTML and as Markdown, so the two files carry the same numbers.
+struct Cell {
+  std::string text;
+  std::string key;   ///< data-key in HTML: what the number is, for tests and for readers of the source
+  std::string note;  ///< small print under the text (HTML) or in brackets (Markdown), e.g. a paper source
+  std::string cls;   ///< CSS class: "yes", "no"
+};
+struct Table {
+  std::string id, title, intro;
+  std::vector<std::string> header;
+  std::vector<std::vector<Cell>> rows;
+};
+
+std::string escape_xml(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string escape_md(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') out += "\\|";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out;
+}
+
+std::string mean_sd_text(const Summary& s) {
+  if (s.n == 0) return "—";
+  if (!std::isfinite(s.sd)) return fmt::format("{:.2f} ± n/a", s.mean);
+  return fmt::format("{:.2f} ± {:.2f}", s.mean, s.sd);
+}
+
+std::string median_iqr_text(const Summary& s) {
+  if (s.n == 0) return "—";
+  return fmt::format("{:.2f} [{:.2f}, {:.2f}]", s.median, s.q1, s.q3);
+}
+
+std::string num(double v, int decimals = 2) {
+  if (!std::isfinite(v)) return "n/a";
+  return fmt::format("{:.{}f}", v, decimals);
+}
+
+std::string p_cell_text(double p) {
+  if (!std::isfinite(p)) return "n/a";
+  return p < 0.001 ? "< 0.001" : fmt::format("{:.3f}", p);
+}
+
+Cell p_cell(const StatRow* row, bool adjusted = false) {
+  if (!row) return {"not tested", "", "", ""};
+  const double p = adjusted ? row->p_adjusted : row->p;
+  return {p_cell_text(p), fmt::format("stats:{}:{}", row->line, adjusted ? "p_adjusted" : "p"), "", ""};
+}
+
+Cell paper_cell(const PaperValues& paper, const std::string& key) {
+  const PaperCell* c = paper.cell(key);
+  if (!c) return {"—", "", "", ""};
+  return {fmt::format("{:.2f} ± {:.2f}", c->mean_deg, c->sd_deg), "paper:" + key, c->source, ""};
+}
+
+Cell summary_cell(const std::vector<WindowRow>& windows, const GroupKey& g) {
+  const Summary s = summarize(absolute_errors(windows, g));
+  return {mean_sd_text(s), "desc:" + cell_key(g.model, g.axis, to_string(g.component), g.factor, g.level), "", ""};
+}
+
+// The comparison the paper reports next to a headline cell, as a stats.csv query.
+std::pair<std::string, StatQuery> headline_comparison(const std::string& model, const std::string& axis, Component c) {
+  if (c == Component::total) {
+    if (model == "hinge_norm" || model == "hinge_rotation")
+      return {"Eq. (2) vs Eq. (3)", {"mann_whitney", "", axis, "total", "", "hinge_norm", "hinge_rotation"}};
+    return {"femur vs tibia axis", {"mann_whitney", model, "", "total", "", "femur_flexion", "tibia_rotation"}};
+  }
+  if (axis == "tibia_rotation")
+    return {"frontal vs sagittal", {"mann_whitney", model, axis, "", "", "frontal", "sagittal"}};
+  return {"frontal vs transverse", {"mann_whitney", model, axis, "", "", "frontal", "transverse"}};
+}
+
+std::vector<Component> components_of(const std::string& axis) {
+  std::vector<Component> out{Component::total};
+  for (Component c : plane_components(axis)) out.push_back(c);
+  return out;
+}
+
+Table headline_table(const ResultsFolder& r, const PaperValues& paper) {
+  Table t;
+  t.id = "headline";
+  t.title = "Headline: absolute errors over all windows";
+  t.intro =
+      "Absolute angular error of each estimated axis and of its plane components (degrees, mean ± SD over all "
+      "windows of the model), with the Mann–Whitney U comparison the paper reports beside it and the paper's "
+      "published values (Weygers et al. 2021, Section 3).";
+  t.header = {"Model", "Axis", "Component", "n", "Mean ± SD (°)", "Median [IQR] (°)", "Paper mean ± SD (°)",
+              "Comparison", "p", "Paper p"};
+  const std::vector<StatRow> no_stats;
+  const std::vector<StatRow>& stats = r.stats ? *r.stats : no_stats;
+  for (const auto& [model, axis] : model_axes(r.windows)) {
+    for (Component c : components_of(axis)) {
+      const GroupKey g{model, axis, c, "", ""};
+      const Summary s = summarize(absolute_errors(r.windows, g));
+      const std::string key = cell_key(model, axis, to_string(c));
+      const auto [label, query] = headline_comparison(model, axis, c);
+      const StatRow* row = find_stat(stats, query);
+      const PaperComparison* pc = paper.comparison(key);
+      t.rows.push_back({{model_label(model), "", "", ""},
+                        {axis_label(axis), "", "", ""},
+                        {to_string(c), "", "", ""},
+                        {std::to_string(s.n), "n:" + key, "", ""},
+                        {mean_sd_text(s), "desc:" + key, "", ""},
+                        {median_iqr_text(s), "median:" + key, "", ""},
+                        paper_cell(paper, key),
+                        {label, "", "", ""},
+                        p_cell(row),
+                        pc ? Cell{"p " + pc->p, "", pc->source, ""} : Cell{"—", "", "", ""}});
+    }
+  }
+  return t;
+}
+
+std::vector<Table> breakdown_tables(const ResultsFolder& r, const PaperValues& paper) {
+  std::vector<Table> tables;
+  for (const auto& [model, axis] : model_axes(r.windows)) {
+    Table t;
+    t.id = fmt::format("breakdown-{}-{}", model, axis);
+    t.title = fmt::format("By protocol factor: {}, {}", model_label(model), axis_label(axis));
+    t.intro = "Absolute errors (degrees, mean ± SD) per level of each protocol factor, with the paper's values "
+              "where its text gives them (the data behind Figs. 4 and 6).";
+    t.header = {"Factor", "Level", "n"};
+    const std::vector<Component> comps = components_of(axis);
+    for (Component c : comps) {
+      t.header.push_back(to_string(c) + " (°)");
+      t.header.push_back("paper " + to_string(c) + " (°)");
+    }
+    for (const std::string& factor : protocol_factors()) {
+      for (const std::string& level : factor_levels(r.windows, factor)) {
+        const GroupKey total{model, axis, Component::total, factor, level};
+        std::vector<Cell> row{{factor_label(factor), "", "", ""},
+                              {level_label(factor, level), "", "", ""},
+                              {std::to_string(absolute_errors(r.windows, total).size()),
+                               "n:" + cell_key(model, axis, "total", factor, level), "", ""}};
+        for (Component c : comps) {
+          row.push_back(summary_cell(r.windows, {model, axis, c, factor, level}));
+          row.push_back(paper_cell(paper, cell_key(model, axis, to_string(c), factor, level)));
+        }
+        t.rows.push_back(std::move(row));
+      }
+    }
+    tables.push_back(std::move(t));
+  }
+  return tables;
+}
+
+Table kruskal_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "kruskal-wallis";
+  t.title = "Kruskal–Wallis tests per protocol factor";
+  t.intro = "Tie-corrected H with df = k − 1 and χ² p-value, effect size ε² = H/(N − 1) (from stats.csv).";
+  t.header = {"Model", "Axis", "Factor", "Component", "N", "H", "df", "p", "ε²", "p < α"};
+  if (!r.stats) return t;
+  for (const auto& [model, axis] : model_axes(r.windows))
+    for (const std::string& factor : protocol_factors())
+      for (Component c : components_of(axis)) {
+        const StatRow* row = find_stat(*r.stats, {"kruskal_wallis", model, axis, to_string(c), factor, "", ""});
+        if (!row) continue;
+        const std::string k = fmt::format("stats:{}:", row->line);
+        t.rows.push_back({{model_label(model), "", "", ""},
+                          {axis_label(axis), "", "", ""},
+                          {factor_label(factor), "", "", ""},
+                          {to_string(c), "", "", ""},
+                          {num(row->n_a, 0), "", "", ""},
+                          {num(row->statistic), k + "statistic", "", ""},
+                          {num(row->df, 0), "", "", ""},
+                          p_cell(row),
+                          {num(row->effect, 3), k + "effect", "", ""},
+                          {row->significant ? "yes" : "no", "", "", row->significant ? "yes" : "no"}});
+      }
+  return t;
+}
+
+Table post_hoc_table(const ResultsFolder& r, const FindingsOptions& options) {
+  Table t;
+  t.id = "post-hoc";
+  t.title = "Post hoc pairwise comparisons";
+  t.intro = fmt::format(
+      "Rows of stats.csv with test '{}' (Dunn's test, tie-corrected, Holm-adjusted p) and the Brown–Forsythe test "
+      "of equal means (F*, Satterthwaite df) where stats.csv holds it; computed where the Kruskal–Wallis test "
+      "was significant.",
+      options.post_hoc_test);
+  t.header = {"Test", "Model", "Axis", "Factor", "Component", "Groups", "Statistic", "p", "p adjusted"};
+  if (!r.stats) return t;
+  for (const StatRow& row : *r.stats) {
+    if (row.test != options.post_hoc_test && row.test != "brown_forsythe_means") continue;
+    t.rows.push_back({{row.test, "", "", ""},
+                      {model_label(row.model), "", "", ""},
+                      {axis_label(row.axis), "", "", ""},
+                      {factor_label(row.factor), "", "", ""},
+                      {row.component, "", "", ""},
+                      {row.group_b.empty() ? row.group_a : row.group_a + " vs " + row.group_b, "", "", ""},
+                      {num(row.statistic), fmt::format("stats:{}:statistic", row.line), "", ""},
+                      p_cell(&row),
+                      std::isfinite(row.p_adjusted) ? p_cell(&row, true) : Cell{"—", "", "", ""}});
+  }
+  return t;
+}
+
+Table findings_table(const std::vector<FindingResult>& findings, const FindingsOptions& options) {
+  Table t;
+  t.id = "paper-findings";
+  t.title = "Paper findings";
+  t.intro = fmt::format(
+      "One row per finding of the paper's Results section. Reproduced = the difference of mean absolute errors "
+      "points the paper's way and p < {} (with every post hoc pair p_adjusted < {} for a level singled out among "
+      "three); for a 'no effect' finding, every p ≥ {}. See docs/report.md.",
+      options.alpha, options.alpha, options.alpha);
+  t.header = {"#", "Finding (paper's sentence)", "Paper", "This study", "p (this study)", "Reproduced", "Why not"};
+  int i = 0;
+  for (const FindingResult& f : findings) {
+    t.rows.push_back({{std::to_string(++i), "", "", ""},
+                      {f.sentence, "", f.source, ""},
+                      {f.paper, "", "", ""},
+                      {f.study, "finding:" + f.id + ":study", "", ""},
+                      {f.p_text, "finding:" + f.id + ":p", "", ""},
+                      {f.reproduced ? "yes" : "no", "finding:" + f.id + ":reproduced", "", f.reproduced ? "yes" : "no"},
+                      {f.reason, "", "", ""}});
+  }
+  return t;
+}
+
+Table alignment_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "alignment";
+  t.title = "Sensor-to-cluster alignment quality";
+  t.intro = "From alignment.csv: RMS residual of the angular-velocity fit (rad/s), gyroscope bias (rad/s) and the "
+            "angle between each trial's rotation and the pooled one (degrees).";
+  if (!r.alignment) {
+    t.intro += " No alignment.csv in the results folder.";
+    return t;
+  }
+  const TextTable& a = *r.alignment;
+  const std::vector<std::string> wanted{"trial", "trial_or_pooled", "bone", "rms_rad_s", "angle_to_pooled_deg",
+                                        "bias_x", "bias_y", "bias_z", "samples_used", "converged"};
+  std::vector<int> cols;
+  for (const std::string& w : wanted)
+    if (const int c = a.column(w); c >= 0) {
+      cols.push_back(c);
+      t.header.push_back(w);
+    }
+  if (cols.empty())
+    for (std::size_t c = 0; c < a.header.size(); ++c) {
+      cols.push_back(static_cast<int>(c));
+      t.header.push_back(a.header[c]);
+    }
+  for (const auto& row : a.rows) {
+    std::vector<Cell> cells;
+    for (int c : cols) {
+      std::string v = row[static_cast<std::size_t>(c)];
+      char* end = nullptr;
+      const double d = std::strtod(v.c_str(), &end);
+      if (!v.empty() && end && *end == '\0' && v.find_first_of(".eE") != std::string::npos) v = fmt::format("{:.4g}", d);
+      cells.push_back({v, "", "", ""});
+    }
+    t.rows.push_back(std::move(cells));
+  }
+  return t;
+}
+
+Table flagged_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "flagged";
+  t.title = "Flagged windows";
+  t.intro = "Windows flagged by the pipeline (run.json) and windows whose model did not converge (windows.csv); "
+            "all are included in the tables above, as in the paper's analysis of all windows.";
+  t.header = {"Trial", "Window", "Model", "Axis", "Reason"};
+  auto field = [](const nlohmann::json& j, const char* k) -> std::string {
+    if (!j.contains(k) || j[k].is_null()) return "";
+    return j[k].is_string() ? j[k].get<std::string>() : j[k].dump();
+  };
+  if (r.run) {
+    for (const char* key : {"flagged", "flagged_windows"})
+      if (r.run->contains(key) && (*r.run)[key].is_array())
+        for (const auto& f : (*r.run)[key])
+          t.rows.push_back({{field(f, "trial"), "", "", ""},
+                            {field(f, "window"), "", "", ""},
+                            {field(f, "model"), "", "", ""},
+                            {field(f, "axis"), "", "", ""},
+                            {field(f, "reason"), "", "", ""}});
+  }
+  for (const WindowRow& w : r.windows)
+    if (!w.converged)
+      t.rows.push_back({{w.trial, "", "", ""},
+                        {std::to_string(w.window), "", "", ""},
+                        {w.model, "", "", ""},
+                        {w.axis, "", "", ""},
+                        {fmt::format("not converged (windows.csv line {})", w.line), "", "", ""}});
+  return t;
+}
+
+Table timing_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "timing";
+  t.title = "Run: versions and timing";
+  t.header = {"Item", "Value"};
+  if (!r.run) {
+    t.intro = "No run.json in the results folder.";
+    return t;
+  }
+  if (r.run->contains("versions") && (*r.run)["versions"].is_object())
+    for (const auto& [k, v] : (*r.run)["versions"].items())
+      t.rows.push_back({{"version: " + k, "", "", ""}, {v.is_string() ? v.get<std::string>() : v.dump(), "", "", ""}});
+  if (r.run->contains("timing") && (*r.run)["timing"].is_array())
+    for (const auto& s : (*r.run)["timing"])
+      if (s.contains("stage") && s.contains("seconds") && s["seconds"].is_number())
+        t.rows.push_back({{"time: " + s["stage"].get<std::string>(), "", "", ""},
+                          {fmt::format("{:.3f} s", s["seconds"].get<double>()), "", "", ""}});
+  if (r.run->contains("windows"))
+    t.rows.push_back({{"windows", "", "", ""}, {(*r.run)["windows"].dump(), "", "", ""}});
+  return t;
+}
+
+// Differences between descriptives.csv (from the stats stage) and the report's own numbers from windows.csv.
+std::vector<std::string> descriptives_check(const ResultsFolder& r) {
+  std::vector<std::string> notes;
+  if (!r.descriptives) return notes;
+  const TextTable& d = *r.descriptives;
+  const int cm = d.column("model"), ca = d.column("axis"), cc = d.column("component"), cf = d.column("factor"),
+            cl = d.column("level"), cmean = d.column("mean"), cn = d.column("n");
+  if (cm < 0 || ca < 0 || cc < 0 || cmean < 0) return {"descriptives.csv lacks model/axis/component/mean columns"};
+  constexpr double kPrintedDigitsTolerance = 1e-6;  // descriptives.csv prints >= 7 significant digits
+  int checked = 0, mismatched = 0;
+  for (std::size_t i = 0; i < d.rows.size(); ++i) {
+    const auto& row = d.rows[i];
+    const auto comp = parse_component(row[static_cast<std::size_t>(cc)]);
+    if (!comp) continue;
+    GroupKey g{row[static_cast<std::size_t>(cm)], row[static_cast<std::size_t>(ca)], *comp,
+               cf >= 0 ? row[static_cast<std::size_t>(cf)] : "", cl >= 0 ? row[static_cast<std::size_t>(cl)] : ""};
+    if (g.factor == "rom_deg") g.level = normalise_rom(g.level);
+    if (!g.factor.empty() && g.factor != "plane" && g.factor != "excitation" && g.factor != "rom_deg") continue;
+    const Summary s = summarize(absolute_errors(r.windows, g));
+    const double mean = std::atof(row[static_cast<std::size_t>(cmean)].c_str());
+    const bool n_ok = cn < 0 || std::atof(row[static_cast<std::size_t>(cn)].c_str()) == static_cast<double>(s.n);
+    ++checked;
+    if (!n_ok || std::abs(mean - s.mean) > kPrintedDigitsTolerance * std::max(1.0, std::abs(mean))) {
+      ++mismatched;
+      notes.push_back(fmt::format("descriptives.csv line {} ({}) differs from windows.csv: mean {} vs {:.6g}, n {} vs {}",
+                                  TextTable::line_of_row(i), cell_key(g.model, g.axis, to_string(g.component), g.factor,
+                                                                      g.level),
+                                  row[static_cast<std::size_t>(cmean)], s.mean,
+                                  cn >= 0 ? row[static_cast<std::size_t>(cn)] : "?", s.n));
+    }
+  }
+  notes.insert(notes.begin(), fmt::format("descriptives.csv cross-check: {} groups compared with windows.csv, {} "
+                                          "differ.",
+                                          checked, mismatched));
+  return notes;
+}
+
+// ---- rendering ----
+
+std::string html_table(const Table& t) {
+  std::string h = fmt::format("<section id=\"{}\">\n<h2>{}</h2>\n", escape_xml(t.id), escape_xml(t.title));
+  if (!t.intro.empty()) h += "<p>" + escape_xml(t.intro) + "</p>\n";
+  if (t.rows.empty()) return h + "<p class=\"empty\">No rows.</p>\n</section>\n";
+  h += fmt::format("<table id=\"table-{}\">\n<thead><tr>", escape_xml(t.id));
+  for (const std::string& c : t.header) h += "<th>" + escape_xml(c) + "</th>";
+  h += "</tr></thead>\n<tbody>\n";
+  for (const auto& row : t.rows) {
+    h += "<tr>";
+    for (const Cell& c : row) {
+      h += "<td";
+      if (!c.key.empty()) h += " data-key=\"" + escape_xml(c.key) + "\"";
+      if (!c.cls.empty()) h += " class=\"" + escape_xml(c.cls) + "\"";
+      h += ">" + escape_xml(c.text);
+      if (!c.note.empty()) h += "<br/><span class=\"src\">" + escape_xml(c.note) + "</span>";
+      h += "</td>";
+    }
+    h += "</tr>\n";
+  }
+  return h + "</tbody>\n</table>\n</section>\n";
+}
+
+std::string md_table(const Table& t) {
+  std::string m = fmt::format("## {}\n\n", t.title);
+  if (!t.intro.empty()) m += t.intro + "\n\n";
+  if (t.rows.empty()) return m + "No rows.\n\n";
+  m += "|";
+  for (const std::string& c : t.header) m += " " + escape_md(c) + " |";
+  m += "\n|";
+  for (std::size_t i = 0; i < t.header.size(); ++i) m += " --- |";
+  m += "\n";
+  for (const auto& row : t.rows) {
+    m += "|";
+    for (const Cell& c : row) m += " " + escape_md(c.note.empty() ? c.text : c.text + " (" + c.note + ")") + " |";
+    m += "\n";
+  }
+  return m + "\n";
+}
+
+constexpr const char* kCss = R"(
+body { font-family: "DejaVu Sans", Arial, sans-serif; font-size: 14px; color: #111; margin: 1.5em auto;
+       max-width: 1200px; padding: 0 1em; line-height: 1.4; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #bbb; }
+table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.92em; }
+th, td { border: 1px solid #ccc; padding: 3px 7px; text-align: left; vertical-align: top; }
+th { background: #eef2f6; }
+tbody tr:nth-child(even) { background: #fafafa; }
+td.yes { background: #dff3e4; font-weight: bold; } td.no { background: #fbe3e0; font-weight: bold; }
+.src { color: #666; font-size: 0.8em; }
+figure { margin: 1em 0; page-break-inside: avoid; }
+figure svg { max-width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { font-size: 0.9em; color: #333; max-width: 900px; }
+pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
+.note { color: #444; }
+@media print { body { max-width: none; } h2 { page-break-after: avoid; } }
+)";
+
+}  // namespace
+
+void ReportOptions::validate() const {
+  findings.validate();
+  figures.validate();
+}
+
+ReportFiles write_report(const std::filesystem::path& results_dir, const ReportOptions& options) {
+  options.validate();
+  const ResultsFolder r = read_results_folder(results_dir);
+  std::filesystem::path paper_path = options.paper_values;
+  if (paper_path.empty()) {
+    const auto found = find_paper_values();
+    if (!found)
+      throw InputError("paper-values.yaml not found (looked in $IMUALIGN_CONFIG_DIR, <binary>/../config, "
+                       "<binary>/../share/imualign, ./config): pass its path with --paper-values");
+    paper_path = *found;
+  }
+  const PaperValues paper = load_paper_values(paper_path);
+  const std::vector<StatRow> no_stats;
+  const std::vector<StatRow>& stats = r.stats ? *r.stats : no_stats;
+
+  const std::vector<FindingResult> findings = evaluate_findings(r.windows, stats, paper, options.findings);
+  std::vector<Table> tables{findings_table(findings, options.findings), headline_table(r, paper)};
+  for (Table& t : breakdown_tables(r, paper)) tables.push_back(std::move(t));
+  tables.push_back(kruskal_table(r));
+  tables.push_back(post_hoc_table(r, options.findings));
+  tables.push_back(alignment_table(r));
+  tables.push_back(flagged_table(r));
+  tables.push_back(timing_table(r));
+
+  std::vector<Figure> figures = axis_figures(r.windows, options.figures);
+  for (Figure& f : factor_figures(r.windows, stats, options.figures)) figures.push_back(std::move(f));
+
+  std::vector<std::string> notes = descriptives_check(r);
+  if (!r.stats) notes.push_back("No stats.csv in the results folder: p-values and findings are not evaluated.");
+  std::size_t unconverged = 0;
+  for (const WindowRow& w : r.windows) unconverged += w.converged ? 0 : 1;
+  std::set<std::string> trials;
+  for (const WindowRow& w : r.windows) trials.insert(w.trial);
+  const std::string overview = fmt::format(
+      "{} rows of windows.csv from {} trials; {} windows did not converge. Errors are angles between the estimated "
+      "and the true anatomical axis (paper Eq. (5)); plane components are the signed angles of the axis projected "
+      "on the anatomical planes, summarised here as absolute values.",
+      r.windows.size(), trials.size(), unconverged);
+  std::string figure_only = "Values the paper gives only in figures (left out, not guessed): ";
+  for (std::size_t i = 0; i < paper.figure_only.size(); ++i) figure_only += (i ? "; " : "") + paper.figure_only[i];
+  figure_only += ".";
+
+  // ---- report.html (well-formed XHTML: every element closed, every entity numeric or XML-predefined) ----
+  std::string html = "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n"
+                     "<meta charset=\"utf-8\"/>\n<title>" +
+                     escape_xml(options.title) + "</title>\n<style>" + kCss + "</style>\n</head>\n<body>\n";
+  html += "<h1>" + escape_xml(options.title) + "</h1>\n";
+  html += "<p>Results folder: <code>" + escape_xml(results_dir.string()) + "</code>. Paper: " +
+          escape_xml(paper.citation) + " (published values from <code>" + escape_xml(paper_path.string()) +
+          "</code>).</p>\n";
+  html += "<p>" + escape_xml(overview) + "</p>\n";
+  html += "<p class=\"note\">" + escape_xml(figure_only) + "</p>\n";
+  for (const std::string& n : notes) html += "<p class=\"note\">" + escape_xml(n) + "</p>\n";
+  html += "<nav><ul>";
+  for (const Table& t : tables)
+    html += fmt::format("<li><a href=\"#{}\">{}</a></li>", escape_xml(t.id), escape_xml(t.title));
+  html += "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#configuration\">Configuration</a></li></ul></nav>\n";
+  std::string md = "# " + options.title + "\n\nResults folder: `" + results_dir.string() + "`. Paper: " +
+                   paper.citation + ".\n\n" + overview + "\n\n" + figure_only + "\n\n";
+  for (const std::string& n : notes) md += n + "\n\n";
+
+  for (const Table& t : tables) {
+    html += html_table(t);
+    md += md_table(t);
+  }
+  html += "<section id=\"figures\">\n<h2>Figures</h2>\n";
+  md += "## Figures\n\n";
+  for (const Figure& f : figures) {
+    html += fmt::format("<figure id=\"{}\">\n{}\n<figcaption><b>{}</b>. {} (<a href=\"figures/{}\">figures/{}</a>)"
+                        "</figcaption>\n</figure>\n",
+                        escape_xml(f.id), inline_svg(f.svg), escape_xml(f.title), escape_xml(f.caption),
+                        escape_xml(f.file_name), escape_xml(f.file_name));
+    md += fmt::format("![{}](figures/{})\n\n*{}.* {}\n\n", f.title, f.file_name, f.title, f.caption);
+  }
+  html += "</section>\n";
+  const std::string config = r.run && r.run->contains("configuration") ? (*r.run)["configuration"].dump(2)
+                                                                        : std::string("(no run.json)");
+  html += "<section id=\"configuration\">\n<h2>Configuration of the run</h2>\n<pre>" + escape_xml(config) +
+          "</pre>\n</section>\n</body>\n</html>\n";
+  md += "## Configuration of the run\n\n```json\n" + config + "\n```\n";
+
+  AtomicOutputBatch batch(results_dir);
+  ReportFiles files;
+  for (const Figure& f : figures) {
+    batch.add("figures/" + f.file_name, f.svg);
+    files.figures.push_back(results_dir / "figures" / f.file_name);
+  }
+  batch.add("summary.md", md);
+  batch.add("report.html", html);
+  batch.commit();
+  files.summary_md = results_dir / "summary.md";
+  files.report_html = results_dir / "report.html";
+  files.findings = findings;
+  return files;
+}
+
+}  // namespace imualign::report

@@ -1,0 +1,32 @@
+#pragma once
+// The study report: summary.md, a self-contained report.html (inline SVG and CSS, well-formed XHTML) and
+// figures/*.svg, regenerated from the tables of a results folder without rerunning any model.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "imualign/report/figures.h"
+#include "imualign/report/findings.h"
+
+namespace imualign::report {
+
+struct ReportOptions {
+  std::filesystem::path paper_values;  ///< config/paper-values.yaml; empty: find_paper_values()
+  FindingsOptions findings{};
+  FigureOptions figures{};
+  std::string title = "imualign: inertial-sensor-to-bone alignment, in-vitro validation";
+  void validate() const;
+};
+
+struct ReportFiles {
+  std::filesystem::path summary_md, report_html;
+  std::vector<std::filesystem::path> figures;
+  std::vector<FindingResult> findings;  ///< the "Paper findings" rows, as written
+};
+
+/// Reads results_dir (windows.csv required; stats.csv, descriptives.csv, alignment.csv, run.json when present)
+/// and writes summary.md, report.html and figures/*.svg into it, all or nothing.
+/// Throws InputError for a missing windows.csv, a broken table or a missing/broken paper values file.
+ReportFiles write_report(const std::filesystem::path& results_dir, const ReportOptions& options = {});
+
+}  // namespace imualign::report
