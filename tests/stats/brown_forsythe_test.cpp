@@ -21,16 +21,21 @@ TEST(BrownForsythe, MatchesRReferenceForMeansAndVariances) {
   const auto data = imualign::testing::read_datasets();
   const auto rows = imualign::testing::read_fixture("brown_forsythe.csv");
   ASSERT_GE(rows.size(), 7u);
+  imualign::testing::WorstRelative worst_f("Brown-Forsythe F"), worst_p("Brown-Forsythe p");
   for (const auto& row : rows) {
     SCOPED_TRACE(row.at("dataset"));
     const auto& groups = data.at(row.at("dataset"));
     const FTestResult means = brown_forsythe_means(groups);
     EXPECT_TRUE(near_relative(means.f, num(row, "f_means"), kFRelTol));
+    worst_f.add(means.f, num(row, "f_means"));
+    worst_p.add(means.p_value, num(row, "p_means"));
     EXPECT_EQ(means.df1, num(row, "df1_means"));
     EXPECT_TRUE(near_relative(means.df2, num(row, "df2_means"), kFRelTol));
     EXPECT_TRUE(near_relative(means.p_value, num(row, "p_means"), kPRelTol));
     const FTestResult var = brown_forsythe_variances(groups);
     EXPECT_TRUE(near_relative(var.f, num(row, "f_var"), kFRelTol));
+    worst_f.add(var.f, num(row, "f_var"));
+    worst_p.add(var.p_value, num(row, "p_var"));
     EXPECT_EQ(var.df1, num(row, "df1_var"));
     EXPECT_EQ(var.df2, num(row, "df2_var"));
     EXPECT_TRUE(near_relative(var.p_value, num(row, "p_var"), kPRelTol));

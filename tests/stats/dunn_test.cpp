@@ -22,6 +22,7 @@ TEST(Dunn, MatchesTheBaseRImplementationOnEveryFixture) {
   std::map<std::string, std::vector<imualign::testing::FixtureRow>> by_dataset;
   for (const auto& row : imualign::testing::read_fixture("dunn.csv")) by_dataset[row.at("dataset")].push_back(row);
   ASSERT_GE(by_dataset.size(), 7u);
+  imualign::testing::WorstRelative worst_z("Dunn z"), worst_p("Dunn Holm p");
   for (const auto& [name, rows] : by_dataset) {
     SCOPED_TRACE(name);
     const DunnResult r = dunn_test(data.at(name));
@@ -29,6 +30,8 @@ TEST(Dunn, MatchesTheBaseRImplementationOnEveryFixture) {
     for (std::size_t i = 0; i < rows.size(); ++i) {
       SCOPED_TRACE(rows[i].at("group_a") + " vs " + rows[i].at("group_b"));
       EXPECT_TRUE(near_relative(r.comparisons[i].z, num(rows[i], "z"), kZRelTol));
+      worst_z.add(r.comparisons[i].z, num(rows[i], "z"));
+      worst_p.add(r.comparisons[i].p_holm, num(rows[i], "p_holm"));
       EXPECT_TRUE(near_relative(r.comparisons[i].p_value, num(rows[i], "p"), kPRelTol));
       EXPECT_TRUE(near_relative(r.comparisons[i].p_holm, num(rows[i], "p_holm"), kPRelTol));
       EXPECT_TRUE(near_relative(r.comparisons[i].p_bonferroni, num(rows[i], "p_bonferroni"), kPRelTol));

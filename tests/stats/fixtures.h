@@ -1,7 +1,9 @@
 #pragma once
 // Reads the R reference values in tests/stats/fixtures (written by make_fixtures.R).
 #include <cstdlib>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -82,5 +84,21 @@ inline ::testing::AssertionResult near_relative(double actual, double expected, 
                                        << ::testing::PrintToString(expected) << ", relative difference "
                                        << std::abs(actual - expected) / scale << " > " << rel;
 }
+
+/// Tracks the largest relative difference from R over a fixture file, printed at the end of a test.
+class WorstRelative {
+ public:
+  explicit WorstRelative(std::string label) : label_(std::move(label)) {}
+  ~WorstRelative() { std::printf("[ measured ] %s: max relative difference from R %.3g\n", label_.c_str(), worst_); }
+  void add(double actual, double expected) {
+    if (std::isinf(expected) && actual == expected) return;
+    const double scale = expected == 0.0 ? 1.0 : std::abs(expected);
+    worst_ = std::max(worst_, std::abs(actual - expected) / scale);
+  }
+
+ private:
+  std::string label_;
+  double worst_ = 0.0;
+};
 
 }  // namespace imualign::testing

@@ -23,11 +23,14 @@ TEST(KruskalWallis, MatchesRKruskalTestOnEveryFixture) {
   const auto data = imualign::testing::read_datasets();
   const auto rows = imualign::testing::read_fixture("kruskal_wallis.csv");
   ASSERT_GE(rows.size(), 7u);
+  imualign::testing::WorstRelative worst_h("Kruskal-Wallis H"), worst_p("Kruskal-Wallis p");
   for (const auto& row : rows) {
     SCOPED_TRACE(row.at("dataset"));
     const auto& groups = data.at(row.at("dataset"));
     const KruskalWallisResult r = kruskal_wallis(groups);
     EXPECT_TRUE(near_relative(r.h, num(row, "h"), kHRelTol));
+    worst_h.add(r.h, num(row, "h"));
+    worst_p.add(r.p_value, num(row, "p"));
     EXPECT_EQ(r.df, static_cast<int>(num(row, "df")));
     EXPECT_TRUE(near_relative(r.p_value, num(row, "p"), kPRelTol));
     EXPECT_NEAR(r.epsilon_squared, r.h / (r.n - 1), 1e-15);

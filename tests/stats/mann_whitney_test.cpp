@@ -42,11 +42,13 @@ TEST(MannWhitney, MatchesRWilcoxTestOnEveryFixture) {
   const auto rows = imualign::testing::read_fixture("mann_whitney.csv");
   ASSERT_GE(rows.size(), 30u);
   int exact_rows = 0;
+  imualign::testing::WorstRelative worst_exact("Mann-Whitney exact p"), worst_normal("Mann-Whitney normal p");
   for (const auto& row : rows) {
     SCOPED_TRACE(row.at("dataset") + " " + row.at("alternative") + " correct=" + row.at("correct"));
     const auto& groups = data.at(base_dataset(row.at("dataset")));
     const MannWhitneyResult r = mann_whitney(groups.at(0), groups.at(1), options_for(row));
     EXPECT_NEAR(r.u, num(row, "w"), kUTol);
+    (r.exact ? worst_exact : worst_normal).add(r.p_value, num(row, "p"));
     EXPECT_EQ(r.exact, row.at("exact") == "1");
     EXPECT_TRUE(near_relative(r.p_value, num(row, "p"), r.exact ? kExactRelTol : kPRelTol));
     if (r.exact) {
@@ -79,7 +81,9 @@ TEST(WilcoxonRankSumDistribution, IsSymmetricAndQuantileInvertsCdf) {
   for (double p : {0.01, 0.025, 0.3, 0.5, 0.77, 0.975}) {
     const int q = d.quantile(p);
     EXPECT_GE(d.cdf(q), p - 1e-12);
-    if (q > 0) EXPECT_LT(d.cdf(q - 1), p);
+    if (q > 0) {
+      EXPECT_LT(d.cdf(q - 1), p);
+    }
   }
 }
 

@@ -26,12 +26,15 @@ TEST(ShapiroWilk, MatchesRShapiroTestOnEveryFixture) {
   const auto data = imualign::testing::read_datasets();
   const auto rows = imualign::testing::read_fixture("shapiro_wilk.csv");
   ASSERT_GE(rows.size(), 17u);
+  imualign::testing::WorstRelative worst_w("Shapiro-Wilk W"), worst_p("Shapiro-Wilk p");
   for (const auto& row : rows) {
     SCOPED_TRACE(row.at("dataset"));
     const std::vector<double>& x = data.at(row.at("dataset")).at(0);
     ASSERT_EQ(static_cast<double>(x.size()), num(row, "n"));
     const ShapiroWilkResult r = shapiro_wilk(x);
     EXPECT_TRUE(near_relative(r.w, num(row, "w"), kWRelTol));
+    worst_w.add(r.w, num(row, "w"));
+    worst_p.add(r.p_value, num(row, "p"));
     EXPECT_TRUE(near_relative(r.p_value, num(row, "p"), kPRelTol));
   }
 }
