@@ -4,6 +4,7 @@
 //   Eq. (3)  e_t = (omega_T x j_T) - R_t (omega_F x j_F),  R_t = tibia_sensor_from_femur_sensor   (3 per sample)
 // Axes are parametrised in spherical coordinates j = (cos phi cos theta, cos phi sin theta, sin phi),
 // x = (theta_F, phi_F, theta_T, phi_T). The cost is 1/2 sum e_t^2.
+#include <optional>
 #include <string>
 
 #include "imualign/core/series.h"
@@ -22,6 +23,15 @@ struct HingeOptions {
   int multi_starts = 6;                ///< deterministic starting points (plus each start's sign flip)
   double min_rate_rad_s = 0.1;         ///< a window whose relative rate RMS is below this is not identifiable
   double distinct_minimum_deg = 1.0;   ///< two minima whose femur axes differ by more than this are distinct
+  /// Identifiability (docs/models.md): at the best minimum, lambda_min / lambda_max of J^T J below this means a
+  /// parameter direction the data hardly constrain (a bone held still, no relative rotation).
+  double min_condition_ratio = 1e-4;
+  /// Identifiability: sqrt(lambda_min(J^T J) / samples) (rad/s) below this also means not identifiable.
+  double min_excitation_rad_s = 0.02;
+  bool sign_flip = true;           ///< Eq. (3): re-run every start's minimum from (j_F, -j_T); Eq. (2) is flip-invariant
+  bool data_driven_start = true;   ///< Eq. (3): first start from the principal relative-rate directions
+  std::optional<Eigen::Vector3d> initial_axis_femur;  ///< extra first start (both initial axes must be given)
+  std::optional<Eigen::Vector3d> initial_axis_tibia;
   void validate() const;
 };
 
@@ -37,6 +47,11 @@ struct HingeResult {
   int samples_used = 0;
   double second_minimum_cost = 0.0;        ///< lowest cost among distinct minima other than the best (NaN if none)
   double second_minimum_angle_deg = 0.0;   ///< angle between best and second femur axes (NaN if none)
+  double second_minimum_tibia_angle_deg = 0.0;  ///< same for the tibia axes (Eq. 3: signed pair; NaN if none)
+  int distinct_minima = 0;                 ///< distinct converged minima found over all starts
+  int starts = 0;                          ///< starts run (including sign flips)
+  double condition_ratio = 0.0;            ///< lambda_min / lambda_max of J^T J at the estimate
+  double excitation_rad_s = 0.0;           ///< sqrt(lambda_min(J^T J) / samples) at the estimate
 };
 
 /// Paper Eq. (2): no relative orientation needed.

@@ -1,0 +1,676 @@
+#include "imualign/models/hinge.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <nlopt.hpp>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "imualign/core/error.h"
+#include "imualign/geometry/rotation.h"
+
+namespace imualign {
+
+void HingeOptions::validate() const {
+  require(max_iterations >= 1, "HingeOptions.max_iterations must be >= 1");
+  require(relative_tolerance > 0.0 && relative_tolerance < 1.0, "HingeOptions.relative_tolerance must be in (0, 1)");
+  require(armijo_c1 > 0.0 && armijo_c1 < 0.5, "HingeOptions.armijo_c1 must be in (0, 0.5)");
+  require(max_backtracks >= 1, "HingeOptions.max_backtracks must be >= 1");
+  require(cross_guard >= 0.0, "HingeOptions.cross_guard must be >= 0");
+  require(multi_starts >= 0, "HingeOptions.multi_starts must be >= 0");
+  require(min_rate_rad_s >= 0.0, "HingeOptions.min_rate_rad_s must be >= 0");
+  require(distinct_minimum_deg > 0.0, "HingeOptions.distinct_minimum_deg must be > 0");
+  require(min_condition_ratio >= 0.0 && min_condition_ratio < 1.0, "HingeOptions.min_condition_ratio must be in [0, 1)");
+  require(min_excitation_rad_s >= 0.0, "HingeOptions.min_excitation_rad_s must be >= 0");
+  require(initial_axis_femur.has_value() == initial_axis_tibia.has_value(),
+          "HingeOptions: give both initial_axis_femur and initial_axis_tibia, or neither");
+  if (initial_axis_femur) {
+    require(initial_axis_femur->allFinite() && initial_axis_femur->norm() > 0.0 && initial_axis_tibia->allFinite() &&
+                initial_axis_tibia->norm() > 0.0,
+            "HingeOptions: initial axes must be finite and non-zero");
+  }
+  require(multi_starts > 0 || data_driven_start || initial_axis_femur.has_value(),
+          "HingeOptions: no start (multi_starts == 0, no data-driven start, no initial axes)");
+}
+
+namespace {
+
+// Cost evaluations carry rounding of about this fraction of the signal energy (sums of ~1e3 squares): a predicted
+// decrease below it cannot be measured, so the solver stops there as converged (exact data reach this floor).
+constexpr double kRoundingFloor = 1e-14;
+// Eigenvalues of J^T J below this fraction of the largest are treated as zero when solving for the step.
+constexpr double kPseudoInverseCutoff = 1e-12;
+// NLopt: re-centre the chart and restart while the solution lies farther than this (rad) from the chart centre,
+// so the spherical pole (90 deg away) is never approached.
+constexpr double kChartRecentreRad = 1.0;
+constexpr int kMaxChartRestarts = 4;
+constexpr int kNloptMaxEvaluations = 5000;
+
+struct AxisPair {
+  Eigen::Vector3d femur;
+  Eigen::Vector3d tibia;
+};
+
+// Local spherical chart centred at a unit vector j: j(a, b) = C * unit_from_spherical(a, b) with C = [j t1 t2] a
+// rotation, so (a, b) = (0, 0) is j, far from the chart's poles at +-t2. The solver re-centres after every step.
+struct Chart {
+  Eigen::Vector3d j;
+  Eigen::Vector3d t1;  // d j / d a at the centre
+  Eigen::Vector3d t2;  // d j / d b at the centre
+};
+
+Chart chart_at(const Eigen::Vector3d& j) {
+  Chart c;
+  c.j = j.normalized();
+  c.t1 = any_orthogonal(c.j);
+  c.t2 = c.j.cross(c.t1);
+  return c;
+}
+
+Eigen::Vector3d retract(const Chart& c, double a, double b) {
+  return (std::cos(b) * std::cos(a)) * c.j + (std::cos(b) * std::sin(a)) * c.t1 + std::sin(b) * c.t2;
+}
+
+Eigen::Matrix3d chart_matrix(const Chart& c) {
+  Eigen::Matrix3d m;
+  m.col(0) = c.j;
+  m.col(1) = c.t1;
+  m.col(2) = c.t2;
+  return m;
+}
+
+// One hinge cost 1/2 sum e^2 and its Gauss-Newton linearisation in the charts centred at the current axes.
+class HingeProblem {
+ public:
+  virtual ~HingeProblem() = default;
+  virtual double cost(const AxisPair& axes) const = 0;
+  // Returns the cost; fills J^T J and J^T e with J the Jacobian w.r.t. (a_F, b_F, a_T, b_T) at the chart centres.
+  virtual double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const = 0;
+  virtual bool flip_changes_cost() const = 0;
+  virtual int rows_per_sample() const = 0;
+  // Cost and gradient in global spherical x of the data re-expressed in the chart frames (x = 0 is the pair of
+  // chart centres), through the public residual functions: the NLopt backend's independent path.
+  using SphericalObjective = std::function<double(const Eigen::Vector4d& x, Eigen::Vector4d* gradient)>;
+  virtual SphericalObjective spherical_objective(const Eigen::Matrix3d& femur_chart,
+                                                 const Eigen::Matrix3d& tibia_chart) const = 0;
+};
+
+// Eq. (2): e_t = |w_T x j_T| - |w_F x j_F|.
+class NormProblem final : public HingeProblem {
+ public:
+  NormProblem(const Series3& omega_femur, const Series3& omega_tibia, double guard)
+      : omega_femur_(omega_femur), omega_tibia_(omega_tibia), guard_(guard) {}
+
+  double cost(const AxisPair& axes) const override {
+    double sum = 0.0;
+    for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
+      const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
+      const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
+      const double e = wt.cross(axes.tibia).norm() - wf.cross(axes.femur).norm();
+      sum += e * e;
+    }
+    return 0.5 * sum;
+  }
+
+  double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
+    const Chart cf = chart_at(axes.femur);
+    const Chart ct = chart_at(axes.tibia);
+    // Accumulate the 10 distinct entries of J^T J in scalars: this loop is the hot path of Eq. (2).
+    double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0;
+    double g0 = 0, g1 = 0, g2 = 0, g3 = 0, sum = 0;
+    for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
+      const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
+      const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
+      const double nf = wf.cross(cf.j).norm();
+      const double nt = wt.cross(ct.j).norm();
+      const double e = nt - nf;
+      sum += e * e;
+      // d|w x j|/d(tangent u) = (w x j).(w x u) / |w x j| = -(w.j)(w.u) / |w x j|, as u is orthogonal to j.
+      double r0 = 0, r1 = 0, r2 = 0, r3 = 0;
+      if (nf > guard_) {
+        const double s = wf.dot(cf.j) / nf;  // sign: e contains -|w_F x j_F|
+        r0 = s * wf.dot(cf.t1);
+        r1 = s * wf.dot(cf.t2);
+      }
+      if (nt > guard_) {
+        const double s = -wt.dot(ct.j) / nt;
+        r2 = s * wt.dot(ct.t1);
+        r3 = s * wt.dot(ct.t2);
+      }
+      h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
+      h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
+      h22 += r2 * r2, h23 += r2 * r3, h33 += r3 * r3;
+      g0 += r0 * e, g1 += r1 * e, g2 += r2 * e, g3 += r3 * e;
+    }
+    jtj << h00, h01, h02, h03, h01, h11, h12, h13, h02, h12, h22, h23, h03, h13, h23, h33;
+    jte << g0, g1, g2, g3;
+    return 0.5 * sum;
+  }
+
+  bool flip_changes_cost() const override { return false; }
+  int rows_per_sample() const override { return 1; }
+
+  SphericalObjective spherical_objective(const Eigen::Matrix3d& femur_chart,
+                                         const Eigen::Matrix3d& tibia_chart) const override {
+    Series3 wf = omega_femur_ * femur_chart;  // rows (C^T w)^T: the data in the chart frame
+    Series3 wt = omega_tibia_ * tibia_chart;
+    return [wf = std::move(wf), wt = std::move(wt), guard = guard_](const Eigen::Vector4d& x,
+                                                                    Eigen::Vector4d* gradient) {
+      Eigen::VectorXd e;
+      Eigen::MatrixXd jac;
+      hinge_norm_residuals(wf, wt, x, e, gradient ? &jac : nullptr, guard);
+      if (gradient) *gradient = jac.transpose() * e;
+      return 0.5 * e.squaredNorm();
+    };
+  }
+
+ private:
+  const Series3& omega_femur_;
+  const Series3& omega_tibia_;
+  double guard_;
+};
+
+// Eq. (3): e_t = (w_T x j_T) - R_t (w_F x j_F) = A_t z, z = (j_F, j_T). The residual is linear in z, so the cost
+// is the quadratic form 1/2 z^T M z with M = sum A_t^T A_t, accumulated once; every Gauss-Newton quantity follows
+// exactly from M (J^T J = T^T M T, J^T e = T^T M z with T the chart tangents), at O(1) cost per iteration.
+class RotationProblem final : public HingeProblem {
+ public:
+  RotationProblem(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries& tibia_from_femur)
+      : omega_femur_(omega_femur), omega_tibia_(omega_tibia), tibia_from_femur_(tibia_from_femur) {
+    // A_t = [-R S_F, S_T] with S = [w]_x. Blocks of A^T A: S_F^T S_F = |w_F|^2 I - w_F w_F^T (R drops out),
+    // S_T^T S_T likewise, and the cross block -S_F^T R^T S_T = [w_F]_x [v]_x R^T = (v w_F^T - (w_F.v) I) R^T
+    // with v = R^T w_T.
+    const Eigen::Matrix3d scatter_f = omega_femur.transpose() * omega_femur;
+    const Eigen::Matrix3d scatter_t = omega_tibia.transpose() * omega_tibia;
+    Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
+    for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
+      const Eigen::Matrix3d rt = tibia_from_femur[static_cast<std::size_t>(t)].toRotationMatrix().transpose();
+      const Eigen::Vector3d wf = omega_femur.row(t).transpose();
+      const Eigen::Vector3d v = rt * omega_tibia.row(t).transpose();
+      cross.noalias() += (v * wf.transpose() - wf.dot(v) * Eigen::Matrix3d::Identity()) * rt;
+    }
+    m_.setZero();
+    m_.topLeftCorner<3, 3>() = scatter_f.trace() * Eigen::Matrix3d::Identity() - scatter_f;
+    m_.bottomRightCorner<3, 3>() = scatter_t.trace() * Eigen::Matrix3d::Identity() - scatter_t;
+    m_.topRightCorner<3, 3>() = cross;
+    m_.bottomLeftCorner<3, 3>() = cross.transpose();
+  }
+
+  double cost(const AxisPair& axes) const override {
+    // Summed from the residuals rather than the quadratic form, which cancels to rounding near a zero minimum.
+    double sum = 0.0;
+    for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
+      const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
+      const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
+      sum += (wt.cross(axes.tibia) - tibia_from_femur_[static_cast<std::size_t>(t)] * wf.cross(axes.femur))
+                 .squaredNorm();
+    }
+    return 0.5 * sum;
+  }
+
+  double quadratic_cost(const AxisPair& axes) const {
+    Eigen::Matrix<double, 6, 1> z;
+    z << axes.femur, axes.tibia;
+    return std::max(0.0, 0.5 * z.dot(m_ * z));
+  }
+
+  double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
+    const Chart cf = chart_at(axes.femur);
+    const Chart ct = chart_at(axes.tibia);
+    Eigen::Matrix<double, 6, 4> tangents = Eigen::Matrix<double, 6, 4>::Zero();
+    tangents.block<3, 1>(0, 0) = cf.t1;
+    tangents.block<3, 1>(0, 1) = cf.t2;
+    tangents.block<3, 1>(3, 2) = ct.t1;
+    tangents.block<3, 1>(3, 3) = ct.t2;
+    Eigen::Matrix<double, 6, 1> z;
+    z << cf.j, ct.j;
+    const Eigen::Matrix<double, 6, 1> mz = m_ * z;
+    jtj = tangents.transpose() * m_ * tangents;
+    jte = tangents.transpose() * mz;
+    return std::max(0.0, 0.5 * z.dot(mz));
+  }
+
+  bool flip_changes_cost() const override { return true; }
+  int rows_per_sample() const override { return 3; }
+
+  SphericalObjective spherical_objective(const Eigen::Matrix3d& femur_chart,
+                                         const Eigen::Matrix3d& tibia_chart) const override {
+    Series3 wf = omega_femur_ * femur_chart;
+    Series3 wt = omega_tibia_ * tibia_chart;
+    const Eigen::Quaterniond qf(femur_chart);
+    const Eigen::Quaterniond qt(tibia_chart);
+    RotationSeries r(tibia_from_femur_.size());
+    for (std::size_t t = 0; t < r.size(); ++t) r[t] = (qt.conjugate() * tibia_from_femur_[t] * qf).normalized();
+    return [wf = std::move(wf), wt = std::move(wt), r = std::move(r)](const Eigen::Vector4d& x,
+                                                                      Eigen::Vector4d* gradient) {
+      Eigen::VectorXd e;
+      Eigen::MatrixXd jac;
+      hinge_rotation_residuals(wf, wt, r, x, e, gradient ? &jac : nullptr);
+      if (gradient) *gradient = jac.transpose() * e;
+      return 0.5 * e.squaredNorm();
+    };
+  }
+
+ private:
+  const Series3& omega_femur_;
+  const Series3& omega_tibia_;
+  const RotationSeries& tibia_from_femur_;
+  Eigen::Matrix<double, 6, 6> m_;
+};
+
+struct RunResult {
+  AxisPair axes;
+  double cost = 0.0;
+  bool converged = false;
+  std::string termination;
+  int iterations = 0;
+};
+
+// Gauss-Newton on the product of two spheres: solve J^T J dx = -J^T e (pseudo-inverse on the 4x4 normal matrix),
+// Armijo backtracking on 1/2 sum e^2, re-centre both charts after every accepted step.
+RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, double energy, const HingeOptions& options) {
+  RunResult run;
+  run.axes = {start.femur.normalized(), start.tibia.normalized()};
+  Eigen::Matrix4d jtj;
+  Eigen::Vector4d jte;
+  double cost = problem.linearize(run.axes, jtj, jte);
+  const double floor = kRoundingFloor * energy;
+  for (int it = 1; it <= options.max_iterations; ++it) {
+    run.iterations = it;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(jtj);
+    const Eigen::Vector4d lambda = eig.eigenvalues();
+    const double cutoff = kPseudoInverseCutoff * std::max(lambda(3), 0.0);
+    Eigen::Vector4d coeff = eig.eigenvectors().transpose() * (-jte);
+    for (int k = 0; k < 4; ++k) coeff(k) = lambda(k) > cutoff && lambda(k) > 0.0 ? coeff(k) / lambda(k) : 0.0;
+    const Eigen::Vector4d step = eig.eigenvectors() * coeff;
+    const double slope = jte.dot(step);  // directional derivative of the cost along the step (<= 0)
+    const double predicted = -0.5 * slope;  // decrease predicted by the Gauss-Newton model
+    if (predicted <= options.relative_tolerance * cost + floor) {
+      run.converged = true;
+      run.termination = "converged: predicted decrease below the relative tolerance";
+      break;
+    }
+    const Chart cf = chart_at(run.axes.femur);
+    const Chart ct = chart_at(run.axes.tibia);
+    double alpha = 1.0;
+    bool accepted = false;
+    AxisPair trial;
+    double trial_cost = cost;
+    for (int b = 0; b <= options.max_backtracks; ++b) {
+      trial.femur = retract(cf, alpha * step(0), alpha * step(1));
+      trial.tibia = retract(ct, alpha * step(2), alpha * step(3));
+      trial_cost = problem.cost(trial);
+      if (trial_cost <= cost + options.armijo_c1 * alpha * slope) {
+        accepted = true;
+        break;
+      }
+      alpha *= 0.5;
+    }
+    if (!accepted) {
+      run.converged = false;
+      run.termination = fmt::format("line search failed after {} halvings", options.max_backtracks);
+      break;
+    }
+    const double decrease = cost - trial_cost;
+    run.axes = trial;
+    const double previous = cost;
+    cost = problem.linearize(run.axes, jtj, jte);
+    if (decrease <= options.relative_tolerance * previous + floor) {
+      run.converged = true;
+      run.termination = "converged: relative cost decrease below the tolerance";
+      break;
+    }
+    if (it == options.max_iterations) {
+      run.termination = fmt::format("not converged: iteration cap {} reached", options.max_iterations);
+    }
+  }
+  run.cost = problem.cost(run.axes);
+  return run;
+}
+
+// NLopt LBFGS on the same cost, evaluated through the public residual functions in a chart centred at the current
+// estimate (re-expressed data), restarted with a re-centred chart while the solution drifts far from the centre.
+RunResult nlopt_run(const HingeProblem& problem, const AxisPair& start) {
+  RunResult run;
+  run.axes = {start.femur.normalized(), start.tibia.normalized()};
+  for (int restart = 0; restart < kMaxChartRestarts; ++restart) {
+    const Eigen::Matrix3d cf = chart_matrix(chart_at(run.axes.femur));
+    const Eigen::Matrix3d ct = chart_matrix(chart_at(run.axes.tibia));
+    nlopt::opt opt(nlopt::LD_LBFGS, 4);
+    struct Context {
+      HingeProblem::SphericalObjective objective;
+      int evaluations = 0;
+    } context{problem.spherical_objective(cf, ct)};
+    opt.set_min_objective(
+        [](const std::vector<double>& x, std::vector<double>& grad, void* data) -> double {
+          auto* c = static_cast<Context*>(data);
+          ++c->evaluations;
+          const Eigen::Vector4d xv(x[0], x[1], x[2], x[3]);
+          Eigen::Vector4d g;
+          const double f = c->objective(xv, grad.empty() ? nullptr : &g);
+          for (std::size_t k = 0; k < grad.size(); ++k) grad[k] = g(static_cast<Eigen::Index>(k));
+          return f;
+        },
+        &context);
+    opt.set_ftol_rel(1e-15);
+    opt.set_xtol_abs(1e-13);
+    opt.set_maxeval(kNloptMaxEvaluations);
+    std::vector<double> x(4, 0.0);
+    double f = 0.0;
+    nlopt::result status = nlopt::FAILURE;
+    try {
+      status = opt.optimize(x, f);
+    } catch (const nlopt::roundoff_limited&) {
+      status = nlopt::ROUNDOFF_LIMITED;  // x holds the best point found; rounding limits further progress
+    } catch (const std::runtime_error&) {
+      status = nlopt::FAILURE;
+    }
+    run.iterations += context.evaluations;
+    run.axes.femur = cf * unit_from_spherical(x[0], x[1]);
+    run.axes.tibia = ct * unit_from_spherical(x[2], x[3]);
+    run.converged = status > 0 || status == nlopt::ROUNDOFF_LIMITED;
+    run.termination = fmt::format("{}: nlopt LD_LBFGS status {}", run.converged ? "converged" : "not converged",
+                                  static_cast<int>(status));
+    const double moved = std::max(std::hypot(x[0], x[1]), std::hypot(x[2], x[3]));
+    if (moved < kChartRecentreRad || !run.converged) break;
+  }
+  run.cost = problem.cost(run.axes);
+  return run;
+}
+
+double radical_inverse(int i, int base) {
+  double result = 0.0;
+  double f = 1.0 / base;
+  while (i > 0) {
+    result += f * (i % base);
+    i /= base;
+    f /= base;
+  }
+  return result;
+}
+
+// Uniform on the upper hemisphere (axes are sign-free) from two numbers in [0, 1).
+Eigen::Vector3d hemisphere(double u, double v) {
+  const double z = u;
+  const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  return {r * std::cos(2.0 * kPi * v), r * std::sin(2.0 * kPi * v), z};
+}
+
+// Principal eigenvector of sum v v^T.
+Eigen::Vector3d principal_direction(const Eigen::Matrix3d& scatter) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  return eig.eigenvectors().col(2);
+}
+
+// Canonical sign: the largest-magnitude component of the axis is positive.
+double canonical_sign(const Eigen::Vector3d& v) {
+  Eigen::Index k = 0;
+  v.cwiseAbs().maxCoeff(&k);
+  return v(k) < 0.0 ? -1.0 : 1.0;
+}
+
+void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries* tibia_from_femur) {
+  require(omega_femur.rows() > 0, "hinge model: empty window");
+  require(omega_femur.rows() == omega_tibia.rows(),
+          fmt::format("hinge model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
+  require(omega_femur.allFinite() && omega_tibia.allFinite(), "hinge model: non-finite angular velocity");
+  if (tibia_from_femur) {
+    require(tibia_from_femur->size() == static_cast<std::size_t>(omega_femur.rows()),
+            fmt::format("hinge model: {} relative orientations for {} samples", tibia_from_femur->size(),
+                        omega_femur.rows()));
+    for (const auto& q : *tibia_from_femur) {
+      require(q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6,
+              "hinge model: relative orientation is not a unit quaternion");
+    }
+  }
+}
+
+HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const Series3& omega_tibia,
+                  const std::vector<AxisPair>& starts, const HingeOptions& options) {
+  HingeResult result;
+  result.samples_used = static_cast<int>(omega_femur.rows());
+  result.second_minimum_cost = std::numeric_limits<double>::quiet_NaN();
+  result.second_minimum_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  result.second_minimum_tibia_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  const double energy = 0.5 * (omega_femur.squaredNorm() + omega_tibia.squaredNorm());
+
+  auto run_from = [&](const AxisPair& start) {
+    return options.solver == HingeSolver::gauss_newton ? gauss_newton(problem, start, energy, options)
+                                                       : nlopt_run(problem, start);
+  };
+  std::vector<RunResult> runs;
+  for (const AxisPair& start : starts) {
+    runs.push_back(run_from(start));
+    if (options.sign_flip && problem.flip_changes_cost()) {
+      const RunResult& first = runs.back();
+      runs.push_back(run_from({first.axes.femur, -first.axes.tibia}));
+    }
+  }
+  result.starts = static_cast<int>(runs.size());
+
+  // Lowest cost first, converged runs before unconverged ones.
+  std::vector<std::size_t> order(runs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (runs[a].converged != runs[b].converged) return runs[a].converged;
+    return runs[a].cost < runs[b].cost;
+  });
+  const RunResult& best = runs[order.front()];
+
+  // Distinct minima: Eq. (2) axes are sign-free one by one; Eq. (3) only as a pair, (j_F, j_T) ~ (-j_F, -j_T).
+  auto angles = [&](const RunResult& a, const RunResult& b) {
+    const double femur = axis_angle_deg(a.axes.femur, b.axes.femur);
+    double tibia = axis_angle_deg(a.axes.tibia, b.axes.tibia);
+    if (problem.flip_changes_cost()) {
+      const double s = a.axes.femur.dot(b.axes.femur) < 0.0 ? -1.0 : 1.0;
+      tibia = direction_angle_deg(a.axes.tibia, s * b.axes.tibia);
+    }
+    return std::pair<double, double>(femur, tibia);
+  };
+  std::vector<std::size_t> distinct;
+  for (std::size_t i : order) {
+    if (!runs[i].converged) continue;
+    bool is_new = true;
+    for (std::size_t d : distinct) {
+      const auto [af, at] = angles(runs[i], runs[d]);
+      if (std::max(af, at) <= options.distinct_minimum_deg) is_new = false;
+    }
+    if (is_new) distinct.push_back(i);
+  }
+  result.distinct_minima = static_cast<int>(distinct.size());
+  if (distinct.size() >= 2 && distinct.front() == order.front()) {
+    const auto [af, at] = angles(runs[distinct[1]], best);
+    result.second_minimum_cost = runs[distinct[1]].cost;
+    result.second_minimum_angle_deg = af;
+    result.second_minimum_tibia_angle_deg = at;
+  }
+
+  const double sf = canonical_sign(best.axes.femur);
+  const double st = problem.flip_changes_cost() ? sf : canonical_sign(best.axes.tibia);
+  result.axis_femur_in_sensor = sf * best.axes.femur.normalized();
+  result.axis_tibia_in_sensor = st * best.axes.tibia.normalized();
+  result.converged = best.converged;
+  result.iterations = best.iterations;
+  result.final_cost = best.cost;
+  result.residual_rms = std::sqrt(2.0 * best.cost / (problem.rows_per_sample() * omega_femur.rows()));
+
+  // Identifiability from the Gauss-Newton normal matrix at the estimate.
+  Eigen::Matrix4d jtj;
+  Eigen::Vector4d jte;
+  problem.linearize(best.axes, jtj, jte);
+  const Eigen::Vector4d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly)
+                                     .eigenvalues()
+                                     .cwiseMax(0.0);
+  result.condition_ratio = lambda(3) > 0.0 ? lambda(0) / lambda(3) : 0.0;
+  result.excitation_rad_s = std::sqrt(lambda(0) / static_cast<double>(omega_femur.rows()));
+  if (result.condition_ratio < options.min_condition_ratio) {
+    result.identifiable = false;
+    result.termination = fmt::format(
+        "not identifiable: J^T J condition ratio {:.3g} < {:.3g} (a bone held still or no relative rotation leaves "
+        "an axis direction unconstrained); solver: {}",
+        result.condition_ratio, options.min_condition_ratio, best.termination);
+  } else if (result.excitation_rad_s < options.min_excitation_rad_s) {
+    result.identifiable = false;
+    result.termination = fmt::format(
+        "not identifiable: weakest parameter direction excited by {:.3g} rad/s RMS < {:.3g}; solver: {}",
+        result.excitation_rad_s, options.min_excitation_rad_s, best.termination);
+  } else {
+    result.identifiable = true;
+    result.termination = best.termination;
+  }
+  return result;
+}
+
+std::vector<AxisPair> quasi_random_starts(int count) {
+  std::vector<AxisPair> starts;
+  for (int i = 1; i <= count; ++i) {
+    starts.push_back({hemisphere(radical_inverse(i, 2), radical_inverse(i, 3)),
+                      hemisphere(radical_inverse(i, 5), radical_inverse(i, 7))});
+  }
+  return starts;
+}
+
+double rms_rate(const Series3& omega) { return std::sqrt(omega.squaredNorm() / static_cast<double>(omega.rows())); }
+
+HingeResult no_motion(const Series3& omega, const std::string& why) {
+  HingeResult r;
+  r.samples_used = static_cast<int>(omega.rows());
+  r.termination = why;
+  r.second_minimum_cost = std::numeric_limits<double>::quiet_NaN();
+  r.second_minimum_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  r.second_minimum_tibia_angle_deg = std::numeric_limits<double>::quiet_NaN();
+  return r;
+}
+
+}  // namespace
+
+HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                const HingeOptions& options) {
+  options.validate();
+  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
+  const double rate_f = rms_rate(omega_femur_in_sensor);
+  const double rate_t = rms_rate(omega_tibia_in_sensor);
+  if (std::max(rate_f, rate_t) < options.min_rate_rad_s) {
+    return no_motion(omega_femur_in_sensor,
+                     fmt::format("not identifiable: no motion (femur {:.3g}, tibia {:.3g} rad/s RMS < {:.3g})", rate_f,
+                                 rate_t, options.min_rate_rad_s));
+  }
+  std::vector<AxisPair> starts;
+  if (options.initial_axis_femur) starts.push_back({*options.initial_axis_femur, *options.initial_axis_tibia});
+  for (const AxisPair& s : quasi_random_starts(options.multi_starts)) starts.push_back(s);
+  if (starts.empty()) starts.push_back({Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX()});
+  const NormProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, options.cross_guard);
+  return solve(problem, omega_femur_in_sensor, omega_tibia_in_sensor, starts, options);
+}
+
+HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                    const RotationSeries& tibia_sensor_from_femur_sensor, const HingeOptions& options) {
+  options.validate();
+  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
+  // Relative rate w_T - R w_F in the tibia sensor frame; its scatter also gives the data-driven start.
+  Series3 relative_in_tibia(omega_femur_in_sensor.rows(), 3);
+  for (Eigen::Index t = 0; t < omega_femur_in_sensor.rows(); ++t) {
+    relative_in_tibia.row(t) = (omega_tibia_in_sensor.row(t).transpose() -
+                                tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)] *
+                                    omega_femur_in_sensor.row(t).transpose())
+                                   .transpose();
+  }
+  const double relative_rate = rms_rate(relative_in_tibia);
+  if (relative_rate < options.min_rate_rad_s) {
+    const bool still = std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) <
+                       options.min_rate_rad_s;
+    return no_motion(omega_femur_in_sensor,
+                     fmt::format("not identifiable: {} (relative rate {:.3g} rad/s RMS < {:.3g})",
+                                 still ? "no motion" : "no relative rotation", relative_rate, options.min_rate_rad_s));
+  }
+  std::vector<AxisPair> starts;
+  if (options.initial_axis_femur) starts.push_back({*options.initial_axis_femur, *options.initial_axis_tibia});
+  if (options.data_driven_start) {
+    // For a hinge, the relative rate is along j_T in the tibia frame and along R^T j_T in the femur frame.
+    const Eigen::Vector3d jt = principal_direction(relative_in_tibia.transpose() * relative_in_tibia);
+    Eigen::Matrix3d scatter_f = Eigen::Matrix3d::Zero();
+    for (Eigen::Index t = 0; t < relative_in_tibia.rows(); ++t) {
+      const Eigen::Vector3d v =
+          tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)].conjugate() * relative_in_tibia.row(t).transpose();
+      scatter_f.noalias() += v * v.transpose();
+    }
+    Eigen::Vector3d jf = principal_direction(scatter_f);
+    if ((tibia_sensor_from_femur_sensor.front() * jf).dot(jt) < 0.0) jf = -jf;
+    starts.push_back({jf, jt});
+  }
+  for (const AxisPair& s : quasi_random_starts(options.multi_starts)) starts.push_back(s);
+  const RotationProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  return solve(problem, omega_femur_in_sensor, omega_tibia_in_sensor, starts, options);
+}
+
+void hinge_norm_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                          const Eigen::Vector4d& x, Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian,
+                          double cross_guard) {
+  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
+  const Eigen::Index n = omega_femur_in_sensor.rows();
+  const Eigen::Vector3d jf = unit_from_spherical(x(0), x(1));
+  const Eigen::Vector3d jt = unit_from_spherical(x(2), x(3));
+  // d j / d theta and d j / d phi of j = (cos phi cos theta, cos phi sin theta, sin phi).
+  auto d_theta = [](double th, double ph) {
+    return Eigen::Vector3d(-std::cos(ph) * std::sin(th), std::cos(ph) * std::cos(th), 0.0);
+  };
+  auto d_phi = [](double th, double ph) {
+    return Eigen::Vector3d(-std::sin(ph) * std::cos(th), -std::sin(ph) * std::sin(th), std::cos(ph));
+  };
+  const Eigen::Vector3d jf_th = d_theta(x(0), x(1)), jf_ph = d_phi(x(0), x(1));
+  const Eigen::Vector3d jt_th = d_theta(x(2), x(3)), jt_ph = d_phi(x(2), x(3));
+  residuals.resize(n);
+  if (jacobian) jacobian->setZero(n, 4);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    const Eigen::Vector3d wf = omega_femur_in_sensor.row(t).transpose();
+    const Eigen::Vector3d wt = omega_tibia_in_sensor.row(t).transpose();
+    const Eigen::Vector3d cf = wf.cross(jf);
+    const Eigen::Vector3d ct = wt.cross(jt);
+    const double nf = cf.norm();
+    const double nt = ct.norm();
+    residuals(t) = nt - nf;
+    if (!jacobian) continue;
+    // d|c|/dx = c^T (w x dj/dx) / |c|, undefined at |c| = 0: rows are left zero below the guard.
+    if (nf > cross_guard) {
+      (*jacobian)(t, 0) = -cf.dot(wf.cross(jf_th)) / nf;
+      (*jacobian)(t, 1) = -cf.dot(wf.cross(jf_ph)) / nf;
+    }
+    if (nt > cross_guard) {
+      (*jacobian)(t, 2) = ct.dot(wt.cross(jt_th)) / nt;
+      (*jacobian)(t, 3) = ct.dot(wt.cross(jt_ph)) / nt;
+    }
+  }
+}
+
+void hinge_rotation_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                              const RotationSeries& tibia_sensor_from_femur_sensor, const Eigen::Vector4d& x,
+                              Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian) {
+  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
+  const Eigen::Index n = omega_femur_in_sensor.rows();
+  const Eigen::Vector3d jf = unit_from_spherical(x(0), x(1));
+  const Eigen::Vector3d jt = unit_from_spherical(x(2), x(3));
+  const Eigen::Vector3d jf_th(-std::cos(x(1)) * std::sin(x(0)), std::cos(x(1)) * std::cos(x(0)), 0.0);
+  const Eigen::Vector3d jf_ph(-std::sin(x(1)) * std::cos(x(0)), -std::sin(x(1)) * std::sin(x(0)), std::cos(x(1)));
+  const Eigen::Vector3d jt_th(-std::cos(x(3)) * std::sin(x(2)), std::cos(x(3)) * std::cos(x(2)), 0.0);
+  const Eigen::Vector3d jt_ph(-std::sin(x(3)) * std::cos(x(2)), -std::sin(x(3)) * std::sin(x(2)), std::cos(x(3)));
+  residuals.resize(3 * n);
+  if (jacobian) jacobian->setZero(3 * n, 4);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    const Eigen::Matrix3d r = tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)].toRotationMatrix();
+    const Eigen::Vector3d wf = omega_femur_in_sensor.row(t).transpose();
+    const Eigen::Vector3d wt = omega_tibia_in_sensor.row(t).transpose();
+    residuals.segment<3>(3 * t) = wt.cross(jt) - r * wf.cross(jf);
+    if (!jacobian) continue;
+    jacobian->block<3, 1>(3 * t, 0) = -r * wf.cross(jf_th);
+    jacobian->block<3, 1>(3 * t, 1) = -r * wf.cross(jf_ph);
+    jacobian->block<3, 1>(3 * t, 2) = wt.cross(jt_th);
+    jacobian->block<3, 1>(3 * t, 3) = wt.cross(jt_ph);
+  }
+}
+
+}  // namespace imualign

@@ -1,0 +1,275 @@
+#include "imualign/models/two_axes.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "imualign/core/error.h"
+
+namespace imualign {
+
+void TwoAxesOptions::validate() const {
+  require(block_size >= 1, "TwoAxesOptions.block_size must be >= 1");
+  require(low_pass_gain > 0.0 && low_pass_gain <= 1.0, "TwoAxesOptions.low_pass_gain must be in (0, 1]");
+  require(min_rate_rad_s >= 0.0, "TwoAxesOptions.min_rate_rad_s must be >= 0");
+  require(min_remainder_rate_rad_s >= 0.0, "TwoAxesOptions.min_remainder_rate_rad_s must be >= 0");
+  require(min_blocks >= 1, "TwoAxesOptions.min_blocks must be >= 1");
+  require(max_eigenvalue_ratio > 0.0 && max_eigenvalue_ratio <= 1.0,
+          "TwoAxesOptions.max_eigenvalue_ratio must be in (0, 1]");
+}
+
+namespace {
+
+// Per-sample quantities of Eq. (4) shared by both estimators.
+struct RelativeRates {
+  Series3 in_femur;                       // omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T
+  std::vector<Eigen::Matrix3d> tibia_from_femur;  // R_t^{S_T S_F}
+};
+
+RelativeRates relative_rates(const Series3& omega_femur, const Series3& omega_tibia,
+                             const RotationSeries& tibia_from_femur) {
+  require(omega_femur.rows() > 0, "two-axes model: empty window");
+  require(omega_femur.rows() == omega_tibia.rows(),
+          fmt::format("two-axes model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
+  require(tibia_from_femur.size() == static_cast<std::size_t>(omega_femur.rows()),
+          fmt::format("two-axes model: {} relative orientations for {} samples", tibia_from_femur.size(),
+                      omega_femur.rows()));
+  require(omega_femur.allFinite() && omega_tibia.allFinite(), "two-axes model: non-finite angular velocity");
+  RelativeRates r;
+  r.in_femur.resize(omega_femur.rows(), 3);
+  r.tibia_from_femur.resize(tibia_from_femur.size());
+  for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
+    const Eigen::Quaterniond& q = tibia_from_femur[static_cast<std::size_t>(t)];
+    require(q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6,
+            "two-axes model: relative orientation is not a unit quaternion");
+    const Eigen::Matrix3d rt = q.toRotationMatrix();
+    r.tibia_from_femur[static_cast<std::size_t>(t)] = rt;
+    r.in_femur.row(t) = (rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose()).transpose();
+  }
+  return r;
+}
+
+double rms(const Series3& s) { return std::sqrt(s.squaredNorm() / static_cast<double>(s.rows())); }
+
+// Eigen-decomposition of a scatter matrix: principal direction and lambda_2 / lambda_1.
+struct Principal {
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitX();
+  double ratio = 1.0;
+};
+
+Principal principal(const Eigen::Matrix3d& scatter) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  Principal p;
+  p.direction = eig.eigenvectors().col(2);
+  const double l1 = eig.eigenvalues()(2);
+  p.ratio = l1 > 0.0 ? std::max(0.0, eig.eigenvalues()(1)) / l1 : 1.0;
+  return p;
+}
+
+double canonical_sign(const Eigen::Vector3d& v) {
+  Eigen::Index k = 0;
+  v.cwiseAbs().maxCoeff(&k);
+  return v(k) < 0.0 ? -1.0 : 1.0;
+}
+
+// Remainder of omega_r after removing the l component, in the tibia sensor frame.
+Eigen::Vector3d remainder_in_tibia(const RelativeRates& r, Eigen::Index t, const Eigen::Vector3d& l) {
+  const Eigen::Vector3d w = r.in_femur.row(t).transpose();
+  return r.tibia_from_femur[static_cast<std::size_t>(t)] * (w - l.dot(w) * l);
+}
+
+// Mean squared relative rate not explained by l over the samples that pass the rate threshold.
+double unexplained(const RelativeRates& r, const Eigen::Vector3d& l, double min_rate, int* used) {
+  double sum = 0.0;
+  int n = 0;
+  for (Eigen::Index t = 0; t < r.in_femur.rows(); ++t) {
+    const Eigen::Vector3d w = r.in_femur.row(t).transpose();
+    if (w.norm() < min_rate) continue;
+    sum += (w - l.dot(w) * l).squaredNorm();
+    ++n;
+  }
+  if (used) *used = n;
+  return n > 0 ? sum / n : 0.0;
+}
+
+// Identifiability verdict and termination text shared by both estimators.
+void finish(TwoAxesResult& result, const Series3& omega_femur, const Series3& omega_tibia, int l_blocks, int k_blocks,
+            const TwoAxesOptions& options) {
+  result.femur_axis_identifiable = l_blocks >= options.min_blocks && result.eigenvalue_ratio <= options.max_eigenvalue_ratio;
+  result.tibia_axis_identifiable = result.femur_axis_identifiable && k_blocks >= options.min_blocks &&
+                                   result.remainder_eigenvalue_ratio <= options.max_eigenvalue_ratio;
+  result.identifiable = result.femur_axis_identifiable && result.tibia_axis_identifiable;
+  result.converged = l_blocks >= options.min_blocks && k_blocks >= options.min_blocks;
+  if (l_blocks == 0) {
+    const bool still = std::max(rms(omega_femur), rms(omega_tibia)) < options.min_rate_rad_s;
+    result.termination = fmt::format("not identifiable: {} (no block with relative rate >= {:.3g} rad/s)",
+                                     still ? "no motion" : "no relative rotation", options.min_rate_rad_s);
+  } else if (l_blocks < options.min_blocks) {
+    result.termination = fmt::format("not identifiable: {} block(s) with relative motion < {}", l_blocks,
+                                     options.min_blocks);
+  } else if (!result.femur_axis_identifiable) {
+    result.termination = fmt::format("not identifiable: no dominant relative rotation axis (lambda2/lambda1 {:.3g} > {:.3g})",
+                                     result.eigenvalue_ratio, options.max_eigenvalue_ratio);
+  } else if (k_blocks < options.min_blocks) {
+    result.termination = fmt::format(
+        "not identifiable: tibia axis k: {} block(s) with remainder rate >= {:.3g} rad/s < {} (hinge-only motion)",
+        k_blocks, options.min_remainder_rate_rad_s, options.min_blocks);
+  } else if (!result.tibia_axis_identifiable) {
+    result.termination = fmt::format(
+        "not identifiable: tibia axis k: no dominant remainder direction (lambda2/lambda1 {:.3g} > {:.3g})",
+        result.remainder_eigenvalue_ratio, options.max_eigenvalue_ratio);
+  } else {
+    result.termination = "converged";
+  }
+}
+
+// One axis of the block-wise estimator: the first block initialises (principal direction of its unit vectors),
+// later blocks update a <- unit(a + g (m - a)) with m the normalised mean of the sign-aligned unit vectors.
+class BlockAxis {
+ public:
+  explicit BlockAxis(double gain) : gain_(gain) {}
+
+  // Returns true when the block updated the axis.
+  bool update(const std::vector<Eigen::Vector3d>& units) {
+    if (units.empty()) return false;
+    if (!axis_) {
+      Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+      for (const auto& u : units) s.noalias() += u * u.transpose();
+      axis_ = principal(s).direction;
+      return true;
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& u : units) mean += u.dot(*axis_) < 0.0 ? -u : u;
+    if (mean.norm() <= 0.0) return false;
+    axis_ = (*axis_ + gain_ * (mean.normalized() - *axis_)).normalized();
+    return true;
+  }
+
+  bool initialised() const { return axis_.has_value(); }
+  const Eigen::Vector3d& axis() const { return *axis_; }
+
+ private:
+  double gain_;
+  std::optional<Eigen::Vector3d> axis_;
+};
+
+}  // namespace
+
+TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                const RotationSeries& tibia_sensor_from_femur_sensor, const TwoAxesOptions& options) {
+  options.validate();
+  const RelativeRates rates = relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  const Eigen::Index n = rates.in_femur.rows();
+  // A block (the last one may be shorter) is used when at least half of block_size samples pass the threshold.
+  const std::size_t needed = static_cast<std::size_t>((options.block_size + 1) / 2);
+  BlockAxis l(options.low_pass_gain);
+  BlockAxis k(options.low_pass_gain);
+  int l_blocks = 0;
+  int k_blocks = 0;
+  int remainder_used = 0;
+  Eigen::Matrix3d unit_scatter = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d remainder_unit_scatter = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Vector3d> units;
+  std::vector<Eigen::Vector3d> remainder_units;
+  for (Eigen::Index begin = 0; begin < n; begin += options.block_size) {
+    const Eigen::Index end = std::min<Eigen::Index>(n, begin + options.block_size);
+    units.clear();
+    for (Eigen::Index t = begin; t < end; ++t) {
+      const Eigen::Vector3d w = rates.in_femur.row(t).transpose();
+      const double rate = w.norm();
+      if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(w / rate);
+    }
+    if (units.size() >= needed && l.update(units)) {
+      ++l_blocks;
+      for (const auto& u : units) unit_scatter.noalias() += u * u.transpose();
+    }
+    if (!l.initialised()) continue;
+    // k from every block once l exists, with the current l (Weygers et al. 2021, Sect. 2.5); the remainder has its
+    // own rate threshold, as secondary rotations are slower than flexion.
+    remainder_units.clear();
+    for (Eigen::Index t = begin; t < end; ++t) {
+      const Eigen::Vector3d r = remainder_in_tibia(rates, t, l.axis());
+      const double rate = r.norm();
+      if (rate >= options.min_remainder_rate_rad_s && rate > 0.0) remainder_units.push_back(r / rate);
+    }
+    if (remainder_units.size() < needed || !k.update(remainder_units)) continue;
+    ++k_blocks;
+    remainder_used += static_cast<int>(remainder_units.size());
+    for (const auto& u : remainder_units) remainder_unit_scatter.noalias() += u * u.transpose();
+  }
+
+  TwoAxesResult result;
+  result.iterations = l_blocks;
+  result.tibia_iterations = k_blocks;
+  result.remainder_samples_used = remainder_used;
+  if (l.initialised()) {
+    result.axis_femur_in_sensor = canonical_sign(l.axis()) * l.axis();
+    result.eigenvalue_ratio = principal(unit_scatter).ratio;
+    result.final_cost = unexplained(rates, l.axis(), options.min_rate_rad_s, &result.samples_used);
+    result.residual_rms = std::sqrt(result.final_cost);
+  } else {
+    result.eigenvalue_ratio = 1.0;
+  }
+  if (k.initialised()) {
+    result.axis_tibia_in_sensor = canonical_sign(k.axis()) * k.axis();
+    result.remainder_eigenvalue_ratio = principal(remainder_unit_scatter).ratio;
+  } else {
+    result.remainder_eigenvalue_ratio = 1.0;
+  }
+  finish(result, omega_femur_in_sensor, omega_tibia_in_sensor, l_blocks, k_blocks, options);
+  return result;
+}
+
+TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                    const RotationSeries& tibia_sensor_from_femur_sensor,
+                                    const TwoAxesOptions& options) {
+  options.validate();
+  const RelativeRates rates = relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  const Eigen::Index n = rates.in_femur.rows();
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  int used = 0;
+  for (Eigen::Index t = 0; t < n; ++t) {
+    const Eigen::Vector3d w = rates.in_femur.row(t).transpose();
+    if (w.norm() < options.min_rate_rad_s || w.norm() == 0.0) continue;
+    scatter.noalias() += w * w.transpose();
+    ++used;
+  }
+  TwoAxesResult result;
+  result.eigenvalue_ratio = 1.0;
+  result.remainder_eigenvalue_ratio = 1.0;
+  // Sample counts in units of half blocks, the same "block with motion" as the iterative estimator.
+  const int half_block = std::max(1, (options.block_size + 1) / 2);
+  int l_blocks = used / half_block;
+  int k_blocks = 0;
+  if (used > 0) {
+    const Principal pl = principal(scatter);
+    result.eigenvalue_ratio = pl.ratio;
+    const Eigen::Vector3d l = pl.direction;
+    Eigen::Matrix3d remainder_scatter = Eigen::Matrix3d::Zero();
+    for (Eigen::Index t = 0; t < n; ++t) {
+      const Eigen::Vector3d r = remainder_in_tibia(rates, t, l);
+      if (r.norm() < options.min_remainder_rate_rad_s || r.norm() == 0.0) continue;
+      remainder_scatter.noalias() += r * r.transpose();
+      ++result.remainder_samples_used;
+    }
+    k_blocks = result.remainder_samples_used / half_block;
+    result.axis_femur_in_sensor = canonical_sign(l) * l;
+    if (result.remainder_samples_used > 0) {
+      const Principal pk = principal(remainder_scatter);
+      result.remainder_eigenvalue_ratio = pk.ratio;
+      result.axis_tibia_in_sensor = canonical_sign(pk.direction) * pk.direction;
+    }
+    result.final_cost = unexplained(rates, l, options.min_rate_rad_s, &result.samples_used);
+    result.residual_rms = std::sqrt(result.final_cost);
+  }
+  result.iterations = 1;
+  finish(result, omega_femur_in_sensor, omega_tibia_in_sensor, l_blocks, k_blocks, options);
+  result.converged = result.converged && result.identifiable;  // PCA: counts suffice and eigenvalues separate
+  return result;
+}
+
+}  // namespace imualign
