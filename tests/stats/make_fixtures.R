@@ -152,3 +152,47 @@ desc <- do.call(rbind, lapply(c("sw_n7", "sw_n20_ties", "sw_n50_exp", "three_une
 }))
 write.csv(desc, file.path(out_dir, "descriptives.csv"), row.names = FALSE, quote = FALSE)
 cat("fixtures written to", out_dir, "\n")
+
+# --- The paper's analysis plan on a synthetic windows.csv, re-done in base R --------------------------------
+# windows_synthetic.csv was written once by tests/stats/synthetic_windows.h (18 trials x 4 windows, planted
+# effects) and is committed; this recomputes the plan's Mann-Whitney, Kruskal-Wallis and Shapiro-Wilk rows.
+w <- read.csv(file.path(out_dir, "windows_synthetic.csv"))
+component_values <- function(rows, component) {
+  v <- switch(component, total = rows$err_deg, transverse = rows$err_transverse_deg,
+              frontal = rows$err_frontal_deg, sagittal = rows$err_sagittal_deg)
+  abs(v[!is.na(v)])
+}
+sel <- function(model, axis, component) component_values(w[w$model == model & w$axis == axis, ], component)
+plan <- list()
+add_row <- function(test, model, axis, component, factor, a, b, statistic, p)
+  plan[[length(plan) + 1]] <<- data.frame(test = test, model = model, axis = axis, component = component,
+                                          factor = factor, group_a = a, group_b = b, statistic = fmt(statistic),
+                                          p = fmt(p))
+mw_row <- function(model, axis, component, factor, a, b, x, y) {
+  t <- wilcox.test(x, y)
+  add_row("mann_whitney", model, axis, component, factor, a, b, t$statistic, t$p.value)
+}
+mw_row("", "femur_flexion", "total", "model", "hinge_norm", "hinge_rotation",
+       sel("hinge_norm", "femur_flexion", "total"), sel("hinge_rotation", "femur_flexion", "total"))
+for (m in c("hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"))
+  mw_row(m, "femur_flexion", "", "component", "frontal", "transverse",
+         sel(m, "femur_flexion", "frontal"), sel(m, "femur_flexion", "transverse"))
+mw_row("two_axes", "", "total", "axis", "femur_flexion", "tibia_rotation",
+       sel("two_axes", "femur_flexion", "total"), sel("two_axes", "tibia_rotation", "total"))
+mw_row("two_axes", "tibia_rotation", "", "component", "frontal", "sagittal",
+       sel("two_axes", "tibia_rotation", "frontal"), sel("two_axes", "tibia_rotation", "sagittal"))
+for (m in unique(w$model)) for (ax in unique(w$axis[w$model == m])) {
+  comps <- if (ax == "femur_flexion") c("total", "transverse", "frontal") else c("total", "frontal", "sagittal")
+  for (cp in comps) for (f in c("plane", "excitation", "rom_deg")) {
+    rows <- w[w$model == m & w$axis == ax, ]
+    v <- component_values(rows, cp)
+    t <- kruskal.test(v, factor(rows[[f]]))
+    add_row("kruskal_wallis", m, ax, cp, f, "", "", t$statistic, t$p.value)
+    for (lv in unique(rows[[f]])) {
+      s <- shapiro.test(component_values(rows[rows[[f]] == lv, ], cp))
+      add_row("shapiro_wilk", m, ax, cp, f, format(lv), "", s$statistic, s$p.value)
+    }
+  }
+}
+write.csv(do.call(rbind, plan), file.path(out_dir, "plan_reference.csv"), row.names = FALSE, quote = FALSE)
+cat("plan reference written\n")

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -13,6 +14,7 @@
 #include "imualign/io/analysis_plan_yaml.h"
 #include "imualign/io/stats_writer.h"
 #include "imualign/io/windows_table.h"
+#include "stats/fixtures.h"
 #include "stats/synthetic_windows.h"
 
 namespace imualign {
@@ -49,6 +51,32 @@ TEST(WindowsTable, CsvRoundTripGivesTheSameAnalysis) {
   const auto b = stats::run_analysis_plan(read, stats::paper_analysis_plan());
   ASSERT_EQ(a.tests.size(), b.tests.size());
   for (std::size_t i = 0; i < a.tests.size(); ++i) EXPECT_EQ(a.tests[i].p, b.tests[i].p) << i;
+}
+
+// The whole plan on a committed windows.csv against the same tests done in base R (make_fixtures.R).
+TEST(AnalysisPlanEndToEnd, MatchesRReferenceOnSyntheticWindowsCsv) {
+  constexpr double kStatRelTol = 1e-9;  // same formulas; rank sums and W differ from R by rounding only
+  constexpr double kPRelTol = 1e-6;     // the bar for p-values
+  const stats::WindowsTable table = read_windows_table(testing::source_path("tests/stats/fixtures/windows_synthetic.csv"));
+  const stats::AnalysisResults results = stats::run_analysis_plan(table, stats::paper_analysis_plan());
+  std::map<std::string, const stats::StatRow*> by_key;
+  for (const stats::StatRow& r : results.tests)
+    by_key[r.test + "|" + r.model + "|" + r.axis + "|" + r.component + "|" + r.factor + "|" + r.group_a + "|" +
+           r.group_b] = &r;
+  const auto reference = testing::read_fixture("plan_reference.csv");
+  ASSERT_EQ(reference.size(), 205u);
+  testing::WorstRelative worst_stat("plan statistics"), worst_p("plan p-values");
+  for (const auto& ref : reference) {
+    const std::string key = ref.at("test") + "|" + ref.at("model") + "|" + ref.at("axis") + "|" + ref.at("component") +
+                            "|" + ref.at("factor") + "|" + ref.at("group_a") + "|" + ref.at("group_b");
+    SCOPED_TRACE(key);
+    const auto it = by_key.find(key);
+    ASSERT_NE(it, by_key.end());
+    EXPECT_TRUE(testing::near_relative(it->second->statistic, testing::num(ref, "statistic"), kStatRelTol));
+    EXPECT_TRUE(testing::near_relative(it->second->p, testing::num(ref, "p"), kPRelTol));
+    worst_stat.add(it->second->statistic, testing::num(ref, "statistic"));
+    worst_p.add(it->second->p, testing::num(ref, "p"));
+  }
 }
 
 TEST(WindowsTable, ErrorsNameFileAndLine) {
