@@ -272,8 +272,12 @@ TEST_F(ReportTest, MarkdownHeadlineCarriesTheSameNumbers) {
       if (rows > 0) break;
       continue;
     }
-    std::vector<std::string> cells = split(line.substr(1), '|');
-    for (std::string& c : cells) c = c.substr(c.find_first_not_of(' '), c.find_last_not_of(' ') - c.find_first_not_of(' ') + 1);
+    std::vector<std::string> cells;
+    for (const std::string& c : split(line.substr(1), '|')) {
+      const auto first = c.find_first_not_of(' ');
+      if (first != std::string::npos) cells.push_back(c.substr(first, c.find_last_not_of(' ') - first + 1));
+    }
+    if (cells.size() < 5) continue;
     if (!models.count(cells[0])) continue;
     std::size_t n = 0;
     const auto [mean, sd] = expected_mean_sd(windows, {models.at(cells[0]), axes.at(cells[1]), cells[2]}, &n);

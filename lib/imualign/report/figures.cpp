@@ -231,7 +231,7 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
       }
   y_max *= 1.12;
 
-  const int height = 460;
+  const int height = 500;
   SvgPage page(width, height);
   plschr(0, 0.9);
   const double left = 0.08, right = 0.99, gap = 0.035;
@@ -240,7 +240,7 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
     const std::string& factor = factors[f];
     const std::vector<std::string> levels = factor_levels(windows, factor);
     const double x0 = left + static_cast<double>(f) * (panel_w + gap);
-    plvpor(x0, x0 + panel_w, 0.22, 0.84);
+    plvpor(x0, x0 + panel_w, 0.30, 0.84);
     plwind(0, static_cast<double>(levels.size()), 0, y_max);
     const double bar_w = 0.8 / static_cast<double>(components.size());
     for (std::size_t l = 0; l < levels.size(); ++l) {
@@ -264,20 +264,19 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
     plcol0(kBlack);
     plbox("bc", 0, 0, f == 0 ? "bcnstv" : "bcstv", 0, 0);
     plmtex("t", 0.8, 0.5, 0.5, factor_label(factor).c_str());
-    std::string kw = "Kruskal–Wallis p:";
+    plschr(0, 0.7);
+    plmtex("b", 3.2, 0.5, 0.5, "Kruskal–Wallis p");
     for (std::size_t k = 0; k < components.size(); ++k) {
       const StatRow* row = find_stat(stats, {"kruskal_wallis", model, axis, to_string(components[k]), factor, "", ""});
-      kw += fmt::format("{} {} {}", k ? "," : "", to_string(components[k]).substr(0, 5),
-                        row ? format_p(row->p) : "n/a");
+      plmtex("b", 4.6 + 1.4 * static_cast<double>(k), 0.5, 0.5,
+             fmt::format("{} {}", to_string(components[k]), row ? format_p(row->p) : "n/a").c_str());
     }
-    plschr(0, 0.7);
-    plmtex("b", 3.0, 0.5, 0.5, kw.c_str());
     plschr(0, 0.9);
     if (f == 0) plmtex("l", 3.2, 0.5, 0.5, "absolute error (°), mean ± SD");
   }
 
   // Component legend across the top of the page.
-  plvpor(left, right, 0.22, 0.84);
+  plvpor(left, right, 0.30, 0.84);
   plwind(0, 1, 0, 1);
   std::vector<std::string> texts;
   std::vector<const char*> text_ptrs;

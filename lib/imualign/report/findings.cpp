@@ -124,7 +124,7 @@ const StatRow* kruskal_row(const std::vector<StatRow>& stats, const GroupKey& g)
 void check(const NoEffect& n, const std::vector<WindowRow>&, const std::vector<StatRow>& stats,
            const FindingsOptions& o, Outcome& out) {
   const StatRow* row = kruskal_row(stats, n.group);
-  const std::string what = fmt::format("{} ({})", component_name(n.group), factor_label(n.group.factor));
+  const std::string what = component_name(n.group);
   if (!row) {
     out.reasons.push_back(fmt::format("no Kruskal–Wallis row for {} in stats.csv", what));
     return;
@@ -172,7 +172,7 @@ void check(const Extreme& e, const std::vector<WindowRow>& windows, const std::v
   out.p_values.push_back(kw->p);
   std::string p_text = fmt::format("{}: Kruskal–Wallis p {}", what, format_p(kw->p));
   if (!(kw->p < o.alpha)) out.reasons.push_back(fmt::format("{}: not significant (p {})", what, format_p(kw->p)));
-  if (others.size() >= 2) {  // more than two levels: the post hoc test decides each pair
+  if (others.size() >= 2 && kw->p < o.alpha) {  // more than two levels: the post hoc test decides each pair
     for (const std::string& level : others) {
       const StatRow* ph = find_stat(stats, {o.post_hoc_test, e.group.model, e.group.axis, to_string(e.group.component),
                                             e.group.factor, e.group.level, level});
