@@ -1,6 +1,11 @@
 # One warnings function for every target of the project.
 function(imualign_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  # GCC 12's libstdc++ raises false -Wrestrict warnings inside std::string concatenation at -O2
+  # (GCC bug 105329, fixed in GCC 13); they say nothing about our code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(IMUALIGN_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
