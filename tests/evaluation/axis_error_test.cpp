@@ -61,9 +61,9 @@ TEST(AxisError, RotationsAboutAnatomicalAxesGiveTheirAngles) {
   for (double a_deg : {-35.0, -1.0, 2.0, 10.0}) {
     const double a = rad_from_deg(a_deg);
     const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ez = Eigen::Vector3d::UnitZ();
-    EXPECT_NEAR(*axis_error(AnatomicalAxis::femur_flexion, Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * ex)
-                     .transverse_deg,
-                a_deg, kExactDeg);
+    EXPECT_NEAR(
+        *axis_error(AnatomicalAxis::femur_flexion, Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * ex).transverse_deg,
+        a_deg, kExactDeg);
     EXPECT_NEAR(
         *axis_error(AnatomicalAxis::femur_flexion, Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitY()) * ex).frontal_deg,
         a_deg, kExactDeg);

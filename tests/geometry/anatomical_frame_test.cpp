@@ -18,12 +18,9 @@ Specimen aligned_specimen(Side side) {
   const double medial_x = side == Side::left ? 0.04 : -0.04;  // medial condyle +x (right) for a left leg
   Specimen s;
   s.side = side;
-  s.femur.landmarks = {{"FHC", {-medial_x * 0.5, 0.01, 0.42}},
-                       {"FMCC", {medial_x, 0.0, 0.0}},
-                       {"FLCC", {-medial_x, 0.0, 0.0}}};
-  s.tibia.landmarks = {{"TMCC", {medial_x, 0.0, -0.02}},
-                       {"TLCC", {-medial_x, 0.0, -0.02}},
-                       {"TAC", {0.0, 0.0, -0.40}}};
+  s.femur.landmarks = {
+      {"FHC", {-medial_x * 0.5, 0.01, 0.42}}, {"FMCC", {medial_x, 0.0, 0.0}}, {"FLCC", {-medial_x, 0.0, 0.0}}};
+  s.tibia.landmarks = {{"TMCC", {medial_x, 0.0, -0.02}}, {"TLCC", {-medial_x, 0.0, -0.02}}, {"TAC", {0.0, 0.0, -0.40}}};
   return s;
 }
 

@@ -38,8 +38,8 @@ struct Trajectory {
 };
 
 std::vector<NamedPoint> cluster_in_ct() {
-  return {{"P1", {0.10, 0.02, 0.15}}, {"P2", {0.16, -0.03, 0.18}}, {"P3", {0.12, 0.05, 0.24}},
-          {"P4", {0.07, -0.01, 0.21}}};
+  return {
+      {"P1", {0.10, 0.02, 0.15}}, {"P2", {0.16, -0.03, 0.18}}, {"P3", {0.12, 0.05, 0.24}}, {"P4", {0.07, -0.01, 0.21}}};
 }
 
 MarkerRecording record(const std::vector<NamedPoint>& cluster, int n, const Eigen::Isometry3d& lab2_from_lab) {
@@ -136,9 +136,9 @@ TEST(GapInterpolation, CubicReproducesCubicsAndLinearReproducesLines) {
 TEST(GapInterpolation, LeavesLongGapsAndNeverExtrapolates) {
   const Series3 truth = polynomial(60, 3);
   Series3 gappy = truth;
-  gappy.topRows(3).setConstant(std::nan(""));       // touches the start
+  gappy.topRows(3).setConstant(std::nan(""));          // touches the start
   gappy.middleRows(20, 11).setConstant(std::nan(""));  // longer than max
-  gappy.bottomRows(2).setConstant(std::nan(""));    // touches the end
+  gappy.bottomRows(2).setConstant(std::nan(""));       // touches the end
   EXPECT_EQ(interpolate_gaps(gappy, TrackingOptions{10, GapInterpolation::cubic}), 0);
   for (int t : {0, 1, 2, 20, 30, 58, 59}) EXPECT_TRUE(std::isnan(gappy(t, 0))) << t;
   EXPECT_EQ(interpolate_gaps(gappy, TrackingOptions{10, GapInterpolation::none}), 0);
@@ -232,7 +232,8 @@ TEST(BodyRate, TrackingAndRateAreInvariantToReexpressingTheLab) {
   const ClusterTrack tb = track_cluster(b, cluster);
   ASSERT_EQ(ta.valid, tb.valid);
   const Eigen::Quaterniond m(lab2_from_lab.linear());
-  for (int t = 0; t < kN; ++t) EXPECT_THAT(tb.lab_from_ct_rotation[t], RotationNearDeg(m * ta.lab_from_ct_rotation[t], 1e-9));
+  for (int t = 0; t < kN; ++t)
+    EXPECT_THAT(tb.lab_from_ct_rotation[t], RotationNearDeg(m * ta.lab_from_ct_rotation[t], 1e-9));
   ValidMask va, vb;
   const Series3 wa = body_rate_from_orientations(ta.lab_from_ct_rotation, ta.valid, kFs, &va);
   const Series3 wb = body_rate_from_orientations(tb.lab_from_ct_rotation, tb.valid, kFs, &vb);

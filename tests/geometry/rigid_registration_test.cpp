@@ -29,8 +29,9 @@ Eigen::Isometry3d random_transform(SeededRng& rng) {
 
 Eigen::Matrix3Xd random_cluster(SeededRng& rng, int n) {
   Eigen::Matrix3Xd p(3, n);
-  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08),
-                                                         rng.uniform(-0.08, 0.08)) + Eigen::Vector3d(0.1, 0.3, -0.2);
+  for (int i = 0; i < n; ++i)
+    p.col(i) = Eigen::Vector3d(rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08), rng.uniform(-0.08, 0.08)) +
+               Eigen::Vector3d(0.1, 0.3, -0.2);
   return p;
 }
 
@@ -57,8 +58,8 @@ TEST(RigidRegistration, NoisyFitWithinStatedBound) {
   tetrahedron << 0.08, -0.08, 0.0, 0.0, 0.0, 0.0, 0.08, -0.08, -0.04, -0.04, 0.04, 0.04;
   for (int trial = 0; trial < 200; ++trial) {
     const Eigen::Isometry3d truth = random_transform(rng);
-    const Eigen::Matrix3Xd source = (rng.rotation().toRotationMatrix() * tetrahedron).colwise() +
-                                    Eigen::Vector3d(0.1, 0.3, -0.2);
+    const Eigen::Matrix3Xd source =
+        (rng.rotation().toRotationMatrix() * tetrahedron).colwise() + Eigen::Vector3d(0.1, 0.3, -0.2);
     Eigen::Matrix3Xd target = truth * source;
     for (int i = 0; i < target.cols(); ++i)
       target.col(i) += kMarkerNoiseM * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());

@@ -52,8 +52,8 @@ Eigen::Quaterniond rotation_from_correlation(const Eigen::Matrix3d& correlation)
 
 /// One segment reduced to what the alternation needs: the samples used and their sums.
 struct PreparedSegment {
-  Series3 a;  ///< filtered omega_in_ct of the samples used
-  Series3 s;  ///< filtered omega_in_sensor of the samples used
+  Series3 a;                                              ///< filtered omega_in_ct of the samples used
+  Series3 s;                                              ///< filtered omega_in_sensor of the samples used
   Eigen::Matrix3d correlation = Eigen::Matrix3d::Zero();  ///< sum a s^T
   Eigen::Vector3d mean_a = Eigen::Vector3d::Zero();
   Eigen::Vector3d mean_s = Eigen::Vector3d::Zero();
@@ -66,9 +66,9 @@ PreparedSegment prepare(const AlignmentSegment& seg, std::size_t index, double s
   const std::string name = "alignment segment " + std::to_string(index);
   require(seg.omega_in_ct.rows() == n, name + ": omega_in_ct has " + std::to_string(seg.omega_in_ct.rows()) +
                                            " samples, omega_in_sensor " + std::to_string(n));
-  require(seg.valid.empty() || static_cast<Eigen::Index>(seg.valid.size()) == n,
-          name + ": valid mask has " + std::to_string(seg.valid.size()) + " entries for " + std::to_string(n) +
-              " samples");
+  require(
+      seg.valid.empty() || static_cast<Eigen::Index>(seg.valid.size()) == n,
+      name + ": valid mask has " + std::to_string(seg.valid.size()) + " entries for " + std::to_string(n) + " samples");
   ValidMask use(static_cast<std::size_t>(n), 0);
   for (Eigen::Index t = 0; t < n; ++t)
     use[t] = (seg.valid.empty() || seg.valid[t]) && seg.omega_in_sensor.row(t).allFinite() &&
@@ -109,8 +109,8 @@ void AlignmentOptions::validate() const {
 }
 
 Eigen::Quaterniond rotation_from_vector_pairs(const Series3& a, const Series3& b, const ValidMask& valid) {
-  require(a.rows() == b.rows(), "rotation_from_vector_pairs: a has " + std::to_string(a.rows()) + " rows, b " +
-                                    std::to_string(b.rows()));
+  require(a.rows() == b.rows(),
+          "rotation_from_vector_pairs: a has " + std::to_string(a.rows()) + " rows, b " + std::to_string(b.rows()));
   require(valid.empty() || static_cast<Eigen::Index>(valid.size()) == a.rows(),
           "rotation_from_vector_pairs: valid mask length differs from the data");
   Eigen::Matrix3d correlation = Eigen::Matrix3d::Zero();

@@ -100,8 +100,8 @@ Series3 filtfilt_lowpass(const Series3& signal, double sample_rate_hz, const Low
   const std::vector<BiquadSection> sections = butterworth_lowpass_sections(sample_rate_hz, options);
   const Eigen::Index rows = signal.rows();
   require(valid.empty() || static_cast<Eigen::Index>(valid.size()) == rows,
-          "filtfilt_lowpass: valid mask has " + std::to_string(valid.size()) + " entries for " +
-              std::to_string(rows) + " samples");
+          "filtfilt_lowpass: valid mask has " + std::to_string(valid.size()) + " entries for " + std::to_string(rows) +
+              " samples");
   Series3 out = signal;
   std::vector<double> run;
   Eigen::Index start = 0;

@@ -71,8 +71,8 @@ int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
 ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<NamedPoint>& cluster,
                            const TrackingOptions& options) {
   options.validate();
-  require(cluster.size() >= 3, "track_cluster: a cluster needs at least 3 markers, got " +
-                                   std::to_string(cluster.size()));
+  require(cluster.size() >= 3,
+          "track_cluster: a cluster needs at least 3 markers, got " + std::to_string(cluster.size()));
   require(markers.names.size() == markers.positions_in_lab.size(),
           "track_cluster: marker recording has " + std::to_string(markers.names.size()) + " names but " +
               std::to_string(markers.positions_in_lab.size()) + " trajectories");
@@ -89,9 +89,9 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
     trajectories.push_back(p);
     source.col(static_cast<Eigen::Index>(m)) = cluster[m].position_in_ct;
   }
-  require(markers.time_s.size() == 0 || markers.time_s.size() == n,
-          "track_cluster: marker time has " + std::to_string(markers.time_s.size()) + " samples, trajectories " +
-              std::to_string(n));
+  require(markers.time_s.size() == 0 || markers.time_s.size() == n, "track_cluster: marker time has " +
+                                                                        std::to_string(markers.time_s.size()) +
+                                                                        " samples, trajectories " + std::to_string(n));
 
   ClusterTrack track;
   for (Series3& p : trajectories) track.interpolated_samples.push_back(interpolate_gaps(p, options));
@@ -113,9 +113,10 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
   return track;
 }
 
-Series3 body_rate_from_orientations(const RotationSeries& lab_from_body, const ValidMask& valid,
-                                    double sample_rate_hz, ValidMask* rate_valid) {
-  require(std::isfinite(sample_rate_hz) && sample_rate_hz > 0.0, "body_rate_from_orientations: sample rate must be positive");
+Series3 body_rate_from_orientations(const RotationSeries& lab_from_body, const ValidMask& valid, double sample_rate_hz,
+                                    ValidMask* rate_valid) {
+  require(std::isfinite(sample_rate_hz) && sample_rate_hz > 0.0,
+          "body_rate_from_orientations: sample rate must be positive");
   const auto n = static_cast<Eigen::Index>(lab_from_body.size());
   require(valid.empty() || static_cast<Eigen::Index>(valid.size()) == n,
           "body_rate_from_orientations: valid mask has " + std::to_string(valid.size()) + " entries for " +

@@ -9,7 +9,9 @@
 namespace imualign {
 namespace {
 
-bool column_finite(const Eigen::Matrix3Xd& m, Eigen::Index i) { return m.col(i).allFinite(); }
+bool column_finite(const Eigen::Matrix3Xd& m, Eigen::Index i) {
+  return m.col(i).allFinite();
+}
 
 Eigen::Matrix3Xd finite_columns(const Eigen::Matrix3Xd& points) {
   std::vector<Eigen::Index> keep;
@@ -31,7 +33,9 @@ double spread_ratio_of_finite(const Eigen::Matrix3Xd& p) {
 
 }  // namespace
 
-double point_spread_ratio(const Eigen::Matrix3Xd& points) { return spread_ratio_of_finite(finite_columns(points)); }
+double point_spread_ratio(const Eigen::Matrix3Xd& points) {
+  return spread_ratio_of_finite(finite_columns(points));
+}
 
 RigidFit fit_rigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
   require(source.cols() == target.cols(), "fit_rigid: source has " + std::to_string(source.cols()) +
