@@ -152,8 +152,8 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
   }
   pllsty(1);
 
-  for (const AxisSeries& s : series) {  // ±SD bands first, lines on top
-    if (s.signed_deg.n == 0 || !std::isfinite(s.signed_deg.sd)) continue;
+  for (const AxisSeries& s : series) {  // ±SD bands first, lines on top; the all-windows series is a line only
+    if (s.signed_deg.n == 0 || !std::isfinite(s.signed_deg.sd) || s.colour == kGrey) continue;
     constexpr int kArc = 48;
     std::vector<PLFLT> x{0.0}, y{0.0};
     for (int i = 0; i <= kArc; ++i) {
@@ -335,7 +335,7 @@ std::vector<Figure> axis_figures(const std::vector<WindowRow>& windows, const Fi
       fig.title = fmt::format("{}: {}, {}", model_label(model), axis_label(axis), proj.plane_label);
       fig.caption = fmt::format(
           "Mean estimated {} (lines) with ±SD bounds (shaded) of the signed {} error, per {}, projected on the {}; "
-          "the truth axis is the dashed black line. Analogue of the paper's Fig. {}.",
+          "grey: mean of all windows; the truth axis is the dashed black line. Analogue of the paper's Fig. {}.",
           axis_label(axis), to_string(c), factor_label(options.group_factor), proj.plane_label,
           model.rfind("hinge", 0) == 0 ? "3" : "5");
       fig.svg = axis_svg(fig.id, fig.title, series, proj, options.width_px);

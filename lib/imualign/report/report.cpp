@@ -481,7 +481,7 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   std::set<std::string> trials;
   for (const WindowRow& w : r.windows) trials.insert(w.trial);
   const std::string overview = fmt::format(
-      "{} rows of windows.csv from {} trials; {} windows did not converge. Errors are angles between the estimated "
+      "{} rows of windows.csv from {} trials; non-converged rows: {}. Errors are angles between the estimated "
       "and the true anatomical axis (paper Eq. (5)); plane components are the signed angles of the axis projected "
       "on the anatomical planes, summarised here as absolute values.",
       r.windows.size(), trials.size(), unconverged);
