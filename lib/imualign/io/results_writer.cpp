@@ -36,17 +36,22 @@ std::string csv_text(const std::string& s) {
 
 }  // namespace
 
+std::string windows_csv_row(const WindowRecord& r) {
+  const Eigen::Vector3d& a = r.error.axis_in_anat;
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", r.trial.id,
+                     to_string(r.trial.plane), to_string(r.trial.excitation), num(r.trial.rom_deg), r.window, r.start,
+                     to_string(r.model), to_string(r.axis), num(a.x()), num(a.y()), num(a.z()), num(r.error.err_deg),
+                     opt(r.error.transverse_deg), opt(r.error.frontal_deg), opt(r.error.sagittal_deg),
+                     num(r.axis_in_sensor.x()), num(r.axis_in_sensor.y()), num(r.axis_in_sensor.z()), num(r.cost),
+                     r.iterations, r.converged ? 1 : 0, r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames,
+                     csv_text(r.termination));
+}
+
 std::string windows_csv(const PipelineResult& result) {
   std::string out = std::string(kWindowsCsvHeader) + "\n";
   for (const WindowRecord& r : result.windows) {
-    const Eigen::Vector3d& a = r.error.axis_in_anat;
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.trial.id,
-                       to_string(r.trial.plane), to_string(r.trial.excitation), num(r.trial.rom_deg), r.window,
-                       r.start, to_string(r.model), to_string(r.axis), num(a.x()), num(a.y()), num(a.z()),
-                       num(r.error.err_deg), opt(r.error.transverse_deg), opt(r.error.frontal_deg),
-                       opt(r.error.sagittal_deg), num(r.axis_in_sensor.x()), num(r.axis_in_sensor.y()),
-                       num(r.axis_in_sensor.z()), num(r.cost), r.iterations, r.converged ? 1 : 0,
-                       r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames, csv_text(r.termination));
+    out += windows_csv_row(r);
+    out += '\n';
   }
   return out;
 }

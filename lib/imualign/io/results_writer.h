@@ -13,6 +13,8 @@ extern const char* const kWindowsCsvHeader;
 extern const char* const kAlignmentCsvHeader;
 
 std::string windows_csv(const PipelineResult& result);
+/// One windows.csv data row (kWindowsCsvHeader columns), without the line end: reused by sweep.csv.
+std::string windows_csv_row(const WindowRecord& record);
 std::string alignment_csv(const PipelineResult& result);
 
 /// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows.
