@@ -46,7 +46,9 @@ E enum_value(const std::string& name) {
   return EnumNames<E>::values[0].first;  // unreachable after get_choice
 }
 
-using FieldRef = std::variant<int*, double*, bool*, GapInterpolation*, AlignmentMode*, HingeSolver*>;
+using OptionalVector3 = std::optional<Eigen::Vector3d>;
+using FieldRef =
+    std::variant<int*, double*, bool*, OptionalVector3*, GapInterpolation*, AlignmentMode*, HingeSolver*>;
 
 struct Field {
   const char* section;  ///< "" for a top-level key
@@ -70,6 +72,8 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.alignment.low_pass.cutoff_hz; }},
       {"alignment_options", "order", "Butterworth order of one filter pass (applied forward and backward)",
        [](O& o) -> FieldRef { return &o.alignment.low_pass.order; }},
+      {"alignment_options", "filter_inputs", "apply the low-pass to both signals before fitting",
+       [](O& o) -> FieldRef { return &o.alignment.filter_inputs; }},
       {"alignment_options", "estimate_bias", "estimate a constant gyroscope bias per trial jointly with the rotation",
        [](O& o) -> FieldRef { return &o.alignment.estimate_bias; }},
       {"alignment_options", "max_iterations", "cap on alternations of rotation and bias",
@@ -78,6 +82,11 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.alignment.tolerance_rad; }},
       {"alignment_options", "min_rate_rad_s", "optical rate needed for a sample to identify the rotation, rad/s",
        [](O& o) -> FieldRef { return &o.alignment.min_rate_rad_s; }},
+      {"alignment_options", "min_moving_samples", "samples above min_rate_rad_s needed to identify the rotation",
+       [](O& o) -> FieldRef { return &o.alignment.min_moving_samples; }},
+      {"alignment_options", "min_direction_ratio",
+       "sigma_2 / sigma_1 of the rate cross-covariance below which the rotation is not identifiable",
+       [](O& o) -> FieldRef { return &o.alignment.min_direction_ratio; }},
       {"", "remove_bias", "subtract the alignment stage's gyroscope bias before the models",
        [](O& o) -> FieldRef { return &o.remove_bias; }},
       {"hinge", "solver", "gauss_newton (analytic Jacobian) | nlopt (LBFGS on the same cost)",
@@ -98,6 +107,20 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.hinge.min_rate_rad_s; }},
       {"hinge", "distinct_minimum_deg", "minima whose femur axes differ by more than this are distinct, deg",
        [](O& o) -> FieldRef { return &o.hinge.distinct_minimum_deg; }},
+      {"hinge", "min_condition_ratio",
+       "lambda_min / lambda_max of J^T J at the minimum below which the window is not identifiable",
+       [](O& o) -> FieldRef { return &o.hinge.min_condition_ratio; }},
+      {"hinge", "min_excitation_rad_s",
+       "sqrt(lambda_min(J^T J) / samples) below which the window is not identifiable, rad/s",
+       [](O& o) -> FieldRef { return &o.hinge.min_excitation_rad_s; }},
+      {"hinge", "sign_flip", "Eq. (3): re-run every start's minimum from (j_F, -j_T)",
+       [](O& o) -> FieldRef { return &o.hinge.sign_flip; }},
+      {"hinge", "data_driven_start", "Eq. (3): first start from the principal relative-rate directions",
+       [](O& o) -> FieldRef { return &o.hinge.data_driven_start; }},
+      {"hinge", "initial_axis_femur", "extra first start [x, y, z] in the femur sensor frame, or ~ (none)",
+       [](O& o) -> FieldRef { return &o.hinge.initial_axis_femur; }},
+      {"hinge", "initial_axis_tibia", "extra first start [x, y, z] in the tibia sensor frame, or ~ (give both or none)",
+       [](O& o) -> FieldRef { return &o.hinge.initial_axis_tibia; }},
       {"two_axes", "block_size", "samples per axis update (paper: 21)",
        [](O& o) -> FieldRef { return &o.two_axes.block_size; }},
       {"two_axes", "low_pass_gain", "g in (0, 1]: first-order low-pass on the axis estimate, a <- unit(a + g (m - a))",
@@ -106,6 +129,11 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.two_axes.min_rate_rad_s; }},
       {"two_axes", "min_remainder_rate_rad_s", "remainder rate below which a sample is skipped for k, rad/s",
        [](O& o) -> FieldRef { return &o.two_axes.min_remainder_rate_rad_s; }},
+      {"two_axes", "min_blocks", "blocks with motion an axis needs to be identifiable",
+       [](O& o) -> FieldRef { return &o.two_axes.min_blocks; }},
+      {"two_axes", "max_eigenvalue_ratio",
+       "lambda_2 / lambda_1 of an axis scatter above which it has no dominant direction",
+       [](O& o) -> FieldRef { return &o.two_axes.max_eigenvalue_ratio; }},
   };
   return table;
 }
@@ -121,6 +149,8 @@ std::string value_text(const FieldRef& ref) {
         using T = std::remove_pointer_t<decltype(p)>;
         if constexpr (std::is_same_v<T, bool>) return *p ? "true" : "false";
         else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, double>) return fmt::format("{}", *p);
+        else if constexpr (std::is_same_v<T, OptionalVector3>)
+          return *p ? fmt::format("[{}, {}, {}]", (**p).x(), (**p).y(), (**p).z()) : "~";
         else return enum_name(*p);
       },
       ref);
@@ -131,6 +161,8 @@ nlohmann::json value_json(const FieldRef& ref) {
       [](auto* p) -> nlohmann::json {
         using T = std::remove_pointer_t<decltype(p)>;
         if constexpr (std::is_same_v<T, bool> || std::is_same_v<T, int> || std::is_same_v<T, double>) return *p;
+        else if constexpr (std::is_same_v<T, OptionalVector3>)
+          return *p ? nlohmann::json::array({(**p).x(), (**p).y(), (**p).z()}) : nlohmann::json(nullptr);
         else return enum_name(*p);
       },
       ref);
@@ -143,6 +175,8 @@ void parse_value(const YamlDocument& doc, const YAML::Node& node, const std::str
         if constexpr (std::is_same_v<T, bool>) *p = doc.get_bool(node, what);
         else if constexpr (std::is_same_v<T, int>) *p = doc.get_int(node, what);
         else if constexpr (std::is_same_v<T, double>) *p = doc.get_double(node, what);
+        else if constexpr (std::is_same_v<T, OptionalVector3>)
+          *p = node.IsNull() ? OptionalVector3() : OptionalVector3(doc.get_vector3(node, what));
         else *p = enum_value<T>(doc.get_choice(node, what, enum_names<T>()));
       },
       ref);
@@ -167,25 +201,26 @@ PipelineOptions parse_pipeline_options(const YamlDocument& doc, const YAML::Node
   std::vector<std::string> top = sections();
   for (const Field& f : fields())
     if (*f.section == '\0') top.emplace_back(f.key);
-  doc.check_keys(node, top, what);
-  if (node.IsNull() || !node.IsDefined()) return options;
-
-  for (const std::string& section : sections()) {
-    const auto section_node = doc.optional(node, section);
-    if (!section_node) continue;
-    std::vector<std::string> keys;
-    for (const Field& f : fields())
-      if (f.section == section) keys.emplace_back(f.key);
-    doc.check_keys(*section_node, keys, yaml_path(what, section));
-  }
-  for (const Field& f : fields()) {
-    const bool top_level = *f.section == '\0';
-    const auto parent = top_level ? std::optional<YAML::Node>(node) : doc.optional(node, f.section);
-    if (!parent || parent->IsNull()) continue;
-    const auto value = doc.optional(*parent, f.key);
-    if (!value) continue;
-    parse_value(doc, *value, yaml_path(top_level ? std::string(what) : yaml_path(what, f.section), f.key),
-                f.ref(options));
+  const bool given = node.IsDefined() && !node.IsNull();
+  if (given) {
+    doc.check_keys(node, top, what);
+    for (const std::string& section : sections()) {
+      const auto section_node = doc.optional(node, section);
+      if (!section_node) continue;
+      std::vector<std::string> keys;
+      for (const Field& f : fields())
+        if (f.section == section) keys.emplace_back(f.key);
+      doc.check_keys(*section_node, keys, yaml_path(what, section));
+    }
+    for (const Field& f : fields()) {
+      const bool top_level = *f.section == '\0';
+      const auto parent = top_level ? std::optional<YAML::Node>(node) : doc.optional(node, f.section);
+      if (!parent) continue;
+      const auto value = doc.optional(*parent, f.key);
+      if (!value) continue;
+      parse_value(doc, *value, yaml_path(top_level ? std::string(what) : yaml_path(what, f.section), f.key),
+                  f.ref(options));
+    }
   }
 
   const auto at = [&](const char* section) {

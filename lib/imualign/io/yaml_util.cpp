@@ -32,6 +32,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 }
 
 std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined()) return "nothing";
   switch (node.Type()) {
     case YAML::NodeType::Null: return "nothing";
     case YAML::NodeType::Sequence: return "a list";
@@ -71,7 +72,7 @@ void YamlDocument::fail(const YAML::Node& at, const std::string& message) const 
 }
 
 void YamlDocument::require_map(const YAML::Node& node, std::string_view what, bool allow_null) const {
-  if (node.IsMap() || (allow_null && node.IsNull())) return;
+  if (node.IsDefined() && (node.IsMap() || (allow_null && node.IsNull()))) return;
   fail(node, fmt::format("{}: expected a mapping of keys to values, found {}", what.empty() ? "document" : what,
                          describe(node)));
 }
@@ -89,7 +90,7 @@ void YamlDocument::check_keys(const YAML::Node& map, const std::vector<std::stri
 void YamlDocument::check_keys_in(const YAML::Node& map, const std::vector<std::string_view>& allowed,
                                  std::string_view what) const {
   require_map(map, what, true);
-  if (map.IsNull()) return;
+  if (!map.IsMap()) return;
   std::set<std::string> seen;
   for (auto it = map.begin(); it != map.end(); ++it) {
     const YAML::Node key = it->first;
@@ -115,7 +116,7 @@ void YamlDocument::check_keys_in(const YAML::Node& map, const std::vector<std::s
 }
 
 YAML::Node YamlDocument::required(const YAML::Node& map, std::string_view key, std::string_view what) const {
-  if (map.IsMap()) {
+  if (map.IsDefined() && map.IsMap()) {
     const YAML::Node value = map[std::string(key)];
     if (value.IsDefined()) return value;
   }
@@ -123,7 +124,7 @@ YAML::Node YamlDocument::required(const YAML::Node& map, std::string_view key, s
 }
 
 std::optional<YAML::Node> YamlDocument::optional(const YAML::Node& map, std::string_view key) const {
-  if (!map.IsMap()) return std::nullopt;
+  if (!map.IsDefined() || !map.IsMap()) return std::nullopt;
   const YAML::Node value = map[std::string(key)];
   if (!value.IsDefined()) return std::nullopt;
   return value;
