@@ -1,12 +1,13 @@
 // The report's own numerical pieces: descriptives against R, the CSV reader, and the rule that decides whether
 // a paper finding is reproduced (direction AND significance; 'no effect' iff p >= alpha; never silently passed).
+#include "imualign/report/findings.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
 #include "imualign/core/error.h"
 #include "imualign/report/descriptives.h"
-#include "imualign/report/findings.h"
 
 namespace imualign::report {
 namespace {
@@ -59,8 +60,8 @@ WindowRow row(const std::string& model, const std::string& plane, double total, 
   return w;
 }
 
-StatRow stat(const std::string& test, const std::string& model, const std::string& component,
-             const std::string& factor, const std::string& a, const std::string& b, double p) {
+StatRow stat(const std::string& test, const std::string& model, const std::string& component, const std::string& factor,
+             const std::string& a, const std::string& b, double p) {
   StatRow s;
   s.test = test;
   s.model = model;

@@ -1,7 +1,11 @@
 // The report from fixture tables (tests/report/fixtures/results, made by make_fixtures.R): every table and figure
 // present, every number equal to the one recomputed here from windows.csv / stats.csv / paper-values.yaml,
 // report.html and every SVG well-formed XML, and a headless-browser screenshot that is not blank.
+#include "imualign/report/report.h"
+
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -12,11 +16,8 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "imualign/core/error.h"
-#include "imualign/report/report.h"
 #include "report/xml_lite.h"
 #include "support/matchers.h"
 
@@ -170,10 +171,10 @@ TEST_F(ReportTest, HtmlIsWellFormedXhtmlWithEveryTableAndInlineFigure) {
   }
   EXPECT_EQ(svgs, files_->figures.size());
   EXPECT_EQ(external, 0u) << "self-contained: no network references";
-  for (const char* id : {"paper-findings", "headline", "breakdown-hinge_norm-femur_flexion",
-                         "breakdown-hinge_rotation-femur_flexion", "breakdown-two_axes-femur_flexion",
-                         "breakdown-two_axes-tibia_rotation", "kruskal-wallis", "post-hoc", "alignment", "flagged",
-                         "timing", "figures", "configuration"})
+  for (const char* id :
+       {"paper-findings", "headline", "breakdown-hinge_norm-femur_flexion", "breakdown-hinge_rotation-femur_flexion",
+        "breakdown-two_axes-femur_flexion", "breakdown-two_axes-tibia_rotation", "kruskal-wallis", "post-hoc",
+        "alignment", "flagged", "timing", "figures", "configuration"})
     EXPECT_TRUE(ids.count(id)) << "missing section " << id;
 }
 

@@ -68,12 +68,17 @@ class XmlParser {
   void skip_misc(bool prolog) {
     for (;;) {
       skip_space();
-      if (peek("<?")) skip_until("?>");
-      else if (peek("<!--")) skip_until("-->");
+      if (peek("<?"))
+        skip_until("?>");
+      else if (peek("<!--"))
+        skip_until("-->");
       else if (prolog && peek("<!DOCTYPE")) {
-        if (s_.find('[', pos_) < s_.find('>', pos_)) skip_until("]>");
-        else skip_until(">");
-      } else return;
+        if (s_.find('[', pos_) < s_.find('>', pos_))
+          skip_until("]>");
+        else
+          skip_until(">");
+      } else
+        return;
     }
   }
   std::string name() {
@@ -85,9 +90,12 @@ class XmlParser {
     return s_.substr(start, pos_ - start);
   }
   static void append_utf8(std::string& out, unsigned long cp) {
-    if (cp < 0x80) out += static_cast<char>(cp);
-    else if (cp < 0x800) { out += static_cast<char>(0xC0 | (cp >> 6)); out += static_cast<char>(0x80 | (cp & 0x3F)); }
-    else if (cp < 0x10000) {
+    if (cp < 0x80)
+      out += static_cast<char>(cp);
+    else if (cp < 0x800) {
+      out += static_cast<char>(0xC0 | (cp >> 6));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
       out += static_cast<char>(0xE0 | (cp >> 12));
       out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
       out += static_cast<char>(0x80 | (cp & 0x3F));
@@ -104,15 +112,21 @@ class XmlParser {
     if (semi == std::string::npos || semi - pos_ > 10) fail("unterminated entity");
     const std::string e = s_.substr(pos_, semi - pos_);
     pos_ = semi + 1;
-    if (e == "amp") out += '&';
-    else if (e == "lt") out += '<';
-    else if (e == "gt") out += '>';
-    else if (e == "quot") out += '"';
-    else if (e == "apos") out += '\'';
+    if (e == "amp")
+      out += '&';
+    else if (e == "lt")
+      out += '<';
+    else if (e == "gt")
+      out += '>';
+    else if (e == "quot")
+      out += '"';
+    else if (e == "apos")
+      out += '\'';
     else if (e.size() > 1 && e[0] == '#') {
       const bool hex = e[1] == 'x';
       append_utf8(out, std::stoul(e.substr(hex ? 2 : 1), nullptr, hex ? 16 : 10));
-    } else fail("undefined entity &" + e + ";");
+    } else
+      fail("undefined entity &" + e + ";");
   }
   std::unique_ptr<XmlElement> element() {
     expect("<");
@@ -120,8 +134,14 @@ class XmlParser {
     el->name = name();
     for (;;) {
       skip_space();
-      if (peek("/>")) { pos_ += 2; return el; }
-      if (peek(">")) { ++pos_; break; }
+      if (peek("/>")) {
+        pos_ += 2;
+        return el;
+      }
+      if (peek(">")) {
+        ++pos_;
+        break;
+      }
       const std::string key = name();
       skip_space();
       expect("=");
@@ -131,8 +151,10 @@ class XmlParser {
       std::string value;
       while (pos_ < s_.size() && s_[pos_] != quote) {
         if (s_[pos_] == '<') fail("'<' in attribute value");
-        if (s_[pos_] == '&') entity(value);
-        else value += s_[pos_++];
+        if (s_[pos_] == '&')
+          entity(value);
+        else
+          value += s_[pos_++];
       }
       expect(quote == '"' ? "\"" : "'");
       if (!el->attributes.emplace(key, value).second) fail("duplicate attribute " + key);
@@ -147,18 +169,22 @@ class XmlParser {
         expect(">");
         return el;
       }
-      if (peek("<!--")) skip_until("-->");
+      if (peek("<!--"))
+        skip_until("-->");
       else if (peek("<![CDATA[")) {
         const std::size_t start = pos_ + 9;
         skip_until("]]>");
         el->text += s_.substr(start, pos_ - 3 - start);
-      } else if (peek("<?")) skip_until("?>");
+      } else if (peek("<?"))
+        skip_until("?>");
       else if (peek("<")) {
         auto child = element();
         el->text += child->text;
         el->children.push_back(std::move(child));
-      } else if (peek("&")) entity(el->text);
-      else el->text += s_[pos_++];
+      } else if (peek("&"))
+        entity(el->text);
+      else
+        el->text += s_[pos_++];
     }
   }
 
@@ -166,6 +192,8 @@ class XmlParser {
   std::size_t pos_ = 0;
 };
 
-inline std::unique_ptr<XmlElement> parse_xml(const std::string& text) { return XmlParser(text).parse(); }
+inline std::unique_ptr<XmlElement> parse_xml(const std::string& text) {
+  return XmlParser(text).parse();
+}
 
 }  // namespace imualign::testing

@@ -1,9 +1,10 @@
 // `imualign report RESULTS_DIR`: regenerates summary.md, report.html and figures/ from the tables of a results
 // folder, without rerunning any model.
+#include "imualign/report/report.h"
+
 #include <cstdio>
 
 #include "commands/command.h"
-#include "imualign/report/report.h"
 
 namespace imualign::cli {
 namespace {

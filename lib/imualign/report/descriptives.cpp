@@ -93,8 +93,9 @@ std::vector<std::string> factor_levels(const std::vector<WindowRow>& windows, co
       return va != vb ? va < vb : a < b;
     });
   } else {
-    const std::vector<std::string> order = factor == "plane" ? std::vector<std::string>{"vertical", "horizontal", "mixed"}
-                                                             : std::vector<std::string>{"slow", "fast", "mixed"};
+    const std::vector<std::string> order = factor == "plane"
+                                               ? std::vector<std::string>{"vertical", "horizontal", "mixed"}
+                                               : std::vector<std::string>{"slow", "fast", "mixed"};
     std::sort(levels.begin(), levels.end(), [&](const std::string& a, const std::string& b) {
       const int ra = rank_in(order, a), rb = rank_in(order, b);
       return ra != rb ? ra < rb : a < b;

@@ -27,20 +27,22 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 struct Rgb {
   int r, g, b;
 };
-constexpr std::array<Rgb, 9> kPalette{{{255, 255, 255},  // 0 background
-                                       {0, 0, 0},        // 1 black: frame, text, truth axis
-                                       {0, 114, 178},    // 2 blue
-                                       {213, 94, 0},     // 3 vermillion
-                                       {0, 158, 115},    // 4 bluish green
-                                       {204, 121, 167},  // 5 reddish purple
-                                       {230, 159, 0},    // 6 orange
-                                       {110, 110, 110},  // 7 grey: all windows, reference rays
+constexpr std::array<Rgb, 9> kPalette{{{255, 255, 255},    // 0 background
+                                       {0, 0, 0},          // 1 black: frame, text, truth axis
+                                       {0, 114, 178},      // 2 blue
+                                       {213, 94, 0},       // 3 vermillion
+                                       {0, 158, 115},      // 4 bluish green
+                                       {204, 121, 167},    // 5 reddish purple
+                                       {230, 159, 0},      // 6 orange
+                                       {110, 110, 110},    // 7 grey: all windows, reference rays
                                        {200, 200, 200}}};  // 8 light grey: grid
 constexpr int kBlack = 1, kGrey = 7, kLightGrey = 8, kFirstSeries = 2, kSeriesColours = 5;
 constexpr int kTranslucentBase = 10;  // kTranslucentBase + series colour: the same colour at kBandAlpha
 constexpr double kBandAlpha = 0.22;   // light enough that overlapping ±SD bands stay distinguishable
 
-int series_colour(std::size_t i) { return kFirstSeries + static_cast<int>(i % kSeriesColours); }
+int series_colour(std::size_t i) {
+  return kFirstSeries + static_cast<int>(i % kSeriesColours);
+}
 
 // One PLplot session writing one SVG page to a temporary file.
 class SvgPage {
@@ -104,7 +106,8 @@ Projection projection(const std::string& axis, Component c) {
     return {u, "along I#uA#d (right), unit-vector component", "tibia frontal plane"};
   }
   const std::string u = "along I#uA#d (femur flexion truth axis), unit-vector component";
-  if (c == Component::transverse) return {u, "along J#uA#d (anterior), unit-vector component", "femur transverse plane"};
+  if (c == Component::transverse)
+    return {u, "along J#uA#d (anterior), unit-vector component", "femur transverse plane"};
   return {u, "along K#uA#d (superior), unit-vector component", "femur frontal plane"};
 }
 
@@ -173,10 +176,10 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
     plcol0(s.colour);
     plwidth(2.5);
     line(0, 0, std::cos(a), std::sin(a));
-    texts.push_back(std::isfinite(s.signed_deg.sd)
-                        ? fmt::format("{}: {:.2f} ± {:.2f}° (n = {})", s.label, s.signed_deg.mean, s.signed_deg.sd,
-                                      s.signed_deg.n)
-                        : fmt::format("{}: {:.2f}° (n = {})", s.label, s.signed_deg.mean, s.signed_deg.n));
+    texts.push_back(
+        std::isfinite(s.signed_deg.sd)
+            ? fmt::format("{}: {:.2f} ± {:.2f}° (n = {})", s.label, s.signed_deg.mean, s.signed_deg.sd, s.signed_deg.n)
+            : fmt::format("{}: {:.2f}° (n = {})", s.label, s.signed_deg.mean, s.signed_deg.n));
     opts.push_back(PL_LEGEND_LINE);
     colours.push_back(s.colour);
     styles.push_back(1);
@@ -207,10 +210,9 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
   std::vector<PLFLT> ones(texts.size(), 1.0);
   PLFLT legend_w = 0, legend_h = 0;
   const PLINT position = PL_POSITION_INSIDE | PL_POSITION_LEFT | (mean_sum >= 0 ? PL_POSITION_BOTTOM : PL_POSITION_TOP);
-  pllegend(&legend_w, &legend_h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.02, 0.08, 0,
-           kBlack, 1, 0, 0, n, opts.data(), 1.0, 0.75, 1.8, 0.0, text_colours.data(), text_ptrs.data(), nullptr,
-           nullptr, nullptr, nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr,
-           nullptr);
+  pllegend(&legend_w, &legend_h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.02, 0.08, 0, kBlack,
+           1, 0, 0, n, opts.data(), 1.0, 0.75, 1.8, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr,
+           nullptr, nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
   return page.finish(id);
 }
 
@@ -235,7 +237,8 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
   SvgPage page(width, height);
   plschr(0, 0.9);
   const double left = 0.08, right = 0.99, gap = 0.035;
-  const double panel_w = (right - left - gap * static_cast<double>(factors.size() - 1)) / static_cast<double>(factors.size());
+  const double panel_w =
+      (right - left - gap * static_cast<double>(factors.size() - 1)) / static_cast<double>(factors.size());
   for (std::size_t f = 0; f < factors.size(); ++f) {
     const std::string& factor = factors[f];
     const std::vector<std::string> levels = factor_levels(windows, factor);
@@ -294,9 +297,9 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
   }
   PLFLT lw = 0, lh = 0;
   const auto n = static_cast<PLINT>(components.size());
-  pllegend(&lw, &lh, 0, PL_POSITION_TOP | PL_POSITION_OUTSIDE, 0.0, 0.08, 0.04, 0, kBlack, 1, 1, n, n, opts.data(),
-           0.8, 0.85, 1.5, 0.0, text_colours.data(), text_ptrs.data(), box_colours.data(), patterns.data(),
-           scales.data(), line_widths.data(), nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr);
+  pllegend(&lw, &lh, 0, PL_POSITION_TOP | PL_POSITION_OUTSIDE, 0.0, 0.08, 0.04, 0, kBlack, 1, 1, n, n, opts.data(), 0.8,
+           0.85, 1.5, 0.0, text_colours.data(), text_ptrs.data(), box_colours.data(), patterns.data(), scales.data(),
+           line_widths.data(), nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr);
   plvpor(0, 1, 0, 1);
   plwind(0, 1, 0, 1);
   plschr(0, 1.0);
@@ -304,7 +307,9 @@ std::string factor_svg(const std::string& id, const std::string& title, const st
   return page.finish(id);
 }
 
-std::string short_model(const std::string& model) { return model; }
+std::string short_model(const std::string& model) {
+  return model;
+}
 
 }  // namespace
 

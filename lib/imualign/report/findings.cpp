@@ -44,29 +44,43 @@ std::vector<FindingSpec> finding_specs() {
   const std::string fem = "femur_flexion", tib = "tibia_rotation";
   std::vector<FindingSpec> specs;
   specs.push_back({"eq2_worse_than_eq3",
-                   {Greater{{"mann_whitney", "", fem, "total", "", h2, h3}, key(h2, fem, C::total),
-                            key(h3, fem, C::total), "Eq. (2)", "Eq. (3)"}}});
+                   {Greater{{"mann_whitney", "", fem, "total", "", h2, h3},
+                            key(h2, fem, C::total),
+                            key(h3, fem, C::total),
+                            "Eq. (2)",
+                            "Eq. (3)"}}});
   specs.push_back({"eq3_frontal_gt_transverse",
-                   {Greater{{"mann_whitney", h3, fem, "", "", "frontal", "transverse"}, key(h3, fem, C::frontal),
-                            key(h3, fem, C::transverse), "frontal", "transverse"}}});
-  for (const auto& [id, factor] : {std::pair{"eq3_no_rom_effect", "rom_deg"}, {"eq3_no_excitation_effect", "excitation"}})
+                   {Greater{{"mann_whitney", h3, fem, "", "", "frontal", "transverse"},
+                            key(h3, fem, C::frontal),
+                            key(h3, fem, C::transverse),
+                            "frontal",
+                            "transverse"}}});
+  for (const auto& [id, factor] :
+       {std::pair{"eq3_no_rom_effect", "rom_deg"}, {"eq3_no_excitation_effect", "excitation"}})
     specs.push_back({id,
                      {NoEffect{key(h3, fem, C::total, factor)}, NoEffect{key(h3, fem, C::transverse, factor)},
                       NoEffect{key(h3, fem, C::frontal, factor)}}});
-  specs.push_back({"eq3_mixed_plane_lowers_transverse", {Extreme{key(h3, fem, C::transverse, "plane", "mixed"), true}}});
+  specs.push_back(
+      {"eq3_mixed_plane_lowers_transverse", {Extreme{key(h3, fem, C::transverse, "plane", "mixed"), true}}});
   specs.push_back(
       {"eq3_horizontal_plane_raises_frontal", {Extreme{key(h3, fem, C::frontal, "plane", "horizontal"), false}}});
   specs.push_back({"two_axes_tibia_worse_than_femur",
-                   {Greater{{"mann_whitney", ta, "", "total", "", fem, tib}, key(ta, tib, C::total),
-                            key(ta, fem, C::total), "tibia axis", "femur axis"}}});
+                   {Greater{{"mann_whitney", ta, "", "total", "", fem, tib},
+                            key(ta, tib, C::total),
+                            key(ta, fem, C::total),
+                            "tibia axis",
+                            "femur axis"}}});
   specs.push_back({"two_axes_femur_frontal_gt_transverse",
-                   {Greater{{"mann_whitney", ta, fem, "", "", "frontal", "transverse"}, key(ta, fem, C::frontal),
-                            key(ta, fem, C::transverse), "frontal", "transverse"}}});
-  specs.push_back({"two_axes_no_excitation_effect",
-                   {NoEffect{key(ta, fem, C::total, "excitation")}, NoEffect{key(ta, fem, C::transverse, "excitation")},
-                    NoEffect{key(ta, fem, C::frontal, "excitation")}, NoEffect{key(ta, tib, C::total, "excitation")},
-                    NoEffect{key(ta, tib, C::sagittal, "excitation")},
-                    NoEffect{key(ta, tib, C::frontal, "excitation")}}});
+                   {Greater{{"mann_whitney", ta, fem, "", "", "frontal", "transverse"},
+                            key(ta, fem, C::frontal),
+                            key(ta, fem, C::transverse),
+                            "frontal",
+                            "transverse"}}});
+  specs.push_back(
+      {"two_axes_no_excitation_effect",
+       {NoEffect{key(ta, fem, C::total, "excitation")}, NoEffect{key(ta, fem, C::transverse, "excitation")},
+        NoEffect{key(ta, fem, C::frontal, "excitation")}, NoEffect{key(ta, tib, C::total, "excitation")},
+        NoEffect{key(ta, tib, C::sagittal, "excitation")}, NoEffect{key(ta, tib, C::frontal, "excitation")}}});
   specs.push_back({"two_axes_rom110_lowers_frontal",
                    {Extreme{key(ta, fem, C::frontal, "rom_deg", "110"), true},
                     Extreme{key(ta, tib, C::frontal, "rom_deg", "110"), true}}});
@@ -108,8 +122,8 @@ void check(const Greater& g, const std::vector<WindowRow>& windows, const std::v
     out.reasons.push_back(fmt::format("direction reversed: {} mean is not above {}", g.more_label, g.less_label));
   const StatRow* row = find_stat(stats, g.test);
   if (!row) {
-    out.reasons.push_back(fmt::format("no {} row for {} vs {} in stats.csv", g.test.test, g.test.group_a,
-                                      g.test.group_b));
+    out.reasons.push_back(
+        fmt::format("no {} row for {} vs {} in stats.csv", g.test.test, g.test.group_a, g.test.group_b));
     return;
   }
   out.p_values.push_back(row->p);
@@ -154,8 +168,8 @@ void check(const Extreme& e, const std::vector<WindowRow>& windows, const std::v
     const Summary s = summarize(absolute_errors(windows, other));
     study += fmt::format(", {} {}", level_label(e.group.factor, level), mean_sd(s));
     if (e.lowest ? !(target.mean < s.mean) : !(target.mean > s.mean))
-      out.reasons.push_back(fmt::format("{}: {} is not {} than {}", what, e.group.level,
-                                        e.lowest ? "lower" : "higher", level));
+      out.reasons.push_back(
+          fmt::format("{}: {} is not {} than {}", what, e.group.level, e.lowest ? "lower" : "higher", level));
     others.push_back(level);
   }
   out.study.push_back(study);
@@ -165,8 +179,8 @@ void check(const Extreme& e, const std::vector<WindowRow>& windows, const std::v
   }
   const StatRow* kw = kruskal_row(stats, e.group);
   if (!kw) {
-    out.reasons.push_back(fmt::format("no Kruskal–Wallis row for {} ({}) in stats.csv", what,
-                                      factor_label(e.group.factor)));
+    out.reasons.push_back(
+        fmt::format("no Kruskal–Wallis row for {} ({}) in stats.csv", what, factor_label(e.group.factor)));
     return;
   }
   out.p_values.push_back(kw->p);
@@ -177,8 +191,8 @@ void check(const Extreme& e, const std::vector<WindowRow>& windows, const std::v
       const StatRow* ph = find_stat(stats, {o.post_hoc_test, e.group.model, e.group.axis, to_string(e.group.component),
                                             e.group.factor, e.group.level, level});
       if (!ph) {
-        out.reasons.push_back(fmt::format("{}: no {} post hoc row for {} vs {}", what, o.post_hoc_test,
-                                          e.group.level, level));
+        out.reasons.push_back(
+            fmt::format("{}: no {} post hoc row for {} vs {}", what, o.post_hoc_test, e.group.level, level));
         continue;
       }
       const double p = std::isfinite(ph->p_adjusted) ? ph->p_adjusted : ph->p;
@@ -242,8 +256,7 @@ std::vector<FindingResult> evaluate_findings(const std::vector<WindowRow>& windo
       r.paper = "not in paper-values.yaml";
     }
     Outcome out;
-    for (const Check& c : spec.checks)
-      std::visit([&](const auto& v) { check(v, windows, stats, options, out); }, c);
+    for (const Check& c : spec.checks) std::visit([&](const auto& v) { check(v, windows, stats, options, out); }, c);
     if (stats.empty()) out.reasons.insert(out.reasons.begin(), "no stats.csv in the results folder");
     r.study = join(out.study, "; ");
     r.p_text = out.p_text.empty() ? "n/a" : join(out.p_text, "; ");

@@ -13,7 +13,7 @@
 namespace imualign::report {
 
 struct FindingsOptions {
-  double alpha = 0.05;                ///< significance level (paper: p < 0.05)
+  double alpha = 0.05;                      ///< significance level (paper: p < 0.05)
   std::string post_hoc_test = "dunn_holm";  ///< stats.csv `test` of the post hoc rows for level comparisons
   void validate() const;
 };

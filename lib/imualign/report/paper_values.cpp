@@ -72,8 +72,8 @@ PaperValues load_paper_values(const std::filesystem::path& path) {
     values.citation = text(root, "citation", file);
     for (const YAML::Node& c : root["cells"]) {
       const std::string key = key_of(c, file);
-      if (!values.cells.emplace(key, PaperCell{number(c, "mean_deg", file), number(c, "sd_deg", file),
-                                               text(c, "source", file)})
+      if (!values.cells
+               .emplace(key, PaperCell{number(c, "mean_deg", file), number(c, "sd_deg", file), text(c, "source", file)})
                .second)
         throw InputError(file, c.Mark().line + 1, fmt::format("duplicate cell {}", key));
     }

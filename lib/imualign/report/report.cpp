@@ -33,11 +33,20 @@ std::string escape_xml(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -46,9 +55,12 @@ std::string escape_xml(const std::string& s) {
 std::string escape_md(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '|') out += "\\|";
-    else if (c == '\n') out += ' ';
-    else out += c;
+    if (c == '|')
+      out += "\\|";
+    else if (c == '\n')
+      out += ' ';
+    else
+      out += c;
   }
   return out;
 }
@@ -117,8 +129,8 @@ Table headline_table(const ResultsFolder& r, const PaperValues& paper) {
       "Absolute angular error of each estimated axis and of its plane components (degrees, mean ± SD over all "
       "windows of the model), with the Mann–Whitney U comparison the paper reports beside it and the paper's "
       "published values (Weygers et al. 2021, Section 3).";
-  t.header = {"Model", "Axis", "Component", "n", "Mean ± SD (°)", "Median [IQR] (°)", "Paper mean ± SD (°)",
-              "Comparison", "p", "Paper p"};
+  t.header = {"Model",      "Axis", "Component", "n", "Mean ± SD (°)", "Median [IQR] (°)", "Paper mean ± SD (°)",
+              "Comparison", "p",    "Paper p"};
   const std::vector<StatRow> no_stats;
   const std::vector<StatRow>& stats = r.stats ? *r.stats : no_stats;
   for (const auto& [model, axis] : model_axes(r.windows)) {
@@ -150,8 +162,9 @@ std::vector<Table> breakdown_tables(const ResultsFolder& r, const PaperValues& p
     Table t;
     t.id = fmt::format("breakdown-{}-{}", model, axis);
     t.title = fmt::format("By protocol factor: {}, {}", model_label(model), axis_label(axis));
-    t.intro = "Absolute errors (degrees, mean ± SD) per level of each protocol factor, with the paper's values "
-              "where its text gives them (the data behind Figs. 4 and 6).";
+    t.intro =
+        "Absolute errors (degrees, mean ± SD) per level of each protocol factor, with the paper's values "
+        "where its text gives them (the data behind Figs. 4 and 6).";
     t.header = {"Factor", "Level", "n"};
     const std::vector<Component> comps = components_of(axis);
     for (Component c : comps) {
@@ -257,15 +270,16 @@ Table alignment_table(const ResultsFolder& r) {
   Table t;
   t.id = "alignment";
   t.title = "Sensor-to-cluster alignment quality";
-  t.intro = "From alignment.csv: RMS residual of the angular-velocity fit (rad/s), gyroscope bias (rad/s) and the "
-            "angle between each trial's rotation and the pooled one (degrees).";
+  t.intro =
+      "From alignment.csv: RMS residual of the angular-velocity fit (rad/s), gyroscope bias (rad/s) and the "
+      "angle between each trial's rotation and the pooled one (degrees).";
   if (!r.alignment) {
     t.intro += " No alignment.csv in the results folder.";
     return t;
   }
   const TextTable& a = *r.alignment;
-  const std::vector<std::string> wanted{"trial", "trial_or_pooled", "bone", "rms_rad_s", "angle_to_pooled_deg",
-                                        "bias_x", "bias_y", "bias_z", "samples_used", "converged"};
+  const std::vector<std::string> wanted{"trial",  "trial_or_pooled", "bone",   "rms_rad_s",    "angle_to_pooled_deg",
+                                        "bias_x", "bias_y",          "bias_z", "samples_used", "converged"};
   std::vector<int> cols;
   for (const std::string& w : wanted)
     if (const int c = a.column(w); c >= 0) {
@@ -283,7 +297,8 @@ Table alignment_table(const ResultsFolder& r) {
       std::string v = row[static_cast<std::size_t>(c)];
       char* end = nullptr;
       const double d = std::strtod(v.c_str(), &end);
-      if (!v.empty() && end && *end == '\0' && v.find_first_of(".eE") != std::string::npos) v = fmt::format("{:.4g}", d);
+      if (!v.empty() && end && *end == '\0' && v.find_first_of(".eE") != std::string::npos)
+        v = fmt::format("{:.4g}", d);
       cells.push_back({v, "", "", ""});
     }
     t.rows.push_back(std::move(cells));
@@ -295,8 +310,9 @@ Table flagged_table(const ResultsFolder& r) {
   Table t;
   t.id = "flagged";
   t.title = "Flagged windows";
-  t.intro = "Windows flagged by the pipeline (run.json) and windows whose model did not converge (windows.csv); "
-            "all are included in the tables above, as in the paper's analysis of all windows.";
+  t.intro =
+      "Windows flagged by the pipeline (run.json) and windows whose model did not converge (windows.csv); "
+      "all are included in the tables above, as in the paper's analysis of all windows.";
   t.header = {"Trial", "Window", "Model", "Axis", "Reason"};
   auto field = [](const nlohmann::json& j, const char* k) -> std::string {
     if (!j.contains(k) || j[k].is_null()) return "";
@@ -339,8 +355,7 @@ Table timing_table(const ResultsFolder& r) {
       if (s.contains("stage") && s.contains("seconds") && s["seconds"].is_number())
         t.rows.push_back({{"time: " + s["stage"].get<std::string>(), "", "", ""},
                           {fmt::format("{:.3f} s", s["seconds"].get<double>()), "", "", ""}});
-  if (r.run->contains("windows"))
-    t.rows.push_back({{"windows", "", "", ""}, {(*r.run)["windows"].dump(), "", "", ""}});
+  if (r.run->contains("windows")) t.rows.push_back({{"windows", "", "", ""}, {(*r.run)["windows"].dump(), "", "", ""}});
   return t;
 }
 
@@ -368,11 +383,10 @@ std::vector<std::string> descriptives_check(const ResultsFolder& r) {
     ++checked;
     if (!n_ok || std::abs(mean - s.mean) > kPrintedDigitsTolerance * std::max(1.0, std::abs(mean))) {
       ++mismatched;
-      notes.push_back(fmt::format("descriptives.csv line {} ({}) differs from windows.csv: mean {} vs {:.6g}, n {} vs {}",
-                                  TextTable::line_of_row(i), cell_key(g.model, g.axis, to_string(g.component), g.factor,
-                                                                      g.level),
-                                  row[static_cast<std::size_t>(cmean)], s.mean,
-                                  cn >= 0 ? row[static_cast<std::size_t>(cn)] : "?", s.n));
+      notes.push_back(fmt::format(
+          "descriptives.csv line {} ({}) differs from windows.csv: mean {} vs {:.6g}, n {} vs {}",
+          TextTable::line_of_row(i), cell_key(g.model, g.axis, to_string(g.component), g.factor, g.level),
+          row[static_cast<std::size_t>(cmean)], s.mean, cn >= 0 ? row[static_cast<std::size_t>(cn)] : "?", s.n));
     }
   }
   notes.insert(notes.begin(), fmt::format("descriptives.csv cross-check: {} groups compared with windows.csv, {} "
@@ -454,8 +468,9 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   if (paper_path.empty()) {
     const auto found = find_paper_values();
     if (!found)
-      throw InputError("paper-values.yaml not found (looked in $IMUALIGN_CONFIG_DIR, <binary>/../config, "
-                       "<binary>/../share/imualign, ./config): pass its path with --paper-values");
+      throw InputError(
+          "paper-values.yaml not found (looked in $IMUALIGN_CONFIG_DIR, <binary>/../config, "
+          "<binary>/../share/imualign, ./config): pass its path with --paper-values");
     paper_path = *found;
   }
   const PaperValues paper = load_paper_values(paper_path);
@@ -490,13 +505,14 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   figure_only += ".";
 
   // ---- report.html (well-formed XHTML: every element closed, every entity numeric or XML-predefined) ----
-  std::string html = "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n"
-                     "<meta charset=\"utf-8\"/>\n<title>" +
-                     escape_xml(options.title) + "</title>\n<style>" + kCss + "</style>\n</head>\n<body>\n";
+  std::string html =
+      "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n"
+      "<meta charset=\"utf-8\"/>\n<title>" +
+      escape_xml(options.title) + "</title>\n<style>" + kCss + "</style>\n</head>\n<body>\n";
   html += "<h1>" + escape_xml(options.title) + "</h1>\n";
-  html += "<p>Results folder: <code>" + escape_xml(results_dir.string()) + "</code>. Paper: " +
-          escape_xml(paper.citation) + " (published values from <code>" + escape_xml(paper_path.string()) +
-          "</code>).</p>\n";
+  html += "<p>Results folder: <code>" + escape_xml(results_dir.string()) +
+          "</code>. Paper: " + escape_xml(paper.citation) + " (published values from <code>" +
+          escape_xml(paper_path.string()) + "</code>).</p>\n";
   html += "<p>" + escape_xml(overview) + "</p>\n";
   html += "<p class=\"note\">" + escape_xml(figure_only) + "</p>\n";
   for (const std::string& n : notes) html += "<p class=\"note\">" + escape_xml(n) + "</p>\n";
@@ -504,8 +520,8 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   for (const Table& t : tables)
     html += fmt::format("<li><a href=\"#{}\">{}</a></li>", escape_xml(t.id), escape_xml(t.title));
   html += "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#configuration\">Configuration</a></li></ul></nav>\n";
-  std::string md = "# " + options.title + "\n\nResults folder: `" + results_dir.string() + "`. Paper: " +
-                   paper.citation + ".\n\n" + overview + "\n\n" + figure_only + "\n\n";
+  std::string md = "# " + options.title + "\n\nResults folder: `" + results_dir.string() +
+                   "`. Paper: " + paper.citation + ".\n\n" + overview + "\n\n" + figure_only + "\n\n";
   for (const std::string& n : notes) md += n + "\n\n";
 
   for (const Table& t : tables) {
@@ -515,15 +531,16 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   html += "<section id=\"figures\">\n<h2>Figures</h2>\n";
   md += "## Figures\n\n";
   for (const Figure& f : figures) {
-    html += fmt::format("<figure id=\"{}\">\n{}\n<figcaption><b>{}</b>. {} (<a href=\"figures/{}\">figures/{}</a>)"
-                        "</figcaption>\n</figure>\n",
-                        escape_xml(f.id), inline_svg(f.svg), escape_xml(f.title), escape_xml(f.caption),
-                        escape_xml(f.file_name), escape_xml(f.file_name));
+    html += fmt::format(
+        "<figure id=\"{}\">\n{}\n<figcaption><b>{}</b>. {} (<a href=\"figures/{}\">figures/{}</a>)"
+        "</figcaption>\n</figure>\n",
+        escape_xml(f.id), inline_svg(f.svg), escape_xml(f.title), escape_xml(f.caption), escape_xml(f.file_name),
+        escape_xml(f.file_name));
     md += fmt::format("![{}](figures/{})\n\n*{}.* {}\n\n", f.title, f.file_name, f.title, f.caption);
   }
   html += "</section>\n";
-  const std::string config = r.run && r.run->contains("configuration") ? (*r.run)["configuration"].dump(2)
-                                                                        : std::string("(no run.json)");
+  const std::string config =
+      r.run && r.run->contains("configuration") ? (*r.run)["configuration"].dump(2) : std::string("(no run.json)");
   html += "<section id=\"configuration\">\n<h2>Configuration of the run</h2>\n<pre>" + escape_xml(config) +
           "</pre>\n</section>\n</body>\n</html>\n";
   md += "## Configuration of the run\n\n```json\n" + config + "\n```\n";

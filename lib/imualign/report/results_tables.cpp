@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <charconv>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 
@@ -122,10 +122,14 @@ TextTable read_text_csv(const std::filesystem::path& path, const std::string& di
 
 std::string to_string(Component c) {
   switch (c) {
-    case Component::total: return "total";
-    case Component::transverse: return "transverse";
-    case Component::frontal: return "frontal";
-    case Component::sagittal: return "sagittal";
+    case Component::total:
+      return "total";
+    case Component::transverse:
+      return "transverse";
+    case Component::frontal:
+      return "frontal";
+    case Component::sagittal:
+      return "sagittal";
   }
   return "?";
 }
@@ -138,10 +142,14 @@ std::optional<Component> parse_component(const std::string& s) {
 
 std::optional<double> WindowRow::error(Component c) const {
   switch (c) {
-    case Component::total: return err_deg;
-    case Component::transverse: return err_transverse_deg;
-    case Component::frontal: return err_frontal_deg;
-    case Component::sagittal: return err_sagittal_deg;
+    case Component::total:
+      return err_deg;
+    case Component::transverse:
+      return err_transverse_deg;
+    case Component::frontal:
+      return err_frontal_deg;
+    case Component::sagittal:
+      return err_sagittal_deg;
   }
   return std::nullopt;
 }
@@ -183,8 +191,7 @@ std::vector<WindowRow> read_windows(const std::filesystem::path& path, const std
     w.err_frontal_deg = c.number("err_frontal_deg", true);
     w.err_sagittal_deg = c.number("err_sagittal_deg", true);
     w.converged = c.flag("converged", true);
-    if (w.model.empty() || w.axis.empty())
-      throw InputError(table.file, w.line, "empty 'model' or 'axis' field");
+    if (w.model.empty() || w.axis.empty()) throw InputError(table.file, w.line, "empty 'model' or 'axis' field");
     rows.push_back(std::move(w));
   }
   return rows;

@@ -2,11 +2,10 @@
 // The result tables the report reads from a results folder (written by `imualign run` / `imualign stats`),
 // read by column name so that added columns and reordering do not break the report.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace imualign::report {
 
