@@ -24,6 +24,7 @@ BandLimited::BandLimited(PhantomRandom& rng, double rms, const UniformRange& ban
   for (int k = 0; k < kComponents; ++k) {
     omega_[k] = 2.0 * kPi * rng.uniform(band_hz);
     phase_[k] = rng.uniform(0.0, 2.0 * kPi);
+    cos_phase_[k] = fast_sincos(phase_[k]).cos;
     weight[k] = rng.uniform(0.5, 1.0);
     power += 0.5 * weight[k] * weight[k];
   }
@@ -35,8 +36,7 @@ Jet BandLimited::operator()(double x) const {
   Jet j;
   for (int k = 0; k < kComponents; ++k) {
     if (amplitude_[k] == 0.0) continue;
-    const double arg = omega_[k] * x + phase_[k];
-    const double s = std::sin(arg), c = std::cos(arg);
+    const auto [s, c] = fast_sincos(omega_[k] * x + phase_[k]);
     j.v += amplitude_[k] * s;
     j.d += amplitude_[k] * omega_[k] * c;
     j.dd -= amplitude_[k] * omega_[k] * omega_[k] * s;
@@ -48,7 +48,7 @@ double BandLimited::integral(double x) const {
   double sum = 0.0;
   for (int k = 0; k < kComponents; ++k) {
     if (amplitude_[k] == 0.0) continue;
-    sum += amplitude_[k] / omega_[k] * (std::cos(phase_[k]) - std::cos(omega_[k] * x + phase_[k]));
+    sum += amplitude_[k] / omega_[k] * (cos_phase_[k] - fast_sincos(omega_[k] * x + phase_[k]).cos);
   }
   return sum;
 }

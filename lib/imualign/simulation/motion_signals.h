@@ -4,6 +4,7 @@
 #include <array>
 #include <vector>
 
+#include "imualign/simulation/fast_sincos.h"
 #include "imualign/simulation/phantom_config.h"
 #include "imualign/simulation/phantom_random.h"
 
@@ -27,7 +28,7 @@ inline Jet operator*(double k, const Jet& a) { return {k * a.v, k * a.d, k * a.d
 /// weights, scaled to a given RMS.
 class BandLimited {
  public:
-  static constexpr int kComponents = 6;
+  static constexpr int kComponents = 5;
   BandLimited() = default;
   BandLimited(PhantomRandom& rng, double rms, const UniformRange& band_hz);
   Jet operator()(double x) const;
@@ -38,6 +39,7 @@ class BandLimited {
   std::array<double, kComponents> amplitude_{};
   std::array<double, kComponents> omega_{};  // rad per unit of x
   std::array<double, kComponents> phase_{};
+  std::array<double, kComponents> cos_phase_{};
 };
 
 /// Piecewise-constant level with C2 smooth transitions (quintic smoothstep) at the start of every segment

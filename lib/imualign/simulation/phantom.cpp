@@ -24,6 +24,10 @@ constexpr std::uint64_t kNoiseStream = 2;
 constexpr std::uint64_t kGapStream = 3;
 constexpr std::uint64_t kBiasStream = 4;
 
+std::uint64_t trial_seed(std::uint64_t seed, int index) {
+  return derive_seed(seed, kFirstTrialStream + static_cast<std::uint64_t>(index));
+}
+
 Eigen::Vector3d normal3(PhantomRandom& rng, double sd) {
   if (sd == 0.0) return Eigen::Vector3d::Zero();
   const double x = rng.normal(), y = rng.normal(), z = rng.normal();
@@ -115,15 +119,15 @@ double sd_of(const Eigen::VectorXd& v) {
 }
 
 void simulate_trial(const PhantomConfig& config, const PhantomSpecimenModel& specimen, const TrialInfo& info,
-                    std::uint64_t trial_seed, Trial& trial, PhantomTrialTruth& truth) {
-  const PhantomTrialMotion motion(config, specimen, info, derive_seed(trial_seed, kMotionStream));
+                    std::uint64_t stream_seed, Trial& trial, PhantomTrialTruth& truth) {
+  const PhantomTrialMotion motion(config, specimen, info, derive_seed(stream_seed, kMotionStream));
   const PhantomNoise& noise = config.noise;
   const double fs = config.sample_rate_hz;
   const Eigen::Index n = std::lround(config.trial_duration_s * fs);
 
-  PhantomRandom bias_rng(derive_seed(trial_seed, kBiasStream));
+  PhantomRandom bias_rng(derive_seed(stream_seed, kBiasStream));
   truth.info = info;
-  truth.seed = trial_seed;
+  truth.seed = stream_seed;
   truth.gyro_bias_femur_rad_s = uniform3(bias_rng, noise.gyro_bias_max_rad_s);
   truth.gyro_bias_tibia_rad_s = uniform3(bias_rng, noise.gyro_bias_max_rad_s);
   truth.acc_bias_femur_m_s2 = uniform3(bias_rng, noise.acc_bias_max_m_s2);
@@ -150,7 +154,7 @@ void simulate_trial(const PhantomConfig& config, const PhantomSpecimenModel& spe
   for (const NamedPoint& p : tibia_cluster) marker_in_ct.push_back(specimen.tibia.ct_from_anat * p.position_in_ct);
   const std::size_t femur_markers = femur_cluster.size();
 
-  PhantomRandom rng(derive_seed(trial_seed, kNoiseStream));
+  PhantomRandom rng(derive_seed(stream_seed, kNoiseStream));
   const double gyro_sd = noise.gyro_noise_density_rad_s_sqrt_hz * std::sqrt(fs);
   const double acc_sd = noise.acc_noise_density_m_s2_sqrt_hz * std::sqrt(fs);
   Eigen::VectorXd rate_femur(n), rate_tibia(n);
@@ -178,7 +182,7 @@ void simulate_trial(const PhantomConfig& config, const PhantomSpecimenModel& spe
     rot_max = std::max(rot_max, s.knee.internal_rotation.v);
   }
 
-  PhantomRandom gap_rng(derive_seed(trial_seed, kGapStream));
+  PhantomRandom gap_rng(derive_seed(stream_seed, kGapStream));
   for (Series3& positions : trial.markers.positions_in_lab) {
     const auto [gaps, lost] = add_gaps(positions, gap_rng, noise, fs);
     truth.gap_count += gaps;
@@ -197,6 +201,26 @@ void simulate_trial(const PhantomConfig& config, const PhantomSpecimenModel& spe
 }
 
 }  // namespace
+
+std::vector<TrialInfo> phantom_trial_design(const PhantomConfig& config) {
+  std::vector<TrialInfo> design;
+  for (MovementPlane plane : {MovementPlane::vertical, MovementPlane::horizontal, MovementPlane::mixed})
+    for (Excitation excitation : {Excitation::slow, Excitation::fast, Excitation::mixed})
+      for (double rom : config.rom_deg)
+        design.push_back({fmt::format("T{:02d}", design.size() + 1), plane, excitation, rom});
+  return design;
+}
+
+PhantomSpecimenModel phantom_specimen(const PhantomConfig& config, std::uint64_t seed) {
+  return make_phantom_specimen(config, derive_seed(seed, kSpecimenStream));
+}
+
+PhantomTrialMotion phantom_trial_motion(const PhantomConfig& config, const PhantomSpecimenModel& specimen,
+                                        std::uint64_t seed, int index) {
+  const std::vector<TrialInfo> design = phantom_trial_design(config);
+  require(index >= 0 && index < static_cast<int>(design.size()), "phantom_trial_motion: trial index out of range");
+  return PhantomTrialMotion(config, specimen, design[index], derive_seed(trial_seed(seed, index), kMotionStream));
+}
 
 std::vector<std::string> phantom_preset_names() { return {"paper", "hinge", "offset"}; }
 
@@ -234,7 +258,7 @@ PhantomConfig phantom_preset(const std::string& name) {
 
 PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed) {
   config.validate();
-  const PhantomSpecimenModel model = make_phantom_specimen(config, derive_seed(seed, kSpecimenStream));
+  const PhantomSpecimenModel model = phantom_specimen(config, seed);
 
   PhantomStudy out;
   Study& study = out.study;
@@ -260,20 +284,11 @@ PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed) {
   truth.femur = bone_truth(model.femur, study.specimen.femur, config.side, Bone::femur);
   truth.tibia = bone_truth(model.tibia, study.specimen.tibia, config.side, Bone::tibia);
 
-  int index = 0;
-  for (MovementPlane plane : {MovementPlane::vertical, MovementPlane::horizontal, MovementPlane::mixed}) {
-    for (Excitation excitation : {Excitation::slow, Excitation::fast, Excitation::mixed}) {
-      for (double rom : config.rom_deg) {
-        TrialInfo info{fmt::format("T{:02d}", index + 1), plane, excitation, rom};
-        study.trials.emplace_back();
-        truth.trials.emplace_back();
-        simulate_trial(config, model, info,
-                       derive_seed(seed, kFirstTrialStream + static_cast<std::uint64_t>(index)), study.trials.back(),
-                       truth.trials.back());
-        ++index;
-      }
-    }
-  }
+  const std::vector<TrialInfo> design = phantom_trial_design(config);
+  study.trials.resize(design.size());
+  truth.trials.resize(design.size());
+  for (std::size_t i = 0; i < design.size(); ++i)
+    simulate_trial(config, model, design[i], trial_seed(seed, static_cast<int>(i)), study.trials[i], truth.trials[i]);
   return out;
 }
 

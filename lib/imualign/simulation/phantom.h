@@ -17,6 +17,7 @@ struct PhantomConfig;
 }  // namespace imualign
 
 #include "imualign/simulation/phantom_config.h"
+#include "imualign/simulation/phantom_motion.h"
 #include "imualign/simulation/phantom_truth.h"
 
 namespace imualign {
@@ -33,5 +34,14 @@ struct PhantomStudy {
 
 /// Simulates the whole study. Same config and seed give bit-identical output on every machine.
 PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed);
+
+/// The analytic model behind simulate_phantom(config, seed): its specimen, and the motion of trial `index`
+/// (0-based, in Study::trials order). The motion keeps a reference to `specimen`, which must outlive it.
+/// Noise-free samples of the study equal motion.evaluate(i / sample_rate_hz) exactly.
+PhantomSpecimenModel phantom_specimen(const PhantomConfig& config, std::uint64_t seed);
+PhantomTrialMotion phantom_trial_motion(const PhantomConfig& config, const PhantomSpecimenModel& specimen,
+                                        std::uint64_t seed, int index);
+/// Trial design in Study::trials order: planes x excitations x config.rom_deg, ids T01, T02, ...
+std::vector<TrialInfo> phantom_trial_design(const PhantomConfig& config);
 
 }  // namespace imualign

@@ -53,7 +53,7 @@ struct KneeKinematics {
   UniformRange secondary_band_hz{0.2, 1.5};   ///< frequency band of the independent components; Hz
   double rollback_at_110_m = 0.008;  ///< posterior femoral roll-back on the tibia, linear in flexion; m; 8 mm
   double extension_deg = 5.0;        ///< flexion at the extended end of every cycle; deg; 5
-  double flexion_jitter_rms_deg = 1.0;  ///< band-limited deviation from the commanded profile, RMS; deg; 1
+  double flexion_jitter_rms_deg = 0.5;  ///< band-limited deviation from the commanded profile, RMS; deg; 0.5
   void validate() const;
 };
 

@@ -22,7 +22,14 @@ struct FrameState {
 };
 
 Eigen::Matrix3d elementary_rotation(int axis, double angle) {
-  return Eigen::AngleAxisd(angle, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+  const auto [s, c] = fast_sincos(angle);
+  Eigen::Matrix3d m;
+  switch (axis) {
+    case 0: m << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c; break;
+    case 1: m << c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c; break;
+    default: m << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0; break;
+  }
+  return m;
 }
 
 // frame <- frame * (rotation, translation), both constant.
@@ -264,17 +271,24 @@ PhantomTrialMotion::PhantomTrialMotion(const PhantomConfig& config, const Phanto
   // Phase-rate scale: the mean |omega| of both sensors over the trial meets the time-average of the target
   // levels. First guess from |omega| ~ |d flexion/dt| / 2 (both bones share the knee's rate), then fixed-point.
   const int samples = static_cast<int>(std::lround(duration_s_ * sample_rate_hz_));
-  constexpr int kStride = 6;  // the rates are smooth: every 6th sample (60 ms) gives the mean to < 1 %
+  constexpr int kStride = 20;  // the rates are smooth: every 20th sample (0.2 s) gives the mean to ~1 %
   double target = 0.0;
   int counted = 0;
   for (int i = 0; i < samples; i += kStride, ++counted) target += levels_(clock_(i / sample_rate_hz_).v).v;
   target_rate_ = target / counted;
   modulation_level_ = levels_.mean(clock_(duration_s_).v);
-  rate_scale_ = kPi / (0.5 * rom_rad_);
-  for (int it = 0; it < e.calibration_iterations; ++it) {
-    const double measured = mean_sensor_rate(kStride);
-    if (!(measured > 0.0)) break;
-    rate_scale_ *= target_rate_ / measured;
+  // Secant iteration on the (nearly linear) map scale -> mean rate; stops at 0.1 % of the target.
+  double s0 = kPi / (0.5 * rom_rad_);
+  rate_scale_ = s0;
+  double m0 = mean_sensor_rate(kStride);
+  rate_scale_ = m0 > 0.0 ? s0 * target_rate_ / m0 : s0;
+  for (int it = 1; it < e.calibration_iterations && m0 > 0.0; ++it) {
+    const double s1 = rate_scale_;
+    const double m1 = mean_sensor_rate(kStride);
+    if (std::abs(m1 - target_rate_) < 1e-3 * target_rate_ || m1 == m0) break;
+    rate_scale_ = std::max(0.1 * s1, s1 + (target_rate_ - m1) * (s1 - s0) / (m1 - m0));
+    s0 = s1;
+    m0 = m1;
   }
 }
 
@@ -297,7 +311,7 @@ KneeAngles PhantomTrialMotion::knee_angles(const Jet& tau) const {
   const Jet phase = compose(phi, rate_scale_ * (level.v + modulation_level_ * modulation.v),
                             rate_scale_ * (level.d + modulation_level_ * modulation.d), tau);
   const double half = 0.5 * rom_rad_;
-  const double s = std::sin(phase.v), c = std::cos(phase.v);
+  const auto [s, c] = fast_sincos(phase.v);
   KneeAngles a;
   a.flexion = compose(extension_rad_ + half * (1.0 - c), half * s, half * c, phase) + of_clock(flexion_jitter_, tau);
   a.adduction = adduction_per_flexion_ * a.flexion + of_clock(adduction_, tau);
@@ -323,11 +337,11 @@ PhantomState PhantomTrialMotion::evaluate(double t_s) const {
   for (int axis = 0; axis < 3; ++axis) apply_translation(s, axis, of_clock(hip_translation_[axis], tau));
   apply_fixed(s, lab_from_hip_, Eigen::Vector3d::Zero());
   if (mixed_plane_) {
-    const double arg = plane_omega_ * tau.v + plane_phase_;
+    const auto [sin_arg, cos_arg] = fast_sincos(plane_omega_ * tau.v + plane_phase_);
     const double h = 0.5 * plane_amplitude_rad_;
     apply_rotation(s, 2,
-                   compose(h * (1.0 - std::cos(arg)), h * plane_omega_ * std::sin(arg),
-                           h * plane_omega_ * plane_omega_ * std::cos(arg), tau));
+                   compose(h * (1.0 - cos_arg), h * plane_omega_ * sin_arg, h * plane_omega_ * plane_omega_ * cos_arg,
+                           tau));
   }
   const Jet hip_flexion = Jet{hip_flexion_offset_rad_ + hip_coupling_ * (knee.flexion.v - extension_rad_),
                               hip_coupling_ * knee.flexion.d, hip_coupling_ * knee.flexion.dd} +

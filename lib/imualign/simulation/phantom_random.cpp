@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "imualign/geometry/rotation.h"
+#include "imualign/simulation/fast_sincos.h"
 
 namespace imualign {
 
@@ -25,10 +26,10 @@ double PhantomRandom::normal() {
   const double u1 = 1.0 - uniform();  // (0, 1]: log stays finite
   const double u2 = uniform();
   const double r = std::sqrt(-2.0 * std::log(u1));
-  const double a = 2.0 * kPi * u2;
-  spare_ = r * std::sin(a);
+  const SinCos a = fast_sincos(2.0 * kPi * u2);
+  spare_ = r * a.sin;
   has_spare_ = true;
-  return r * std::cos(a);
+  return r * a.cos;
 }
 
 Eigen::Quaterniond PhantomRandom::rotation() {

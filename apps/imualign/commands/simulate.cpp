@@ -1,0 +1,60 @@
+// `imualign simulate OUT [--seed N] [--preset NAME] [--force]`: writes a digital cadaver phantom study (the paper's
+// 18 trials) with its truth.yaml to the folder OUT.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+
+#include "commands/command.h"
+#include "imualign/io/study_writer.h"
+#include "imualign/simulation/phantom.h"
+
+namespace imualign::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string out;
+  std::uint64_t seed = 1;
+  std::string preset = "paper";
+  bool force = false;
+};
+
+int simulate(const SimulateOptions& o, const GlobalOptions& global) {
+  const auto start = std::chrono::steady_clock::now();
+  const PhantomConfig config = phantom_preset(o.preset);
+  if (global.verbose) fmt::print(stderr, "simulating preset {} with seed {}\n", o.preset, o.seed);
+  const PhantomStudy phantom = simulate_phantom(config, o.seed);
+  StudyWriteOptions write;
+  write.replace_existing = o.force;
+  write.comments = {fmt::format("imualign phantom study, preset {}, seed {}; truth in truth.yaml", o.preset, o.seed),
+                    fmt::format("regenerate: imualign simulate <folder> --preset {} --seed {}", o.preset, o.seed)};
+  write_phantom_study(phantom, o.out, write);
+  if (!global.quiet) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print("wrote {} ({} trials, preset {}, seed {}) in {:.2f} s; truth in {}/truth.yaml\n", o.out,
+               phantom.study.trials.size(), o.preset, o.seed, seconds, o.out);
+    std::fflush(stdout);
+  }
+  return kSuccess;
+}
+
+const CommandRegistration registration{
+    "simulate",
+    "Write a digital cadaver phantom study (3 planes x 3 excitations x 2 RoM, 30 s at 100 Hz) with truth.yaml",
+    [](CLI::App& sub, const GlobalOptions& global) {
+      auto o = std::make_shared<SimulateOptions>();
+      sub.add_option("out", o->out, "study folder to create")->required();
+      sub.add_option("--seed", o->seed, "random seed; the same seed gives the same bytes")->default_val(1);
+      std::string presets;
+      for (const std::string& p : phantom_preset_names()) presets += (presets.empty() ? "" : ", ") + p;
+      sub.add_option("--preset", o->preset, "phantom preset: " + presets)
+          ->default_val("paper")
+          ->check(CLI::IsMember(phantom_preset_names()));
+      sub.add_flag("--force", o->force, "replace OUT when it already holds a study (its results/ included)");
+      return [o, &global] { return simulate(*o, global); };
+    }};
+
+}  // namespace
+}  // namespace imualign::cli
