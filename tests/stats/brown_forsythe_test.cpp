@@ -57,8 +57,8 @@ TEST(BrownForsythe, TwoGroupMeansTestIsWelchT) {
   const auto [mb, vb] = mean_var(b);
   const double se2 = va / a.size() + vb / b.size();
   const double welch_t2 = (ma - mb) * (ma - mb) / se2;
-  const double welch_df = se2 * se2 / (std::pow(va / a.size(), 2) / (a.size() - 1) +
-                                       std::pow(vb / b.size(), 2) / (b.size() - 1));
+  const double welch_df =
+      se2 * se2 / (std::pow(va / a.size(), 2) / (a.size() - 1) + std::pow(vb / b.size(), 2) / (b.size() - 1));
   const FTestResult r = brown_forsythe_means({a, b});
   EXPECT_TRUE(near_relative(r.f, welch_t2, 1e-12));
   EXPECT_TRUE(near_relative(r.df2, welch_df, 1e-12));

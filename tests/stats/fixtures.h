@@ -1,9 +1,9 @@
 #pragma once
 // Reads the R reference values in tests/stats/fixtures (written by make_fixtures.R).
-#include <cstdlib>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <map>

@@ -15,8 +15,8 @@ namespace {
 using imualign::testing::near_relative;
 using imualign::testing::num;
 
-constexpr double kHRelTol = 1e-9;   // same formula as R; sums of mid-ranks in another order
-constexpr double kPRelTol = 1e-6;   // chi-squared tail by Boost vs R's pgamma
+constexpr double kHRelTol = 1e-9;       // same formula as R; sums of mid-ranks in another order
+constexpr double kPRelTol = 1e-6;       // chi-squared tail by Boost vs R's pgamma
 constexpr double kIdentityTol = 1e-10;  // H = z^2 algebraically; rounding of the two computations only
 
 TEST(KruskalWallis, MatchesRKruskalTestOnEveryFixture) {

@@ -34,8 +34,13 @@ TEST(Descriptives, MatchRMeanSdAndType7Quantiles) {
     SCOPED_TRACE(row.at("dataset"));
     const Descriptives d = describe(data.at(row.at("dataset")).at(0));
     EXPECT_EQ(d.n, static_cast<int>(num(row, "n")));
-    for (const auto& [value, column] : {std::pair{d.mean, "mean"}, {d.sd, "sd"}, {d.median, "median"},
-                                        {d.q1, "q1"}, {d.q3, "q3"}, {d.min, "min"}, {d.max, "max"}})
+    for (const auto& [value, column] : {std::pair{d.mean, "mean"},
+                                        {d.sd, "sd"},
+                                        {d.median, "median"},
+                                        {d.q1, "q1"},
+                                        {d.q3, "q3"},
+                                        {d.min, "min"},
+                                        {d.max, "max"}})
       EXPECT_TRUE(near_relative(value, num(row, column), kRelTol)) << column;
   }
   EXPECT_THROW(describe(std::vector<double>{}), InputError);

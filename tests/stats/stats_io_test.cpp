@@ -31,8 +31,9 @@ std::string slurp(const std::filesystem::path& p) {
 }
 
 std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("imualign_stats_test_" + name + "_" +
-                                                             std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("imualign_stats_test_" + name + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -57,7 +58,8 @@ TEST(WindowsTable, CsvRoundTripGivesTheSameAnalysis) {
 TEST(AnalysisPlanEndToEnd, MatchesRReferenceOnSyntheticWindowsCsv) {
   constexpr double kStatRelTol = 1e-9;  // same formulas; rank sums and W differ from R by rounding only
   constexpr double kPRelTol = 1e-6;     // the bar for p-values
-  const stats::WindowsTable table = read_windows_table(testing::source_path("tests/stats/fixtures/windows_synthetic.csv"));
+  const stats::WindowsTable table =
+      read_windows_table(testing::source_path("tests/stats/fixtures/windows_synthetic.csv"));
   const stats::AnalysisResults results = stats::run_analysis_plan(table, stats::paper_analysis_plan());
   std::map<std::string, const stats::StatRow*> by_key;
   for (const stats::StatRow& r : results.tests)
@@ -172,9 +174,7 @@ TEST(StatsCommand, RunsThePlanBesideTheInputAndReportsBadInputWithExitCode2) {
   const char* binary = std::getenv("IMUALIGN_BINARY");
   if (binary == nullptr) GTEST_SKIP() << "IMUALIGN_BINARY not set (run through ctest)";
   const auto dir = scratch("cli");
-  {
-    std::ofstream(dir / "windows.csv") << to_windows_csv(synthetic_windows());
-  }
+  { std::ofstream(dir / "windows.csv") << to_windows_csv(synthetic_windows()); }
   const std::string cmd = std::string(binary) + " -q stats " + (dir / "windows.csv").string();
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const std::string csv = slurp(dir / "stats.csv");

@@ -19,8 +19,9 @@ struct StatsCommandOptions {
 };
 
 const CommandRegistration registration{
-    "stats", "Run the statistical analysis plan on a per-window error table (writes stats.csv, stats.json, "
-             "descriptives.csv)",
+    "stats",
+    "Run the statistical analysis plan on a per-window error table (writes stats.csv, stats.json, "
+    "descriptives.csv)",
     [](CLI::App& sub, const GlobalOptions& global) -> std::function<int()> {
       auto options = std::make_shared<StatsCommandOptions>();
       sub.add_option("windows", options->windows, "Per-window error table (results/windows.csv)")->required();

@@ -47,7 +47,8 @@ stats::AnalysisPlan parse_analysis_plan(const YamlDocument& doc, const YAML::Nod
   }
   if (auto v = doc.optional(node, "components"))
     plan.components = get_choice_list(doc, *v, yaml_path(what, "components"), kComponentChoices);
-  if (auto v = doc.optional(node, "shapiro_wilk")) plan.shapiro_wilk = doc.get_bool(*v, yaml_path(what, "shapiro_wilk"));
+  if (auto v = doc.optional(node, "shapiro_wilk"))
+    plan.shapiro_wilk = doc.get_bool(*v, yaml_path(what, "shapiro_wilk"));
 
   if (auto mw = doc.optional(node, "mann_whitney")) {
     const std::string w = yaml_path(what, "mann_whitney");
@@ -55,8 +56,8 @@ stats::AnalysisPlan parse_analysis_plan(const YamlDocument& doc, const YAML::Nod
     doc.check_keys(*mw, {"alternative", "exact", "continuity_correction", "confidence_level", "adjust", "comparisons"},
                    w);
     if (auto v = doc.optional(*mw, "alternative"))
-      plan.mann_whitney.alternative = *stats::parse_alternative(
-          doc.get_choice(*v, yaml_path(w, "alternative"), {"two_sided", "less", "greater"}));
+      plan.mann_whitney.alternative =
+          *stats::parse_alternative(doc.get_choice(*v, yaml_path(w, "alternative"), {"two_sided", "less", "greater"}));
     if (auto v = doc.optional(*mw, "exact")) {
       const std::string e = doc.get_choice(*v, yaml_path(w, "exact"), {"auto", "always", "never"});
       plan.mann_whitney.exact = e == "auto" ? stats::ExactMode::automatic
@@ -96,7 +97,8 @@ stats::AnalysisPlan parse_analysis_plan(const YamlDocument& doc, const YAML::Nod
     const std::string w = yaml_path(what, "kruskal_wallis");
     doc.require_map(*kw, w);
     doc.check_keys(*kw, {"factors", "models", "post_hoc"}, w);
-    if (auto v = doc.optional(*kw, "factors")) plan.factors = get_choice_list(doc, *v, yaml_path(w, "factors"), kFactorChoices);
+    if (auto v = doc.optional(*kw, "factors"))
+      plan.factors = get_choice_list(doc, *v, yaml_path(w, "factors"), kFactorChoices);
     if (auto v = doc.optional(*kw, "models"))
       plan.kruskal_models = get_choice_list(doc, *v, yaml_path(w, "models"),
                                             {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"});

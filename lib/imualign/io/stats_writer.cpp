@@ -10,7 +10,9 @@
 namespace imualign {
 namespace {
 
-std::string number(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : (std::isnan(v) ? "" : (v > 0 ? "Inf" : "-Inf")); }
+std::string number(double v) {
+  return std::isfinite(v) ? fmt::format("{:.12g}", v) : (std::isnan(v) ? "" : (v > 0 ? "Inf" : "-Inf"));
+}
 
 std::string cell(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -22,9 +24,13 @@ std::string cell(const std::string& s) {
   return quoted + "\"";
 }
 
-nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
-std::string count(int n) { return n > 0 ? std::to_string(n) : ""; }
+std::string count(int n) {
+  return n > 0 ? std::to_string(n) : "";
+}
 
 }  // namespace
 
@@ -45,8 +51,8 @@ std::string descriptives_to_csv(const stats::AnalysisResults& results) {
   for (const stats::DescriptiveRow& d : results.descriptives) {
     const stats::Descriptives& v = d.values;
     out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", cell(d.model), cell(d.axis), cell(d.component),
-                       cell(d.factor), cell(d.level), v.n, number(v.mean), number(v.sd), number(v.median),
-                       number(v.q1), number(v.q3), number(v.min), number(v.max));
+                       cell(d.factor), cell(d.level), v.n, number(v.mean), number(v.sd), number(v.median), number(v.q1),
+                       number(v.q3), number(v.min), number(v.max));
   }
   return out;
 }

@@ -13,7 +13,8 @@ namespace imualign {
 inline constexpr const char* kStatsCsvHeader =
     "test,model,axis,component,factor,group_a,group_b,n_a,n_b,statistic,df,p,p_adjusted,effect,method,significant";
 /// Header of descriptives.csv, exactly.
-inline constexpr const char* kDescriptivesCsvHeader = "model,axis,component,factor,level,n,mean,sd,median,q1,q3,min,max";
+inline constexpr const char* kDescriptivesCsvHeader =
+    "model,axis,component,factor,level,n,mean,sd,median,q1,q3,min,max";
 
 /// stats.csv text. Empty cells for NaN; df of F tests as "df1;df2"; fields with commas are double-quoted.
 std::string stats_to_csv(const stats::AnalysisResults& results);

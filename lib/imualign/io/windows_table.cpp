@@ -15,11 +15,12 @@
 namespace imualign {
 namespace {
 
+// clang-format off
 constexpr std::array<std::string_view, 21> kColumns = {
-    "trial",  "plane",   "excitation",         "rom_deg",         "window",           "start",    "model",
-    "axis",   "x",       "y",                  "z",               "err_deg",          "err_transverse_deg",
-    "err_frontal_deg",   "err_sagittal_deg",   "sensor_x",        "sensor_y",         "sensor_z", "cost",
-    "iterations",        "converged"};
+    "trial", "plane", "excitation", "rom_deg", "window", "start", "model", "axis", "x", "y", "z", "err_deg",
+    "err_transverse_deg", "err_frontal_deg", "err_sagittal_deg", "sensor_x", "sensor_y", "sensor_z", "cost",
+    "iterations", "converged"};
+// clang-format on
 const std::vector<std::string> kModels = {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"};
 const std::vector<std::string> kAxes = {"femur_flexion", "tibia_rotation"};
 
@@ -120,12 +121,14 @@ stats::WindowsTable parse_windows_table(std::string_view text, const std::string
     row.window = static_cast<int>(window);
     row.model = cell(6);
     if (std::find(kModels.begin(), kModels.end(), row.model) == kModels.end())
-      throw InputError(file, line_no,
-                       fmt::format("column model: unknown model '{}' (expected {})", row.model, fmt::join(kModels, ", ")));
+      throw InputError(
+          file, line_no,
+          fmt::format("column model: unknown model '{}' (expected {})", row.model, fmt::join(kModels, ", ")));
     row.axis = cell(7);
     if (std::find(kAxes.begin(), kAxes.end(), row.axis) == kAxes.end())
-      throw InputError(file, line_no,
-                       fmt::format("column axis: unknown axis '{}' (expected femur_flexion or tibia_rotation)", row.axis));
+      throw InputError(
+          file, line_no,
+          fmt::format("column axis: unknown axis '{}' (expected femur_flexion or tibia_rotation)", row.axis));
     if (row.trial.empty() || row.plane.empty() || row.excitation.empty())
       throw InputError(file, line_no, "trial, plane and excitation must not be empty");
     // err_deg may be empty for a window the model could not estimate; the statistics count it as missing.
@@ -139,7 +142,8 @@ stats::WindowsTable parse_windows_table(std::string_view text, const std::string
     } else if (converged == "0" || converged == "false" || converged == "FALSE" || converged == "False") {
       row.converged = false;
     } else {
-      throw InputError(file, line_no, fmt::format("column converged: expected 0/1 or true/false, found '{}'", converged));
+      throw InputError(file, line_no,
+                       fmt::format("column converged: expected 0/1 or true/false, found '{}'", converged));
     }
     table.rows.push_back(std::move(row));
   }

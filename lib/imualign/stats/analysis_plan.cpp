@@ -186,11 +186,13 @@ void AnalysisPlan::validate() const {
 AnalysisPlan paper_analysis_plan() {
   AnalysisPlan plan;
   plan.comparisons = {
-      {"hinge_norm_vs_hinge_rotation", {"hinge_norm", "femur_flexion", "total"},
+      {"hinge_norm_vs_hinge_rotation",
+       {"hinge_norm", "femur_flexion", "total"},
        {"hinge_rotation", "femur_flexion", "total"}},
       {"femur_frontal_vs_transverse", {"each", "femur_flexion", "frontal"}, {"each", "femur_flexion", "transverse"}},
       {"two_axes_femur_vs_tibia", {"two_axes", "femur_flexion", "total"}, {"two_axes", "tibia_rotation", "total"}},
-      {"two_axes_tibia_frontal_vs_sagittal", {"two_axes", "tibia_rotation", "frontal"},
+      {"two_axes_tibia_frontal_vs_sagittal",
+       {"two_axes", "tibia_rotation", "frontal"},
        {"two_axes", "tibia_rotation", "sagittal"}},
   };
   plan.factors = kFactors;
@@ -255,9 +257,9 @@ AnalysisResults run_analysis_plan(const WindowsTable& table, const AnalysisPlan&
         r.statistic = res.u;
         r.p = res.p_value;
         r.effect = res.effect_r;
-        r.method = fmt::format("{}; z = {:.6g}; Hodges-Lehmann shift {:.6g} deg, {:g}% CI [{:.6g}, {:.6g}]",
-                               res.method, res.z, res.hodges_lehmann, 100 * plan.mann_whitney.confidence_level,
-                               res.ci_low, res.ci_high);
+        r.method =
+            fmt::format("{}; z = {:.6g}; Hodges-Lehmann shift {:.6g} deg, {:g}% CI [{:.6g}, {:.6g}]", res.method, res.z,
+                        res.hodges_lehmann, 100 * plan.mann_whitney.confidence_level, res.ci_low, res.ci_high);
       });
       mw_rows.push_back(row);
       want_normality(ga);
@@ -341,9 +343,10 @@ AnalysisResults run_analysis_plan(const WindowsTable& table, const AnalysisPlan&
                   r.p = c.p_value;
                   r.p_adjusted = std::string(adjust) == "holm" ? c.p_holm : c.p_bonferroni;
                   r.effect = std::abs(c.z) / std::sqrt(static_cast<double>(c.n_a + c.n_b));
-                  r.method = fmt::format("Dunn z (tie-corrected, pooled ranks), mean rank difference {:.6g}, "
-                                         "{}-adjusted over {} pairs",
-                                         c.mean_rank_difference, adjust, res.comparisons.size());
+                  r.method = fmt::format(
+                      "Dunn z (tie-corrected, pooled ranks), mean rank difference {:.6g}, "
+                      "{}-adjusted over {} pairs",
+                      c.mean_rank_difference, adjust, res.comparisons.size());
                   dunn_rows.push_back(r);
                 }
               }

@@ -28,13 +28,13 @@ struct MannWhitneyComparison {
 };
 
 struct AnalysisPlan {
-  double alpha = 0.05;          ///< significance level, paper: p < 0.05
-  bool shapiro_wilk = true;     ///< Shapiro-Wilk for every group that a test below compares
-  MannWhitneyOptions mann_whitney;                ///< R's wilcox.test defaults
-  PAdjust mann_whitney_adjust = PAdjust::none;    ///< across all Mann-Whitney rows; paper: none
-  std::vector<MannWhitneyComparison> comparisons; ///< paper: see paper_analysis_plan()
-  std::vector<std::string> factors;               ///< Kruskal-Wallis factors: plane, excitation, rom_deg
-  std::vector<std::string> kruskal_models;        ///< models to test per factor; empty = every model present
+  double alpha = 0.05;                             ///< significance level, paper: p < 0.05
+  bool shapiro_wilk = true;                        ///< Shapiro-Wilk for every group that a test below compares
+  MannWhitneyOptions mann_whitney;                 ///< R's wilcox.test defaults
+  PAdjust mann_whitney_adjust = PAdjust::none;     ///< across all Mann-Whitney rows; paper: none
+  std::vector<MannWhitneyComparison> comparisons;  ///< paper: see paper_analysis_plan()
+  std::vector<std::string> factors;                ///< Kruskal-Wallis factors: plane, excitation, rom_deg
+  std::vector<std::string> kruskal_models;         ///< models to test per factor; empty = every model present
   std::vector<std::string> components = {"total", "transverse", "frontal", "sagittal"};
   bool post_hoc_dunn = true;                      ///< Dunn with Holm and Bonferroni
   bool post_hoc_brown_forsythe_means = true;      ///< Brown-Forsythe F* (the paper's reading, see docs)
@@ -61,11 +61,11 @@ struct AnalysisResults {
   std::vector<StatRow> tests;  ///< Shapiro-Wilk, then Mann-Whitney, then each Kruskal-Wallis with its post hoc rows
   std::vector<DescriptiveRow> descriptives;
   double alpha = 0.05;
-  int rows_total = 0;          ///< rows of the table
-  int rows_unconverged = 0;    ///< of which converged == false (included in every test)
-  int values_missing = 0;      ///< non-finite errors where the component applies (left out)
-  std::vector<std::string> models_present;    ///< in table order of first appearance
-  std::vector<std::string> models_skipped;    ///< named by the plan but absent from the table
+  int rows_total = 0;                       ///< rows of the table
+  int rows_unconverged = 0;                 ///< of which converged == false (included in every test)
+  int values_missing = 0;                   ///< non-finite errors where the component applies (left out)
+  std::vector<std::string> models_present;  ///< in table order of first appearance
+  std::vector<std::string> models_skipped;  ///< named by the plan but absent from the table
 };
 
 /// Runs the plan. A test the data cannot support (too few values, all tied, one level) becomes a row with

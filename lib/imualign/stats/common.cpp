@@ -1,6 +1,7 @@
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <numeric>
 
 #include "imualign/core/error.h"
@@ -16,7 +17,8 @@ void require_sample(std::span<const double> sample, std::size_t min_size, const 
     throw InputError(fmt::format("{}: {} observation{} (at least {} needed)", what, sample.size(),
                                  sample.size() == 1 ? "" : "s", min_size));
   for (std::size_t i = 0; i < sample.size(); ++i)
-    if (!std::isfinite(sample[i])) throw InputError(fmt::format("{}: value {} is not finite ({})", what, i + 1, sample[i]));
+    if (!std::isfinite(sample[i]))
+      throw InputError(fmt::format("{}: value {} is not finite ({})", what, i + 1, sample[i]));
 }
 
 void require_groups(const std::vector<std::vector<double>>& groups, std::size_t min_groups, std::size_t min_size,
@@ -24,7 +26,8 @@ void require_groups(const std::vector<std::vector<double>>& groups, std::size_t 
   if (groups.size() < min_groups)
     throw InputError(fmt::format("{}: {} group{} (at least {} needed)", what, groups.size(),
                                  groups.size() == 1 ? "" : "s", min_groups));
-  for (std::size_t g = 0; g < groups.size(); ++g) require_sample(groups[g], min_size, fmt::format("{}, group {}", what, g + 1));
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    require_sample(groups[g], min_size, fmt::format("{}, group {}", what, g + 1));
 }
 
 Ranking rank_average(std::span<const double> values) {
@@ -51,9 +54,12 @@ Ranking rank_average(std::span<const double> values) {
 
 std::string to_string(Alternative alternative) {
   switch (alternative) {
-    case Alternative::two_sided: return "two_sided";
-    case Alternative::less: return "less";
-    case Alternative::greater: return "greater";
+    case Alternative::two_sided:
+      return "two_sided";
+    case Alternative::less:
+      return "less";
+    case Alternative::greater:
+      return "greater";
   }
   return "two_sided";
 }

@@ -14,14 +14,14 @@ struct DunnComparison {
   int n_b = 0;
   double mean_rank_difference = 0.0;  ///< Rbar_a - Rbar_b
   double z = 0.0;
-  double p_value = 1.0;       ///< unadjusted, two-sided
+  double p_value = 1.0;  ///< unadjusted, two-sided
   double p_holm = 1.0;
   double p_bonferroni = 1.0;
 };
 
 struct DunnResult {
   std::vector<DunnComparison> comparisons;  ///< pairs (0,1), (0,2), ..., (k-2,k-1)
-  double tie_sum = 0.0;                      ///< sum(t^3 - t) of the pooled sample
+  double tie_sum = 0.0;                     ///< sum(t^3 - t) of the pooled sample
 };
 
 /// Same preconditions as kruskal_wallis.

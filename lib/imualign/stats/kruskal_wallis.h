@@ -8,10 +8,10 @@
 namespace imualign::stats {
 
 struct KruskalWallisResult {
-  double h = 0.0;          ///< tie-corrected H
-  int df = 0;              ///< k - 1
-  double p_value = 1.0;    ///< chi-squared approximation
-  int n = 0;               ///< N, all groups
+  double h = 0.0;        ///< tie-corrected H
+  int df = 0;            ///< k - 1
+  double p_value = 1.0;  ///< chi-squared approximation
+  int n = 0;             ///< N, all groups
   double epsilon_squared = 0.0;
   std::vector<double> mean_ranks;  ///< per group, in input order
   std::string method;

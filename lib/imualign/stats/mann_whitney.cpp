@@ -51,14 +51,19 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
 
   const double mn = static_cast<double>(na) * nb;
   const double centred = r.u - mn / 2.0;
-  const double sigma =
-      std::sqrt(mn / 12.0 * ((n_total + 1.0) - ranking.tie_sum / (n_total * (n_total - 1.0))));
+  const double sigma = std::sqrt(mn / 12.0 * ((n_total + 1.0) - ranking.tie_sum / (n_total * (n_total - 1.0))));
   double correction = 0.0;
   if (options.continuity_correction) {
     switch (options.alternative) {
-      case Alternative::two_sided: correction = centred > 0 ? 0.5 : (centred < 0 ? -0.5 : 0.0); break;
-      case Alternative::greater: correction = 0.5; break;
-      case Alternative::less: correction = -0.5; break;
+      case Alternative::two_sided:
+        correction = centred > 0 ? 0.5 : (centred < 0 ? -0.5 : 0.0);
+        break;
+      case Alternative::greater:
+        correction = 0.5;
+        break;
+      case Alternative::less:
+        correction = -0.5;
+        break;
     }
   }
   r.z = (centred - correction) / sigma;
@@ -86,8 +91,12 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
         r.p_value = std::min(1.0, 2.0 * tail);
         break;
       }
-      case Alternative::greater: r.p_value = dist.upper_tail(r.u); break;
-      case Alternative::less: r.p_value = dist.cdf(r.u); break;
+      case Alternative::greater:
+        r.p_value = dist.upper_tail(r.u);
+        break;
+      case Alternative::less:
+        r.p_value = dist.cdf(r.u);
+        break;
     }
     // Distribution-free interval from order statistics of the differences (as R's exact conf.int).
     const int q = std::max(1, dist.quantile(options.alternative == Alternative::two_sided ? alpha / 2.0 : alpha));
@@ -100,8 +109,12 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
       case Alternative::two_sided:
         r.p_value = std::min(1.0, 2.0 * boost::math::cdf(boost::math::complement(standard, std::abs(r.z))));
         break;
-      case Alternative::greater: r.p_value = boost::math::cdf(boost::math::complement(standard, r.z)); break;
-      case Alternative::less: r.p_value = boost::math::cdf(standard, r.z); break;
+      case Alternative::greater:
+        r.p_value = boost::math::cdf(boost::math::complement(standard, r.z));
+        break;
+      case Alternative::less:
+        r.p_value = boost::math::cdf(standard, r.z);
+        break;
     }
     // Order-statistic interval with the normal approximation of the U quantile (Lehmann 1975, Eq. 2.6).
     const double zq = boost::math::quantile(

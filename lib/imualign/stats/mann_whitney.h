@@ -23,17 +23,17 @@ struct MannWhitneyOptions {
 };
 
 struct MannWhitneyResult {
-  double u = 0.0;        ///< U of sample a (R's W)
-  double z = 0.0;        ///< normal-approximation z (tie-corrected, continuity-corrected if enabled), also when exact
+  double u = 0.0;  ///< U of sample a (R's W)
+  double z = 0.0;  ///< normal-approximation z (tie-corrected, continuity-corrected if enabled), also when exact
   double p_value = 1.0;
   int n_a = 0;
   int n_b = 0;
-  bool exact = false;    ///< p from the exact distribution
+  bool exact = false;  ///< p from the exact distribution
   bool ties = false;
-  double effect_r = 0.0;  ///< |z| / sqrt(n_a + n_b)
+  double effect_r = 0.0;        ///< |z| / sqrt(n_a + n_b)
   double hodges_lehmann = 0.0;  ///< median of a_i - b_j (shift of a relative to b)
-  double ci_low = 0.0;   ///< -inf for `less`
-  double ci_high = 0.0;  ///< +inf for `greater`
+  double ci_low = 0.0;          ///< -inf for `less`
+  double ci_high = 0.0;         ///< +inf for `greater`
   std::string method;
 };
 

@@ -10,9 +10,12 @@ namespace imualign::stats {
 
 std::string to_string(PAdjust method) {
   switch (method) {
-    case PAdjust::none: return "none";
-    case PAdjust::bonferroni: return "bonferroni";
-    case PAdjust::holm: return "holm";
+    case PAdjust::none:
+      return "none";
+    case PAdjust::bonferroni:
+      return "bonferroni";
+    case PAdjust::holm:
+      return "holm";
   }
   return "none";
 }
@@ -29,7 +32,8 @@ std::vector<double> p_adjust(const std::vector<double>& p, PAdjust method) {
   const double m = static_cast<double>(p.size());
   std::vector<double> out(p.size());
   switch (method) {
-    case PAdjust::none: return p;
+    case PAdjust::none:
+      return p;
     case PAdjust::bonferroni:
       for (std::size_t i = 0; i < p.size(); ++i) out[i] = std::min(1.0, m * p[i]);
       return out;

@@ -14,13 +14,13 @@ namespace imualign::stats {
 namespace {
 
 // Royston (1995), Table 1 / AS R94: polynomial coefficients, constant term first.
-constexpr std::array<double, 6> kC1 = {0.0, 0.221157, -0.147981, -2.07119, 4.434685, -2.706056};  // a_n in 1/sqrt(n)
+constexpr std::array<double, 6> kC1 = {0.0, 0.221157, -0.147981, -2.07119, 4.434685, -2.706056};   // a_n in 1/sqrt(n)
 constexpr std::array<double, 6> kC2 = {0.0, 0.042981, -0.293762, -1.752461, 5.682633, -3.582633};  // a_{n-1}
-constexpr std::array<double, 2> kGamma = {-2.273, 0.459};                          // gamma(n), 4 <= n <= 11
-constexpr std::array<double, 4> kMeanSmall = {0.544, -0.39978, 0.025054, -6.714e-4};    // mu(n), 4 <= n <= 11
-constexpr std::array<double, 4> kLogSdSmall = {1.3822, -0.77857, 0.062767, -0.0020322}; // log sigma(n)
-constexpr std::array<double, 4> kMeanLarge = {-1.5861, -0.31082, -0.083751, 0.0038915}; // mu(log n), n >= 12
-constexpr std::array<double, 3> kLogSdLarge = {-0.4803, -0.082676, 0.0030302};         // log sigma(log n)
+constexpr std::array<double, 2> kGamma = {-2.273, 0.459};                                // gamma(n), 4 <= n <= 11
+constexpr std::array<double, 4> kMeanSmall = {0.544, -0.39978, 0.025054, -6.714e-4};     // mu(n), 4 <= n <= 11
+constexpr std::array<double, 4> kLogSdSmall = {1.3822, -0.77857, 0.062767, -0.0020322};  // log sigma(n)
+constexpr std::array<double, 4> kMeanLarge = {-1.5861, -0.31082, -0.083751, 0.0038915};  // mu(log n), n >= 12
+constexpr std::array<double, 3> kLogSdLarge = {-0.4803, -0.082676, 0.0030302};           // log sigma(log n)
 constexpr int kMinN = 3;
 constexpr int kMaxN = 5000;  // upper limit of Royston's approximation (and of R)
 

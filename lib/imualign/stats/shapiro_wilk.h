@@ -12,7 +12,7 @@ struct ShapiroWilkResult {
   double w = 0.0;        ///< W statistic, in (0, 1]
   double p_value = 1.0;  ///< probability of a W this small under normality
   int n = 0;
-  std::string method;    ///< which p-value branch was used
+  std::string method;  ///< which p-value branch was used
 };
 
 /// Throws InputError when n < 3 or n > 5000, a value is not finite, or all values are identical.

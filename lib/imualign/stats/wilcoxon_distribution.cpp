@@ -15,7 +15,7 @@ WilcoxonRankSumDistribution::WilcoxonRankSumDistribution(int m, int n) : m_(m), 
   for (int j = 1; j <= n; ++j) {
     for (int i = 1; i <= m; ++i) {
       std::vector<double> next(static_cast<std::size_t>(i) * j + 1, 0.0);
-      const std::vector<double>& fewer_second = counts[i];    // c(.; i, j - 1), size i (j - 1) + 1
+      const std::vector<double>& fewer_second = counts[i];     // c(.; i, j - 1), size i (j - 1) + 1
       const std::vector<double>& fewer_first = counts[i - 1];  // c(.; i - 1, j), size (i - 1) j + 1
       for (std::size_t u = 0; u < fewer_second.size(); ++u) next[u] += fewer_second[u];
       for (std::size_t u = 0; u < fewer_first.size(); ++u) next[u + j] += fewer_first[u];
