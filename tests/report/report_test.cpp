@@ -33,7 +33,7 @@ constexpr double kTwoDecimals = 0.005 + 1e-9;
 // p-values are printed with 3 decimals.
 constexpr double kThreeDecimals = 0.0005 + 1e-9;
 // A screenshot with content compresses far worse than a blank page of the same size; 5x is a wide margin
-// (measured: blank ~ 10 KB, this report > 200 KB at 1200 x 4000).
+// (measured with the fixture: blank 22 KB, this report 717 KB at 1200 x 4000).
 constexpr double kScreenshotContentRatio = 5.0;
 
 std::string slurp(const fs::path& p) {

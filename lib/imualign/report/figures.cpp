@@ -102,13 +102,12 @@ struct Projection {
 Projection projection(const std::string& axis, Component c) {
   if (axis == "tibia_rotation") {
     const std::string u = "along K#uA#d (tibia rotation truth axis), unit-vector component";
-    if (c == Component::sagittal) return {u, "along J#uA#d (anterior), unit-vector component", "tibia sagittal plane"};
-    return {u, "along I#uA#d (right), unit-vector component", "tibia frontal plane"};
+    if (c == Component::sagittal) return {u, "along J#uA#d (anterior), unit vector", "tibia sagittal plane"};
+    return {u, "along I#uA#d (right), unit vector", "tibia frontal plane"};
   }
   const std::string u = "along I#uA#d (femur flexion truth axis), unit-vector component";
-  if (c == Component::transverse)
-    return {u, "along J#uA#d (anterior), unit-vector component", "femur transverse plane"};
-  return {u, "along K#uA#d (superior), unit-vector component", "femur frontal plane"};
+  if (c == Component::transverse) return {u, "along J#uA#d (anterior), unit vector", "femur transverse plane"};
+  return {u, "along K#uA#d (superior), unit vector", "femur frontal plane"};
 }
 
 struct AxisSeries {
@@ -119,7 +118,11 @@ struct AxisSeries {
 
 std::string axis_svg(const std::string& id, const std::string& title, const std::vector<AxisSeries>& series,
                      const Projection& proj, int width) {
-  double reach_deg = 5.0;  // at least ±5°, so a perfect estimate still shows a readable strip
+  // Half-height of the plotted strip (unit-vector units) at least 0.35: flatter pages make PLplot, which sizes
+  // text by the page's smaller side, print unreadably small labels.
+  constexpr double kMinHalfHeight = 0.35;
+  constexpr double kReadableHeight = 560.0;  // page height (user units) whose default PLplot text reads well
+  double reach_deg = 5.0;                    // at least ±5°, so a perfect estimate still shows a readable strip
   double mean_sum = 0;
   for (const AxisSeries& s : series) {
     const double sd = std::isfinite(s.signed_deg.sd) ? s.signed_deg.sd : 0.0;
@@ -127,14 +130,15 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
     mean_sum += s.signed_deg.mean;
   }
   reach_deg = std::min(reach_deg, 180.0);
-  const double v_max = reach_deg >= 90 ? 1.1 : std::max(0.2, 1.15 * std::sin(reach_deg * kDegToRad));
+  const double v_max = reach_deg >= 90 ? 1.1 : std::max(kMinHalfHeight, 1.15 * std::sin(reach_deg * kDegToRad));
   const double u_min = reach_deg > 90 ? -1.05 * std::sin((reach_deg - 90) * kDegToRad) - 0.05 : 0.0;
   const double u_max = 1.18;
   const double plot_w = width - 150.0;
   const int height = static_cast<int>(std::clamp(plot_w * 2 * v_max / (u_max - u_min) + 150.0, 300.0, 900.0));
 
   SvgPage page(width, height);
-  plschr(0, 0.9);
+  const double text = std::max(1.0, kReadableHeight / height);  // same printed text size on shorter pages
+  plschr(0, 0.9 * text);
   plvpor(0.12, 0.97, 0.14, 0.90);
   plwind(u_min, u_max, -v_max, v_max);
   plvasp(2 * v_max / (u_max - u_min));  // equal scales: angles on the page are true angles
@@ -149,9 +153,9 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
     const double c = std::cos(a * kDegToRad), s = std::sin(a * kDegToRad);
     const double r = std::min(1.1, std::abs(s) > 1e-12 ? 0.97 * v_max / std::abs(s) : 1.1);
     line(0, 0, r * c, r * s);
-    plschr(0, 0.65);
+    plschr(0, 0.65 * text);
     plptex(r * c, r * s, c, s, -0.1, fmt::format("{:g}°", a).c_str());
-    plschr(0, 0.9);
+    plschr(0, 0.9 * text);
   }
   pllsty(1);
 
@@ -211,7 +215,7 @@ std::string axis_svg(const std::string& id, const std::string& title, const std:
   PLFLT legend_w = 0, legend_h = 0;
   const PLINT position = PL_POSITION_INSIDE | PL_POSITION_LEFT | (mean_sum >= 0 ? PL_POSITION_BOTTOM : PL_POSITION_TOP);
   pllegend(&legend_w, &legend_h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, position, 0.02, 0.02, 0.08, 0, kBlack,
-           1, 0, 0, n, opts.data(), 1.0, 0.75, 1.8, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr,
+           1, 0, 0, n, opts.data(), 1.0, 0.75 * text, 1.8, 0.0, text_colours.data(), text_ptrs.data(), nullptr, nullptr,
            nullptr, nullptr, colours.data(), styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
   return page.finish(id);
 }

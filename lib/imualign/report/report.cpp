@@ -446,7 +446,9 @@ th { background: #eef2f6; }
 tbody tr:nth-child(even) { background: #fafafa; }
 td.yes { background: #dff3e4; font-weight: bold; } td.no { background: #fbe3e0; font-weight: bold; }
 .src { color: #666; font-size: 0.8em; }
-figure { margin: 1em 0; page-break-inside: avoid; }
+.figures { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { margin: 0.5em 0; page-break-inside: avoid; flex: 1 1 480px; max-width: 600px; }
+figure.wide { flex-basis: 100%; max-width: 1000px; }
 figure svg { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: 0.9em; color: #333; max-width: 900px; }
 pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
@@ -528,17 +530,17 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
     html += html_table(t);
     md += md_table(t);
   }
-  html += "<section id=\"figures\">\n<h2>Figures</h2>\n";
+  html += "<section id=\"figures\">\n<h2>Figures</h2>\n<div class=\"figures\">\n";
   md += "## Figures\n\n";
   for (const Figure& f : figures) {
     html += fmt::format(
-        "<figure id=\"{}\">\n{}\n<figcaption><b>{}</b>. {} (<a href=\"figures/{}\">figures/{}</a>)"
+        "<figure id=\"{}\"{}>\n{}\n<figcaption><b>{}</b>. {} (<a href=\"figures/{}\">figures/{}</a>)"
         "</figcaption>\n</figure>\n",
-        escape_xml(f.id), inline_svg(f.svg), escape_xml(f.title), escape_xml(f.caption), escape_xml(f.file_name),
-        escape_xml(f.file_name));
+        escape_xml(f.id), f.file_name.rfind("factors_", 0) == 0 ? " class=\"wide\"" : "", inline_svg(f.svg),
+        escape_xml(f.title), escape_xml(f.caption), escape_xml(f.file_name), escape_xml(f.file_name));
     md += fmt::format("![{}](figures/{})\n\n*{}.* {}\n\n", f.title, f.file_name, f.title, f.caption);
   }
-  html += "</section>\n";
+  html += "</div>\n</section>\n";
   const std::string config =
       r.run && r.run->contains("configuration") ? (*r.run)["configuration"].dump(2) : std::string("(no run.json)");
   html += "<section id=\"configuration\">\n<h2>Configuration of the run</h2>\n<pre>" + escape_xml(config) +
