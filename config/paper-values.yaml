@@ -39,7 +39,7 @@ comparisons:
 figure_only:
   - "hinge, Eq. (2): femur plane errors (transverse, frontal) and all protocol-level values (Fig. 3, grey)"
   - "hinge, Eq. (3): total error and plane errors per RoM and excitation level (Fig. 4)"
-  - "two axes: tibia rotation axis sagittal and frontal errors over all windows, and tibia vs frontal/sagittal p-value (Fig. 5 C, D)"
+  - "two axes: tibia rotation axis sagittal and frontal errors over all windows, and the tibia frontal vs sagittal p-value (Fig. 5 C, D)"
   - "two axes: all per-level values except frontal errors per RoM (Fig. 6)"
   - "two axes (batch PCA): not in the paper (imualign's batch optimum of the same criterion)"
 
