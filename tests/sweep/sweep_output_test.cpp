@@ -27,18 +27,20 @@ SweepPlan small_plan() {
 // Stand-in rows of a unit: content and length vary with the unit so misplaced bytes are caught.
 std::string fake_rows(std::size_t unit) {
   std::string rows;
-  for (std::size_t k = 0; k <= unit % 3; ++k) rows += "0.0001,0," + std::to_string(unit) + ",row" + std::to_string(k) + "\n";
+  for (std::size_t k = 0; k <= unit % 3; ++k)
+    rows += "0.0001,0," + std::to_string(unit) + ",row" + std::to_string(k) + "\n";
   return rows;
 }
 
-std::string slurp(const fs::path& p) { return read_text_file(p, p.string()); }
+std::string slurp(const fs::path& p) {
+  return read_text_file(p, p.string());
+}
 
 class SweepOutputTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("imualign-sweep-output-" + std::to_string(::getpid()) + "-" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ = fs::temp_directory_path() / ("imualign-sweep-output-" + std::to_string(::getpid()) + "-" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(root_);
     fs::create_directories(root_);
   }

@@ -21,7 +21,8 @@ SweepPlan grid_plan() {
   plan.file = "sweep.yaml";
   plan.seed = 42;
   plan.replicates = 3;
-  plan.grid = {{"windows.length", {250.0, 500.0}}, {"alignment", {std::string("pooled"), std::string("per_trial")}},
+  plan.grid = {{"windows.length", {250.0, 500.0}},
+               {"alignment", {std::string("pooled"), std::string("per_trial")}},
                {"noise.marker_noise_m", {0.0001, 0.0003, 0.001}}};
   return plan;
 }
@@ -73,7 +74,8 @@ TEST(SweepPlan, CommonSeedingSharesOneStreamPerReplicate) {
   plan.seeding = SweepSeeding::common;
   for (std::size_t c = 1; c < cell_count(plan); ++c)
     for (int r = 0; r < plan.replicates; ++r)
-      EXPECT_EQ(sweep_unit(plan, c * 3 + static_cast<std::size_t>(r)).seed, sweep_unit(plan, static_cast<std::size_t>(r)).seed);
+      EXPECT_EQ(sweep_unit(plan, c * 3 + static_cast<std::size_t>(r)).seed,
+                sweep_unit(plan, static_cast<std::size_t>(r)).seed);
   EXPECT_NE(sweep_unit(plan, 0).seed, sweep_unit(plan, 1).seed);
 }
 

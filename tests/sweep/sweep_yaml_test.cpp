@@ -98,8 +98,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"duplicate_grid_key", kHead + "grid:\n  rom_deg: [60]\n  rom_deg: [90]\n", 4, "duplicate key"},
         BadCase{"empty_list", kHead + "grid:\n  rom_deg: []\n", 3, "at least one value"},
         BadCase{"nested_list", kHead + "grid:\n  rom_deg: {a: 1}\n", 3, "expected a list of values"},
-        BadCase{"random_and_grid", kHead + "grid:\n  rom_deg: [60]\nrandom:\n  count: 2\n  params:\n    rom_deg: "
-                                           "{uniform: [50, 70]}\n",
+        BadCase{"random_and_grid",
+                kHead + "grid:\n  rom_deg: [60]\nrandom:\n  count: 2\n  params:\n    rom_deg: "
+                        "{uniform: [50, 70]}\n",
                 7, "already swept in grid"},
         BadCase{"uniform_on_choice", kHead + "random:\n  count: 2\n  params:\n    plane: {uniform: [0, 1]}\n", 5,
                 "uniform needs a numeric parameter"},

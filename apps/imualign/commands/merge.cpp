@@ -24,8 +24,7 @@ const CommandRegistration registration{
       return [options, &global] {
         std::vector<std::filesystem::path> inputs(options->shards.begin(), options->shards.end());
         merge_sweep_tables(options->out, inputs);
-        if (!global.quiet)
-          std::fprintf(stderr, "merge: %zu shard tables -> %s\n", inputs.size(), options->out.c_str());
+        if (!global.quiet) std::fprintf(stderr, "merge: %zu shard tables -> %s\n", inputs.size(), options->out.c_str());
         return kSuccess;
       };
     }};

@@ -46,9 +46,12 @@ struct SweepCommandOptions {
 
 std::string kind_text(const SweepParameterSpec& s) {
   switch (s.kind) {
-    case SweepValueKind::real: return "number";
-    case SweepValueKind::integer: return "integer";
-    case SweepValueKind::boolean: return "true|false";
+    case SweepValueKind::real:
+      return "number";
+    case SweepValueKind::integer:
+      return "integer";
+    case SweepValueKind::boolean:
+      return "true|false";
     case SweepValueKind::choice: {
       std::string c;
       for (const auto& x : s.choices) c += (c.empty() ? "" : "|") + x;
@@ -99,8 +102,8 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
     if (o.dry_run) return kSuccess;
   }
 
-  SweepTableWriter writer = o.resume ? SweepTableWriter::resume(out, plan, shard)
-                                     : SweepTableWriter::create(out, plan, shard);
+  SweepTableWriter writer =
+      o.resume ? SweepTableWriter::resume(out, plan, shard) : SweepTableWriter::create(out, plan, shard);
   const std::set<std::size_t> finished(writer.finished_units().begin(), writer.finished_units().end());
   std::vector<std::size_t> pending;
   for (std::size_t u : shard_list)
@@ -128,8 +131,9 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
       const SweepUnitOutput result = run_sweep_unit(setups[unit.cell], unit);
       return UnitText{sweep_csv_rows(plan, sweep_cell(plan, unit.cell), unit, result.result), result.trials};
     } catch (const InputError& e) {
-      throw InputError(plan.file, 0, fmt::format("unit {} (cell {}, replicate {}, seed {}): {}", unit.index, unit.cell,
-                                                 unit.replicate, unit.seed, e.what()));
+      throw InputError(plan.file, 0,
+                       fmt::format("unit {} (cell {}, replicate {}, seed {}): {}", unit.index, unit.cell,
+                                   unit.replicate, unit.seed, e.what()));
     }
   };
   auto sink = [&](std::size_t p, UnitText&& text) {
@@ -145,8 +149,8 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
     const double rate = written / std::max(elapsed, 1e-9);
     std::fprintf(stderr, "\r\033[Ksweep: %zu/%zu units (%.0f%%), %.2f units/s, %.0f trials/min, ETA %s",
                  finished.size() + written, shard_list.size(),
-                 100.0 * static_cast<double>(finished.size() + written) / static_cast<double>(shard_list.size()),
-                 rate, 60.0 * trials / std::max(elapsed, 1e-9),
+                 100.0 * static_cast<double>(finished.size() + written) / static_cast<double>(shard_list.size()), rate,
+                 60.0 * trials / std::max(elapsed, 1e-9),
                  duration_text(static_cast<double>(pending.size() - written) / std::max(rate, 1e-9)).c_str());
   };
 

@@ -100,7 +100,8 @@ void write_all(int fd, const char* data, std::size_t size, const fs::path& path)
 
 int open_append(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd < 0) throw RuntimeFailure(fmt::format("{}: cannot open for appending: {}", path.string(), std::strerror(errno)));
+  if (fd < 0)
+    throw RuntimeFailure(fmt::format("{}: cannot open for appending: {}", path.string(), std::strerror(errno)));
   return fd;
 }
 

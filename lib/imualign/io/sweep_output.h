@@ -9,10 +9,9 @@
 // merge joins the sweep.csv of the shards of one plan into one table identical to a single run's.
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "imualign/pipeline/pipeline_result.h"
 #include "imualign/sweep/sweep_plan.h"

@@ -48,9 +48,15 @@ SweepValue value_of(const YamlDocument& doc, const SweepParameterSpec& spec, con
   SweepValue v;
   switch (spec.kind) {
     case SweepValueKind::real:
-    case SweepValueKind::integer: v = doc.get_double(node, what); break;
-    case SweepValueKind::boolean: v = std::string(doc.get_bool(node, what) ? "true" : "false"); break;
-    case SweepValueKind::choice: v = doc.get_string(node, what); break;
+    case SweepValueKind::integer:
+      v = doc.get_double(node, what);
+      break;
+    case SweepValueKind::boolean:
+      v = std::string(doc.get_bool(node, what) ? "true" : "false");
+      break;
+    case SweepValueKind::choice:
+      v = doc.get_string(node, what);
+      break;
   }
   if (const std::string problem = check_sweep_value(spec, v); !problem.empty())
     doc.fail(node, fmt::format("{}: {}", what, problem));
@@ -112,7 +118,8 @@ void parse_random(const YamlDocument& doc, const YAML::Node& random, SweepPlan& 
     if (in_grid || twice)
       doc.fail(key_node, fmt::format("{}: '{}' is already swept{}", what, spec.key, in_grid ? " in grid" : ""));
     doc.check_keys(law, {"uniform", "choice"}, what);
-    if (law.size() != 1) doc.fail(law, fmt::format("{}: expected exactly one of uniform: [lo, hi] or choice: [...]", what));
+    if (law.size() != 1)
+      doc.fail(law, fmt::format("{}: expected exactly one of uniform: [lo, hi] or choice: [...]", what));
     RandomAxis axis;
     axis.key = spec.key;
     if (const auto uniform = doc.optional(law, "uniform")) {
@@ -164,12 +171,12 @@ SweepPlan parse_sweep_yaml(const std::string& text, const std::string& file) {
   }
   if (const auto seeding = doc.optional(root, "seeding"))
     plan.seeding = doc.get_choice(*seeding, "seeding", {"per_unit", "common"}) == "common" ? SweepSeeding::common
-                                                                                          : SweepSeeding::per_unit;
+                                                                                           : SweepSeeding::per_unit;
   if (const auto models = doc.optional(root, "models")) {
     if (!models->IsSequence() || models->size() == 0) doc.fail(*models, "models: expected a list of model names");
     for (std::size_t i = 0; i < models->size(); ++i) {
-      const ModelKind m = *parse_model(doc.get_choice((*models)[i], "models",
-                                                      {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"}));
+      const ModelKind m = *parse_model(
+          doc.get_choice((*models)[i], "models", {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"}));
       if (std::find(plan.models.begin(), plan.models.end(), m) != plan.models.end())
         doc.fail((*models)[i], fmt::format("models: {} listed twice", to_string(m)));
       plan.models.push_back(m);

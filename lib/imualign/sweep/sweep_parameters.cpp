@@ -13,8 +13,12 @@ namespace {
 using Setup = SweepUnitSetup;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double number(const SweepValue& v) { return std::get<double>(v); }
-const std::string& name(const SweepValue& v) { return std::get<std::string>(v); }
+double number(const SweepValue& v) {
+  return std::get<double>(v);
+}
+const std::string& name(const SweepValue& v) {
+  return std::get<std::string>(v);
+}
 
 class Registry {
  public:
@@ -23,8 +27,8 @@ class Registry {
   template <typename Field>
   void real(std::string key, std::string unit, double lo, double hi, std::string group, std::string description,
             Field field) {
-    SweepParameterSpec s{std::move(key), SweepValueKind::real, {}, lo, hi, std::move(unit), std::move(group),
-                         std::move(description), nullptr};
+    SweepParameterSpec s{std::move(key),   SweepValueKind::real,   {},     lo, hi, std::move(unit),
+                         std::move(group), std::move(description), nullptr};
     s.apply = [field](Setup& setup, const SweepValue& v) { field(setup) = number(v); };
     specs.push_back(std::move(s));
   }
@@ -32,24 +36,38 @@ class Registry {
   template <typename Field>
   void integer(std::string key, std::string unit, double lo, double hi, std::string group, std::string description,
                Field field) {
-    SweepParameterSpec s{std::move(key), SweepValueKind::integer, {}, lo, hi, std::move(unit), std::move(group),
-                         std::move(description), nullptr};
+    SweepParameterSpec s{std::move(key),   SweepValueKind::integer, {},     lo, hi, std::move(unit),
+                         std::move(group), std::move(description),  nullptr};
     s.apply = [field](Setup& setup, const SweepValue& v) { field(setup) = static_cast<int>(number(v)); };
     specs.push_back(std::move(s));
   }
 
   template <typename Field>
   void boolean(std::string key, std::string group, std::string description, Field field) {
-    SweepParameterSpec s{std::move(key), SweepValueKind::boolean, {"true", "false"}, -kInf, kInf, "", std::move(group),
-                         std::move(description), nullptr};
+    SweepParameterSpec s{std::move(key),
+                         SweepValueKind::boolean,
+                         {"true", "false"},
+                         -kInf,
+                         kInf,
+                         "",
+                         std::move(group),
+                         std::move(description),
+                         nullptr};
     s.apply = [field](Setup& setup, const SweepValue& v) { field(setup) = name(v) == "true"; };
     specs.push_back(std::move(s));
   }
 
   void choice(std::string key, std::vector<std::string> choices, std::string group, std::string description,
               std::function<void(Setup&, const std::string&)> apply) {
-    SweepParameterSpec s{std::move(key), SweepValueKind::choice, std::move(choices), -kInf, kInf, "",
-                         std::move(group), std::move(description), nullptr};
+    SweepParameterSpec s{std::move(key),
+                         SweepValueKind::choice,
+                         std::move(choices),
+                         -kInf,
+                         kInf,
+                         "",
+                         std::move(group),
+                         std::move(description),
+                         nullptr};
     s.apply = [apply = std::move(apply)](Setup& setup, const SweepValue& v) { apply(setup, name(v)); };
     specs.push_back(std::move(s));
   }
@@ -58,16 +76,15 @@ class Registry {
   template <typename Field>
   void range(const std::string& key, const std::string& unit, double lo, double hi, const std::string& description,
              Field field) {
-    SweepParameterSpec s{key, SweepValueKind::real, {}, lo, hi, unit, "phantom",
-                         description + " (fixes the range to one value)", nullptr};
+    SweepParameterSpec s{
+        key,    SweepValueKind::real, {}, lo, hi, unit, "phantom", description + " (fixes the range to one value)",
+        nullptr};
     s.apply = [field](Setup& setup, const SweepValue& v) { field(setup).min = field(setup).max = number(v); };
     specs.push_back(std::move(s));
-    real(key + ".min", unit, lo, hi, "phantom", description + ", lower end", [field](Setup& x) -> double& {
-      return field(x).min;
-    });
-    real(key + ".max", unit, lo, hi, "phantom", description + ", upper end", [field](Setup& x) -> double& {
-      return field(x).max;
-    });
+    real(key + ".min", unit, lo, hi, "phantom", description + ", lower end",
+         [field](Setup& x) -> double& { return field(x).min; });
+    real(key + ".max", unit, lo, hi, "phantom", description + ", upper end",
+         [field](Setup& x) -> double& { return field(x).max; });
   }
 };
 
@@ -186,7 +203,8 @@ Registry build_registry() {
        "fixed planes: tilt of the flexion axis from horizontal/vertical"},
       {"mixed_plane_amplitude_deg", &LimbMotion::mixed_plane_amplitude_deg, "deg", 0, 180,
        "mixed plane: re-orientation amplitude"},
-      {"mixed_plane_period_s", &LimbMotion::mixed_plane_period_s, "s", 1e-3, 3600, "mixed plane: re-orientation period"},
+      {"mixed_plane_period_s", &LimbMotion::mixed_plane_period_s, "s", 1e-3, 3600,
+       "mixed plane: re-orientation period"},
   };
   for (const LimbField& f : limb)
     r.real(std::string("limb.") + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
@@ -232,10 +250,12 @@ Registry build_registry() {
   const NoiseField noise[] = {
       {"gyro_noise_density_rad_s_sqrt_hz", &PhantomNoise::gyro_noise_density_rad_s_sqrt_hz, "rad/s/sqrt(Hz)", 1,
        "gyroscope white-noise density"},
-      {"gyro_bias_max_rad_s", &PhantomNoise::gyro_bias_max_rad_s, "rad/s", 1, "gyroscope bias per axis, uniform in +-max"},
+      {"gyro_bias_max_rad_s", &PhantomNoise::gyro_bias_max_rad_s, "rad/s", 1,
+       "gyroscope bias per axis, uniform in +-max"},
       {"acc_noise_density_m_s2_sqrt_hz", &PhantomNoise::acc_noise_density_m_s2_sqrt_hz, "m/s^2/sqrt(Hz)", 10,
        "accelerometer white-noise density"},
-      {"acc_bias_max_m_s2", &PhantomNoise::acc_bias_max_m_s2, "m/s^2", 10, "accelerometer bias per axis, uniform in +-max"},
+      {"acc_bias_max_m_s2", &PhantomNoise::acc_bias_max_m_s2, "m/s^2", 10,
+       "accelerometer bias per axis, uniform in +-max"},
       {"marker_noise_m", &PhantomNoise::marker_noise_m, "m", 0.05, "marker white noise per coordinate"},
       {"gap_rate_per_s", &PhantomNoise::gap_rate_per_s, "1/s", 100, "marker gaps per marker per second"},
       {"ct_landmark_noise_m", &PhantomNoise::ct_landmark_noise_m, "m", 0.05, "CT landmark noise per coordinate"},
@@ -348,7 +368,8 @@ SweepUnitSetup sweep_unit_setup(const SweepPlan& plan, const SweepCell& cell) {
   if (!plan.models.empty()) setup.models = plan.models;
   for (const auto& [key, value] : cell.values) find_sweep_parameter(key)->apply(setup, value);
   std::string where;
-  for (const auto& [key, value] : cell.values) where += fmt::format("{}{}={}", where.empty() ? "" : ", ", key, to_string(value));
+  for (const auto& [key, value] : cell.values)
+    where += fmt::format("{}{}={}", where.empty() ? "" : ", ", key, to_string(value));
   try {
     setup.phantom.validate();
     setup.pipeline.validate();
@@ -357,13 +378,13 @@ SweepUnitSetup sweep_unit_setup(const SweepPlan& plan, const SweepCell& cell) {
     const double needed = w.offset + static_cast<double>(w.count) * w.length;
     const double samples = std::floor(setup.phantom.trial_duration_s * setup.phantom.sample_rate_hz + 0.5);
     if (needed > samples)
-      throw InputError(fmt::format("{} windows of {} samples from sample {} need {} samples, but trials have {} "
-                                   "({} s at {} Hz); raise trial_duration_s or shorten the windows",
-                                   w.count, w.length, w.offset, needed, samples, setup.phantom.trial_duration_s,
-                                   setup.phantom.sample_rate_hz));
+      throw InputError(fmt::format(
+          "{} windows of {} samples from sample {} need {} samples, but trials have {} "
+          "({} s at {} Hz); raise trial_duration_s or shorten the windows",
+          w.count, w.length, w.offset, needed, samples, setup.phantom.trial_duration_s, setup.phantom.sample_rate_hz));
   } catch (const InputError& e) {
-    throw InputError(plan.file, 0, fmt::format("cell {} ({}): {}", cell.index, where.empty() ? "base preset" : where,
-                                               e.message()));
+    throw InputError(plan.file, 0,
+                     fmt::format("cell {} ({}): {}", cell.index, where.empty() ? "base preset" : where, e.message()));
   }
   return setup;
 }

@@ -28,13 +28,13 @@ struct SweepUnitSetup {
 };
 
 struct SweepParameterSpec {
-  std::string key;                  ///< dotted name used in sweep.yaml and as the sweep.csv column
+  std::string key;  ///< dotted name used in sweep.yaml and as the sweep.csv column
   SweepValueKind kind = SweepValueKind::real;
-  std::vector<std::string> choices;  ///< allowed names of a choice
+  std::vector<std::string> choices;                       ///< allowed names of a choice
   double min = -std::numeric_limits<double>::infinity();  ///< inclusive bounds of a number
   double max = std::numeric_limits<double>::infinity();
-  std::string unit;                 ///< of a number, as in the field name ("m", "deg", "rad/s", "samples", "-")
-  std::string group;                ///< phantom | study | pipeline
+  std::string unit;   ///< of a number, as in the field name ("m", "deg", "rad/s", "samples", "-")
+  std::string group;  ///< phantom | study | pipeline
   std::string description;
   std::function<void(SweepUnitSetup&, const SweepValue&)> apply;
 };

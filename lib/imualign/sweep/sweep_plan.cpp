@@ -15,7 +15,8 @@ std::string to_string(const SweepValue& value) {
   if (const auto* s = std::get_if<std::string>(&value)) return *s;
   // Shortest text that reads back to the same double: stable, and "0.3" rather than "0.29999999999999999".
   char buffer[64];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, std::get<double>(value), std::chars_format::general);
+  const auto [end, ec] =
+      std::to_chars(buffer, buffer + sizeof buffer, std::get<double>(value), std::chars_format::general);
   return ec == std::errc() ? std::string(buffer, end) : fmt::format("{:.17g}", std::get<double>(value));
 }
 
@@ -83,12 +84,18 @@ std::size_t grid_combinations(const SweepPlan& plan) {
   for (const auto& a : plan.grid) n *= a.values.size();
   return n;
 }
-std::size_t draws(const SweepPlan& plan) { return plan.random_count > 0 ? static_cast<std::size_t>(plan.random_count) : 1; }
+std::size_t draws(const SweepPlan& plan) {
+  return plan.random_count > 0 ? static_cast<std::size_t>(plan.random_count) : 1;
+}
 }  // namespace
 
-std::size_t cell_count(const SweepPlan& plan) { return grid_combinations(plan) * draws(plan); }
+std::size_t cell_count(const SweepPlan& plan) {
+  return grid_combinations(plan) * draws(plan);
+}
 
-std::size_t unit_count(const SweepPlan& plan) { return cell_count(plan) * static_cast<std::size_t>(plan.replicates); }
+std::size_t unit_count(const SweepPlan& plan) {
+  return cell_count(plan) * static_cast<std::size_t>(plan.replicates);
+}
 
 SweepCell sweep_cell(const SweepPlan& plan, std::size_t index) {
   require(index < cell_count(plan), fmt::format("sweep cell {} out of range ({} cells)", index, cell_count(plan)));

@@ -40,15 +40,15 @@ struct RandomAxis {
 enum class SweepSeeding { per_unit, common };
 
 struct SweepPlan {
-  std::string file;                    ///< sweep.yaml as named in messages
-  std::string preset = "paper";        ///< base phantom preset (simulation/phantom.h)
-  std::uint64_t seed = 1;              ///< sweep seed
-  int replicates = 1;                  ///< phantom studies per cell
+  std::string file;              ///< sweep.yaml as named in messages
+  std::string preset = "paper";  ///< base phantom preset (simulation/phantom.h)
+  std::uint64_t seed = 1;        ///< sweep seed
+  int replicates = 1;            ///< phantom studies per cell
   SweepSeeding seeding = SweepSeeding::per_unit;
-  std::vector<ModelKind> models;       ///< models run in every unit; empty: the study default
-  std::vector<GridAxis> grid;          ///< crossed; the last axis varies fastest
-  int random_count = 0;                ///< draws per grid combination (0: no random section)
-  std::vector<RandomAxis> random;      ///< drawn per draw index, crossed with the grid
+  std::vector<ModelKind> models;   ///< models run in every unit; empty: the study default
+  std::vector<GridAxis> grid;      ///< crossed; the last axis varies fastest
+  int random_count = 0;            ///< draws per grid combination (0: no random section)
+  std::vector<RandomAxis> random;  ///< drawn per draw index, crossed with the grid
 
   /// Checks keys, value kinds and ranges against the parameter registry and that no key appears twice;
   /// throws InputError naming the key.
@@ -63,10 +63,10 @@ struct SweepCell {
 
 /// One unit of work: one phantom study of one cell.
 struct SweepUnit {
-  std::size_t index = 0;      ///< cell * replicates + replicate
+  std::size_t index = 0;  ///< cell * replicates + replicate
   std::size_t cell = 0;
   int replicate = 0;
-  std::uint64_t seed = 0;     ///< phantom seed of this unit
+  std::uint64_t seed = 0;  ///< phantom seed of this unit
 };
 
 /// Part I (1-based) of N: the units whose index modulo N equals I - 1 (round robin, so shards get similar mixes
@@ -74,7 +74,9 @@ struct SweepUnit {
 struct SweepShard {
   int index = 1;
   int count = 1;
-  bool contains(std::size_t unit) const { return unit % static_cast<std::size_t>(count) == static_cast<std::size_t>(index - 1); }
+  bool contains(std::size_t unit) const {
+    return unit % static_cast<std::size_t>(count) == static_cast<std::size_t>(index - 1);
+  }
 };
 
 /// "I/N" with 1 <= I <= N; throws InputError otherwise.

@@ -22,9 +22,9 @@ struct OrderedRunOptions {
 };
 
 struct OrderedRunSummary {
-  std::size_t sunk = 0;      ///< positions handed to the sink: always the prefix [0, sunk)
-  std::size_t dropped = 0;   ///< finished after a stop but not sunk because an earlier position never finished
-  bool stopped = false;      ///< the stop flag ended the run early
+  std::size_t sunk = 0;     ///< positions handed to the sink: always the prefix [0, sunk)
+  std::size_t dropped = 0;  ///< finished after a stop but not sunk because an earlier position never finished
+  bool stopped = false;     ///< the stop flag ended the run early
 };
 
 /// Runs work(p) -> T for every position on worker threads and sink(p, T&&) in order on this thread.
