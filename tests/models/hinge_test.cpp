@@ -32,6 +32,9 @@ constexpr double kSolverAgreementDeg = 0.01;
 constexpr double kSolverAgreementCostRel = 1e-8;
 // Re-expressed sensor frames give the same minimum up to the solvers' stopping precision (~1e-7 deg observed).
 constexpr double kInvarianceTolDeg = 1e-4;
+// The runner-up minimum is refined with the screening tolerance (relative decrease 1e-6), so its cost is known to
+// about that precision.
+constexpr double kRunnerUpCostRel = 1e-5;
 // A local minimum counts as "stuck" when its cost exceeds the global one by this factor.
 constexpr double kStuckCostFactor = 10.0;
 
@@ -246,7 +249,8 @@ TEST(HingeNorm, MultiStartFindsTheGlobalMinimumFromABadStart) {
   // The trap is one of the runs, so a second distinct minimum exists and is reported.
   EXPECT_GE(r.distinct_minima, 2);
   EXPECT_GT(r.second_minimum_cost, r.final_cost);
-  EXPECT_LE(r.second_minimum_cost, trap->final_cost * (1.0 + 1e-9));
+  // The runner-up is refined only to the screening tolerance (1e-6 relative decrease).
+  EXPECT_LE(r.second_minimum_cost, trap->final_cost * (1.0 + kRunnerUpCostRel));
   EXPECT_GT(std::max(r.second_minimum_angle_deg, r.second_minimum_tibia_angle_deg), multi.distinct_minimum_deg);
 }
 
@@ -317,9 +321,15 @@ TEST(Hinge, StoppingRuleDoesNotScaleWithTheNumberOfSamples) {
                                                 m.tibia_sensor_from_femur_sensor.begin(),
                                                 m.tibia_sensor_from_femur_sensor.end());
   }
+  HingeOptions single;  // one start: multi-start screening thins by a stride that depends on N
+  single.multi_starts = 0;
+  single.data_driven_start = false;
+  single.initial_axis_femur = Eigen::Vector3d(1.0, 2.0, 3.0);
+  single.initial_axis_tibia = Eigen::Vector3d(-1.0, 0.5, 2.0);
   for (const bool with_rotation : {false, true}) {
-    const HingeResult a = with_rotation ? rotation_fit(m) : norm_fit(m);
-    const HingeResult b = with_rotation ? rotation_fit(tiled) : norm_fit(tiled);
+    const HingeResult a = with_rotation ? rotation_fit(m, single) : norm_fit(m, single);
+    const HingeResult b = with_rotation ? rotation_fit(tiled, single) : norm_fit(tiled, single);
+    EXPECT_TRUE(a.converged && b.converged) << a.termination << " / " << b.termination;
     EXPECT_EQ(b.iterations, a.iterations);
     EXPECT_EQ(b.samples_used, 10 * n);
     EXPECT_THAT(b.axis_femur_in_sensor, AxisNearDeg(a.axis_femur_in_sensor, kInvarianceTolDeg));

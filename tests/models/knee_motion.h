@@ -39,12 +39,12 @@ struct KneeMotion {
 // Rotation about a fixed unit axis e by alpha(t) = A sin(w t + p): body rate alpha'(t) e.
 struct Sinusoid {
   double amplitude, frequency_rad_s, phase, offset = 0.0;
-  double begin = -1e300, end = 1e300;  ///< active interval; the angle is held outside it
+  double begin = -1e300, end = 1e300;  ///< active interval [begin, end); the angle is held outside it
   double angle(double t) const {
     return offset + amplitude * std::sin(frequency_rad_s * std::clamp(t, begin, end) + phase);
   }
   double rate(double t) const {
-    return t < begin || t > end ? 0.0 : amplitude * frequency_rad_s * std::cos(frequency_rad_s * t + phase);
+    return t < begin || t >= end ? 0.0 : amplitude * frequency_rad_s * std::cos(frequency_rad_s * t + phase);
   }
 };
 

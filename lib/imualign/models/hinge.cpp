@@ -27,6 +27,7 @@ void HingeOptions::validate() const {
   require(distinct_minimum_deg > 0.0, "HingeOptions.distinct_minimum_deg must be > 0");
   require(min_condition_ratio >= 0.0 && min_condition_ratio < 1.0, "HingeOptions.min_condition_ratio must be in [0, 1)");
   require(min_excitation_rad_s >= 0.0, "HingeOptions.min_excitation_rad_s must be >= 0");
+  require(screening_samples == 0 || screening_samples >= 10, "HingeOptions.screening_samples must be 0 or >= 10");
   require(initial_axis_femur.has_value() == initial_axis_tibia.has_value(),
           "HingeOptions: give both initial_axis_femur and initial_axis_tibia, or neither");
   if (initial_axis_femur) {
@@ -50,6 +51,9 @@ constexpr double kPseudoInverseCutoff = 1e-12;
 constexpr double kChartRecentreRad = 1.0;
 constexpr int kMaxChartRestarts = 4;
 constexpr int kNloptMaxEvaluations = 5000;
+// Screening runs only need to find the basin: a loose relative tolerance and a short cap.
+constexpr double kScreeningRelativeTolerance = 1e-6;
+constexpr int kScreeningMaxIterations = 30;
 
 struct AxisPair {
   Eigen::Vector3d femur;
@@ -89,6 +93,8 @@ class HingeProblem {
  public:
   virtual ~HingeProblem() = default;
   virtual double cost(const AxisPair& axes) const = 0;
+  // The cost as the solver sees it (Eq. 3: the O(1) quadratic form); cost() is the accurate sum for reporting.
+  virtual double solver_cost(const AxisPair& axes) const { return cost(axes); }
   // Returns the cost; fills J^T J and J^T e with J the Jacobian w.r.t. (a_F, b_F, a_T, b_T) at the chart centres.
   virtual double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const = 0;
   virtual bool flip_changes_cost() const = 0;
@@ -213,7 +219,7 @@ class RotationProblem final : public HingeProblem {
     return 0.5 * sum;
   }
 
-  double quadratic_cost(const AxisPair& axes) const {
+  double solver_cost(const AxisPair& axes) const override {
     Eigen::Matrix<double, 6, 1> z;
     z << axes.femur, axes.tibia;
     return std::max(0.0, 0.5 * z.dot(m_ * z));
@@ -271,6 +277,22 @@ struct RunResult {
   int iterations = 0;
 };
 
+// Solves J^T J step = -J^T e: Cholesky when J^T J is well conditioned, else the pseudo-inverse from the
+// eigen-decomposition (eigenvalues below kPseudoInverseCutoff * lambda_max dropped), so rank loss gives a finite step.
+Eigen::Vector4d gauss_newton_step(const Eigen::Matrix4d& jtj, const Eigen::Vector4d& jte) {
+  const Eigen::LDLT<Eigen::Matrix4d> ldlt(jtj);
+  const Eigen::Vector4d d = ldlt.vectorD();
+  if (ldlt.info() == Eigen::Success && d.minCoeff() > 1e3 * kPseudoInverseCutoff * d.maxCoeff()) {
+    return ldlt.solve(-jte);
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(jtj);
+  const Eigen::Vector4d lambda = eig.eigenvalues();
+  const double cutoff = kPseudoInverseCutoff * std::max(lambda(3), 0.0);
+  Eigen::Vector4d coeff = eig.eigenvectors().transpose() * (-jte);
+  for (int k = 0; k < 4; ++k) coeff(k) = lambda(k) > cutoff && lambda(k) > 0.0 ? coeff(k) / lambda(k) : 0.0;
+  return eig.eigenvectors() * coeff;
+}
+
 // Gauss-Newton on the product of two spheres: solve J^T J dx = -J^T e (pseudo-inverse on the 4x4 normal matrix),
 // Armijo backtracking on 1/2 sum e^2, re-centre both charts after every accepted step.
 RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, double energy, const HingeOptions& options) {
@@ -282,12 +304,7 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
   const double floor = kRoundingFloor * energy;
   for (int it = 1; it <= options.max_iterations; ++it) {
     run.iterations = it;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(jtj);
-    const Eigen::Vector4d lambda = eig.eigenvalues();
-    const double cutoff = kPseudoInverseCutoff * std::max(lambda(3), 0.0);
-    Eigen::Vector4d coeff = eig.eigenvectors().transpose() * (-jte);
-    for (int k = 0; k < 4; ++k) coeff(k) = lambda(k) > cutoff && lambda(k) > 0.0 ? coeff(k) / lambda(k) : 0.0;
-    const Eigen::Vector4d step = eig.eigenvectors() * coeff;
+    const Eigen::Vector4d step = gauss_newton_step(jtj, jte);
     const double slope = jte.dot(step);  // directional derivative of the cost along the step (<= 0)
     const double predicted = -0.5 * slope;  // decrease predicted by the Gauss-Newton model
     if (predicted <= options.relative_tolerance * cost + floor) {
@@ -299,12 +316,17 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
     const Chart ct = chart_at(run.axes.tibia);
     double alpha = 1.0;
     bool accepted = false;
+    bool linearized = false;
     AxisPair trial;
     double trial_cost = cost;
+    Eigen::Matrix4d trial_jtj;
+    Eigen::Vector4d trial_jte;
     for (int b = 0; b <= options.max_backtracks; ++b) {
       trial.femur = retract(cf, alpha * step(0), alpha * step(1));
       trial.tibia = retract(ct, alpha * step(2), alpha * step(3));
-      trial_cost = problem.cost(trial);
+      // The full step is usually accepted: linearise there at once and reuse it.
+      linearized = b == 0;
+      trial_cost = linearized ? problem.linearize(trial, trial_jtj, trial_jte) : problem.solver_cost(trial);
       if (trial_cost <= cost + options.armijo_c1 * alpha * slope) {
         accepted = true;
         break;
@@ -319,7 +341,13 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
     const double decrease = cost - trial_cost;
     run.axes = trial;
     const double previous = cost;
-    cost = problem.linearize(run.axes, jtj, jte);
+    if (linearized) {
+      cost = trial_cost;
+      jtj = trial_jtj;
+      jte = trial_jte;
+    } else {
+      cost = problem.linearize(run.axes, jtj, jte);
+    }
     if (decrease <= options.relative_tolerance * previous + floor) {
       run.converged = true;
       run.termination = "converged: relative cost decrease below the tolerance";
@@ -329,7 +357,7 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
       run.termination = fmt::format("not converged: iteration cap {} reached", options.max_iterations);
     }
   }
-  run.cost = problem.cost(run.axes);
+  run.cost = problem.solver_cost(run.axes);
   return run;
 }
 
@@ -424,14 +452,16 @@ void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const 
             fmt::format("hinge model: {} relative orientations for {} samples", tibia_from_femur->size(),
                         omega_femur.rows()));
     for (const auto& q : *tibia_from_femur) {
-      require(q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6,
-              "hinge model: relative orientation is not a unit quaternion");
+      if (!q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 2e-6) {
+        throw InputError("hinge model: relative orientation is not a unit quaternion");
+      }
     }
   }
 }
 
 HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const Series3& omega_tibia,
-                  const std::vector<AxisPair>& starts, const HingeOptions& options) {
+                  const std::vector<AxisPair>& starts, const HingeOptions& options,
+                  const HingeProblem* screening = nullptr, double screening_energy = 0.0) {
   HingeResult result;
   result.samples_used = static_cast<int>(omega_femur.rows());
   result.second_minimum_cost = std::numeric_limits<double>::quiet_NaN();
@@ -444,14 +474,46 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
                                                        : nlopt_run(problem, start);
   };
   std::vector<RunResult> runs;
-  for (const AxisPair& start : starts) {
-    runs.push_back(run_from(start));
-    if (options.sign_flip && problem.flip_changes_cost()) {
-      const RunResult& first = runs.back();
-      runs.push_back(run_from({first.axes.femur, -first.axes.tibia}));
+  int screened_distinct = -1;
+  if (screening && starts.size() > 1 && options.solver == HingeSolver::gauss_newton) {
+    // Screen every start on the thinned window, then refine the two lowest distinct minima on the full one.
+    HingeOptions loose = options;
+    loose.relative_tolerance = kScreeningRelativeTolerance;
+    loose.max_iterations = std::min(options.max_iterations, kScreeningMaxIterations);
+    std::vector<RunResult> screened;
+    for (const AxisPair& start : starts) screened.push_back(gauss_newton(*screening, start, screening_energy, loose));
+    std::stable_sort(screened.begin(), screened.end(),
+                     [](const RunResult& a, const RunResult& b) { return a.cost < b.cost; });
+    std::vector<const RunResult*> picked;
+    screened_distinct = 0;
+    for (const RunResult& r : screened) {
+      bool is_new = true;
+      for (const RunResult* p : picked) {
+        if (std::max(axis_angle_deg(r.axes.femur, p->axes.femur), axis_angle_deg(r.axes.tibia, p->axes.tibia)) <=
+            options.distinct_minimum_deg) {
+          is_new = false;
+        }
+      }
+      if (!is_new) continue;
+      if (r.converged) ++screened_distinct;
+      if (picked.size() < 2) picked.push_back(&r);
     }
+    // The best is refined to full precision; the runner-up only for reporting, with the screening budget (a
+    // large-residual minimum is where Gauss-Newton converges only linearly).
+    for (const RunResult* p : picked) {
+      runs.push_back(runs.empty() ? run_from(p->axes) : gauss_newton(problem, p->axes, energy, loose));
+    }
+    result.starts = static_cast<int>(screened.size());
+  } else {
+    for (const AxisPair& start : starts) {
+      runs.push_back(run_from(start));
+      if (options.sign_flip && problem.flip_changes_cost()) {
+        const RunResult& first = runs.back();
+        runs.push_back(run_from({first.axes.femur, -first.axes.tibia}));
+      }
+    }
+    result.starts = static_cast<int>(runs.size());
   }
-  result.starts = static_cast<int>(runs.size());
 
   // Lowest cost first, converged runs before unconverged ones.
   std::vector<std::size_t> order(runs.size());
@@ -482,10 +544,10 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
     }
     if (is_new) distinct.push_back(i);
   }
-  result.distinct_minima = static_cast<int>(distinct.size());
+  result.distinct_minima = std::max(static_cast<int>(distinct.size()), screened_distinct);
   if (distinct.size() >= 2 && distinct.front() == order.front()) {
     const auto [af, at] = angles(runs[distinct[1]], best);
-    result.second_minimum_cost = runs[distinct[1]].cost;
+    result.second_minimum_cost = problem.cost(runs[distinct[1]].axes);
     result.second_minimum_angle_deg = af;
     result.second_minimum_tibia_angle_deg = at;
   }
@@ -496,8 +558,8 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
   result.axis_tibia_in_sensor = st * best.axes.tibia.normalized();
   result.converged = best.converged;
   result.iterations = best.iterations;
-  result.final_cost = best.cost;
-  result.residual_rms = std::sqrt(2.0 * best.cost / (problem.rows_per_sample() * omega_femur.rows()));
+  result.final_cost = problem.cost(best.axes);
+  result.residual_rms = std::sqrt(2.0 * result.final_cost / (problem.rows_per_sample() * omega_femur.rows()));
 
   // Identifiability from the Gauss-Newton normal matrix at the estimate.
   Eigen::Matrix4d jtj;
@@ -565,6 +627,19 @@ HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Seri
   for (const AxisPair& s : quasi_random_starts(options.multi_starts)) starts.push_back(s);
   if (starts.empty()) starts.push_back({Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX()});
   const NormProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, options.cross_guard);
+  const Eigen::Index n = omega_femur_in_sensor.rows();
+  if (options.screening_samples > 0 && n > options.screening_samples) {
+    const Eigen::Index stride = (n + options.screening_samples - 1) / options.screening_samples;
+    const Eigen::Index m = (n + stride - 1) / stride;
+    Series3 thin_f(m, 3), thin_t(m, 3);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      thin_f.row(i) = omega_femur_in_sensor.row(i * stride);
+      thin_t.row(i) = omega_tibia_in_sensor.row(i * stride);
+    }
+    const NormProblem screening(thin_f, thin_t, options.cross_guard);
+    const double energy = 0.5 * (thin_f.squaredNorm() + thin_t.squaredNorm());
+    return solve(problem, omega_femur_in_sensor, omega_tibia_in_sensor, starts, options, &screening, energy);
+  }
   return solve(problem, omega_femur_in_sensor, omega_tibia_in_sensor, starts, options);
 }
 

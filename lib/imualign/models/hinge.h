@@ -28,6 +28,9 @@ struct HingeOptions {
   double min_condition_ratio = 1e-4;
   /// Identifiability: sqrt(lambda_min(J^T J) / samples) (rad/s) below this also means not identifiable.
   double min_excitation_rad_s = 0.02;
+  /// Eq. (2), Gauss-Newton, several starts: screen the starts on every k-th sample (k chosen so that at most this
+  /// many remain), then refine the two best distinct minima on the full window (0: no screening).
+  int screening_samples = 100;
   bool sign_flip = true;           ///< Eq. (3): re-run every start's minimum from (j_F, -j_T); Eq. (2) is flip-invariant
   bool data_driven_start = true;   ///< Eq. (3): first start from the principal relative-rate directions
   std::optional<Eigen::Vector3d> initial_axis_femur;  ///< extra first start (both initial axes must be given)

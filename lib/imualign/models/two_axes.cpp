@@ -44,8 +44,9 @@ RelativeRates relative_rates(const Series3& omega_femur, const Series3& omega_ti
   r.tibia_from_femur.resize(tibia_from_femur.size());
   for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
     const Eigen::Quaterniond& q = tibia_from_femur[static_cast<std::size_t>(t)];
-    require(q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-6,
-            "two-axes model: relative orientation is not a unit quaternion");
+    if (!q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 2e-6) {
+      throw InputError("two-axes model: relative orientation is not a unit quaternion");
+    }
     const Eigen::Matrix3d rt = q.toRotationMatrix();
     r.tibia_from_femur[static_cast<std::size_t>(t)] = rt;
     r.in_femur.row(t) = (rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose()).transpose();

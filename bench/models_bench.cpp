@@ -1,0 +1,92 @@
+// Single-thread timings of the alignment models on one 500-sample window (paper: 4 x 500-sample windows per trial).
+// Targets: hinge models < 100 us, two-axes models < 20 us per window.
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "imualign/geometry/rotation.h"
+#include "imualign/models/hinge.h"
+#include "imualign/models/two_axes.h"
+
+namespace imualign {
+namespace {
+
+struct Window {
+  Series3 omega_femur, omega_tibia;
+  RotationSeries tibia_from_femur;
+};
+
+// A hinge knee with the femur rotating in 3D and flexion about the hinge, white gyroscope noise 0.01 rad/s.
+Window make_window() {
+  constexpr int kSamples = 500;
+  constexpr double kRateHz = 100.0;
+  std::mt19937_64 rng(2021);
+  std::normal_distribution<double> normal;
+  auto unit = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized(); };
+  auto rotation = [&] { return Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized(); };
+  const Eigen::Quaterniond femur_bone_from_sensor = rotation(), tibia_bone_from_sensor = rotation(), q0 = rotation();
+  const Eigen::Vector3d hinge = unit();
+  const Eigen::Vector3d axes[3] = {unit(), unit(), unit()};
+  const double freq[3] = {2.3, 3.7, 5.1}, phase[3] = {0.3, 1.9, 4.0};
+  Window w;
+  w.omega_femur.resize(kSamples, 3);
+  w.omega_tibia.resize(kSamples, 3);
+  for (int s = 0; s < kSamples; ++s) {
+    const double t = s / kRateHz;
+    Eigen::Quaterniond world_from_femur = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d omega_femur = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Quaterniond r(Eigen::AngleAxisd(0.8 * std::sin(freq[i] * t + phase[i]), axes[i]));
+      omega_femur = r.conjugate() * omega_femur + 0.8 * freq[i] * std::cos(freq[i] * t + phase[i]) * axes[i];
+      world_from_femur = world_from_femur * r;
+    }
+    const double flex = 0.6 + 0.5 * std::sin(4.4 * t), flex_rate = 0.5 * 4.4 * std::cos(4.4 * t);
+    const Eigen::Quaterniond femur_from_tibia = Eigen::Quaterniond(Eigen::AngleAxisd(flex, hinge)) * q0;
+    const Eigen::Vector3d omega_tibia = femur_from_tibia.conjugate() * (omega_femur + flex_rate * hinge);
+    w.omega_femur.row(s) = (femur_bone_from_sensor.conjugate() * omega_femur).transpose();
+    w.omega_tibia.row(s) = (tibia_bone_from_sensor.conjugate() * omega_tibia).transpose();
+    w.tibia_from_femur.push_back(((femur_from_tibia * tibia_bone_from_sensor).conjugate() * femur_bone_from_sensor)
+                                     .normalized());
+    for (int c = 0; c < 3; ++c) {
+      w.omega_femur(s, c) += 0.01 * normal(rng);
+      w.omega_tibia(s, c) += 0.01 * normal(rng);
+    }
+  }
+  return w;
+}
+
+const Window& window() {
+  static const Window w = make_window();
+  return w;
+}
+
+void BM_HingeNorm(benchmark::State& state) {
+  const Window& w = window();
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_hinge_norm(w.omega_femur, w.omega_tibia));
+}
+void BM_HingeRotation(benchmark::State& state) {
+  const Window& w = window();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(estimate_hinge_rotation(w.omega_femur, w.omega_tibia, w.tibia_from_femur));
+  }
+}
+void BM_TwoAxes(benchmark::State& state) {
+  const Window& w = window();
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_two_axes(w.omega_femur, w.omega_tibia, w.tibia_from_femur));
+}
+void BM_TwoAxesPca(benchmark::State& state) {
+  const Window& w = window();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(estimate_two_axes_pca(w.omega_femur, w.omega_tibia, w.tibia_from_femur));
+  }
+}
+
+BENCHMARK(BM_HingeNorm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_HingeRotation)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TwoAxes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TwoAxesPca)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace imualign
