@@ -331,9 +331,10 @@ TEST(SensorAlignment, TrackedRatesGiveTheSameAlignmentInARotatedLab) {
   constexpr double kLabInvarianceDeg = 1e-8;
   EXPECT_THAT(results[1].ct_from_sensor, RotationNearDeg(results[0].ct_from_sensor, kLabInvarianceDeg));
   EXPECT_LT((results[1].bias_in_sensor[0] - results[0].bias_in_sensor[0]).norm(), 1e-9);
-  // Against truth, limited by the O(dt^2) optical rate (~1e-3 rad/s here) and the gap interpolation.
-  constexpr double kTrackedRotDeg = 0.02;
-  constexpr double kTrackedBiasRadS = 1e-3;
+  // Against truth, limited by the O(dt^2) optical rate (~3e-3 rad/s RMS here) and the gap interpolation.
+  // That error is mostly a rescaling of omega along itself, which does not turn R: measured 3e-5 deg.
+  constexpr double kTrackedRotDeg = 1e-3;
+  constexpr double kTrackedBiasRadS = 2e-4;
   EXPECT_THAT(results[0].ct_from_sensor, RotationNearDeg(ct_from_sensor, kTrackedRotDeg));
   EXPECT_LT((results[0].bias_in_sensor[0] - bias).norm(), kTrackedBiasRadS);
   EXPECT_TRUE(results[0].identifiable && results[0].converged);
