@@ -164,19 +164,18 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
   const Eigen::Matrix3d tibia_anat_from_sensor =
       frames.tibia_anat_from_ct.rotation() * aligned.tibia_ct_from_sensor.toRotationMatrix();
 
-  auto fill_diagnostics = [&](WindowRecord& r, const auto& result) {
+  // converged/identifiable are per row: a two-axes fit of a pure hinge identifies l but not k.
+  auto fill_diagnostics = [&](WindowRecord& r, const auto& result, bool converged, bool identifiable) {
     r.cost = result.final_cost;
     r.iterations = result.iterations;
-    r.converged = result.converged;
-    r.identifiable = result.identifiable;
+    r.converged = converged;
+    r.identifiable = identifiable;
     r.termination = result.termination;
     r.samples_used = result.samples_used;
     r.invalid_frames = invalid;
-    if (!result.converged || !result.identifiable)
+    if (!converged || !identifiable)
       out.flags.push_back({trial.info.id, task.window, to_string(r.model), to_string(r.axis),
-                           fmt::format("{}{}", result.converged ? "" : "not converged; ",
-                                       result.identifiable ? result.termination
-                                                           : "not identifiable: " + result.termination)});
+                           fmt::format("{}{}", converged ? "" : "not converged; ", result.termination)});
   };
 
   for (ModelKind model : study.models) {
@@ -187,20 +186,22 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
                                                           options.hinge);
       WindowRecord r = make_record(task, trial, model, AnatomicalAxis::femur_flexion, h.axis_femur_in_sensor,
                                    femur_anat_from_sensor);
-      fill_diagnostics(r, h);
+      fill_diagnostics(r, h, h.converged, h.identifiable);
       out.records.push_back(std::move(r));
     } else {
       const TwoAxesResult a =
           model == ModelKind::two_axes
               ? estimate_two_axes(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor, options.two_axes)
               : estimate_two_axes_pca(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor, options.two_axes);
+      // The batch (PCA) estimate is closed-form: it has converged wherever its axis is identifiable.
+      const bool closed_form = model == ModelKind::two_axes_pca;
       WindowRecord rf = make_record(task, trial, model, AnatomicalAxis::femur_flexion, a.axis_femur_in_sensor,
                                     femur_anat_from_sensor);
-      fill_diagnostics(rf, a);
+      fill_diagnostics(rf, a, closed_form ? a.femur_axis_identifiable : a.converged, a.femur_axis_identifiable);
       out.records.push_back(std::move(rf));
       WindowRecord rt = make_record(task, trial, model, AnatomicalAxis::tibia_rotation, a.axis_tibia_in_sensor,
                                     tibia_anat_from_sensor);
-      fill_diagnostics(rt, a);
+      fill_diagnostics(rt, a, closed_form ? a.tibia_axis_identifiable : a.converged, a.tibia_axis_identifiable);
       out.records.push_back(std::move(rt));
     }
   }

@@ -1,0 +1,171 @@
+// The whole validation pipeline on phantom studies whose truth is known.
+#include <algorithm>
+#include <map>
+
+#include "imualign/core/error.h"
+#include "imualign/geometry/rotation.h"
+#include "imualign/pipeline/pipeline.h"
+#include "imualign/simulation/phantom.h"
+#include "support/matchers.h"
+
+namespace imualign {
+namespace {
+
+// Noise-free hinge: the models see exact gyroscope rates and exact optical poses; what remains is the
+// O(dt^2) error of the optical body rate used by the alignment, far below the 0.01 deg.
+constexpr double kHingeAxisTolDeg = 0.01;
+constexpr double kHingeAlignmentTolDeg = 0.01;
+// Offset preset (mild noise): the median over windows of each signed plane error lands on the simulated offset
+// within the 0.2 deg.
+constexpr double kOffsetMedianTolDeg = 0.2;
+// Re-expressing the lab frame changes only rounding, and the iterative solvers stop on a relative cost change
+// of 1e-10: axes agree to ~1e-5 deg; 1e-3 deg leaves margin while catching any frame mistake (degrees).
+constexpr double kLabInvarianceTolDeg = 1e-3;
+
+PipelineResult run_phantom(const PhantomStudy& phantom, int jobs = 2) {
+  PipelineOptions options;
+  return run_pipeline(phantom.study, options, {jobs});
+}
+
+double median(std::vector<double> v) {
+  EXPECT_FALSE(v.empty());
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+class HingePhantom : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    PhantomConfig config = phantom_preset("hinge");
+    config.trial_duration_s = 21.0;  // 4 x 500 samples fit; a shorter study keeps the test quick
+    phantom_ = new PhantomStudy(simulate_phantom(config, 3));
+    phantom_->study.models = {ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes,
+                              ModelKind::two_axes_pca};
+    result_ = new PipelineResult(run_phantom(*phantom_));
+  }
+  static void TearDownTestSuite() {
+    delete phantom_;
+    delete result_;
+  }
+  static PhantomStudy* phantom_;
+  static PipelineResult* result_;
+};
+PhantomStudy* HingePhantom::phantom_ = nullptr;
+PipelineResult* HingePhantom::result_ = nullptr;
+
+TEST_F(HingePhantom, PooledAlignmentRecoversSensorToCluster) {
+  int pooled_rows = 0;
+  for (const AlignmentRecord& a : result_->alignments) {
+    if (a.label != "pooled") continue;
+    ++pooled_rows;
+    const PhantomBoneTruth& truth = a.bone == Bone::femur ? phantom_->truth.femur : phantom_->truth.tibia;
+    EXPECT_TRUE(a.converged);
+    EXPECT_TRUE(a.identifiable);
+    EXPECT_THAT(a.ct_from_sensor, testing::RotationNearDeg(truth.ct_from_sensor, kHingeAlignmentTolDeg))
+        << to_string(a.bone);
+  }
+  EXPECT_EQ(pooled_rows, 2);
+}
+
+TEST_F(HingePhantom, HingeModelsAndPcaRecoverTheFlexionAxis) {
+  std::map<ModelKind, int> checked;
+  for (const WindowRecord& r : result_->windows) {
+    if (r.axis != AnatomicalAxis::femur_flexion || r.model == ModelKind::two_axes) continue;
+    if (!r.identifiable || !r.converged) continue;
+    ++checked[r.model];
+    EXPECT_LT(r.error.err_deg, kHingeAxisTolDeg) << to_string(r.model) << " " << r.trial.id << " w" << r.window;
+    EXPECT_THAT(r.error.axis_in_anat, testing::DirectionNearDeg(phantom_->truth.femur.axis_in_anat_written,
+                                                                 kHingeAxisTolDeg));
+    EXPECT_THAT(r.axis_in_sensor, testing::AxisNearDeg(phantom_->truth.femur.axis_in_sensor, kHingeAxisTolDeg));
+  }
+  // Every window of a noise-free hinge with a moving limb is identifiable: none may be skipped.
+  const int windows = static_cast<int>(phantom_->study.trials.size()) * phantom_->study.windows.count;
+  for (ModelKind m : {ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes_pca})
+    EXPECT_EQ(checked[m], windows) << to_string(m);
+}
+
+TEST_F(HingePhantom, TablesHaveOneRowPerWindowModelAndAxis) {
+  const std::size_t windows = phantom_->study.trials.size() * static_cast<std::size_t>(phantom_->study.windows.count);
+  EXPECT_EQ(result_->windows.size(), windows * (1 + 1 + 2 + 2));
+  EXPECT_EQ(result_->alignments.size(), 2 + 2 * phantom_->study.trials.size());
+}
+
+TEST(OffsetPhantom, SignedPlaneErrorsEqualTheSimulatedOffsets) {
+  PhantomConfig config = phantom_preset("offset");
+  config.trial_duration_s = 21.0;
+  const PhantomStudy phantom = simulate_phantom(config, 11);
+  const PipelineResult result = run_phantom(phantom);
+  const PlaneAngles& expected = phantom.truth.femur.plane_errors_written;
+  // The offsets must be large enough that a sign error could not pass.
+  ASSERT_GT(std::abs(expected.first_deg), 4 * kOffsetMedianTolDeg);
+  ASSERT_GT(std::abs(expected.second_deg), 4 * kOffsetMedianTolDeg);
+  for (ModelKind m : {ModelKind::hinge_norm, ModelKind::hinge_rotation}) {
+    std::vector<double> transverse, frontal;
+    for (const WindowRecord& r : result.windows)
+      if (r.model == m && r.axis == AnatomicalAxis::femur_flexion) {
+        transverse.push_back(r.error.transverse_deg.value());
+        frontal.push_back(r.error.frontal_deg.value());
+        EXPECT_FALSE(r.error.sagittal_deg.has_value());
+      }
+    EXPECT_NEAR(median(transverse), expected.first_deg, kOffsetMedianTolDeg) << to_string(m);
+    EXPECT_NEAR(median(frontal), expected.second_deg, kOffsetMedianTolDeg) << to_string(m);
+  }
+}
+
+TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
+  PhantomConfig config = phantom_preset("paper");
+  config.trial_duration_s = 11.0;
+  config.windows = {500, 2, 0};
+  PhantomStudy phantom = simulate_phantom(config, 5);
+  phantom.study.trials.resize(4);
+  const PipelineResult base = run_phantom(phantom);
+
+  const Eigen::Quaterniond new_lab_from_lab = Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, -2, 0.5).normalized()));
+  const Eigen::Vector3d shift(0.7, -1.3, 2.1);
+  for (Trial& trial : phantom.study.trials)
+    for (Series3& m : trial.markers.positions_in_lab)
+      for (Eigen::Index i = 0; i < m.rows(); ++i)
+        if (m.row(i).allFinite()) m.row(i) = (new_lab_from_lab * Eigen::Vector3d(m.row(i).transpose()) + shift).transpose();
+  const PipelineResult moved = run_phantom(phantom);
+
+  ASSERT_EQ(base.windows.size(), moved.windows.size());
+  ASSERT_FALSE(base.windows.empty());
+  for (std::size_t i = 0; i < base.windows.size(); ++i) {
+    EXPECT_NEAR(base.windows[i].error.err_deg, moved.windows[i].error.err_deg, kLabInvarianceTolDeg);
+    EXPECT_THAT(moved.windows[i].error.axis_in_anat,
+                testing::DirectionNearDeg(base.windows[i].error.axis_in_anat, kLabInvarianceTolDeg));
+  }
+}
+
+TEST(Pipeline, ResultsDoNotDependOnTheNumberOfThreads) {
+  PhantomConfig config = phantom_preset("paper");
+  config.trial_duration_s = 11.0;
+  config.windows = {500, 2, 0};
+  PhantomStudy phantom = simulate_phantom(config, 6);
+  phantom.study.trials.resize(3);
+  const PipelineResult one = run_phantom(phantom, 1);
+  const PipelineResult two = run_phantom(phantom, 2);
+  ASSERT_EQ(one.windows.size(), two.windows.size());
+  for (std::size_t i = 0; i < one.windows.size(); ++i) {
+    EXPECT_EQ(one.windows[i].error.err_deg, two.windows[i].error.err_deg);  // bit-identical
+    EXPECT_EQ(one.windows[i].cost, two.windows[i].cost);
+  }
+}
+
+TEST(Pipeline, TrialTooShortForItsWindowsIsAnInputErrorNamingIt) {
+  PhantomConfig config = phantom_preset("hinge");
+  config.trial_duration_s = 11.0;
+  PhantomStudy phantom = simulate_phantom(config, 2);
+  phantom.study.windows = {500, 4, 0};
+  try {
+    run_phantom(phantom);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr(phantom.study.trials.front().info.id));
+  }
+}
+
+}  // namespace
+}  // namespace imualign
