@@ -35,7 +35,6 @@ std::string tquat(const Eigen::Quaterniond& q_in) {
   return fmt::format("[{}, {}, {}, {}]", tnum(q.w()), tnum(q.x()), tnum(q.y()), tnum(q.z()));
 }
 std::string trange(const UniformRange& r) { return fmt::format("[{}, {}]", tnum(r.min), tnum(r.max)); }
-std::string tbool(bool b) { return b ? "true" : "false"; }
 
 std::string mm_point(const Eigen::Vector3d& p_m) {
   return fmt::format("[{}, {}, {}]", num(kMmPerM * p_m.x()), num(kMmPerM * p_m.y()), num(kMmPerM * p_m.z()));
