@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <nlopt.hpp>
+#include <optional>
 #include <vector>
 
 #include <fmt/format.h>
@@ -95,6 +96,7 @@ class HingeProblem {
   virtual double cost(const AxisPair& axes) const = 0;
   // The cost as the solver sees it (Eq. 3: the O(1) quadratic form); cost() is the accurate sum for reporting.
   virtual double solver_cost(const AxisPair& axes) const { return cost(axes); }
+  virtual bool solver_cost_is_exact() const { return true; }
   // Returns the cost; fills J^T J and J^T e with J the Jacobian w.r.t. (a_F, b_F, a_T, b_T) at the chart centres.
   virtual double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const = 0;
   virtual bool flip_changes_cost() const = 0;
@@ -219,6 +221,7 @@ class RotationProblem final : public HingeProblem {
     return 0.5 * sum;
   }
 
+  bool solver_cost_is_exact() const override { return false; }
   double solver_cost(const AxisPair& axes) const override {
     Eigen::Matrix<double, 6, 1> z;
     z << axes.femur, axes.tibia;
@@ -272,6 +275,7 @@ class RotationProblem final : public HingeProblem {
 struct RunResult {
   AxisPair axes;
   double cost = 0.0;
+  std::optional<Eigen::Matrix4d> jtj;  // J^T J at axes, when the solver has it
   bool converged = false;
   std::string termination;
   int iterations = 0;
@@ -357,7 +361,8 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
       run.termination = fmt::format("not converged: iteration cap {} reached", options.max_iterations);
     }
   }
-  run.cost = problem.solver_cost(run.axes);
+  run.cost = cost;  // the solver cost at run.axes, from the last linearisation
+  run.jtj = jtj;
   return run;
 }
 
@@ -558,13 +563,17 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
   result.axis_tibia_in_sensor = st * best.axes.tibia.normalized();
   result.converged = best.converged;
   result.iterations = best.iterations;
-  result.final_cost = problem.cost(best.axes);
+  result.final_cost = problem.solver_cost_is_exact() ? best.cost : problem.cost(best.axes);
   result.residual_rms = std::sqrt(2.0 * result.final_cost / (problem.rows_per_sample() * omega_femur.rows()));
 
   // Identifiability from the Gauss-Newton normal matrix at the estimate.
   Eigen::Matrix4d jtj;
-  Eigen::Vector4d jte;
-  problem.linearize(best.axes, jtj, jte);
+  if (best.jtj) {
+    jtj = *best.jtj;
+  } else {
+    Eigen::Vector4d jte;
+    problem.linearize(best.axes, jtj, jte);
+  }
   const Eigen::Vector4d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly)
                                      .eigenvalues()
                                      .cwiseMax(0.0);
