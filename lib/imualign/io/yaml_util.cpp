@@ -55,11 +55,13 @@ std::string yaml_path(std::string_view parent, std::string_view key) {
 }
 
 YamlDocument YamlDocument::parse(const std::string& text, std::string file) {
+  YAML::Node root;
   try {
-    return YamlDocument(YAML::Load(text), std::move(file));
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw InputError(std::move(file), e.mark.line >= 0 ? e.mark.line + 1 : 0, "invalid YAML: " + e.msg);
   }
+  return YamlDocument(std::move(root), std::move(file));
 }
 
 YamlDocument YamlDocument::load(const std::filesystem::path& path, const std::string& display_name) {

@@ -1,0 +1,41 @@
+# imualign pipeline options and their defaults. Paste under `pipeline:` in study.yaml; every key is
+# optional and unknown keys are errors. See docs/study-format.md.
+pipeline:
+  tracking:
+    max_gap_samples: 10                 # longest marker gap bridged by interpolation, samples; 0 disables (default 10)
+    interpolation: cubic                # gap filling: none | linear | cubic (natural cubic through 2 samples each side) (default cubic)
+  alignment: pooled                     # pooled: one ct_from_sensor per bone from all trials (bias still per trial) | per_trial: each trial alone (default pooled)
+  alignment_options:
+    cutoff_hz: 10                       # f_c, Hz: zero-phase Butterworth low-pass on gyroscope and optical rates before the fit (default 10)
+    order: 2                            # Butterworth order of one filter pass (applied forward and backward) (default 2)
+    filter_inputs: true                 # apply the low-pass to both signals before fitting (default true)
+    estimate_bias: true                 # estimate a constant gyroscope bias per trial jointly with the rotation (default true)
+    max_iterations: 50                  # cap on alternations of rotation and bias (default 50)
+    tolerance_rad: 1e-12                # stop when the rotation changes by less than this in one alternation, rad (default 1e-12)
+    min_rate_rad_s: 0.05                # optical rate needed for a sample to identify the rotation, rad/s (default 0.05)
+    min_moving_samples: 100             # samples above min_rate_rad_s needed to identify the rotation (default 100)
+    min_direction_ratio: 0.001          # sigma_2 / sigma_1 of the rate cross-covariance below which the rotation is not identifiable (default 0.001)
+  remove_bias: true                     # subtract the alignment stage's gyroscope bias before the models (default true)
+  hinge:
+    solver: gauss_newton                # gauss_newton (analytic Jacobian) | nlopt (LBFGS on the same cost) (default gauss_newton)
+    max_iterations: 100                 # cap on Gauss-Newton iterations per start (default 100)
+    relative_tolerance: 1e-10           # stop when the cost decreases by less than this fraction of itself (default 1e-10)
+    armijo_c1: 0.0001                   # sufficient-decrease constant c1 of the backtracking line search (default 0.0001)
+    max_backtracks: 30                  # halvings of the step before the line search gives up (default 30)
+    cross_guard: 1e-09                  # |omega x j| below this contributes a zero Jacobian row (Eq. 2), rad/s (default 1e-09)
+    multi_starts: 6                     # deterministic starting points (each also run with its sign flip) (default 6)
+    min_rate_rad_s: 0.1                 # a window whose relative rate RMS is below this is not identifiable, rad/s (default 0.1)
+    distinct_minimum_deg: 1             # minima whose femur axes differ by more than this are distinct, deg (default 1)
+    min_condition_ratio: 0.0001         # lambda_min / lambda_max of J^T J at the minimum below which the window is not identifiable (default 0.0001)
+    min_excitation_rad_s: 0.02          # sqrt(lambda_min(J^T J) / samples) below which the window is not identifiable, rad/s (default 0.02)
+    sign_flip: true                     # Eq. (3): re-run every start's minimum from (j_F, -j_T) (default true)
+    data_driven_start: true             # Eq. (3): first start from the principal relative-rate directions (default true)
+    initial_axis_femur: ~               # extra first start [x, y, z] in the femur sensor frame, or ~ (none) (default ~)
+    initial_axis_tibia: ~               # extra first start [x, y, z] in the tibia sensor frame, or ~ (give both or none) (default ~)
+  two_axes:
+    block_size: 21                      # samples per axis update (paper: 21) (default 21)
+    low_pass_gain: 0.2                  # g in (0, 1]: first-order low-pass on the axis estimate, a <- unit(a + g (m - a)) (default 0.2)
+    min_rate_rad_s: 0.1                 # relative rate below which a sample is skipped, rad/s (default 0.1)
+    min_remainder_rate_rad_s: 0.02      # remainder rate below which a sample is skipped for k, rad/s (default 0.02)
+    min_blocks: 3                       # blocks with motion an axis needs to be identifiable (default 3)
+    max_eigenvalue_ratio: 0.5           # lambda_2 / lambda_1 of an axis scatter above which it has no dominant direction (default 0.5)
