@@ -430,7 +430,11 @@ std::string md_table(const Table& t) {
   m += "\n";
   for (const auto& row : t.rows) {
     m += "|";
-    for (const Cell& c : row) m += " " + escape_md(c.note.empty() ? c.text : c.text + " (" + c.note + ")") + " |";
+    for (const Cell& c : row) {
+      m += ' ';
+      m += escape_md(c.note.empty() ? c.text : c.text + " (" + c.note + ")");
+      m += " |";
+    }
     m += "\n";
   }
   return m + "\n";
