@@ -47,8 +47,8 @@ Window make_window() {
     const Eigen::Vector3d omega_tibia = femur_from_tibia.conjugate() * (omega_femur + flex_rate * hinge);
     w.omega_femur.row(s) = (femur_bone_from_sensor.conjugate() * omega_femur).transpose();
     w.omega_tibia.row(s) = (tibia_bone_from_sensor.conjugate() * omega_tibia).transpose();
-    w.tibia_from_femur.push_back(((femur_from_tibia * tibia_bone_from_sensor).conjugate() * femur_bone_from_sensor)
-                                     .normalized());
+    w.tibia_from_femur.push_back(
+        ((femur_from_tibia * tibia_bone_from_sensor).conjugate() * femur_bone_from_sensor).normalized());
     for (int c = 0; c < 3; ++c) {
       w.omega_femur(s, c) += 0.01 * normal(rng);
       w.omega_tibia(s, c) += 0.01 * normal(rng);

@@ -10,9 +10,9 @@
 namespace imualign {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::AxisNearDeg;
 using testing::DirectionNearDeg;
+using ::testing::HasSubstr;
 using testing::KneeMotion;
 using testing::KneeMotionSpec;
 using testing::SeededRng;
@@ -137,11 +137,9 @@ TEST(HingeNorm, AnalyticJacobianMatchesCentralDifferences) {
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::Vector4d x(rng.uniform(-kPi, kPi), rng.uniform(-1.4, 1.4), rng.uniform(-kPi, kPi),
                             rng.uniform(-1.4, 1.4));
-    expect_jacobian_matches_central_differences(
-        [&](const Eigen::Vector4d& xx, Eigen::VectorXd& e, Eigen::MatrixXd* j) {
-          hinge_norm_residuals(d.wf, d.wt, xx, e, j);
-        },
-        x);
+    expect_jacobian_matches_central_differences([&](const Eigen::Vector4d& xx, Eigen::VectorXd& e,
+                                                    Eigen::MatrixXd* j) { hinge_norm_residuals(d.wf, d.wt, xx, e, j); },
+                                                x);
   }
 }
 

@@ -29,8 +29,8 @@ struct KneeMotion {
   Series3 omega_femur_in_sensor;
   Series3 omega_tibia_in_sensor;
   RotationSeries tibia_sensor_from_femur_sensor;
-  Eigen::Vector3d hinge_in_femur_sensor;  ///< j_F (signed: R_t j_F = j_T)
-  Eigen::Vector3d hinge_in_tibia_sensor;  ///< j_T
+  Eigen::Vector3d hinge_in_femur_sensor;      ///< j_F (signed: R_t j_F = j_T)
+  Eigen::Vector3d hinge_in_tibia_sensor;      ///< j_T
   Eigen::Vector3d secondary_in_tibia_sensor;  ///< k^{S_T}
   Eigen::Quaterniond femur_bone_from_sensor;
   Eigen::Quaterniond tibia_bone_from_sensor;

@@ -9,8 +9,8 @@
 namespace imualign {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::AxisNearDeg;
+using ::testing::HasSubstr;
 using testing::KneeMotion;
 using testing::KneeMotionSpec;
 using testing::SeededRng;

@@ -1,5 +1,7 @@
 #include "imualign/models/hinge.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
@@ -9,8 +11,6 @@
 #include <nlopt.hpp>
 #include <optional>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "imualign/core/error.h"
 #include "imualign/geometry/rotation.h"
@@ -26,7 +26,8 @@ void HingeOptions::validate() const {
   require(multi_starts >= 0, "HingeOptions.multi_starts must be >= 0");
   require(min_rate_rad_s >= 0.0, "HingeOptions.min_rate_rad_s must be >= 0");
   require(distinct_minimum_deg > 0.0, "HingeOptions.distinct_minimum_deg must be > 0");
-  require(min_condition_ratio >= 0.0 && min_condition_ratio < 1.0, "HingeOptions.min_condition_ratio must be in [0, 1)");
+  require(min_condition_ratio >= 0.0 && min_condition_ratio < 1.0,
+          "HingeOptions.min_condition_ratio must be in [0, 1)");
   require(min_excitation_rad_s >= 0.0, "HingeOptions.min_excitation_rad_s must be >= 0");
   require(screening_samples == 0 || screening_samples >= 10, "HingeOptions.screening_samples must be 0 or >= 10");
   require(initial_axis_femur.has_value() == initial_axis_tibia.has_value(),
@@ -167,14 +168,14 @@ class NormProblem final : public HingeProblem {
                                          const Eigen::Matrix3d& tibia_chart) const override {
     Series3 wf = omega_femur_ * femur_chart;  // rows (C^T w)^T: the data in the chart frame
     Series3 wt = omega_tibia_ * tibia_chart;
-    return [wf = std::move(wf), wt = std::move(wt), guard = guard_](const Eigen::Vector4d& x,
-                                                                    Eigen::Vector4d* gradient) {
-      Eigen::VectorXd e;
-      Eigen::MatrixXd jac;
-      hinge_norm_residuals(wf, wt, x, e, gradient ? &jac : nullptr, guard);
-      if (gradient) *gradient = jac.transpose() * e;
-      return 0.5 * e.squaredNorm();
-    };
+    return
+        [wf = std::move(wf), wt = std::move(wt), guard = guard_](const Eigen::Vector4d& x, Eigen::Vector4d* gradient) {
+          Eigen::VectorXd e;
+          Eigen::MatrixXd jac;
+          hinge_norm_residuals(wf, wt, x, e, gradient ? &jac : nullptr, guard);
+          if (gradient) *gradient = jac.transpose() * e;
+          return 0.5 * e.squaredNorm();
+        };
   }
 
  private:
@@ -215,8 +216,8 @@ class RotationProblem final : public HingeProblem {
     for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
       const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
       const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
-      sum += (wt.cross(axes.tibia) - tibia_from_femur_[static_cast<std::size_t>(t)] * wf.cross(axes.femur))
-                 .squaredNorm();
+      sum +=
+          (wt.cross(axes.tibia) - tibia_from_femur_[static_cast<std::size_t>(t)] * wf.cross(axes.femur)).squaredNorm();
     }
     return 0.5 * sum;
   }
@@ -309,7 +310,7 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
   for (int it = 1; it <= options.max_iterations; ++it) {
     run.iterations = it;
     const Eigen::Vector4d step = gauss_newton_step(jtj, jte);
-    const double slope = jte.dot(step);  // directional derivative of the cost along the step (<= 0)
+    const double slope = jte.dot(step);     // directional derivative of the cost along the step (<= 0)
     const double predicted = -0.5 * slope;  // decrease predicted by the Gauss-Newton model
     if (predicted <= options.relative_tolerance * cost + floor) {
       run.converged = true;
@@ -574,9 +575,8 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
     Eigen::Vector4d jte;
     problem.linearize(best.axes, jtj, jte);
   }
-  const Eigen::Vector4d lambda = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly)
-                                     .eigenvalues()
-                                     .cwiseMax(0.0);
+  const Eigen::Vector4d lambda =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly).eigenvalues().cwiseMax(0.0);
   result.condition_ratio = lambda(3) > 0.0 ? lambda(0) / lambda(3) : 0.0;
   result.excitation_rad_s = std::sqrt(lambda(0) / static_cast<double>(omega_femur.rows()));
   if (result.condition_ratio < options.min_condition_ratio) {
@@ -587,9 +587,9 @@ HingeResult solve(const HingeProblem& problem, const Series3& omega_femur, const
         result.condition_ratio, options.min_condition_ratio, best.termination);
   } else if (result.excitation_rad_s < options.min_excitation_rad_s) {
     result.identifiable = false;
-    result.termination = fmt::format(
-        "not identifiable: weakest parameter direction excited by {:.3g} rad/s RMS < {:.3g}; solver: {}",
-        result.excitation_rad_s, options.min_excitation_rad_s, best.termination);
+    result.termination =
+        fmt::format("not identifiable: weakest parameter direction excited by {:.3g} rad/s RMS < {:.3g}; solver: {}",
+                    result.excitation_rad_s, options.min_excitation_rad_s, best.termination);
   } else {
     result.identifiable = true;
     result.termination = best.termination;
@@ -606,7 +606,9 @@ std::vector<AxisPair> quasi_random_starts(int count) {
   return starts;
 }
 
-double rms_rate(const Series3& omega) { return std::sqrt(omega.squaredNorm() / static_cast<double>(omega.rows())); }
+double rms_rate(const Series3& omega) {
+  return std::sqrt(omega.squaredNorm() / static_cast<double>(omega.rows()));
+}
 
 HingeResult no_motion(const Series3& omega, const std::string& why) {
   HingeResult r;
@@ -659,15 +661,15 @@ HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const 
   // Relative rate w_T - R w_F in the tibia sensor frame; its scatter also gives the data-driven start.
   Series3 relative_in_tibia(omega_femur_in_sensor.rows(), 3);
   for (Eigen::Index t = 0; t < omega_femur_in_sensor.rows(); ++t) {
-    relative_in_tibia.row(t) = (omega_tibia_in_sensor.row(t).transpose() -
-                                tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)] *
-                                    omega_femur_in_sensor.row(t).transpose())
-                                   .transpose();
+    relative_in_tibia.row(t) =
+        (omega_tibia_in_sensor.row(t).transpose() -
+         tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)] * omega_femur_in_sensor.row(t).transpose())
+            .transpose();
   }
   const double relative_rate = rms_rate(relative_in_tibia);
   if (relative_rate < options.min_rate_rad_s) {
-    const bool still = std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) <
-                       options.min_rate_rad_s;
+    const bool still =
+        std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) < options.min_rate_rad_s;
     return no_motion(omega_femur_in_sensor,
                      fmt::format("not identifiable: {} (relative rate {:.3g} rad/s RMS < {:.3g})",
                                  still ? "no motion" : "no relative rotation", relative_rate, options.min_rate_rad_s));
@@ -679,8 +681,8 @@ HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const 
     const Eigen::Vector3d jt = principal_direction(relative_in_tibia.transpose() * relative_in_tibia);
     Eigen::Matrix3d scatter_f = Eigen::Matrix3d::Zero();
     for (Eigen::Index t = 0; t < relative_in_tibia.rows(); ++t) {
-      const Eigen::Vector3d v =
-          tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)].conjugate() * relative_in_tibia.row(t).transpose();
+      const Eigen::Vector3d v = tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)].conjugate() *
+                                relative_in_tibia.row(t).transpose();
       scatter_f.noalias() += v * v.transpose();
     }
     Eigen::Vector3d jf = principal_direction(scatter_f);

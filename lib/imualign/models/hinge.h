@@ -14,15 +14,16 @@ namespace imualign {
 enum class HingeSolver { gauss_newton, nlopt };
 
 struct HingeOptions {
-  HingeSolver solver = HingeSolver::gauss_newton;  ///< gauss_newton (analytic Jacobian) or nlopt (LBFGS on the same cost)
-  int max_iterations = 100;            ///< cap on Gauss-Newton iterations per start
-  double relative_tolerance = 1e-10;   ///< stop when the cost decreases by less than this fraction of itself
-  double armijo_c1 = 1e-4;             ///< sufficient-decrease constant of the backtracking line search
-  int max_backtracks = 30;             ///< halvings of the step before the line search gives up
-  double cross_guard = 1e-9;           ///< |omega x j| below this (rad/s) contributes a zero Jacobian row (Eq. 2)
-  int multi_starts = 6;                ///< deterministic starting points (plus each start's sign flip)
-  double min_rate_rad_s = 0.1;         ///< a window whose relative rate RMS is below this is not identifiable
-  double distinct_minimum_deg = 1.0;   ///< two minima whose femur axes differ by more than this are distinct
+  HingeSolver solver =
+      HingeSolver::gauss_newton;      ///< gauss_newton (analytic Jacobian) or nlopt (LBFGS on the same cost)
+  int max_iterations = 100;           ///< cap on Gauss-Newton iterations per start
+  double relative_tolerance = 1e-10;  ///< stop when the cost decreases by less than this fraction of itself
+  double armijo_c1 = 1e-4;            ///< sufficient-decrease constant of the backtracking line search
+  int max_backtracks = 30;            ///< halvings of the step before the line search gives up
+  double cross_guard = 1e-9;          ///< |omega x j| below this (rad/s) contributes a zero Jacobian row (Eq. 2)
+  int multi_starts = 6;               ///< deterministic starting points (plus each start's sign flip)
+  double min_rate_rad_s = 0.1;        ///< a window whose relative rate RMS is below this is not identifiable
+  double distinct_minimum_deg = 1.0;  ///< two minima whose femur axes differ by more than this are distinct
   /// Identifiability (docs/models.md): at the best minimum, lambda_min / lambda_max of J^T J below this means a
   /// parameter direction the data hardly constrain (a bone held still, no relative rotation).
   double min_condition_ratio = 1e-4;
@@ -31,8 +32,8 @@ struct HingeOptions {
   /// Eq. (2), Gauss-Newton, several starts: screen the starts on every k-th sample (k chosen so that at most this
   /// many remain), then refine the two best distinct minima on the full window (0: no screening).
   int screening_samples = 100;
-  bool sign_flip = true;           ///< Eq. (3): re-run every start's minimum from (j_F, -j_T); Eq. (2) is flip-invariant
-  bool data_driven_start = true;   ///< Eq. (3): first start from the principal relative-rate directions
+  bool sign_flip = true;          ///< Eq. (3): re-run every start's minimum from (j_F, -j_T); Eq. (2) is flip-invariant
+  bool data_driven_start = true;  ///< Eq. (3): first start from the principal relative-rate directions
   std::optional<Eigen::Vector3d> initial_axis_femur;  ///< extra first start (both initial axes must be given)
   std::optional<Eigen::Vector3d> initial_axis_tibia;
   void validate() const;
@@ -44,17 +45,17 @@ struct HingeResult {
   bool converged = false;
   bool identifiable = false;
   std::string termination;
-  int iterations = 0;           ///< iterations of the winning start
-  double final_cost = 0.0;      ///< 1/2 sum e^2
-  double residual_rms = 0.0;    ///< rad/s
+  int iterations = 0;         ///< iterations of the winning start
+  double final_cost = 0.0;    ///< 1/2 sum e^2
+  double residual_rms = 0.0;  ///< rad/s
   int samples_used = 0;
-  double second_minimum_cost = 0.0;        ///< lowest cost among distinct minima other than the best (NaN if none)
-  double second_minimum_angle_deg = 0.0;   ///< angle between best and second femur axes (NaN if none)
+  double second_minimum_cost = 0.0;             ///< lowest cost among distinct minima other than the best (NaN if none)
+  double second_minimum_angle_deg = 0.0;        ///< angle between best and second femur axes (NaN if none)
   double second_minimum_tibia_angle_deg = 0.0;  ///< same for the tibia axes (Eq. 3: signed pair; NaN if none)
-  int distinct_minima = 0;                 ///< distinct converged minima found over all starts
-  int starts = 0;                          ///< starts run (including sign flips)
-  double condition_ratio = 0.0;            ///< lambda_min / lambda_max of J^T J at the estimate
-  double excitation_rad_s = 0.0;           ///< sqrt(lambda_min(J^T J) / samples) at the estimate
+  int distinct_minima = 0;                      ///< distinct converged minima found over all starts
+  int starts = 0;                               ///< starts run (including sign flips)
+  double condition_ratio = 0.0;                 ///< lambda_min / lambda_max of J^T J at the estimate
+  double excitation_rad_s = 0.0;                ///< sqrt(lambda_min(J^T J) / samples) at the estimate
 };
 
 /// Paper Eq. (2): no relative orientation needed.

@@ -1,12 +1,12 @@
 #include "imualign/models/two_axes.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <optional>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "imualign/core/error.h"
 
@@ -26,7 +26,7 @@ namespace {
 
 // Per-sample quantities of Eq. (4) shared by both estimators.
 struct RelativeRates {
-  Series3 in_femur;                       // omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T
+  Series3 in_femur;                               // omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T
   std::vector<Eigen::Matrix3d> tibia_from_femur;  // R_t^{S_T S_F}
 };
 
@@ -54,7 +54,9 @@ RelativeRates relative_rates(const Series3& omega_femur, const Series3& omega_ti
   return r;
 }
 
-double rms(const Series3& s) { return std::sqrt(s.squaredNorm() / static_cast<double>(s.rows())); }
+double rms(const Series3& s) {
+  return std::sqrt(s.squaredNorm() / static_cast<double>(s.rows()));
+}
 
 // Eigen-decomposition of a scatter matrix: principal direction and lambda_2 / lambda_1.
 struct Principal {
@@ -100,7 +102,8 @@ double unexplained(const RelativeRates& r, const Eigen::Vector3d& l, double min_
 // Identifiability verdict and termination text shared by both estimators.
 void finish(TwoAxesResult& result, const Series3& omega_femur, const Series3& omega_tibia, int l_blocks, int k_blocks,
             const TwoAxesOptions& options) {
-  result.femur_axis_identifiable = l_blocks >= options.min_blocks && result.eigenvalue_ratio <= options.max_eigenvalue_ratio;
+  result.femur_axis_identifiable =
+      l_blocks >= options.min_blocks && result.eigenvalue_ratio <= options.max_eigenvalue_ratio;
   result.tibia_axis_identifiable = result.femur_axis_identifiable && k_blocks >= options.min_blocks &&
                                    result.remainder_eigenvalue_ratio <= options.max_eigenvalue_ratio;
   result.identifiable = result.femur_axis_identifiable && result.tibia_axis_identifiable;
@@ -110,19 +113,20 @@ void finish(TwoAxesResult& result, const Series3& omega_femur, const Series3& om
     result.termination = fmt::format("not identifiable: {} (no block with relative rate >= {:.3g} rad/s)",
                                      still ? "no motion" : "no relative rotation", options.min_rate_rad_s);
   } else if (l_blocks < options.min_blocks) {
-    result.termination = fmt::format("not identifiable: {} block(s) with relative motion < {}", l_blocks,
-                                     options.min_blocks);
+    result.termination =
+        fmt::format("not identifiable: {} block(s) with relative motion < {}", l_blocks, options.min_blocks);
   } else if (!result.femur_axis_identifiable) {
-    result.termination = fmt::format("not identifiable: no dominant relative rotation axis (lambda2/lambda1 {:.3g} > {:.3g})",
-                                     result.eigenvalue_ratio, options.max_eigenvalue_ratio);
+    result.termination =
+        fmt::format("not identifiable: no dominant relative rotation axis (lambda2/lambda1 {:.3g} > {:.3g})",
+                    result.eigenvalue_ratio, options.max_eigenvalue_ratio);
   } else if (k_blocks < options.min_blocks) {
     result.termination = fmt::format(
         "not identifiable: tibia axis k: {} block(s) with remainder rate >= {:.3g} rad/s < {} (hinge-only motion)",
         k_blocks, options.min_remainder_rate_rad_s, options.min_blocks);
   } else if (!result.tibia_axis_identifiable) {
-    result.termination = fmt::format(
-        "not identifiable: tibia axis k: no dominant remainder direction (lambda2/lambda1 {:.3g} > {:.3g})",
-        result.remainder_eigenvalue_ratio, options.max_eigenvalue_ratio);
+    result.termination =
+        fmt::format("not identifiable: tibia axis k: no dominant remainder direction (lambda2/lambda1 {:.3g} > {:.3g})",
+                    result.remainder_eigenvalue_ratio, options.max_eigenvalue_ratio);
   } else {
     result.termination = "converged";
   }
@@ -163,7 +167,8 @@ class BlockAxis {
 TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const RotationSeries& tibia_sensor_from_femur_sensor, const TwoAxesOptions& options) {
   options.validate();
-  const RelativeRates rates = relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  const RelativeRates rates =
+      relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const Eigen::Index n = rates.in_femur.rows();
   // A block (the last one may be shorter) is used when at least half of block_size samples pass the threshold.
   const std::size_t needed = static_cast<std::size_t>((options.block_size + 1) / 2);
@@ -229,7 +234,8 @@ TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const 
                                     const RotationSeries& tibia_sensor_from_femur_sensor,
                                     const TwoAxesOptions& options) {
   options.validate();
-  const RelativeRates rates = relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  const RelativeRates rates =
+      relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const Eigen::Index n = rates.in_femur.rows();
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   int used = 0;

@@ -10,11 +10,12 @@
 namespace imualign {
 
 struct TwoAxesOptions {
-  int block_size = 21;           ///< samples per update (paper: every 21 samples)
-  double low_pass_gain = 0.2;    ///< first-order low-pass on the axis estimate: a <- unit(a + g (m - a)), g in (0, 1]
-  double min_rate_rad_s = 0.1;   ///< relative rate (rad/s) below which a sample is skipped
+  int block_size = 21;          ///< samples per update (paper: every 21 samples)
+  double low_pass_gain = 0.2;   ///< first-order low-pass on the axis estimate: a <- unit(a + g (m - a)), g in (0, 1]
+  double min_rate_rad_s = 0.1;  ///< relative rate (rad/s) below which a sample is skipped
   double min_remainder_rate_rad_s = 0.02;  ///< remainder rate (rad/s) below which a sample is skipped for k
-  /// An axis needs this many blocks with motion (iterative: updates; PCA: block_size/2 samples each) to be identifiable.
+  /// An axis needs this many blocks with motion (iterative: updates; PCA: block_size/2 samples each) to be
+  /// identifiable.
   int min_blocks = 3;
   /// An axis whose scatter has lambda_2 / lambda_1 above this has no dominant direction: not identifiable.
   double max_eigenvalue_ratio = 0.5;
@@ -24,19 +25,19 @@ struct TwoAxesOptions {
 struct TwoAxesResult {
   Eigen::Vector3d axis_femur_in_sensor = Eigen::Vector3d::UnitX();  ///< l^{S_F}, unit, femur sensor frame
   Eigen::Vector3d axis_tibia_in_sensor = Eigen::Vector3d::UnitZ();  ///< k^{S_T}, unit, tibia sensor frame
-  bool converged = false;       ///< both axes received updates (and, for PCA, eigenvalues are separated)
-  bool identifiable = false;    ///< both axes identifiable
+  bool converged = false;                ///< both axes received updates (and, for PCA, eigenvalues are separated)
+  bool identifiable = false;             ///< both axes identifiable
   bool femur_axis_identifiable = false;  ///< l alone (a pure hinge motion identifies l but not k)
   bool tibia_axis_identifiable = false;  ///< k alone
   std::string termination;
-  int iterations = 0;           ///< blocks used for updates
-  double final_cost = 0.0;      ///< mean squared relative rate not explained by l (rad^2/s^2)
-  double residual_rms = 0.0;    ///< sqrt of final_cost
+  int iterations = 0;         ///< blocks used for updates
+  double final_cost = 0.0;    ///< mean squared relative rate not explained by l (rad^2/s^2)
+  double residual_rms = 0.0;  ///< sqrt of final_cost
   int samples_used = 0;
   double eigenvalue_ratio = 0.0;  ///< second / first eigenvalue of the l scatter (iterative: of the unit vectors)
   double remainder_eigenvalue_ratio = 0.0;  ///< the same for the k scatter of the remainder
-  int tibia_iterations = 0;       ///< iterative: blocks used for k updates (iterations counts l updates)
-  int remainder_samples_used = 0;  ///< samples above min_remainder_rate_rad_s used for k
+  int tibia_iterations = 0;                 ///< iterative: blocks used for k updates (iterations counts l updates)
+  int remainder_samples_used = 0;           ///< samples above min_remainder_rate_rad_s used for k
 };
 
 /// Iterative, block-wise estimate (Norden et al. 2018).
