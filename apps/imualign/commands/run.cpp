@@ -1,0 +1,59 @@
+// `imualign run STUDY.yaml`: the whole validation pipeline, then the statistics and the report.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+#include "commands/command.h"
+#include "commands/run_outputs.h"
+#include "imualign/io/study_reader.h"
+#include "imualign/pipeline/pipeline.h"
+
+namespace imualign::cli {
+namespace {
+
+struct RunOptions {
+  std::string study;
+  int jobs = 0;  // 0: all cores
+  std::string output;
+  bool no_report = false;
+  std::string plan;
+};
+
+int run(const RunOptions& o, const GlobalOptions& global) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadedStudy loaded = read_study(o.study);
+  if (!o.output.empty()) loaded.output_dir = o.output;
+  if (global.verbose)
+    std::fprintf(stderr, "imualign: read %zu trials of %s\n", loaded.study.trials.size(), loaded.study_file.c_str());
+
+  PipelineRunOptions run_options;
+  run_options.jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const PipelineResult result = run_pipeline(loaded.study, loaded.pipeline, run_options);
+  if (global.verbose)
+    for (const auto& t : result.timings) std::fprintf(stderr, "imualign: %-24s %.3f s\n", t.stage.c_str(), t.seconds);
+
+  write_run_outputs(loaded, result, {.write_report = !o.no_report, .verbose = global.verbose, .analysis_plan = o.plan});
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!global.quiet)
+    std::printf("%zu windows x models in %zu trials; %zu flagged; results in %s (%.2f s)\n", result.windows.size(),
+                loaded.study.trials.size(), result.flagged.size(), loaded.output_dir.c_str(), elapsed);
+  return kSuccess;
+}
+
+const CommandRegistration registration{
+    "run", "Run the validation pipeline, statistics and report on a study",
+    [](CLI::App& sub, const GlobalOptions& global) {
+      auto o = std::make_shared<RunOptions>();
+      sub.add_option("study", o->study, "study.yaml of the study folder")->required();
+      sub.add_option("-j,--jobs", o->jobs, "Worker threads (default: all cores); results do not depend on it")
+          ->check(CLI::NonNegativeNumber);
+      sub.add_option("-o,--output", o->output, "Output folder (default: the study's `output`)");
+      sub.add_option("--plan", o->plan, "Analysis plan YAML (default: the paper's plan, config/analysis.yaml)");
+      sub.add_flag("--no-report", o->no_report, "Write tables and statistics only");
+      return [o, &global] { return run(*o, global); };
+    }};
+
+}  // namespace
+}  // namespace imualign::cli

@@ -1,0 +1,90 @@
+// simulate -> check -> run through the real binary: the format round trip and the run outputs.
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "imualign/io/study_reader.h"
+#include "imualign/pipeline/pipeline.h"
+#include "imualign/simulation/phantom.h"
+#include "support/command.h"
+#include "support/matchers.h"
+
+namespace imualign {
+namespace {
+
+using testing::run_imualign;
+using testing::TempDir;
+
+// The study files carry 7 significant digits; errors computed from them differ from the in-memory study's by
+// about 1e-7 relative in the signals, a few 1e-4 deg in the axes at most.
+constexpr double kFileRoundTripTolDeg = 2e-3;
+// windows.csv carries 10 significant digits: an error below 90 deg is exact to 1e-8 deg.
+constexpr double kCsvDigitsTolDeg = 1e-8;
+
+std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    std::string cell;
+    while (std::getline(s, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+TEST(RunRoundTrip, SimulateCheckRunWritesTablesMatchingTheInMemoryPipeline) {
+  TempDir dir("roundtrip");
+  const auto study_dir = dir.path() / "study";
+  auto r = run_imualign(fmt::format("simulate '{}' --preset offset --seed 4", study_dir.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  r = run_imualign(fmt::format("check '{}'", (study_dir / "study.yaml").string()));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("T18"));
+
+  r = run_imualign(fmt::format("--quiet run '{}' --no-report", (study_dir / "study.yaml").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "--quiet prints nothing on success: " << r.out;
+  const auto results = study_dir / "results";
+  for (const char* f : {"windows.csv", "alignment.csv", "run.json"})
+    EXPECT_TRUE(std::filesystem::exists(results / f)) << f;
+
+  // The table read back equals what the pipeline computes on the study read from the same files.
+  const LoadedStudy loaded = read_study(study_dir / "study.yaml");
+  const PipelineResult expected = run_pipeline(loaded.study, loaded.pipeline);
+  const auto rows = read_csv_rows(results / "windows.csv");
+  ASSERT_EQ(rows.size(), expected.windows.size() + 1);
+  EXPECT_EQ(rows[0][0], "trial");
+  EXPECT_EQ(rows[0][11], "err_deg");
+  for (std::size_t i = 0; i < expected.windows.size(); ++i) {
+    EXPECT_EQ(rows[i + 1][0], expected.windows[i].trial.id);
+    EXPECT_NEAR(std::stod(rows[i + 1][11]), expected.windows[i].error.err_deg, kCsvDigitsTolDeg);
+  }
+
+  // ... and the in-memory phantom (before writing with 7 digits) gives the same errors.
+  const PhantomStudy phantom = simulate_phantom(phantom_preset("offset"), 4);
+  const PipelineResult in_memory = run_pipeline(phantom.study, PipelineOptions{});
+  ASSERT_EQ(in_memory.windows.size(), expected.windows.size());
+  for (std::size_t i = 0; i < in_memory.windows.size(); ++i)
+    EXPECT_NEAR(in_memory.windows[i].error.err_deg, expected.windows[i].error.err_deg, kFileRoundTripTolDeg);
+}
+
+TEST(RunRoundTrip, InvalidStudyWritesNothing) {
+  TempDir dir("invalid");
+  const auto study_dir = dir.path() / "study";
+  ASSERT_EQ(run_imualign(fmt::format("simulate '{}' --preset hinge --seed 2", study_dir.string())).exit_code, 0);
+  std::filesystem::remove(study_dir / "trials" / "T05" / "markers.csv");
+  const auto r = run_imualign(fmt::format("run '{}'", (study_dir / "study.yaml").string()));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::StartsWith("imualign: error: "));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("markers.csv"));
+  EXPECT_FALSE(std::filesystem::exists(study_dir / "results"));
+}
+
+}  // namespace
+}  // namespace imualign
