@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "imualign/core/error.h"
 #include "imualign/io/study_reader.h"
 #include "support/command.h"
 #include "support/matchers.h"
@@ -15,8 +16,8 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-// 7 significant digits: relative rounding of at most 5e-8 of each value.
-constexpr double kSevenDigitRel = 5.1e-8;
+// 7 significant digits d.dddddd x 10^e round by at most 0.5e-6 x 10^e, i.e. 5e-7 of the largest magnitude.
+constexpr double kSevenDigitRel = 5.01e-7;
 
 TEST(StudyWriter, CsvTextHasTheHeaderSevenDigitsAndEmptyGaps) {
   ImuRecording imu;
@@ -86,7 +87,9 @@ TEST(StudyWriter, WrittenStudyReadsBackWithinTheDigitsWritten) {
       const Series3& y = b.markers.positions_in_lab[m];
       for (Eigen::Index r = 0; r < x.rows(); ++r) {
         ASSERT_EQ(std::isnan(x(r, 0)), std::isnan(y(r, 0))) << "gap mismatch at row " << r;
-        if (!std::isnan(y(r, 0))) ASSERT_LT((x.row(r) - y.row(r)).norm(), 1e-6);
+        if (!std::isnan(y(r, 0))) {
+          ASSERT_LT((x.row(r) - y.row(r)).norm(), 1e-6);
+        }
       }
     }
   }
