@@ -1,0 +1,105 @@
+// `imualign check STUDY.yaml`: validates a study folder and prints its inventory; runs no model, writes nothing.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "commands/command.h"
+#include "imualign/io/study_reader.h"
+
+namespace imualign::cli {
+namespace {
+
+struct CheckOptions {
+  std::string study;
+};
+
+/// Counts of each level of a factor, in order of first appearance.
+template <class Level>
+std::string level_counts(const std::vector<Trial>& trials, Level (*level)(const Trial&)) {
+  std::vector<std::pair<std::string, int>> counts;
+  for (const Trial& t : trials) {
+    const std::string name = fmt::format("{}", level(t));
+    auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == name; });
+    if (it == counts.end()) counts.emplace_back(name, 1);
+    else ++it->second;
+  }
+  std::string out;
+  for (const auto& [name, n] : counts) out += fmt::format("{}{} ({})", out.empty() ? "" : ", ", name, n);
+  return out;
+}
+
+std::string plane_of(const Trial& t) { return to_string(t.info.plane); }
+std::string excitation_of(const Trial& t) { return to_string(t.info.excitation); }
+double rom_of(const Trial& t) { return t.info.rom_deg; }
+
+std::string models_list(const std::vector<ModelKind>& models) {
+  std::string out;
+  for (ModelKind m : models) out += (out.empty() ? "" : ", ") + to_string(m);
+  return out;
+}
+
+void print_inventory(const LoadedStudy& loaded) {
+  const Study& s = loaded.study;
+  const PipelineOptions& p = loaded.pipeline;
+  long total_samples = 0;
+  double total_s = 0.0;
+  for (const TrialInventory& inv : loaded.inventory) total_samples += inv.samples, total_s += inv.duration_s;
+
+  fmt::print("study {} ({}): valid, format {}\n", s.name, loaded.study_file.string(), kStudyFormat);
+  fmt::print("  specimen  {} leg; femur {} landmarks, {} cluster markers; tibia {} landmarks, {} cluster markers\n",
+             to_string(s.specimen.side), s.specimen.femur.landmarks.size(), s.specimen.femur.cluster.size(),
+             s.specimen.tibia.landmarks.size(), s.specimen.tibia.cluster.size());
+  fmt::print("  units     gyroscope {}, accelerometer {}, markers {}, specimen {} (read as rad/s, m/s^2, m)\n",
+             loaded.units.gyroscope, loaded.units.accelerometer, loaded.units.markers, loaded.units.specimen);
+  fmt::print("  sampling  {} Hz; windows {} x {} samples from sample {}\n", s.sample_rate_hz, s.windows.count,
+             s.windows.length, s.windows.offset);
+  fmt::print("  models    {}\n", models_list(s.models));
+  fmt::print("  output    {} (not written by check)\n", loaded.output_dir.string());
+  fmt::print("  trials    {} trials, {} samples, {:.2f} s in total\n\n", s.trials.size(), total_samples, total_s);
+
+  const int max_gap = p.tracking.interpolation == GapInterpolation::none ? 0 : p.tracking.max_gap_samples;
+  fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10}  gaps per marker: samples/runs/longest\n", "trial", "plane",
+             "excitation", "rom_deg", "samples", "duration_s");
+  bool long_gaps = false;
+  for (std::size_t i = 0; i < s.trials.size(); ++i) {
+    const TrialInfo& info = s.trials[i].info;
+    const TrialInventory& inv = loaded.inventory[i];
+    std::string gaps;
+    for (const MarkerGaps& g : inv.markers) {
+      const bool too_long = g.longest_gap > max_gap;
+      long_gaps = long_gaps || too_long;
+      gaps += fmt::format("  {} {}/{}/{}{}", g.name, g.gap_samples, g.gap_runs, g.longest_gap, too_long ? "!" : "");
+    }
+    fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f}{}\n", info.id, to_string(info.plane),
+               to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, gaps);
+  }
+  if (long_gaps)
+    fmt::print("! a gap longer than tracking.max_gap_samples ({}) is not interpolated: its frames use the remaining "
+               "markers, or are invalid with fewer than 3\n",
+               max_gap);
+  fmt::print("\nfactor levels (trials)\n");
+  fmt::print("  plane       {}\n", level_counts(s.trials, &plane_of));
+  fmt::print("  excitation  {}\n", level_counts(s.trials, &excitation_of));
+  fmt::print("  rom_deg     {}\n", level_counts(s.trials, &rom_of));
+}
+
+int check(const CheckOptions& o, const GlobalOptions& global) {
+  const LoadedStudy loaded = read_study(o.study);
+  if (global.quiet) return kSuccess;
+  print_inventory(loaded);
+  std::fflush(stdout);
+  return kSuccess;
+}
+
+const CommandRegistration registration{
+    "check", "Validate a study folder and print its inventory (trials, samples, gaps, factor levels); writes nothing",
+    [](CLI::App& sub, const GlobalOptions& global) {
+      auto o = std::make_shared<CheckOptions>();
+      sub.add_option("study", o->study, "study.yaml of the study folder")->required();
+      return [o, &global] { return check(*o, global); };
+    }};
+
+}  // namespace
+}  // namespace imualign::cli
