@@ -68,8 +68,9 @@ TEST(StudyWriter, WrittenStudyReadsBackWithinTheDigitsWritten) {
   EXPECT_EQ(s.name, p.study.name);
   EXPECT_EQ(s.specimen.side, p.study.specimen.side);
   for (std::size_t k = 0; k < s.specimen.femur.landmarks.size(); ++k)
-    EXPECT_LT((s.specimen.femur.landmarks[k].position_in_ct - p.study.specimen.femur.landmarks[k].position_in_ct).norm(),
-              1e-6);  // mm with 7 digits on coordinates < 1 m: < 1 um
+    EXPECT_LT(
+        (s.specimen.femur.landmarks[k].position_in_ct - p.study.specimen.femur.landmarks[k].position_in_ct).norm(),
+        1e-6);  // mm with 7 digits on coordinates < 1 m: < 1 um
   for (std::size_t i = 0; i < s.trials.size(); i += 5) {
     const Trial& a = s.trials[i];
     const Trial& b = p.study.trials[i];

@@ -34,8 +34,7 @@ Eigen::Vector3d body_rate_by_difference(const PhantomTrialMotion& m, double t, b
     const PhantomState s = m.evaluate(tt);
     return Eigen::Quaterniond(femur ? s.femur_sensor.lab_from_body : s.tibia_sensor.lab_from_body);
   };
-  return rotation_vector_from_quaternion(pose(t - kRateStepS).conjugate() * pose(t + kRateStepS)) /
-         (2.0 * kRateStepS);
+  return rotation_vector_from_quaternion(pose(t - kRateStepS).conjugate() * pose(t + kRateStepS)) / (2.0 * kRateStepS);
 }
 
 TEST(Phantom, GyroscopeIsTheDerivativeOfTheOrientationTrajectory) {
@@ -159,8 +158,12 @@ TEST(Phantom, MovementPlanesOrientTheFlexionAxis) {
     // Out-of-plane hip motion (2.5 deg RMS each) and the plane tilt (<= 3 deg) stay below ~12 deg.
     constexpr double kSin12 = 0.21;
     switch (design[i].plane) {
-      case MovementPlane::vertical: EXPECT_LT(max_vertical, kSin12) << design[i].id; break;
-      case MovementPlane::horizontal: EXPECT_GT(min_vertical, std::cos(rad_from_deg(12.0))) << design[i].id; break;
+      case MovementPlane::vertical:
+        EXPECT_LT(max_vertical, kSin12) << design[i].id;
+        break;
+      case MovementPlane::horizontal:
+        EXPECT_GT(min_vertical, std::cos(rad_from_deg(12.0))) << design[i].id;
+        break;
       case MovementPlane::mixed:
         EXPECT_LT(min_vertical, kSin12) << design[i].id;
         EXPECT_GT(max_vertical, std::cos(rad_from_deg(12.0))) << design[i].id;
@@ -194,10 +197,10 @@ TEST(Phantom, RecordedSignalsAreTheModelPlusStatedNoise) {
   Eigen::ArrayXd gyro_err(9000), acc_err(9000);
   for (int i = 0; i < 3000; ++i) {
     const PhantomState s = paper_motion.evaluate(nt.imu_femur.time_s[i]);
-    const Eigen::Vector3d g = nt.imu_femur.gyr_rad_s.row(i).transpose() - s.femur_sensor.omega_in_body -
-                              truth.gyro_bias_femur_rad_s;
-    const Eigen::Vector3d a = nt.imu_femur.acc_m_s2.row(i).transpose() - s.femur_sensor.specific_force_in_body -
-                              truth.acc_bias_femur_m_s2;
+    const Eigen::Vector3d g =
+        nt.imu_femur.gyr_rad_s.row(i).transpose() - s.femur_sensor.omega_in_body - truth.gyro_bias_femur_rad_s;
+    const Eigen::Vector3d a =
+        nt.imu_femur.acc_m_s2.row(i).transpose() - s.femur_sensor.specific_force_in_body - truth.acc_bias_femur_m_s2;
     gyro_err.segment<3>(3 * i) = g.array();
     acc_err.segment<3>(3 * i) = a.array();
   }
@@ -234,17 +237,19 @@ TEST(Phantom, SameSeedGivesBitIdenticalStudies) {
   for (std::size_t i = 0; i < a.study.trials.size(); ++i) {
     const Trial& x = a.study.trials[i];
     const Trial& y = b.study.trials[i];
-    EXPECT_TRUE(bitwise_equal(x.imu_femur.gyr_rad_s.data(), y.imu_femur.gyr_rad_s.data(), x.imu_femur.gyr_rad_s.size()));
+    EXPECT_TRUE(
+        bitwise_equal(x.imu_femur.gyr_rad_s.data(), y.imu_femur.gyr_rad_s.data(), x.imu_femur.gyr_rad_s.size()));
     EXPECT_TRUE(bitwise_equal(x.imu_femur.acc_m_s2.data(), y.imu_femur.acc_m_s2.data(), x.imu_femur.acc_m_s2.size()));
-    EXPECT_TRUE(bitwise_equal(x.imu_tibia.gyr_rad_s.data(), y.imu_tibia.gyr_rad_s.data(), x.imu_tibia.gyr_rad_s.size()));
+    EXPECT_TRUE(
+        bitwise_equal(x.imu_tibia.gyr_rad_s.data(), y.imu_tibia.gyr_rad_s.data(), x.imu_tibia.gyr_rad_s.size()));
     EXPECT_TRUE(bitwise_equal(x.imu_tibia.acc_m_s2.data(), y.imu_tibia.acc_m_s2.data(), x.imu_tibia.acc_m_s2.size()));
     ASSERT_EQ(x.markers.names, y.markers.names);
     for (std::size_t m = 0; m < x.markers.positions_in_lab.size(); ++m)
       EXPECT_TRUE(bitwise_equal(x.markers.positions_in_lab[m].data(), y.markers.positions_in_lab[m].data(),
                                 x.markers.positions_in_lab[m].size()));
-    differs_from_other_seed =
-        differs_from_other_seed || !bitwise_equal(x.imu_femur.gyr_rad_s.data(), c.study.trials[i].imu_femur.gyr_rad_s.data(),
-                                                  x.imu_femur.gyr_rad_s.size());
+    differs_from_other_seed = differs_from_other_seed ||
+                              !bitwise_equal(x.imu_femur.gyr_rad_s.data(), c.study.trials[i].imu_femur.gyr_rad_s.data(),
+                                             x.imu_femur.gyr_rad_s.size());
   }
   for (std::size_t k = 0; k < a.study.specimen.femur.landmarks.size(); ++k)
     EXPECT_EQ(a.study.specimen.femur.landmarks[k].position_in_ct, b.study.specimen.femur.landmarks[k].position_in_ct);
@@ -286,9 +291,8 @@ TEST(Phantom, OffsetPresetPutsTheOffsetsInTheTruthWithTheirSigns) {
   for (int k = 0; k < 50; ++k) {
     const PhantomState s = motion.evaluate(2.0 + 0.5 * k);
     const Eigen::Vector3d relative_in_femur_sensor =
-        s.femur_sensor.lab_from_body.transpose() *
-        (s.tibia_sensor.lab_from_body * s.tibia_sensor.omega_in_body -
-         s.femur_sensor.lab_from_body * s.femur_sensor.omega_in_body);
+        s.femur_sensor.lab_from_body.transpose() * (s.tibia_sensor.lab_from_body * s.tibia_sensor.omega_in_body -
+                                                    s.femur_sensor.lab_from_body * s.femur_sensor.omega_in_body);
     if (relative_in_femur_sensor.norm() < 0.05) continue;
     EXPECT_LT(axis_angle_deg(relative_in_femur_sensor, truth.femur.axis_in_sensor), 1e-7);
   }
@@ -305,7 +309,8 @@ TEST(Phantom, PaperPresetTruthAgainstNoiseFreeAndWrittenLandmarks) {
   EXPECT_NEAR(truth.tibia.plane_errors_noise_free.second_deg, config.knee.tibia_frontal_offset_deg, kAngleTolDeg);
   // CT landmark noise of 0.75 mm on a ~45 mm condyle line tilts the written frame by ~1-2 deg, not more than 5.
   constexpr double kLandmarkTiltMaxDeg = 5.0;
-  const double tilt = rotation_angle_between_deg(truth.femur.anat_from_sensor_written, truth.femur.anat_from_sensor_noise_free);
+  const double tilt =
+      rotation_angle_between_deg(truth.femur.anat_from_sensor_written, truth.femur.anat_from_sensor_noise_free);
   EXPECT_GT(tilt, 0.0);
   EXPECT_LT(tilt, kLandmarkTiltMaxDeg);
   // Written truth is the frame of the written landmarks.
@@ -322,7 +327,8 @@ TEST(Phantom, PaperPresetTruthAgainstNoiseFreeAndWrittenLandmarks) {
               testing::RotationNearDeg(Eigen::Quaterniond(s.femur_sensor.lab_from_body), 1e-9));
   EXPECT_THAT(Eigen::Quaterniond(s.lab_from_tibia_ct.linear()) * truth.tibia.ct_from_sensor,
               testing::RotationNearDeg(Eigen::Quaterniond(s.tibia_sensor.lab_from_body), 1e-9));
-  EXPECT_LT((s.lab_from_tibia_ct * truth.tibia.sensor_position_in_ct - s.tibia_sensor.position_in_lab).norm(), kExactTol);
+  EXPECT_LT((s.lab_from_tibia_ct * truth.tibia.sensor_position_in_ct - s.tibia_sensor.position_in_lab).norm(),
+            kExactTol);
 }
 
 TEST(Phantom, SpecimenGeometryMatchesTheDesign) {

@@ -25,16 +25,24 @@ void put(Buffer& b, double v) {
   if (std::isnan(v)) return;  // a gap: empty field
   fmt::format_to(std::back_inserter(b), "{:.7g}", v);
 }
-std::string num(double v) { return fmt::format("{:.7g}", v); }
+std::string num(double v) {
+  return fmt::format("{:.7g}", v);
+}
 // Truth numbers: 9 significant digits, so truth axes survive the text to ~1e-7 deg.
-std::string tnum(double v) { return fmt::format("{:.9g}", v); }
-std::string tvec(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", tnum(v.x()), tnum(v.y()), tnum(v.z())); }
+std::string tnum(double v) {
+  return fmt::format("{:.9g}", v);
+}
+std::string tvec(const Eigen::Vector3d& v) {
+  return fmt::format("[{}, {}, {}]", tnum(v.x()), tnum(v.y()), tnum(v.z()));
+}
 std::string tquat(const Eigen::Quaterniond& q_in) {
   Eigen::Quaterniond q = q_in.normalized();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // one of q, -q: the one with w >= 0
   return fmt::format("[{}, {}, {}, {}]", tnum(q.w()), tnum(q.x()), tnum(q.y()), tnum(q.z()));
 }
-std::string trange(const UniformRange& r) { return fmt::format("[{}, {}]", tnum(r.min), tnum(r.max)); }
+std::string trange(const UniformRange& r) {
+  return fmt::format("[{}, {}]", tnum(r.min), tnum(r.max));
+}
 
 std::string mm_point(const Eigen::Vector3d& p_m) {
   return fmt::format("[{}, {}, {}]", num(kMmPerM * p_m.x()), num(kMmPerM * p_m.y()), num(kMmPerM * p_m.z()));
@@ -47,7 +55,9 @@ std::string points_map(const std::vector<NamedPoint>& points) {
   return out + "}";
 }
 
-std::string trial_folder(const Trial& t) { return "trials/" + t.info.id; }
+std::string trial_folder(const Trial& t) {
+  return "trials/" + t.info.id;
+}
 
 void write_file(const fs::path& path, const std::string& content) {
   std::error_code ec;
@@ -75,7 +85,8 @@ void write_folder(const fs::path& folder, const std::vector<std::pair<std::strin
   const bool exists = fs::exists(target, ec);
   if (exists && !is_empty_dir(target)) {
     if (!replace_existing)
-      throw InputError(fmt::format("{}: exists and is not empty (use --force to replace a study folder)", folder.string()));
+      throw InputError(
+          fmt::format("{}: exists and is not empty (use --force to replace a study folder)", folder.string()));
     if (!fs::exists(target / "study.yaml"))
       throw InputError(fmt::format("{}: exists and holds no study.yaml; refusing to replace it", folder.string()));
   }
@@ -122,7 +133,9 @@ std::vector<std::pair<std::string, std::string>> study_files(const Study& study,
   return files;
 }
 
-std::string plane_key_first(Bone b) { return b == Bone::femur ? "transverse_deg" : "sagittal_deg"; }
+std::string plane_key_first(Bone b) {
+  return b == Bone::femur ? "transverse_deg" : "sagittal_deg";
+}
 
 std::string bone_truth_text(const PhantomBoneTruth& t) {
   const std::string axis = t.bone == Bone::femur ? "flexion_axis" : "rotation_axis";
@@ -169,7 +182,8 @@ std::string config_text(const PhantomConfig& c) {
                    c.windows.offset);
   const PhantomGeometry& g = c.geometry;
   s += "  geometry:\n";
-  s += fmt::format("    femur_length_m: {}\n    tibia_length_m: {}\n", trange(g.femur_length_m), trange(g.tibia_length_m));
+  s += fmt::format("    femur_length_m: {}\n    tibia_length_m: {}\n", trange(g.femur_length_m),
+                   trange(g.tibia_length_m));
   s += fmt::format("    femur_condyle_width_m: {}\n    tibia_condyle_width_m: {}\n", trange(g.femur_condyle_width_m),
                    trange(g.tibia_condyle_width_m));
   s += fmt::format("    condyle_line_tilt_max_deg: {}\n    joint_gap_m: {}\n    ct_flexion_deg: {}\n",

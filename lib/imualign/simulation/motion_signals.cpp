@@ -10,11 +10,19 @@ namespace imualign {
 namespace {
 
 // Quintic smoothstep S(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1]: S(0)=0, S(1)=1, S' and S'' vanish at both ends.
-double smoothstep(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
-double smoothstep_d(double u) { return 30.0 * u * u * (1.0 + u * (-2.0 + u)); }
-double smoothstep_dd(double u) { return 60.0 * u * (1.0 + u * (-3.0 + 2.0 * u)); }
+double smoothstep(double u) {
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+double smoothstep_d(double u) {
+  return 30.0 * u * u * (1.0 + u * (-2.0 + u));
+}
+double smoothstep_dd(double u) {
+  return 60.0 * u * (1.0 + u * (-3.0 + 2.0 * u));
+}
 // Integral of S from 0 to u: 2.5u^4 - 3u^5 + u^6.
-double smoothstep_integral(double u) { return u * u * u * u * (2.5 + u * (-3.0 + u)); }
+double smoothstep_integral(double u) {
+  return u * u * u * u * (2.5 + u * (-3.0 + u));
+}
 
 }  // namespace
 

@@ -21,8 +21,12 @@ struct Jet {
 inline Jet compose(double f, double df, double ddf, const Jet& x) {
   return {f, df * x.d, ddf * x.d * x.d + df * x.dd};
 }
-inline Jet operator+(const Jet& a, const Jet& b) { return {a.v + b.v, a.d + b.d, a.dd + b.dd}; }
-inline Jet operator*(double k, const Jet& a) { return {k * a.v, k * a.d, k * a.dd}; }
+inline Jet operator+(const Jet& a, const Jet& b) {
+  return {a.v + b.v, a.d + b.d, a.dd + b.dd};
+}
+inline Jet operator*(double k, const Jet& a) {
+  return {k * a.v, k * a.d, k * a.dd};
+}
 
 /// Band-limited zero-mean signal: a sum of sinusoids with random frequencies in a band, random phases and
 /// weights, scaled to a given RMS.
@@ -50,7 +54,7 @@ class SmoothLevels {
   /// Segment i spans [starts[i], starts[i+1]) at levels[i]; starts[0] must be 0; transitions last
   /// transition (not longer than any segment).
   SmoothLevels(std::vector<double> starts, std::vector<double> levels, double transition);
-  Jet operator()(double x) const;  ///< level, its derivative, second derivative
+  Jet operator()(double x) const;   ///< level, its derivative, second derivative
   double integral(double x) const;  ///< from 0 to x
   /// Time-average over [0, x].
   double mean(double x) const { return x > 0.0 ? integral(x) / x : (*this)(0.0).v; }

@@ -1,8 +1,9 @@
 #include "imualign/simulation/phantom.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 
 #include "imualign/core/error.h"
@@ -52,8 +53,7 @@ std::vector<NamedPoint> with_noise(std::vector<NamedPoint> points, PhantomRandom
 }
 
 PlaneAngles plane_angles(const Eigen::Vector3d& v, Bone bone) {
-  if (bone == Bone::femur)
-    return {deg_from_rad(std::atan2(v.y(), v.x())), deg_from_rad(std::atan2(v.z(), v.x()))};
+  if (bone == Bone::femur) return {deg_from_rad(std::atan2(v.y(), v.x())), deg_from_rad(std::atan2(v.z(), v.x()))};
   return {deg_from_rad(std::atan2(v.y(), v.z())), deg_from_rad(std::atan2(v.x(), v.z()))};
 }
 
@@ -71,7 +71,8 @@ PhantomBoneTruth bone_truth(const PhantomBoneModel& model, const BoneSpecimen& w
   const Eigen::Isometry3d ct_from_sensor = model.ct_from_anat * model.anat_from_sensor;
   t.ct_from_sensor = Eigen::Quaterniond(ct_from_sensor.linear()).normalized();
   t.sensor_position_in_ct = ct_from_sensor.translation();
-  t.anat_from_sensor_written = Eigen::Quaterniond(t.anat_from_ct_written.linear() * ct_from_sensor.linear()).normalized();
+  t.anat_from_sensor_written =
+      Eigen::Quaterniond(t.anat_from_ct_written.linear() * ct_from_sensor.linear()).normalized();
   t.anat_from_sensor_noise_free =
       Eigen::Quaterniond(t.anat_from_ct_noise_free.linear() * ct_from_sensor.linear()).normalized();
 
@@ -112,7 +113,9 @@ std::pair<int, int> add_gaps(Series3& positions, PhantomRandom& rng, const Phant
   return {gaps, lost};
 }
 
-double mean_of(const Eigen::VectorXd& v) { return v.size() ? v.mean() : 0.0; }
+double mean_of(const Eigen::VectorXd& v) {
+  return v.size() ? v.mean() : 0.0;
+}
 double sd_of(const Eigen::VectorXd& v) {
   if (v.size() < 2) return 0.0;
   return std::sqrt((v.array() - v.mean()).square().sum() / static_cast<double>(v.size() - 1));
@@ -162,10 +165,12 @@ void simulate_trial(const PhantomConfig& config, const PhantomSpecimenModel& spe
   double add_min = flex_min, add_max = flex_max, rot_min = flex_min, rot_max = flex_max;
   for (Eigen::Index i = 0; i < n; ++i) {
     const PhantomState s = motion.evaluate(time[i]);
-    trial.imu_femur.gyr_rad_s.row(i) = s.femur_sensor.omega_in_body + truth.gyro_bias_femur_rad_s + normal3(rng, gyro_sd);
+    trial.imu_femur.gyr_rad_s.row(i) =
+        s.femur_sensor.omega_in_body + truth.gyro_bias_femur_rad_s + normal3(rng, gyro_sd);
     trial.imu_femur.acc_m_s2.row(i) =
         s.femur_sensor.specific_force_in_body + truth.acc_bias_femur_m_s2 + normal3(rng, acc_sd);
-    trial.imu_tibia.gyr_rad_s.row(i) = s.tibia_sensor.omega_in_body + truth.gyro_bias_tibia_rad_s + normal3(rng, gyro_sd);
+    trial.imu_tibia.gyr_rad_s.row(i) =
+        s.tibia_sensor.omega_in_body + truth.gyro_bias_tibia_rad_s + normal3(rng, gyro_sd);
     trial.imu_tibia.acc_m_s2.row(i) =
         s.tibia_sensor.specific_force_in_body + truth.acc_bias_tibia_m_s2 + normal3(rng, acc_sd);
     for (std::size_t m = 0; m < marker_in_ct.size(); ++m) {
@@ -222,7 +227,9 @@ PhantomTrialMotion phantom_trial_motion(const PhantomConfig& config, const Phant
   return PhantomTrialMotion(config, specimen, design[index], derive_seed(trial_seed(seed, index), kMotionStream));
 }
 
-std::vector<std::string> phantom_preset_names() { return {"paper", "hinge", "offset"}; }
+std::vector<std::string> phantom_preset_names() {
+  return {"paper", "hinge", "offset"};
+}
 
 PhantomConfig phantom_preset(const std::string& name) {
   PhantomConfig c;
@@ -267,12 +274,12 @@ PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed) {
   study.windows = config.windows;
   study.specimen.side = config.side;
   PhantomRandom ct_rng(derive_seed(seed, kCtNoiseStream));
-  for (auto [bone, written] : {std::pair{&model.femur, &study.specimen.femur},
-                               std::pair{&model.tibia, &study.specimen.tibia}}) {
-    written->landmarks = with_noise(to_ct(bone->landmarks_in_anat, bone->ct_from_anat), ct_rng,
-                                    config.noise.ct_landmark_noise_m);
-    written->cluster = with_noise(to_ct(bone->cluster_in_anat, bone->ct_from_anat), ct_rng,
-                                  config.noise.ct_marker_noise_m);
+  for (auto [bone, written] :
+       {std::pair{&model.femur, &study.specimen.femur}, std::pair{&model.tibia, &study.specimen.tibia}}) {
+    written->landmarks =
+        with_noise(to_ct(bone->landmarks_in_anat, bone->ct_from_anat), ct_rng, config.noise.ct_landmark_noise_m);
+    written->cluster =
+        with_noise(to_ct(bone->cluster_in_anat, bone->ct_from_anat), ct_rng, config.noise.ct_marker_noise_m);
   }
 
   PhantomTruth& truth = out.truth;

@@ -1,7 +1,8 @@
 #include "imualign/simulation/phantom_config.h"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "imualign/core/error.h"
 

@@ -25,9 +25,15 @@ Eigen::Matrix3d elementary_rotation(int axis, double angle) {
   const auto [s, c] = fast_sincos(angle);
   Eigen::Matrix3d m;
   switch (axis) {
-    case 0: m << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c; break;
-    case 1: m << c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c; break;
-    default: m << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0; break;
+    case 0:
+      m << 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c;
+      break;
+    case 1:
+      m << c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c;
+      break;
+    default:
+      m << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
+      break;
   }
   return m;
 }
@@ -40,7 +46,9 @@ void apply_fixed(FrameState& s, const Eigen::Matrix3d& rotation, const Eigen::Ve
   s.position += r;
   s.rotation = s.rotation * rotation;
 }
-void apply_fixed(FrameState& s, const Eigen::Isometry3d& pose) { apply_fixed(s, pose.linear(), pose.translation()); }
+void apply_fixed(FrameState& s, const Eigen::Isometry3d& pose) {
+  apply_fixed(s, pose.linear(), pose.translation());
+}
 
 // frame <- frame * Rot(e_axis, q(t)).
 void apply_rotation(FrameState& s, int axis, const Jet& q) {
@@ -83,7 +91,9 @@ Jet of_clock(const BandLimited& signal, const Jet& tau) {
   return compose(j.v, j.d, j.dd, tau);
 }
 
-double side_sign(Side side) { return side == Side::right ? 1.0 : -1.0; }
+double side_sign(Side side) {
+  return side == Side::right ? 1.0 : -1.0;
+}
 
 // Flexion-coupled secondary rotations, rad (Wilson et al. 2000; Iwaki et al. 2000).
 double internal_rotation_amplitude_rad(const KneeKinematics& k) {
@@ -122,8 +132,7 @@ Eigen::Matrix3d tibia_anat_from_mech(const KneeKinematics& k) {
 }
 
 // Pin-marker pattern of a cluster (unit scale): a scalene-ish triangle and one marker out of its plane.
-const Eigen::Vector3d kMarkerPattern[4] = {
-    {1.0, 0.0, 0.0}, {-0.5, 0.866, 0.0}, {-0.5, -0.866, 0.0}, {0.15, 0.1, 0.85}};
+const Eigen::Vector3d kMarkerPattern[4] = {{1.0, 0.0, 0.0}, {-0.5, 0.866, 0.0}, {-0.5, -0.866, 0.0}, {0.15, 0.1, 0.85}};
 
 // Condyle centres, shaft landmark, bone pin with cluster and IMU, in anatomical coordinates.
 PhantomBoneModel make_bone(const PhantomGeometry& g, PhantomRandom& rng, Side side, Bone bone) {
@@ -153,8 +162,8 @@ PhantomBoneModel make_bone(const PhantomGeometry& g, PhantomRandom& rng, Side si
   for (int k = 0; k < g.markers_per_cluster; ++k) {
     Eigen::Vector3d jitter;
     for (int c = 0; c < 3; ++c) jitter[c] = rng.uniform(-g.marker_jitter_m, g.marker_jitter_m);
-    m.cluster_in_anat.push_back(
-        {prefix + std::to_string(k + 1), cluster_centre + cluster_rotation * (g.cluster_size_m * kMarkerPattern[k] + jitter)});
+    m.cluster_in_anat.push_back({prefix + std::to_string(k + 1),
+                                 cluster_centre + cluster_rotation * (g.cluster_size_m * kMarkerPattern[k] + jitter)});
   }
   m.anat_from_sensor = Eigen::Isometry3d::Identity();
   m.anat_from_sensor.linear() = rng.rotation().toRotationMatrix();
@@ -217,8 +226,12 @@ PhantomTrialMotion::PhantomTrialMotion(const PhantomConfig& config, const Phanto
 
   std::vector<double> starts{0.0}, levels;
   switch (info.excitation) {
-    case Excitation::slow: levels = {e.slow_rate_rad_s}; break;
-    case Excitation::fast: levels = {e.fast_rate_rad_s}; break;
+    case Excitation::slow:
+      levels = {e.slow_rate_rad_s};
+      break;
+    case Excitation::fast:
+      levels = {e.fast_rate_rad_s};
+      break;
     case Excitation::mixed: {
       bool fast = rng.uniform() < 0.5;
       levels = {fast ? e.fast_rate_rad_s : e.slow_rate_rad_s};
@@ -339,9 +352,8 @@ PhantomState PhantomTrialMotion::evaluate(double t_s) const {
   if (mixed_plane_) {
     const auto [sin_arg, cos_arg] = fast_sincos(plane_omega_ * tau.v + plane_phase_);
     const double h = 0.5 * plane_amplitude_rad_;
-    apply_rotation(s, 2,
-                   compose(h * (1.0 - cos_arg), h * plane_omega_ * sin_arg, h * plane_omega_ * plane_omega_ * cos_arg,
-                           tau));
+    apply_rotation(
+        s, 2, compose(h * (1.0 - cos_arg), h * plane_omega_ * sin_arg, h * plane_omega_ * plane_omega_ * cos_arg, tau));
   }
   const Jet hip_flexion = Jet{hip_flexion_offset_rad_ + hip_coupling_ * (knee.flexion.v - extension_rad_),
                               hip_coupling_ * knee.flexion.d, hip_coupling_ * knee.flexion.dd} +

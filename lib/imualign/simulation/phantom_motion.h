@@ -17,8 +17,8 @@ inline const Eigen::Vector3d kGravityInLab{0.0, 0.0, -9.81};
 
 /// One bone of the true specimen, in its Grood & Suntay anatomical frame (origin at the condyle midpoint).
 struct PhantomBoneModel {
-  std::vector<NamedPoint> landmarks_in_anat;  ///< m, noise-free
-  std::vector<NamedPoint> cluster_in_anat;    ///< m, noise-free
+  std::vector<NamedPoint> landmarks_in_anat;                           ///< m, noise-free
+  std::vector<NamedPoint> cluster_in_anat;                             ///< m, noise-free
   Eigen::Isometry3d anat_from_sensor = Eigen::Isometry3d::Identity();  ///< IMU pose on the bone pin
   Eigen::Isometry3d ct_from_anat = Eigen::Isometry3d::Identity();      ///< the bone in the CT scan
   /// Columns: mechanical frame axes in anatomical coordinates (femur: x = flexion axis e1; tibia: z = rotation
@@ -55,10 +55,10 @@ Eigen::Isometry3d femur_anat_from_tibia_anat(const PhantomSpecimenModel& specime
 /// lab_from_body^T (a - g) at its origin.
 struct BodyState {
   Eigen::Matrix3d lab_from_body = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d position_in_lab = Eigen::Vector3d::Zero();      ///< m
-  Eigen::Vector3d velocity_in_lab = Eigen::Vector3d::Zero();      ///< m/s
-  Eigen::Vector3d acceleration_in_lab = Eigen::Vector3d::Zero();  ///< m/s^2
-  Eigen::Vector3d omega_in_body = Eigen::Vector3d::Zero();        ///< rad/s
+  Eigen::Vector3d position_in_lab = Eigen::Vector3d::Zero();         ///< m
+  Eigen::Vector3d velocity_in_lab = Eigen::Vector3d::Zero();         ///< m/s
+  Eigen::Vector3d acceleration_in_lab = Eigen::Vector3d::Zero();     ///< m/s^2
+  Eigen::Vector3d omega_in_body = Eigen::Vector3d::Zero();           ///< rad/s
   Eigen::Vector3d specific_force_in_body = Eigen::Vector3d::Zero();  ///< m/s^2
 };
 

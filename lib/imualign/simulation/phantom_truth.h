@@ -43,23 +43,23 @@ struct PhantomBoneTruth {
 
 struct PhantomTrialTruth {
   TrialInfo info;
-  std::uint64_t seed = 0;                              ///< the trial's own stream seed
+  std::uint64_t seed = 0;                                           ///< the trial's own stream seed
   Eigen::Vector3d gyro_bias_femur_rad_s = Eigen::Vector3d::Zero();  ///< femur IMU frame
   Eigen::Vector3d gyro_bias_tibia_rad_s = Eigen::Vector3d::Zero();  ///< tibia IMU frame
   Eigen::Vector3d acc_bias_femur_m_s2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_bias_tibia_m_s2 = Eigen::Vector3d::Zero();
   double mean_rate_femur_rad_s = 0.0;  ///< realised mean |omega| of the femur sensor (noise-free)
   double mean_rate_tibia_rad_s = 0.0;
-  double sd_rate_femur_rad_s = 0.0;    ///< standard deviation over samples, as the paper reports
+  double sd_rate_femur_rad_s = 0.0;  ///< standard deviation over samples, as the paper reports
   double sd_rate_tibia_rad_s = 0.0;
   double flexion_min_deg = 0.0;  ///< realised Grood & Suntay flexion over the trial
   double flexion_max_deg = 0.0;
   double flexion_range_deg = 0.0;
-  double adduction_range_deg = 0.0;         ///< max - min
+  double adduction_range_deg = 0.0;          ///< max - min
   double internal_rotation_range_deg = 0.0;  ///< max - min
-  double rate_scale = 0.0;  ///< calibrated scale of the flexion phase rate
-  int gap_count = 0;        ///< marker gaps written over all markers
-  int gap_samples = 0;      ///< marker samples lost to gaps
+  double rate_scale = 0.0;                   ///< calibrated scale of the flexion phase rate
+  int gap_count = 0;                         ///< marker gaps written over all markers
+  int gap_samples = 0;                       ///< marker samples lost to gaps
 };
 
 struct PhantomTruth {
