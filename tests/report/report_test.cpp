@@ -14,11 +14,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
 #include "imualign/core/error.h"
 #include "report/xml_lite.h"
+#include "support/command.h"
 #include "support/matchers.h"
 
 namespace imualign::report {
@@ -96,32 +98,88 @@ std::pair<double, double> expected_mean_sd(const Csv& w, const std::vector<std::
   return {mean, std::sqrt(ss / (static_cast<double>(v.size()) - 1))};
 }
 
-class ReportTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("imualign-report-test-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    for (const auto& e : fs::directory_iterator(imualign::testing::source_path("tests/report/fixtures/results")))
-      fs::copy_file(e.path(), dir_ / e.path().filename());
-    ReportOptions options;
-    options.paper_values = imualign::testing::source_path("config/paper-values.yaml");
-    files_ = new ReportFiles(write_report(dir_, options));
-  }
-  static void TearDownTestSuite() {
-    delete files_;
-    fs::remove_all(dir_);
-  }
-  static fs::path dir_;
-  static ReportFiles* files_;
+// One report per source, made once and shared by the tests of that source:
+//  "fixture": write_report on the committed fixture tables (tests/report/fixtures/results);
+//  "sample_trials": `imualign run` on a copy of the committed phantom study, i.e. the whole pipeline in CI.
+struct ReportRun {
+  fs::path dir;
+  ReportFiles files;
 };
-fs::path ReportTest::dir_;
-ReportFiles* ReportTest::files_ = nullptr;
 
-TEST_F(ReportTest, WritesEveryFileAndFigure) {
+std::map<std::string, std::unique_ptr<ReportRun>>& report_runs() {
+  static std::map<std::string, std::unique_ptr<ReportRun>> runs;
+  return runs;
+}
+
+const ReportRun& report_run(const std::string& source) {
+  auto& runs = report_runs();
+  if (auto it = runs.find(source); it != runs.end()) return *it->second;
+  auto run = std::make_unique<ReportRun>();
+  const fs::path root = fs::temp_directory_path() / ("imualign-report-test-" + source + "-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  ReportOptions options;
+  options.paper_values = imualign::testing::source_path("config/paper-values.yaml");
+  if (source == "fixture") {
+    run->dir = root;
+    for (const auto& e : fs::directory_iterator(imualign::testing::source_path("tests/report/fixtures/results")))
+      fs::copy_file(e.path(), root / e.path().filename());
+    run->files = write_report(root, options);
+  } else {
+    const fs::path sample = imualign::testing::source_path("sample_trials");
+    for (const char* f : {"study.yaml", "specimen.yaml"}) fs::copy_file(sample / f, root / f);
+    fs::copy(sample / "trials", root / "trials", fs::copy_options::recursive);
+    const auto r = imualign::testing::run_imualign("--quiet run '" + (root / "study.yaml").string() + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    run->dir = root / "results";
+    // `imualign report` regenerates the report from the tables alone, byte for byte.
+    const std::string html = slurp(run->dir / "report.html");
+    const std::string md = slurp(run->dir / "summary.md");
+    run->files = write_report(run->dir, options);
+    EXPECT_EQ(slurp(run->dir / "report.html"), html);
+    EXPECT_EQ(slurp(run->dir / "summary.md"), md);
+  }
+  return *runs.emplace(source, std::move(run)).first->second;
+}
+
+// Removes every report folder at exit.
+class ReportCleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    for (auto& [source, run] : report_runs())
+      fs::remove_all(source == "fixture" ? run->dir : run->dir.parent_path());
+  }
+};
+const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new ReportCleanup);
+
+class ReportTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    const ReportRun& run = report_run(GetParam());
+    dir_ = run.dir;
+    files_ = &run.files;
+  }
+  fs::path dir_;
+  const ReportFiles* files_ = nullptr;
+};
+INSTANTIATE_TEST_SUITE_P(Sources, ReportTest, ::testing::Values("fixture", "sample_trials"));
+
+// Tests of the fixture's planted content.
+class FixtureReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const ReportRun& run = report_run("fixture");
+    dir_ = run.dir;
+    files_ = &run.files;
+  }
+  fs::path dir_;
+  const ReportFiles* files_ = nullptr;
+};
+
+TEST_P(ReportTest, WritesEveryFileAndFigure) {
   EXPECT_TRUE(fs::is_regular_file(dir_ / "summary.md"));
   EXPECT_TRUE(fs::is_regular_file(dir_ / "report.html"));
-  // Fixture: hinge_norm, hinge_rotation (femur), two_axes (femur, tibia): 4 model x axis, 2 planes each -> 8 axis
+  // Both sources: hinge_norm, hinge_rotation (femur), two_axes (femur, tibia): 4 model x axis, 2 planes each -> 8 axis
   // figures, and 4 factor figures.
   ASSERT_EQ(files_->figures.size(), 12u);
   for (const fs::path& f : files_->figures) EXPECT_TRUE(fs::is_regular_file(f)) << f;
@@ -130,7 +188,7 @@ TEST_F(ReportTest, WritesEveryFileAndFigure) {
   EXPECT_TRUE(fs::is_regular_file(dir_ / "figures" / "factors_two_axes_tibia_rotation.svg"));
 }
 
-TEST_F(ReportTest, EverySvgIsWellFormedXmlWithLabels) {
+TEST_P(ReportTest, EverySvgIsWellFormedXmlWithLabels) {
   for (const fs::path& f : files_->figures) {
     std::unique_ptr<XmlElement> root;
     ASSERT_NO_THROW(root = parse_xml(slurp(f))) << f;
@@ -151,7 +209,7 @@ TEST_F(ReportTest, EverySvgIsWellFormedXmlWithLabels) {
   EXPECT_NE(bars->text.find("frontal error"), std::string::npos);
 }
 
-TEST_F(ReportTest, HtmlIsWellFormedXhtmlWithEveryTableAndInlineFigure) {
+TEST_P(ReportTest, HtmlIsWellFormedXhtmlWithEveryTableAndInlineFigure) {
   std::unique_ptr<XmlElement> root;
   ASSERT_NO_THROW(root = parse_xml(slurp(dir_ / "report.html")));
   EXPECT_EQ(root->name, "html");
@@ -178,7 +236,7 @@ TEST_F(ReportTest, HtmlIsWellFormedXhtmlWithEveryTableAndInlineFigure) {
     EXPECT_TRUE(ids.count(id)) << "missing section " << id;
 }
 
-TEST_F(ReportTest, EveryNumberInTheHtmlEqualsItsSource) {
+TEST_P(ReportTest, EveryNumberInTheHtmlEqualsItsSource) {
   const Csv windows = read_csv_plain(dir_ / "windows.csv");
   const std::vector<std::string> stats_lines = [&] {
     std::vector<std::string> lines;
@@ -249,13 +307,13 @@ TEST_F(ReportTest, EveryNumberInTheHtmlEqualsItsSource) {
     }
     ++checked[kind];
   }
-  // Fixture: 4 model x axis with 3 components each = 12 headline cells, plus 8 levels x 12 breakdown cells.
+  // Both sources: 4 model x axis with 3 components each = 12 headline cells, plus 8 levels x 12 breakdown cells.
   EXPECT_EQ(checked["desc"], 12u + 8u * 12u);
   EXPECT_GE(checked["stats"], 40u);
   EXPECT_EQ(checked["paper"], 18u) << "every published cell of paper-values.yaml is shown";
 }
 
-TEST_F(ReportTest, MarkdownHeadlineCarriesTheSameNumbers) {
+TEST_P(ReportTest, MarkdownHeadlineCarriesTheSameNumbers) {
   const Csv windows = read_csv_plain(dir_ / "windows.csv");
   const std::string md = slurp(dir_ / "summary.md");
   const std::size_t start = md.find("## Headline");
@@ -298,8 +356,7 @@ TEST_F(ReportTest, MarkdownHeadlineCarriesTheSameNumbers) {
     EXPECT_NE(md.find("(figures/" + f.filename().string() + ")"), std::string::npos) << f;
 }
 
-TEST_F(ReportTest, PaperFindingsAreEvaluatedAndNeverHidden) {
-  ASSERT_EQ(files_->findings.size(), 11u);
+TEST_F(FixtureReportTest, PaperFindingsFollowThePlantedEffects) {
   std::map<std::string, bool> reproduced;
   for (const FindingResult& f : files_->findings) reproduced[f.id] = f.reproduced;
   // The fixture follows the paper except for an excitation effect on the two-axes tibia sagittal error.
@@ -307,6 +364,10 @@ TEST_F(ReportTest, PaperFindingsAreEvaluatedAndNeverHidden) {
   EXPECT_TRUE(reproduced.at("eq3_frontal_gt_transverse"));
   EXPECT_TRUE(reproduced.at("two_axes_femur_frontal_gt_transverse"));
   EXPECT_FALSE(reproduced.at("two_axes_no_excitation_effect"));
+}
+
+TEST_P(ReportTest, EveryPaperFindingIsShownAndNeverHidden) {
+  ASSERT_EQ(files_->findings.size(), 11u);
   const std::string html = slurp(dir_ / "report.html");
   const std::string md = slurp(dir_ / "summary.md");
   for (const FindingResult& f : files_->findings) {
@@ -320,20 +381,20 @@ TEST_F(ReportTest, PaperFindingsAreEvaluatedAndNeverHidden) {
   }
 }
 
-TEST_F(ReportTest, FlaggedAndUnconvergedWindowsAreListed) {
+TEST_F(FixtureReportTest, FlaggedAndUnconvergedWindowsAreListed) {
   const std::string html = slurp(dir_ / "report.html");
   EXPECT_NE(html.find("window contains 3 invalid frames"), std::string::npos);
   EXPECT_NE(html.find("not converged (windows.csv line 8)"), std::string::npos);
 }
 
-TEST_F(ReportTest, XmllintAcceptsHtmlAndSvgWhenInstalled) {
+TEST_P(ReportTest, XmllintAcceptsHtmlAndSvgWhenInstalled) {
   if (!fs::exists("/usr/bin/xmllint")) GTEST_SKIP() << "xmllint (Debian libxml2-utils) not installed";
   std::string cmd = "/usr/bin/xmllint --noout '" + (dir_ / "report.html").string() + "'";
   for (const fs::path& f : files_->figures) cmd += " '" + f.string() + "'";
   EXPECT_EQ(std::system((cmd + " 2>&1").c_str()), 0) << cmd;
 }
 
-TEST_F(ReportTest, HeadlessChromiumScreenshotIsNotBlank) {
+TEST_P(ReportTest, HeadlessChromiumScreenshotIsNotBlank) {
   const fs::path chromium = "/usr/bin/chromium";
   if (!fs::exists(chromium)) GTEST_SKIP() << "chromium not installed (apt-get install chromium): render check skipped";
   auto shoot = [&](const fs::path& page, const fs::path& png) {
