@@ -12,3 +12,6 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/imualignConfigVersi
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/imualignConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/imualignConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imualign)
+# Configuration the binary finds beside itself (report/paper_values.cpp looks in ../share/imualign).
+install(FILES config/paper-values.yaml config/analysis.yaml config/pipeline-defaults.yaml
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/imualign)

@@ -17,3 +17,7 @@ imualign_tests(io LIBS imualign::io)
 imualign_tests(report LIBS imualign::report)
 imualign_tests(cli LIBS imualign::io)
 imualign_tests(sweep LIBS imualign::io imualign::sweep)
+
+# cmake --install and find_package(imualign) work for a downstream project.
+add_test(NAME install/find_package
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
