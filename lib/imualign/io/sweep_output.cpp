@@ -317,7 +317,12 @@ SweepTableWriter SweepTableWriter::create(const fs::path& folder, const SweepPla
 
 SweepTableWriter SweepTableWriter::resume(const fs::path& folder, const SweepPlan& plan, const SweepShard& shard) {
   const fs::path csv = folder / kSweepCsv;
-  if (!fs::exists(csv)) return create(folder, plan, shard);  // nothing to resume: a fresh start
+  if (!fs::exists(csv)) {
+    // Nothing to resume (a fresh folder, or a run killed before its table existed): a fresh start.
+    std::error_code ignored;
+    fs::remove(folder / kSweepJournal, ignored);
+    return create(folder, plan, shard);
+  }
   const SweepFolderState state = read_sweep_table(csv);
   if (state.plan_hash != plan_hash(plan))
     throw InputError(csv.string(), 0,
