@@ -26,7 +26,7 @@ struct Outcome {
   std::string err;
 };
 
-std::string quoted(const std::string& s) {
+std::string shell_quote(const std::string& s) {
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
@@ -48,8 +48,8 @@ class CheckCliTest : public ::testing::Test {
     const fs::path out = scratch_.path() / "stdout.txt";
     const fs::path err = scratch_.path() / "stderr.txt";
     const std::string command =
-        fmt::format("cd {} && {} {} > {} 2> {}", quoted(work_.string()), quoted(binary_), args, quoted(out.string()),
-                    quoted(err.string()));
+        fmt::format("cd {} && {} {} > {} 2> {}", shell_quote(work_.string()), shell_quote(binary_), args, shell_quote(out.string()),
+                    shell_quote(err.string()));
     const int status = std::system(command.c_str());
     Outcome o;
     o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -61,7 +61,7 @@ class CheckCliTest : public ::testing::Test {
   /// Runs `check` on the (broken) fixture; expects exit 2, one error line, nothing written anywhere.
   void expect_invalid(const std::string& file_line, const std::string& what) {
     const auto before = testing::snapshot(dir_.path());
-    const Outcome o = run("check " + quoted(study_.string()));
+    const Outcome o = run("check " + shell_quote(study_.string()));
     EXPECT_EQ(o.exit_code, 2) << o.err;
     EXPECT_EQ(o.err, "imualign: error: " + file_line + ": " + what + "\n");
     EXPECT_EQ(o.out, "");
@@ -81,7 +81,7 @@ class CheckCliTest : public ::testing::Test {
 
 TEST_F(CheckCliTest, ValidStudyPrintsTheInventory) {
   const auto before = testing::snapshot(dir_.path());
-  const Outcome o = run("check " + quoted(study_.string()));
+  const Outcome o = run("check " + shell_quote(study_.string()));
   EXPECT_EQ(o.exit_code, 0) << o.err;
   EXPECT_EQ(o.err, "");
   EXPECT_THAT(o.out, StartsWith("study fixture (" + study_.string() + "): valid, format imualign-study/1\n"));
@@ -95,7 +95,7 @@ TEST_F(CheckCliTest, ValidStudyPrintsTheInventory) {
 }
 
 TEST_F(CheckCliTest, QuietPrintsNothingOnSuccess) {
-  const Outcome o = run("--quiet check " + quoted(study_.string()));
+  const Outcome o = run("--quiet check " + shell_quote(study_.string()));
   EXPECT_EQ(o.exit_code, 0) << o.err;
   EXPECT_EQ(o.out + o.err, "");
 }
@@ -104,13 +104,13 @@ TEST_F(CheckCliTest, UsageErrorsExitWithOne) {
   Outcome o = run("check");
   EXPECT_EQ(o.exit_code, 1);
   EXPECT_THAT(o.err, HasSubstr("study"));
-  o = run("check --no-such-flag " + quoted(study_.string()));
+  o = run("check --no-such-flag " + shell_quote(study_.string()));
   EXPECT_EQ(o.exit_code, 1);
 }
 
 TEST_F(CheckCliTest, MissingStudyFile) {
   fs::remove(study_);
-  const Outcome o = run("check " + quoted(study_.string()));
+  const Outcome o = run("check " + shell_quote(study_.string()));
   EXPECT_EQ(o.exit_code, 2);
   EXPECT_EQ(o.err, "imualign: error: " + study_.string() + ": file not found\n");
 }
@@ -167,7 +167,7 @@ TEST_F(CheckCliTest, CollinearClusterMarkers) {
   const fs::path specimen = dir_.path() / "specimen.yaml";
   replace_line(specimen, line_containing(specimen, "    F3:"), "    F3: [55, 42.5, 155]");
   const auto before = testing::snapshot(dir_.path());
-  const Outcome o = run("check " + quoted(study_.string()));
+  const Outcome o = run("check " + shell_quote(study_.string()));
   EXPECT_EQ(o.exit_code, 2);
   EXPECT_THAT(o.err, StartsWith("imualign: error: " + at("specimen.yaml") + ":" +
                                 std::to_string(line_containing(specimen, "    F1:")) +
@@ -186,8 +186,8 @@ TEST_F(CheckCliTest, RelativeStudyPathGivesRelativeFileNames) {
   // Run from the study folder's parent with a relative path: errors name files as the user typed them.
   replace_in_file(dir_.path() / "trials/T01/imu_femur.csv", "gyr_x", "gx");
   const std::string folder = dir_.path().filename().string();
-  const std::string command = fmt::format("cd {} && {} check {}/study.yaml 2>&1", quoted(dir_.path().parent_path().string()),
-                                          quoted(binary_), quoted(folder));
+  const std::string command = fmt::format("cd {} && {} check {}/study.yaml 2>&1", shell_quote(dir_.path().parent_path().string()),
+                                          shell_quote(binary_), shell_quote(folder));
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string output;

@@ -76,9 +76,9 @@ TEST(YamlUtil, ErrorsNameFileLineAndExpectation) {
 TEST(YamlUtil, CheckKeys) {
   const YamlDocument doc = YamlDocument::parse(kText, "k.yaml");
   EXPECT_NO_THROW(doc.check_keys(doc.root(), {"a", "b", "c", "d", "e", "h", "i"}, ""));
-  InputError e = error_of([&] { doc.check_keys(doc.root()["e"], {"ff", "gg"}, "e"); });
+  InputError e = error_of([&] { doc.check_keys(doc.root()["e"], {"f", "gg"}, "e"); });
   EXPECT_EQ(e.line(), 7);
-  EXPECT_EQ(e.message(), "unknown key 'g' in e; did you mean 'gg'? allowed keys: ff, gg");
+  EXPECT_EQ(e.message(), "unknown key 'g' in e; did you mean 'gg'? allowed keys: f, gg");
   e = error_of([&] { doc.check_keys(doc.root()["e"], {"f", "something_else"}, "e"); });
   EXPECT_EQ(e.line(), 7);
   const YamlDocument dup = YamlDocument::parse("x: 1\ny: 2\nx: 3\n", "d.yaml");

@@ -106,13 +106,14 @@ void YamlDocument::check_keys_in(const YAML::Node& map, const std::vector<std::s
     std::vector<std::string> names;
     for (std::string_view a : allowed) {
       names.emplace_back(a);
-      const std::size_t d = edit_distance(name, a);
+      // Ties go to the candidate sharing the first letter (a typo rarely starts a word wrong).
+      const std::size_t d = 2 * edit_distance(name, a) + (a.substr(0, 1) == std::string_view(name).substr(0, 1) ? 0 : 1);
       if (d < best) best = d, suggestion = a;
     }
     constexpr std::size_t kMaxSuggestionDistance = 3;  // typos, not different words
     fail(key, fmt::format("unknown key '{}'{}; {}allowed keys: {}", name,
                           what.empty() ? "" : fmt::format(" in {}", what),
-                          best <= kMaxSuggestionDistance ? fmt::format("did you mean '{}'? ", suggestion) : "",
+                          best / 2 <= kMaxSuggestionDistance ? fmt::format("did you mean '{}'? ", suggestion) : "",
                           quoted_list(names)));
   }
 }
