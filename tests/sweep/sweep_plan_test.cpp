@@ -161,7 +161,9 @@ TEST(SweepPlan, ValidateNamesBadKeysAndValues) {
   plan.grid.push_back({"noise.marker_mm", {0.1}});
   EXPECT_THROW(plan.validate(), InputError);
   plan = grid_plan();
-  plan.grid[0].values.push_back(std::string("long"));
+  // A named value: GCC 12 warns falsely (maybe-uninitialized) on moving a temporary variant into the vector.
+  const SweepValue name_value = std::string("long");
+  plan.grid[0].values.push_back(name_value);
   try {
     plan.validate();
     FAIL() << "a name for a numeric parameter must be rejected";

@@ -64,4 +64,7 @@ class YamlDocument {
 /// "a.b" from a parent path and a key; just the key at the top.
 std::string yaml_path(std::string_view parent, std::string_view key);
 
+/// Levenshtein distance between two names, for "did you mean" suggestions on unknown keys.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
 }  // namespace imualign
