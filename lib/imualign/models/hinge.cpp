@@ -110,55 +110,28 @@ class HingeProblem {
 };
 
 // Eq. (2): e_t = |w_T x j_T| - |w_F x j_F|.
+// With the chart (j, t1, t2) orthonormal, w = (w.j) j + (w.t1) t1 + (w.t2) t2, so |w x j| = |(w.t1, w.t2)| and
+// d|w x j|/d(tangent t_k) = -(w.j)(w.t_k) / |w x j|: three dot products per bone and sample give the residual and its
+// Jacobian row. The data are kept column by column, zero-padded to whole blocks of kLanes samples (a zero rate has
+// a zero residual and, below the guard, a zero Jacobian row, so padding adds nothing), and the fused pass over cost,
+// J^T J and J^T e runs on kLanes samples at a time in Eigen packets.
 class NormProblem final : public HingeProblem {
  public:
   NormProblem(const Series3& omega_femur, const Series3& omega_tibia, double guard)
-      : omega_femur_(omega_femur), omega_tibia_(omega_tibia), guard_(guard) {}
+      : omega_femur_(omega_femur), omega_tibia_(omega_tibia), guard_(guard) {
+    const Eigen::Index n = omega_femur.rows();
+    padded_ = (n + kLanes - 1) / kLanes * kLanes;
+    columns_.setZero(padded_, 6);
+    columns_.topLeftCorner(n, 3) = omega_femur;
+    columns_.block(0, 3, n, 3) = omega_tibia;
+  }
 
   double cost(const AxisPair& axes) const override {
-    double sum = 0.0;
-    for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
-      const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
-      const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
-      const double e = wt.cross(axes.tibia).norm() - wf.cross(axes.femur).norm();
-      sum += e * e;
-    }
-    return 0.5 * sum;
+    return accumulate<false>(chart_at(axes.femur), chart_at(axes.tibia), nullptr, nullptr);
   }
 
   double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
-    const Chart cf = chart_at(axes.femur);
-    const Chart ct = chart_at(axes.tibia);
-    // Accumulate the 10 distinct entries of J^T J in scalars: this loop is the hot path of Eq. (2).
-    double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0;
-    double g0 = 0, g1 = 0, g2 = 0, g3 = 0, sum = 0;
-    for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
-      const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
-      const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
-      const double nf = wf.cross(cf.j).norm();
-      const double nt = wt.cross(ct.j).norm();
-      const double e = nt - nf;
-      sum += e * e;
-      // d|w x j|/d(tangent u) = (w x j).(w x u) / |w x j| = -(w.j)(w.u) / |w x j|, as u is orthogonal to j.
-      double r0 = 0, r1 = 0, r2 = 0, r3 = 0;
-      if (nf > guard_) {
-        const double s = wf.dot(cf.j) / nf;  // sign: e contains -|w_F x j_F|
-        r0 = s * wf.dot(cf.t1);
-        r1 = s * wf.dot(cf.t2);
-      }
-      if (nt > guard_) {
-        const double s = -wt.dot(ct.j) / nt;
-        r2 = s * wt.dot(ct.t1);
-        r3 = s * wt.dot(ct.t2);
-      }
-      h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
-      h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
-      h22 += r2 * r2, h23 += r2 * r3, h33 += r3 * r3;
-      g0 += r0 * e, g1 += r1 * e, g2 += r2 * e, g3 += r3 * e;
-    }
-    jtj << h00, h01, h02, h03, h01, h11, h12, h13, h02, h12, h22, h23, h03, h13, h23, h33;
-    jte << g0, g1, g2, g3;
-    return 0.5 * sum;
+    return accumulate<true>(chart_at(axes.femur), chart_at(axes.tibia), &jtj, &jte);
   }
 
   bool flip_changes_cost() const override { return false; }
@@ -179,9 +152,58 @@ class NormProblem final : public HingeProblem {
   }
 
  private:
+  static constexpr int kLanes = 4;
+  using Lane = Eigen::Array<double, kLanes, 1>;
+
+  // Returns 1/2 sum e^2 at the chart centres; with kJacobian, also J^T J and J^T e w.r.t. (a_F, b_F, a_T, b_T).
+  template <bool kJacobian>
+  double accumulate(const Chart& cf, const Chart& ct, Eigen::Matrix4d* jtj, Eigen::Vector4d* jte) const {
+    const double* fx = columns_.col(0).data();
+    const double* fy = columns_.col(1).data();
+    const double* fz = columns_.col(2).data();
+    const double* tx = columns_.col(3).data();
+    const double* ty = columns_.col(4).data();
+    const double* tz = columns_.col(5).data();
+    // The 10 distinct entries of J^T J, J^T e and the cost, one partial sum per lane.
+    Lane h00 = Lane::Zero(), h01 = Lane::Zero(), h02 = Lane::Zero(), h03 = Lane::Zero(), h11 = Lane::Zero(),
+         h12 = Lane::Zero(), h13 = Lane::Zero(), h22 = Lane::Zero(), h23 = Lane::Zero(), h33 = Lane::Zero();
+    Lane g0 = Lane::Zero(), g1 = Lane::Zero(), g2 = Lane::Zero(), g3 = Lane::Zero(), sum = Lane::Zero();
+    auto dot = [](const Eigen::Vector3d& v, const Lane& x, const Lane& y, const Lane& z) {
+      return v.x() * x + v.y() * y + v.z() * z;
+    };
+    for (Eigen::Index t = 0; t < padded_; t += kLanes) {
+      const Lane wfx = Lane::Map(fx + t), wfy = Lane::Map(fy + t), wfz = Lane::Map(fz + t);
+      const Lane wtx = Lane::Map(tx + t), wty = Lane::Map(ty + t), wtz = Lane::Map(tz + t);
+      const Lane bf1 = dot(cf.t1, wfx, wfy, wfz), bf2 = dot(cf.t2, wfx, wfy, wfz);
+      const Lane bt1 = dot(ct.t1, wtx, wty, wtz), bt2 = dot(ct.t2, wtx, wty, wtz);
+      const Lane nf = (bf1.square() + bf2.square()).sqrt();
+      const Lane nt = (bt1.square() + bt2.square()).sqrt();
+      const Lane e = nt - nf;
+      sum += e.square();
+      if constexpr (kJacobian) {
+        // Rows below the guard stay zero (sign: e contains -|w_F x j_F|).
+        const Lane sf = (nf > guard_).select(dot(cf.j, wfx, wfy, wfz) / nf, 0.0);
+        const Lane st = (nt > guard_).select(-dot(ct.j, wtx, wty, wtz) / nt, 0.0);
+        const Lane r0 = sf * bf1, r1 = sf * bf2, r2 = st * bt1, r3 = st * bt2;
+        h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
+        h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
+        h22 += r2 * r2, h23 += r2 * r3, h33 += r3 * r3;
+        g0 += r0 * e, g1 += r1 * e, g2 += r2 * e, g3 += r3 * e;
+      }
+    }
+    if constexpr (kJacobian) {
+      *jtj << h00.sum(), h01.sum(), h02.sum(), h03.sum(), h01.sum(), h11.sum(), h12.sum(), h13.sum(), h02.sum(),
+          h12.sum(), h22.sum(), h23.sum(), h03.sum(), h13.sum(), h23.sum(), h33.sum();
+      *jte << g0.sum(), g1.sum(), g2.sum(), g3.sum();
+    }
+    return 0.5 * sum.sum();
+  }
+
   const Series3& omega_femur_;
   const Series3& omega_tibia_;
   double guard_;
+  Eigen::Index padded_ = 0;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> columns_;  // w_F then w_T, column-major, rows padded with zeros
 };
 
 // Eq. (3): e_t = (w_T x j_T) - R_t (w_F x j_F) = A_t z, z = (j_F, j_T). The residual is linear in z, so the cost
