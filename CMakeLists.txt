@@ -12,7 +12,7 @@ option(IMUALIGN_BUILD_TESTS "Build the test suite" ON)
 option(IMUALIGN_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 option(IMUALIGN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI)" OFF)
 
-list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/lib/cmake)
 include(ImualignDependencies)
 include(ImualignTargets)
 

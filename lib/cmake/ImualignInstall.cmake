@@ -6,7 +6,7 @@ install(TARGETS ${stages} EXPORT imualignTargets
 install(TARGETS imualign RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY lib/imualign DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 install(EXPORT imualignTargets NAMESPACE imualign:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imualign)
-configure_package_config_file(cmake/imualignConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imualignConfig.cmake
+configure_package_config_file(lib/cmake/imualignConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imualignConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imualign)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/imualignConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
