@@ -152,7 +152,7 @@ class NormProblem final : public HingeProblem {
   }
 
  private:
-  static constexpr int kLanes = 4;
+  static constexpr int kLanes = 2;
   using Lane = Eigen::Array<double, kLanes, 1>;
 
   // Returns 1/2 sum e^2 at the chart centres; with kJacobian, also J^T J and J^T e w.r.t. (a_F, b_F, a_T, b_T).
@@ -181,9 +181,15 @@ class NormProblem final : public HingeProblem {
       const Lane e = nt - nf;
       sum += e.square();
       if constexpr (kJacobian) {
-        // Rows below the guard stay zero (sign: e contains -|w_F x j_F|).
-        const Lane sf = (nf > guard_).select(dot(cf.j, wfx, wfy, wfz) / nf, 0.0);
-        const Lane st = (nt > guard_).select(-dot(ct.j, wtx, wty, wtz) / nt, 0.0);
+        // Sign: e contains -|w_F x j_F|.
+        Lane sf = dot(cf.j, wfx, wfy, wfz) / nf;
+        Lane st = -dot(ct.j, wtx, wty, wtz) / nt;
+        if (std::min(nf.minCoeff(), nt.minCoeff()) <= guard_) {  // rare: rows below the guard stay zero
+          for (int k = 0; k < kLanes; ++k) {
+            if (!(nf(k) > guard_)) sf(k) = 0.0;
+            if (!(nt(k) > guard_)) st(k) = 0.0;
+          }
+        }
         const Lane r0 = sf * bf1, r1 = sf * bf2, r2 = st * bt1, r3 = st * bt2;
         h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
         h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
