@@ -99,7 +99,11 @@ class HingeProblem {
   virtual double solver_cost(const AxisPair& axes) const { return cost(axes); }
   virtual bool solver_cost_is_exact() const { return true; }
   // Returns the cost; fills J^T J and J^T e with J the Jacobian w.r.t. (a_F, b_F, a_T, b_T) at the chart centres.
-  virtual double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const = 0;
+  virtual double linearize_at(const Chart& femur, const Chart& tibia, Eigen::Matrix4d& jtj,
+                              Eigen::Vector4d& jte) const = 0;
+  double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const {
+    return linearize_at(chart_at(axes.femur), chart_at(axes.tibia), jtj, jte);
+  }
   virtual bool flip_changes_cost() const = 0;
   virtual int rows_per_sample() const = 0;
   // Cost and gradient in global spherical x of the data re-expressed in the chart frames (x = 0 is the pair of
@@ -130,8 +134,8 @@ class NormProblem final : public HingeProblem {
     return accumulate<false>(chart_at(axes.femur), chart_at(axes.tibia), nullptr, nullptr);
   }
 
-  double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
-    return accumulate<true>(chart_at(axes.femur), chart_at(axes.tibia), &jtj, &jte);
+  double linearize_at(const Chart& cf, const Chart& ct, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
+    return accumulate<true>(cf, ct, &jtj, &jte);
   }
 
   bool flip_changes_cost() const override { return false; }
@@ -257,9 +261,7 @@ class RotationProblem final : public HingeProblem {
     return std::max(0.0, 0.5 * z.dot(m_ * z));
   }
 
-  double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
-    const Chart cf = chart_at(axes.femur);
-    const Chart ct = chart_at(axes.tibia);
+  double linearize_at(const Chart& cf, const Chart& ct, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
     Eigen::Matrix<double, 6, 4> tangents = Eigen::Matrix<double, 6, 4>::Zero();
     tangents.block<3, 1>(0, 0) = cf.t1;
     tangents.block<3, 1>(0, 1) = cf.t2;
@@ -333,7 +335,10 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
   run.axes = {start.femur.normalized(), start.tibia.normalized()};
   Eigen::Matrix4d jtj;
   Eigen::Vector4d jte;
-  double cost = problem.linearize(run.axes, jtj, jte);
+  // Charts at run.axes, kept from the linearisation that is accepted.
+  Chart cf = chart_at(run.axes.femur);
+  Chart ct = chart_at(run.axes.tibia);
+  double cost = problem.linearize_at(cf, ct, jtj, jte);
   const double floor = kRoundingFloor * energy;
   for (int it = 1; it <= options.max_iterations; ++it) {
     run.iterations = it;
@@ -345,8 +350,6 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
       run.termination = "converged: predicted decrease below the relative tolerance";
       break;
     }
-    const Chart cf = chart_at(run.axes.femur);
-    const Chart ct = chart_at(run.axes.tibia);
     double alpha = 1.0;
     bool accepted = false;
     bool linearized = false;
@@ -354,12 +357,19 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
     double trial_cost = cost;
     Eigen::Matrix4d trial_jtj;
     Eigen::Vector4d trial_jte;
+    Chart trial_cf, trial_ct;
     for (int b = 0; b <= options.max_backtracks; ++b) {
       trial.femur = retract(cf, alpha * step(0), alpha * step(1));
       trial.tibia = retract(ct, alpha * step(2), alpha * step(3));
       // The full step is usually accepted: linearise there at once and reuse it.
       linearized = b == 0;
-      trial_cost = linearized ? problem.linearize(trial, trial_jtj, trial_jte) : problem.solver_cost(trial);
+      if (linearized) {
+        trial_cf = chart_at(trial.femur);
+        trial_ct = chart_at(trial.tibia);
+        trial_cost = problem.linearize_at(trial_cf, trial_ct, trial_jtj, trial_jte);
+      } else {
+        trial_cost = problem.solver_cost(trial);
+      }
       if (trial_cost <= cost + options.armijo_c1 * alpha * slope) {
         accepted = true;
         break;
@@ -375,11 +385,15 @@ RunResult gauss_newton(const HingeProblem& problem, const AxisPair& start, doubl
     run.axes = trial;
     const double previous = cost;
     if (linearized) {
+      cf = trial_cf;
+      ct = trial_ct;
       cost = trial_cost;
       jtj = trial_jtj;
       jte = trial_jte;
     } else {
-      cost = problem.linearize(run.axes, jtj, jte);
+      cf = chart_at(run.axes.femur);
+      ct = chart_at(run.axes.tibia);
+      cost = problem.linearize_at(cf, ct, jtj, jte);
     }
     if (decrease <= options.relative_tolerance * previous + floor) {
       run.converged = true;
