@@ -157,6 +157,7 @@ class NormProblem final : public HingeProblem {
 
  private:
   static constexpr int kLanes = 2;
+  static constexpr int kChunk = 64;  // samples per chunk, a multiple of kLanes
   using Lane = Eigen::Array<double, kLanes, 1>;
 
   // Returns 1/2 sum e^2 at the chart centres; with kJacobian, also J^T J and J^T e w.r.t. (a_F, b_F, a_T, b_T).
@@ -175,30 +176,47 @@ class NormProblem final : public HingeProblem {
     auto dot = [](const Eigen::Vector3d& v, const Lane& x, const Lane& y, const Lane& z) {
       return v.x() * x + v.y() * y + v.z() * z;
     };
-    for (Eigen::Index t = 0; t < padded_; t += kLanes) {
-      const Lane wfx = Lane::Map(fx + t), wfy = Lane::Map(fy + t), wfz = Lane::Map(fz + t);
-      const Lane wtx = Lane::Map(tx + t), wty = Lane::Map(ty + t), wtz = Lane::Map(tz + t);
-      const Lane bf1 = dot(cf.t1, wfx, wfy, wfz), bf2 = dot(cf.t2, wfx, wfy, wfz);
-      const Lane bt1 = dot(ct.t1, wtx, wty, wtz), bt2 = dot(ct.t2, wtx, wty, wtz);
-      const Lane nf = (bf1.square() + bf2.square()).sqrt();
-      const Lane nt = (bt1.square() + bt2.square()).sqrt();
-      const Lane e = nt - nf;
-      sum += e.square();
-      if constexpr (kJacobian) {
-        // Sign: e contains -|w_F x j_F|.
-        Lane sf = dot(cf.j, wfx, wfy, wfz) / nf;
-        Lane st = -dot(ct.j, wtx, wty, wtz) / nt;
-        if (std::min(nf.minCoeff(), nt.minCoeff()) <= guard_) {  // rare: rows below the guard stay zero
-          for (int k = 0; k < kLanes; ++k) {
-            if (!(nf(k) > guard_)) sf(k) = 0.0;
-            if (!(nt(k) > guard_)) st(k) = 0.0;
+    // Per chunk, a first pass computes the Jacobian rows and residuals (the square roots and divisions, independent
+    // from sample to sample) and a second one accumulates them, so the long-latency operations overlap.
+    std::array<std::array<double, kChunk>, 5> rows;  // r0, r1, r2, r3, e of the chunk's samples
+    for (Eigen::Index begin = 0; begin < padded_; begin += kChunk) {
+      const Eigen::Index end = std::min<Eigen::Index>(padded_, begin + kChunk);
+      for (Eigen::Index t = begin; t < end; t += kLanes) {
+        const Lane wfx = Lane::Map(fx + t), wfy = Lane::Map(fy + t), wfz = Lane::Map(fz + t);
+        const Lane wtx = Lane::Map(tx + t), wty = Lane::Map(ty + t), wtz = Lane::Map(tz + t);
+        const Lane bf1 = dot(cf.t1, wfx, wfy, wfz), bf2 = dot(cf.t2, wfx, wfy, wfz);
+        const Lane bt1 = dot(ct.t1, wtx, wty, wtz), bt2 = dot(ct.t2, wtx, wty, wtz);
+        const Lane nf = (bf1.square() + bf2.square()).sqrt();
+        const Lane nt = (bt1.square() + bt2.square()).sqrt();
+        const Eigen::Index k = t - begin;
+        Lane::Map(&rows[4][k]) = nt - nf;
+        if constexpr (kJacobian) {
+          // Sign: e contains -|w_F x j_F|.
+          Lane sf = dot(cf.j, wfx, wfy, wfz) / nf;
+          Lane st = -dot(ct.j, wtx, wty, wtz) / nt;
+          if (std::min(nf.minCoeff(), nt.minCoeff()) <= guard_) {  // rare: rows below the guard stay zero
+            for (int l = 0; l < kLanes; ++l) {
+              if (!(nf(l) > guard_)) sf(l) = 0.0;
+              if (!(nt(l) > guard_)) st(l) = 0.0;
+            }
           }
+          Lane::Map(&rows[0][k]) = sf * bf1;
+          Lane::Map(&rows[1][k]) = sf * bf2;
+          Lane::Map(&rows[2][k]) = st * bt1;
+          Lane::Map(&rows[3][k]) = st * bt2;
         }
-        const Lane r0 = sf * bf1, r1 = sf * bf2, r2 = st * bt1, r3 = st * bt2;
-        h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
-        h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
-        h22 += r2 * r2, h23 += r2 * r3, h33 += r3 * r3;
-        g0 += r0 * e, g1 += r1 * e, g2 += r2 * e, g3 += r3 * e;
+      }
+      for (Eigen::Index k = 0; k < end - begin; k += kLanes) {
+        const Lane e = Lane::Map(&rows[4][k]);
+        sum += e.square();
+        if constexpr (kJacobian) {
+          const Lane r0 = Lane::Map(&rows[0][k]), r1 = Lane::Map(&rows[1][k]), r2 = Lane::Map(&rows[2][k]),
+                     r3 = Lane::Map(&rows[3][k]);
+          h00 += r0 * r0, h01 += r0 * r1, h02 += r0 * r2, h03 += r0 * r3;
+          h11 += r1 * r1, h12 += r1 * r2, h13 += r1 * r3;
+          h22 += r2 * r2, h23 += r2 * r3, h33 += r3 * r3;
+          g0 += r0 * e, g1 += r1 * e, g2 += r2 * e, g3 += r3 * e;
+        }
       }
     }
     if constexpr (kJacobian) {
