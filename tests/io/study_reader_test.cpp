@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "imualign/core/error.h"
 #include "io/study_fixture.h"
 
@@ -476,6 +478,24 @@ TEST_F(StudyReaderTest, LowPassCutoffCheckedAgainstTheSampleRate) {
   const InputError e = read_error();
   EXPECT_EQ(e.line(), line_containing(study_, "cutoff_hz: 60"));
   EXPECT_THAT(e.message(), HasSubstr("pipeline.alignment_options"));
+}
+
+TEST_F(StudyReaderTest, AnalysisPlanOfTheStudyIsReadAndChecked) {
+  EXPECT_EQ(read_study(study_).analysis_plan.alpha, stats::paper_analysis_plan().alpha);
+  std::ofstream(at("plan.yaml")) << "analysis:\n  alpha: 0.01\n";
+  replace_in_file(study_, "output: results", "analysis: plan.yaml\noutput: results");
+  const LoadedStudy loaded = read_study(study_);
+  EXPECT_EQ(loaded.analysis_plan.alpha, 0.01);
+  EXPECT_EQ(loaded.analysis_plan_file, at("plan.yaml"));
+
+  std::ofstream(at("plan.yaml")) << "analysis:\n  alpah: 0.01\n";
+  InputError e = read_error();
+  EXPECT_THAT(e.file(), HasSubstr("plan.yaml"));
+  EXPECT_EQ(e.line(), 2);
+  fs::remove(at("plan.yaml"));
+  e = read_error();
+  EXPECT_EQ(e.line(), line_containing(study_, "analysis: plan.yaml"));
+  EXPECT_THAT(e.message(), HasSubstr("analysis: file not found"));
 }
 
 TEST_F(StudyReaderTest, YamlSyntaxErrorHasItsLine) {

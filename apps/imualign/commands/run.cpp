@@ -50,7 +50,7 @@ const CommandRegistration registration{
       sub.add_option("-j,--jobs", o->jobs, "Worker threads (default: all cores); results do not depend on it")
           ->check(CLI::NonNegativeNumber);
       sub.add_option("-o,--output", o->output, "Output folder (default: the study's `output`)");
-      sub.add_option("--plan", o->plan, "Analysis plan YAML (default: the paper's plan, config/analysis.yaml)");
+      sub.add_option("--plan", o->plan, "Analysis plan YAML (default: the study's `analysis:`, else the paper's plan)");
       sub.add_flag("--no-report", o->no_report, "Write tables and statistics only");
       return [o, &global] { return run(*o, global); };
     }};

@@ -43,7 +43,7 @@ nlohmann::json configuration_json(const LoadedStudy& loaded) {
 
 void write_run_outputs(const LoadedStudy& loaded, const PipelineResult& result, const RunOutputOptions& options) {
   const stats::AnalysisPlan plan =
-      options.analysis_plan.empty() ? stats::paper_analysis_plan() : read_analysis_plan_file(options.analysis_plan);
+      options.analysis_plan.empty() ? loaded.analysis_plan : read_analysis_plan_file(options.analysis_plan);
   const std::string windows_text = windows_csv(result);
   // The statistics read the table exactly as written, so `imualign stats results/windows.csv` gives the same.
   const stats::AnalysisResults analysis =

@@ -8,7 +8,7 @@ namespace imualign::cli {
 struct RunOutputOptions {
   bool write_report = true;
   bool verbose = false;
-  std::filesystem::path analysis_plan;  ///< empty: the paper's plan (config/analysis.yaml)
+  std::filesystem::path analysis_plan;  ///< overrides the study's plan; empty: the study's (default: the paper's)
 };
 
 /// Writes windows.csv, alignment.csv, run.json and the statistics as one atomic batch into

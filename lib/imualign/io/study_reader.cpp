@@ -1,5 +1,7 @@
 #include "imualign/io/study_reader.h"
 
+#include "imualign/io/analysis_plan_yaml.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -284,7 +286,7 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   if (doc.get_string(format, "format") != kStudyFormat)
     doc.fail(format, fmt::format("format: expected '{}', found '{}'", kStudyFormat, format.Scalar()));
   doc.check_keys(top, {"format", "name", "specimen", "sample_rate_hz", "units", "windows", "models", "pipeline",
-                       "output", "trials"},
+                       "analysis", "output", "trials"},
                  "");
 
   Study& study = loaded.study;
@@ -347,6 +349,17 @@ LoadedStudy read_study(const fs::path& study_yaml) {
                                  output.string()));
   }
   loaded.output_dir = (root / output).lexically_normal();
+
+  // Optional analysis plan of the study (default: the paper's plan), read now so `check` reports its errors.
+  loaded.analysis_plan = stats::paper_analysis_plan();
+  if (const auto plan_node = doc.optional(top, "analysis")) {
+    const fs::path plan_relative = doc.get_string(*plan_node, "analysis");
+    loaded.analysis_plan_file = root / plan_relative;
+    const std::string plan_display = display_path(root, plan_relative);
+    if (!fs::is_regular_file(loaded.analysis_plan_file))
+      doc.fail(*plan_node, fmt::format("analysis: file not found: {}", plan_display));
+    loaded.analysis_plan = read_analysis_plan_file(loaded.analysis_plan_file, plan_display);
+  }
 
   const YAML::Node specimen_node = doc.required(top, "specimen", "");
   const fs::path specimen_relative = doc.get_string(specimen_node, "specimen");

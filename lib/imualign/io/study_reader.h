@@ -9,6 +9,7 @@
 
 #include "imualign/core/study.h"
 #include "imualign/pipeline/pipeline_options.h"
+#include "imualign/stats/analysis_plan.h"
 
 namespace imualign {
 
@@ -53,6 +54,8 @@ struct LoadedStudy {
   std::filesystem::path root;           ///< folder of study.yaml; every path of the study is relative to it
   std::filesystem::path specimen_file;  ///< resolved specimen path
   std::filesystem::path output_dir;     ///< root / output; not created by reading
+  stats::AnalysisPlan analysis_plan;    ///< the study's `analysis:` plan, or the paper's plan when absent
+  std::filesystem::path analysis_plan_file;  ///< resolved `analysis:` path; empty for the paper's plan
   std::vector<TrialSource> sources;     ///< one per trial, same order as study.trials
   std::vector<TrialInventory> inventory;  ///< one per trial, same order as study.trials
 };
