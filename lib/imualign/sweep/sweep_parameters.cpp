@@ -88,6 +88,24 @@ class Registry {
   }
 };
 
+// One real-valued field of a phantom section S (knee, limb, excitation, noise), registered as "<section>.<key>".
+template <typename S>
+struct RealField {
+  const char* key;
+  double S::*field;
+  const char* unit;
+  double lo, hi;
+  const char* description;
+};
+
+template <typename S, std::size_t N>
+void add_real_fields(Registry& r, const std::string& section_name, S PhantomConfig::*section,
+                     const RealField<S> (&fields)[N]) {
+  for (const RealField<S>& f : fields)
+    r.real(section_name + "." + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
+           [section, m = f.field](Setup& s) -> double& { return (s.phantom.*section).*m; });
+}
+
 Registry build_registry() {
   Registry r;
   // Study and protocol factors: a swept factor replaces that factor's levels in the phantom's trial design.
@@ -146,14 +164,7 @@ Registry build_registry() {
             [](Setup& s) -> int& { return s.phantom.geometry.markers_per_cluster; });
 
   // Phantom: knee kinematics.
-  struct KneeField {
-    const char* key;
-    double KneeKinematics::*field;
-    const char* unit;
-    double lo, hi;
-    const char* description;
-  };
-  const KneeField knee[] = {
+  const RealField<KneeKinematics> knee[] = {
       {"femur_transverse_offset_deg", &KneeKinematics::femur_transverse_offset_deg, "deg", -45, 45,
        "mechanical vs anatomical flexion axis, transverse plane"},
       {"femur_frontal_offset_deg", &KneeKinematics::femur_frontal_offset_deg, "deg", -45, 45,
@@ -178,21 +189,12 @@ Registry build_registry() {
       {"flexion_jitter_rms_deg", &KneeKinematics::flexion_jitter_rms_deg, "deg", 0, 45,
        "band-limited deviation from the commanded flexion profile, RMS"},
   };
-  for (const KneeField& f : knee)
-    r.real(std::string("knee.") + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
-           [m = f.field](Setup& s) -> double& { return s.phantom.knee.*m; });
+  add_real_fields(r, "knee", &PhantomConfig::knee, knee);
   r.range("knee.secondary_band_hz", "Hz", 0.0, 50.0, "frequency band of the independent secondary components",
           [](Setup& s) -> UniformRange& { return s.phantom.knee.secondary_band_hz; });
 
   // Phantom: whole-limb motion.
-  struct LimbField {
-    const char* key;
-    double LimbMotion::*field;
-    const char* unit;
-    double lo, hi;
-    const char* description;
-  };
-  const LimbField limb[] = {
+  const RealField<LimbMotion> limb[] = {
       {"hip_flexion_coupling", &LimbMotion::hip_flexion_coupling, "-", -2, 2,
        "hip flexion per unit knee flexion (both bones move)"},
       {"hip_flexion_rms_deg", &LimbMotion::hip_flexion_rms_deg, "deg", 0, 90, "independent hip flexion, RMS"},
@@ -206,21 +208,12 @@ Registry build_registry() {
       {"mixed_plane_period_s", &LimbMotion::mixed_plane_period_s, "s", 1e-3, 3600,
        "mixed plane: re-orientation period"},
   };
-  for (const LimbField& f : limb)
-    r.real(std::string("limb.") + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
-           [m = f.field](Setup& s) -> double& { return s.phantom.limb.*m; });
+  add_real_fields(r, "limb", &PhantomConfig::limb, limb);
   r.range("limb.band_hz", "Hz", 0.0, 50.0, "frequency band of the limb components",
           [](Setup& s) -> UniformRange& { return s.phantom.limb.band_hz; });
 
   // Phantom: excitation.
-  struct ExcitationField {
-    const char* key;
-    double ExcitationProfile::*field;
-    const char* unit;
-    double lo, hi;
-    const char* description;
-  };
-  const ExcitationField excitation[] = {
+  const RealField<ExcitationProfile> excitation[] = {
       {"slow_rate_rad_s", &ExcitationProfile::slow_rate_rad_s, "rad/s", 1e-3, 50,
        "target mean angular-velocity norm per sensor, slow"},
       {"fast_rate_rad_s", &ExcitationProfile::fast_rate_rad_s, "rad/s", 1e-3, 50,
@@ -231,39 +224,28 @@ Registry build_registry() {
       {"rest_s", &ExcitationProfile::rest_s, "s", 0, 60, "still limb at the start of every trial"},
       {"ramp_s", &ExcitationProfile::ramp_s, "s", 0, 60, "smooth start after the rest"},
   };
-  for (const ExcitationField& f : excitation)
-    r.real(std::string("excitation.") + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
-           [m = f.field](Setup& s) -> double& { return s.phantom.excitation.*m; });
+  add_real_fields(r, "excitation", &PhantomConfig::excitation, excitation);
   r.range("excitation.modulation_band_hz", "Hz", 0.0, 50.0, "band of the phase-rate modulation",
           [](Setup& s) -> UniformRange& { return s.phantom.excitation.modulation_band_hz; });
   r.range("excitation.mixed_period_s", "s", 0.01, 3600, "mixed: duration of each slow or fast period",
           [](Setup& s) -> UniformRange& { return s.phantom.excitation.mixed_period_s; });
 
   // Phantom: measurement noise.
-  struct NoiseField {
-    const char* key;
-    double PhantomNoise::*field;
-    const char* unit;
-    double hi;
-    const char* description;
-  };
-  const NoiseField noise[] = {
-      {"gyro_noise_density_rad_s_sqrt_hz", &PhantomNoise::gyro_noise_density_rad_s_sqrt_hz, "rad/s/sqrt(Hz)", 1,
+  const RealField<PhantomNoise> noise[] = {
+      {"gyro_noise_density_rad_s_sqrt_hz", &PhantomNoise::gyro_noise_density_rad_s_sqrt_hz, "rad/s/sqrt(Hz)", 0, 1,
        "gyroscope white-noise density"},
-      {"gyro_bias_max_rad_s", &PhantomNoise::gyro_bias_max_rad_s, "rad/s", 1,
+      {"gyro_bias_max_rad_s", &PhantomNoise::gyro_bias_max_rad_s, "rad/s", 0, 1,
        "gyroscope bias per axis, uniform in +-max"},
-      {"acc_noise_density_m_s2_sqrt_hz", &PhantomNoise::acc_noise_density_m_s2_sqrt_hz, "m/s^2/sqrt(Hz)", 10,
+      {"acc_noise_density_m_s2_sqrt_hz", &PhantomNoise::acc_noise_density_m_s2_sqrt_hz, "m/s^2/sqrt(Hz)", 0, 10,
        "accelerometer white-noise density"},
-      {"acc_bias_max_m_s2", &PhantomNoise::acc_bias_max_m_s2, "m/s^2", 10,
+      {"acc_bias_max_m_s2", &PhantomNoise::acc_bias_max_m_s2, "m/s^2", 0, 10,
        "accelerometer bias per axis, uniform in +-max"},
-      {"marker_noise_m", &PhantomNoise::marker_noise_m, "m", 0.05, "marker white noise per coordinate"},
-      {"gap_rate_per_s", &PhantomNoise::gap_rate_per_s, "1/s", 100, "marker gaps per marker per second"},
-      {"ct_landmark_noise_m", &PhantomNoise::ct_landmark_noise_m, "m", 0.05, "CT landmark noise per coordinate"},
-      {"ct_marker_noise_m", &PhantomNoise::ct_marker_noise_m, "m", 0.05, "CT pin-marker noise per coordinate"},
+      {"marker_noise_m", &PhantomNoise::marker_noise_m, "m", 0, 0.05, "marker white noise per coordinate"},
+      {"gap_rate_per_s", &PhantomNoise::gap_rate_per_s, "1/s", 0, 100, "marker gaps per marker per second"},
+      {"ct_landmark_noise_m", &PhantomNoise::ct_landmark_noise_m, "m", 0, 0.05, "CT landmark noise per coordinate"},
+      {"ct_marker_noise_m", &PhantomNoise::ct_marker_noise_m, "m", 0, 0.05, "CT pin-marker noise per coordinate"},
   };
-  for (const NoiseField& f : noise)
-    r.real(std::string("noise.") + f.key, f.unit, 0, f.hi, "phantom", f.description,
-           [m = f.field](Setup& s) -> double& { return s.phantom.noise.*m; });
+  add_real_fields(r, "noise", &PhantomConfig::noise, noise);
   r.integer("noise.gap_min_samples", "samples", 1, 1e6, "phantom", "shortest marker gap",
             [](Setup& s) -> int& { return s.phantom.noise.gap_min_samples; });
   r.integer("noise.gap_max_samples", "samples", 1, 1e6, "phantom", "longest marker gap",
