@@ -31,16 +31,29 @@ double f_upper_tail(double f, double df1, double df2) {
   return boost::math::cdf(boost::math::complement(boost::math::fisher_f(df1, df2), std::max(f, 0.0)));
 }
 
+// Moments of every group, the total count and the grand mean.
+struct PooledMoments {
+  std::vector<GroupMoments> groups;
+  double n = 0.0;
+  double grand_mean = 0.0;
+};
+
+PooledMoments pooled_moments(const std::vector<std::vector<double>>& groups) {
+  PooledMoments p;
+  for (const auto& g : groups) {
+    p.groups.push_back(moments(g));
+    p.n += p.groups.back().n;
+    p.grand_mean += p.groups.back().mean * p.groups.back().n;
+  }
+  p.grand_mean /= p.n;
+  return p;
+}
+
 // Classical one-way ANOVA F (equal variances assumed).
 FTestResult anova_f(const std::vector<std::vector<double>>& groups, const std::string& what) {
-  std::vector<GroupMoments> m;
-  double n = 0.0, grand = 0.0;
-  for (const auto& g : groups) {
-    m.push_back(moments(g));
-    n += m.back().n;
-    grand += m.back().mean * m.back().n;
-  }
-  grand /= n;
+  const PooledMoments pooled = pooled_moments(groups);
+  const std::vector<GroupMoments>& m = pooled.groups;
+  const double n = pooled.n, grand = pooled.grand_mean;
   double between = 0.0, within = 0.0;
   for (const auto& gm : m) {
     between += gm.n * (gm.mean - grand) * (gm.mean - grand);
@@ -61,14 +74,9 @@ FTestResult anova_f(const std::vector<std::vector<double>>& groups, const std::s
 FTestResult brown_forsythe_means(const std::vector<std::vector<double>>& groups) {
   const std::string what = "Brown-Forsythe test of equal means";
   require_groups(groups, 2, 2, what);
-  std::vector<GroupMoments> m;
-  double n = 0.0, grand = 0.0;
-  for (const auto& g : groups) {
-    m.push_back(moments(g));
-    n += m.back().n;
-    grand += m.back().mean * m.back().n;
-  }
-  grand /= n;
+  const PooledMoments pooled = pooled_moments(groups);
+  const std::vector<GroupMoments>& m = pooled.groups;
+  const double n = pooled.n, grand = pooled.grand_mean;
   double numerator = 0.0, denominator = 0.0;
   for (const auto& gm : m) {
     numerator += gm.n * (gm.mean - grand) * (gm.mean - grand);
