@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "imualign/core/error.h"
 
@@ -88,22 +89,27 @@ class Registry {
   }
 };
 
-// One real-valued field of a phantom section S (knee, limb, excitation, noise), registered as "<section>.<key>".
-template <typename S>
+// One field of a phantom section S (geometry, knee, limb, excitation, noise), registered as "<section>.<key>":
+// a number (double) or a drawn interval (UniformRange, swept as one value or by its ends).
+template <typename S, typename V = double>
 struct RealField {
   const char* key;
-  double S::*field;
+  V S::*field;
   const char* unit;
   double lo, hi;
   const char* description;
 };
 
-template <typename S, std::size_t N>
+template <typename S, typename V, std::size_t N>
 void add_real_fields(Registry& r, const std::string& section_name, S PhantomConfig::*section,
-                     const RealField<S> (&fields)[N]) {
-  for (const RealField<S>& f : fields)
-    r.real(section_name + "." + f.key, f.unit, f.lo, f.hi, "phantom", f.description,
-           [section, m = f.field](Setup& s) -> double& { return (s.phantom.*section).*m; });
+                     const RealField<S, V> (&fields)[N]) {
+  for (const RealField<S, V>& f : fields) {
+    auto ref = [section, m = f.field](Setup& s) -> V& { return (s.phantom.*section).*m; };
+    if constexpr (std::is_same_v<V, UniformRange>)
+      r.range(section_name + "." + f.key, f.unit, f.lo, f.hi, f.description, ref);
+    else
+      r.real(section_name + "." + f.key, f.unit, f.lo, f.hi, "phantom", f.description, ref);
+  }
 }
 
 Registry build_registry() {
@@ -134,28 +140,24 @@ Registry build_registry() {
            [](Setup& s, const std::string& v) { s.phantom.side = *parse_side(v); });
 
   // Phantom: geometry.
-  r.range("geometry.femur_length_m", "m", 0.2, 0.7, "femur length |FHC - femur origin|",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.femur_length_m; });
-  r.range("geometry.tibia_length_m", "m", 0.2, 0.7, "tibia length |tibia origin - TAC|",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.tibia_length_m; });
-  r.range("geometry.femur_condyle_width_m", "m", 0.01, 0.12, "|FMCC - FLCC|",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.femur_condyle_width_m; });
-  r.range("geometry.tibia_condyle_width_m", "m", 0.01, 0.12, "|TMCC - TLCC|",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.tibia_condyle_width_m; });
+  const RealField<PhantomGeometry, UniformRange> geometry_ranges_0[] = {
+      {"femur_length_m", &PhantomGeometry::femur_length_m, "m", 0.2, 0.7, "femur length |FHC - femur origin|"},
+      {"tibia_length_m", &PhantomGeometry::tibia_length_m, "m", 0.2, 0.7, "tibia length |tibia origin - TAC|"},
+      {"femur_condyle_width_m", &PhantomGeometry::femur_condyle_width_m, "m", 0.01, 0.12, "|FMCC - FLCC|"},
+      {"tibia_condyle_width_m", &PhantomGeometry::tibia_condyle_width_m, "m", 0.01, 0.12, "|TMCC - TLCC|"},
+  };
+  add_real_fields(r, "geometry", &PhantomConfig::geometry, geometry_ranges_0);
   r.real("geometry.condyle_line_tilt_max_deg", "deg", 0, 45, "phantom", "frontal tilt of the condyle line against I",
          [](Setup& s) -> double& { return s.phantom.geometry.condyle_line_tilt_max_deg; });
-  r.range("geometry.joint_gap_m", "m", 0.0, 0.1, "femur origin to tibia origin at full extension",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.joint_gap_m; });
-  r.range("geometry.ct_flexion_deg", "deg", 0.0, 90.0, "knee flexion at the CT scan",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.ct_flexion_deg; });
-  r.range("geometry.femur_pin_height_m", "m", 0.0, 0.5, "femur pin along +K from the femur origin",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.femur_pin_height_m; });
-  r.range("geometry.tibia_pin_height_m", "m", 0.0, 0.5, "tibia pin along -K from the tibia origin",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.tibia_pin_height_m; });
-  r.range("geometry.cluster_distance_m", "m", 0.0, 0.5, "bone axis to cluster centre along the pin",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.cluster_distance_m; });
-  r.range("geometry.imu_distance_m", "m", 0.0, 0.5, "bone axis to IMU centre along the pin",
-          [](Setup& s) -> UniformRange& { return s.phantom.geometry.imu_distance_m; });
+  const RealField<PhantomGeometry, UniformRange> geometry_ranges_1[] = {
+      {"joint_gap_m", &PhantomGeometry::joint_gap_m, "m", 0.0, 0.1, "femur origin to tibia origin at full extension"},
+      {"ct_flexion_deg", &PhantomGeometry::ct_flexion_deg, "deg", 0.0, 90.0, "knee flexion at the CT scan"},
+      {"femur_pin_height_m", &PhantomGeometry::femur_pin_height_m, "m", 0.0, 0.5, "femur pin along +K from the femur origin"},
+      {"tibia_pin_height_m", &PhantomGeometry::tibia_pin_height_m, "m", 0.0, 0.5, "tibia pin along -K from the tibia origin"},
+      {"cluster_distance_m", &PhantomGeometry::cluster_distance_m, "m", 0.0, 0.5, "bone axis to cluster centre along the pin"},
+      {"imu_distance_m", &PhantomGeometry::imu_distance_m, "m", 0.0, 0.5, "bone axis to IMU centre along the pin"},
+  };
+  add_real_fields(r, "geometry", &PhantomConfig::geometry, geometry_ranges_1);
   r.real("geometry.cluster_size_m", "m", 0.005, 0.5, "phantom", "marker to cluster centre",
          [](Setup& s) -> double& { return s.phantom.geometry.cluster_size_m; });
   r.real("geometry.marker_jitter_m", "m", 0, 0.1, "phantom", "per-coordinate jitter of the marker pattern",
