@@ -6,6 +6,7 @@ target_compile_definitions(imualign_test_support PUBLIC IMUALIGN_SOURCE_DIR="${P
 imualign_set_warnings(imualign_test_support)
 
 imualign_tests(core LIBS imualign::core)
+imualign_tests(formats LIBS imualign::formats)
 imualign_tests(geometry LIBS imualign::geometry imualign::simulation)
 imualign_tests(calibration LIBS imualign::calibration imualign::simulation)
 imualign_tests(models LIBS imualign::models imualign::simulation)

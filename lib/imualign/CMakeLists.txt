@@ -1,6 +1,7 @@
 # Stages depend downward only: core <- geometry <- {calibration, models, evaluation, simulation};
-# stats needs only core; pipeline composes the numerical stages; io and report sit at the edges.
+# stats and formats (foreign file readers) need only core; pipeline composes the numerical stages; io and report sit at the edges.
 imualign_stage(core DEPS Eigen3::Eigen fmt::fmt)
+imualign_stage(formats DEPS imualign::core)
 imualign_stage(geometry DEPS imualign::core)
 imualign_stage(calibration DEPS imualign::geometry)
 imualign_stage(models DEPS imualign::geometry NLopt::nlopt_cxx)
@@ -9,5 +10,5 @@ imualign_stage(simulation DEPS imualign::geometry)
 imualign_stage(stats DEPS imualign::core Boost::headers)
 imualign_stage(pipeline DEPS imualign::calibration imualign::models imualign::evaluation Threads::Threads)
 imualign_stage(sweep DEPS imualign::pipeline imualign::simulation)
-imualign_stage(io DEPS imualign::sweep imualign::pipeline imualign::simulation imualign::stats yaml-cpp nlohmann_json::nlohmann_json)
+imualign_stage(io DEPS imualign::formats imualign::sweep imualign::pipeline imualign::simulation imualign::stats yaml-cpp nlohmann_json::nlohmann_json)
 imualign_stage(report DEPS imualign::io imualign::stats yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT)

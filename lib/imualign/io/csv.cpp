@@ -153,30 +153,6 @@ CsvTable parse_csv(std::string_view text, const std::string& file, const CsvHead
   return table;
 }
 
-std::string read_text_file(const std::filesystem::path& path, const std::string& display_name) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(display_name, 0, "file not found");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(display_name, 0, "is a directory, expected a file");
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
-  std::string text;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec) text.resize(static_cast<std::size_t>(size));
-  std::size_t used = std::fread(text.data(), 1, text.size(), f.get());
-  // Read on in case the file grew or its size was unknown.
-  char buffer[1 << 16];
-  while (true) {
-    const std::size_t n = std::fread(buffer, 1, sizeof buffer, f.get());
-    if (n == 0) break;
-    text.resize(used);
-    text.append(buffer, n);
-    used += n;
-  }
-  if (std::ferror(f.get())) throw InputError(display_name, 0, "read error");
-  text.resize(used);
-  return text;
-}
-
 CsvTable read_csv(const std::filesystem::path& path, const CsvHeaderPlan& plan, const std::string& display_name) {
   const std::string name = display_name.empty() ? path.string() : display_name;
   const std::string text = read_text_file(path, name);

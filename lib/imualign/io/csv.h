@@ -9,6 +9,8 @@
 #include <string_view>
 #include <vector>
 
+#include "imualign/core/file_read.h"
+
 namespace imualign {
 
 /// How the reader treats one column.
@@ -43,8 +45,5 @@ CsvTable parse_csv(std::string_view text, const std::string& file, const CsvHead
 /// Reads a whole file and parses it; `display_name` (default: the path) names it in error messages.
 /// Throws InputError when the file cannot be read.
 CsvTable read_csv(const std::filesystem::path& path, const CsvHeaderPlan& plan, const std::string& display_name = {});
-
-/// Reads a whole file into memory; throws InputError(display_name, 0, ...) when it cannot be opened or read.
-std::string read_text_file(const std::filesystem::path& path, const std::string& display_name);
 
 }  // namespace imualign

@@ -1,0 +1,82 @@
+#include "imualign/core/file_read.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "imualign/core/error.h"
+
+namespace imualign {
+namespace {
+
+std::string kind_of(mode_t mode) {
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a file";
+}
+
+void check_mode(mode_t mode, const std::string& display_name) {
+  if (S_ISDIR(mode)) throw InputError(display_name, 0, "is a directory, expected a file");
+  if (!S_ISREG(mode)) throw InputError(display_name, 0, fmt::format("is not a regular file ({})", kind_of(mode)));
+}
+
+struct Fd {
+  int fd = -1;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
+void require_regular_file(const std::filesystem::path& path, const std::string& display_name) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) throw InputError(display_name, 0, "file not found");
+    throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
+  }
+  check_mode(st.st_mode, display_name);
+}
+
+std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
+                           std::size_t max_bytes) {
+  require_regular_file(path, display_name);
+  // O_NONBLOCK: should the path have been replaced by a FIFO since the check, open() must not wait for a writer;
+  // fstat on the open descriptor then decides.
+  Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+  if (f.fd < 0) throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw InputError(display_name, 0, fmt::format("cannot read file: {}", std::strerror(errno)));
+  check_mode(st.st_mode, display_name);
+  const auto size = static_cast<std::size_t>(st.st_size);
+  if (size > max_bytes)
+    throw InputError(display_name, 0,
+                     fmt::format("file is {} bytes, more than the {} bytes an input may have", size, max_bytes));
+  std::string text(size, '\0');
+  std::size_t used = 0;
+  while (true) {
+    if (used == text.size()) {
+      // The file grew while being read: read on, within the cap.
+      if (text.size() >= max_bytes)
+        throw InputError(display_name, 0, fmt::format("file is more than the {} bytes an input may have", max_bytes));
+      text.resize(std::min(max_bytes, std::max<std::size_t>(text.size() * 2, 1 << 16)));
+    }
+    const ssize_t n = ::read(f.fd, text.data() + used, text.size() - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(display_name, 0, fmt::format("read error: {}", std::strerror(errno)));
+    }
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  text.resize(used);
+  return text;
+}
+
+}  // namespace imualign

@@ -1,0 +1,22 @@
+#pragma once
+// Reading input files whole, with the checks every reader needs: only regular files are read (a directory, a
+// FIFO or a device is refused before it is opened for reading, so nothing blocks or streams forever), and a
+// size cap keeps a wrong path from exhausting memory.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+
+namespace imualign {
+
+/// Largest input file read into memory (1 GiB): a one-hour, 100 Hz recording of 100 markers is ~0.3 GB as text.
+inline constexpr std::size_t kMaxInputFileBytes = std::size_t{1} << 30;
+
+/// Reads a whole regular file. Throws InputError(display_name, 0, ...) with "file not found", "is a directory",
+/// "is not a regular file (…)", a size over `max_bytes`, or the system's reason when it cannot be opened or read.
+std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
+                           std::size_t max_bytes = kMaxInputFileBytes);
+
+/// Throws the same errors as read_text_file without reading: for checks made before a pipeline runs.
+void require_regular_file(const std::filesystem::path& path, const std::string& display_name);
+
+}  // namespace imualign

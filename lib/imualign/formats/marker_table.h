@@ -1,0 +1,32 @@
+#pragma once
+// What a marker file holds once read: named 3-D trajectories on the file's own time base, in metres, with gaps
+// as NaN in all three coordinates. Every marker reader (C3D, TRC, the study CSV) returns this type.
+#include <Eigen/Core>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "imualign/core/series.h"
+
+namespace imualign {
+
+struct MarkerTable {
+  std::string source;                     ///< the file as named in messages
+  std::string format;                     ///< "c3d", "trc", "csv"
+  double rate_hz = 0.0;                   ///< frames per second as stored in the file (or derived, see notes)
+  long first_frame = 1;                   ///< the file's number of its first frame (C3D header word 4, TRC Frame#)
+  Eigen::VectorXd time_s;                 ///< one per frame; (first_frame - 1) / rate_hz for the first
+  std::vector<std::string> labels;        ///< marker names as in the file, trimmed
+  std::vector<Series3> positions_m;       ///< one per label, frames x 3, metres; NaN rows are gaps
+  std::vector<long> gap_frames;           ///< per label: frames that are gaps
+  std::string units;                      ///< the file's length unit as written ("mm", "m", ...)
+  /// Format-specific facts for `imualign check FILE` (e.g. {"processor", "Intel"}, {"storage", "float"}).
+  std::vector<std::pair<std::string, std::string>> info;
+  std::vector<std::string> warnings;      ///< things the reader decided (e.g. "header says 100 frames, data has 98")
+
+  long frames() const { return static_cast<long>(time_s.size()); }
+  /// Index of a label, or -1.
+  int index_of(const std::string& label) const;
+};
+
+}  // namespace imualign
