@@ -50,3 +50,21 @@ function(imualign_tests stage)
       ENVIRONMENT "IMUALIGN_SOURCE_DIR=${PROJECT_SOURCE_DIR};IMUALIGN_BINARY=$<TARGET_FILE:imualign>")
   endforeach()
 endfunction()
+
+# imualign_embed_text(target SYMBOL ns::name INPUT file): compiles the bytes of `file` into `target` as
+# `std::string_view ns::name()`, regenerated whenever the file changes.
+function(imualign_embed_text target)
+  cmake_parse_arguments(ARG "" "SYMBOL;INPUT" "" ${ARGN})
+  string(REGEX MATCH "^(.*)::([^:]+)$" _ "${ARG_SYMBOL}")
+  set(ns "${CMAKE_MATCH_1}")
+  set(sym "${CMAKE_MATCH_2}")
+  get_filename_component(base "${ARG_INPUT}" NAME_WE)
+  set(out "${CMAKE_CURRENT_BINARY_DIR}/embedded/${base}_embedded.cpp")
+  add_custom_command(
+    OUTPUT "${out}"
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${ARG_INPUT} -DOUTPUT=${out} -DSYMBOL=${sym} -DNAMESPACE=${ns}
+            -P ${PROJECT_SOURCE_DIR}/lib/cmake/EmbedText.cmake
+    DEPENDS "${ARG_INPUT}" ${PROJECT_SOURCE_DIR}/lib/cmake/EmbedText.cmake
+    COMMENT "Embedding ${ARG_INPUT}" VERBATIM)
+  target_sources(${target} PRIVATE "${out}")
+endfunction()

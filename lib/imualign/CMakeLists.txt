@@ -12,3 +12,9 @@ imualign_stage(pipeline DEPS imualign::calibration imualign::models imualign::ev
 imualign_stage(sweep DEPS imualign::pipeline imualign::simulation)
 imualign_stage(io DEPS imualign::formats imualign::sweep imualign::pipeline imualign::simulation imualign::stats yaml-cpp nlohmann_json::nlohmann_json)
 imualign_stage(report DEPS imualign::io imualign::stats yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT)
+
+# The configuration the binary needs is compiled into it; files only override (docs/reliability.md).
+imualign_embed_text(imualign_report SYMBOL imualign::report::embedded_paper_values_yaml
+                    INPUT ${PROJECT_SOURCE_DIR}/config/paper-values.yaml)
+imualign_embed_text(imualign_io SYMBOL imualign::embedded_analysis_yaml
+                    INPUT ${PROJECT_SOURCE_DIR}/config/analysis.yaml)

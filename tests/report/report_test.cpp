@@ -118,8 +118,7 @@ const ReportRun& report_run(const std::string& source) {
   const fs::path root = fs::temp_directory_path() / ("imualign-report-test-" + source + "-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root);
-  ReportOptions options;
-  options.paper_values = imualign::testing::source_path("config/paper-values.yaml");
+  ReportOptions options;  // the built-in published values: the report needs no file beside the binary
   if (source == "fixture") {
     run->dir = root;
     for (const auto& e : fs::directory_iterator(imualign::testing::source_path("tests/report/fixtures/results")))
@@ -138,6 +137,9 @@ const ReportRun& report_run(const std::string& source) {
     run->files = write_report(run->dir, options);
     EXPECT_EQ(slurp(run->dir / "report.html"), html);
     EXPECT_EQ(slurp(run->dir / "summary.md"), md);
+    // Paths are relative to the study: no absolute path of this machine in the outputs.
+    for (const char* f : {"report.html", "summary.md", "run.json"})
+      EXPECT_EQ(slurp(run->dir / f).find(root.string()), std::string::npos) << f << " names " << root;
   }
   return *runs.emplace(source, std::move(run)).first->second;
 }
@@ -417,7 +419,6 @@ TEST(ReportInput, MissingWindowsCsvIsAnInputError) {
   const fs::path empty = fs::temp_directory_path() / ("imualign-report-empty-" + std::to_string(::getpid()));
   fs::create_directories(empty);
   ReportOptions options;
-  options.paper_values = imualign::testing::source_path("config/paper-values.yaml");
   try {
     write_report(empty, options);
     ADD_FAILURE() << "expected InputError";

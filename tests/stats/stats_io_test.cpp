@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
 #include "imualign/io/analysis_plan_yaml.h"
 #include "imualign/io/stats_writer.h"
 #include "imualign/io/windows_table.h"
@@ -112,6 +113,13 @@ TEST(AnalysisPlanYaml, ConfigFileIsThePapersPlan) {
   const stats::AnalysisPlan file = read_analysis_plan_file(testing::source_path("config/analysis.yaml"));
   const stats::AnalysisPlan paper = stats::paper_analysis_plan();
   EXPECT_EQ(analysis_plan_to_json(file), analysis_plan_to_json(paper));
+}
+
+TEST(AnalysisPlanYaml, BuiltInCopyIsTheConfigFile) {
+  // The binary carries config/analysis.yaml byte for byte, and its plan is the paper's.
+  EXPECT_EQ(std::string(embedded_analysis_yaml()),
+            read_text_file(testing::source_path("config/analysis.yaml"), "config/analysis.yaml"));
+  EXPECT_EQ(analysis_plan_to_json(builtin_analysis_plan()), analysis_plan_to_json(stats::paper_analysis_plan()));
 }
 
 TEST(AnalysisPlanYaml, OverridesAndUnknownKeys) {

@@ -7,6 +7,7 @@
 
 #include "commands/command.h"
 #include "commands/run_outputs.h"
+#include "imualign/core/fault_injection.h"
 #include "imualign/io/study_reader.h"
 #include "imualign/pipeline/pipeline.h"
 
@@ -19,6 +20,7 @@ struct RunOptions {
   std::string output;
   bool no_report = false;
   std::string plan;
+  std::string paper_values;
 };
 
 int run(const RunOptions& o, const GlobalOptions& global) {
@@ -27,14 +29,20 @@ int run(const RunOptions& o, const GlobalOptions& global) {
   if (!o.output.empty()) loaded.output_dir = o.output;
   if (global.verbose)
     std::fprintf(stderr, "imualign: read %zu trials of %s\n", loaded.study.trials.size(), loaded.study_file.c_str());
+  // Every check that does not need the results runs before the pipeline: output location, plan, published values.
+  RunOutputs outputs(loaded, {.write_report = !o.no_report,
+                              .verbose = global.verbose,
+                              .analysis_plan = o.plan,
+                              .paper_values = o.paper_values});
 
   PipelineRunOptions run_options;
   run_options.jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  fault_point("pipeline");
   const PipelineResult result = run_pipeline(loaded.study, loaded.pipeline, run_options);
   if (global.verbose)
     for (const auto& t : result.timings) std::fprintf(stderr, "imualign: %-24s %.3f s\n", t.stage.c_str(), t.seconds);
 
-  write_run_outputs(loaded, result, {.write_report = !o.no_report, .verbose = global.verbose, .analysis_plan = o.plan});
+  outputs.write(result);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!global.quiet)
     std::printf("%zu windows x models in %zu trials; %zu flagged; results in %s (%.2f s)\n", result.windows.size(),
@@ -51,6 +59,9 @@ const CommandRegistration registration{
           ->check(CLI::NonNegativeNumber);
       sub.add_option("-o,--output", o->output, "Output folder (default: the study's `output`)");
       sub.add_option("--plan", o->plan, "Analysis plan YAML (default: the study's `analysis:`, else the paper's plan)");
+      sub.add_option("--paper-values", o->paper_values,
+                     "The paper's published values YAML (default: built in; $IMUALIGN_CONFIG_DIR/paper-values.yaml "
+                     "overrides)");
       sub.add_flag("--no-report", o->no_report, "Write tables and statistics only");
       return [o, &global] { return run(*o, global); };
     }};

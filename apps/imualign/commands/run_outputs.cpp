@@ -1,6 +1,10 @@
 #include "commands/run_outputs.h"
 
+#include <fmt/format.h>
+
 #include <cstdio>
+
+#include "imualign/core/fault_injection.h"
 
 #include "imualign/io/atomic_output.h"
 #include "imualign/io/pipeline_options_yaml.h"
@@ -13,18 +17,54 @@
 namespace imualign::cli {
 namespace {
 
-nlohmann::json configuration_json(const LoadedStudy& loaded) {
+namespace fs = std::filesystem;
+
+/// `path` relative to `base` when it lies inside it (no "..": the label must not depend on where the study is).
+std::string relative_label(const fs::path& path, const fs::path& base) {
+  std::error_code ec;
+  const fs::path abs_path = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  const fs::path abs_base = fs::weakly_canonical(fs::absolute(base.empty() ? fs::path(".") : base, ec), ec);
+  const fs::path rel = abs_path.lexically_relative(abs_base);
+  if (!rel.empty() && *rel.begin() != "..") return rel.generic_string();
+  return path.lexically_normal().generic_string();
+}
+
+/// True when `inner` is `outer` or lies inside it.
+bool is_within(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner, ec), ec);
+  const fs::path b = fs::weakly_canonical(fs::absolute(outer, ec), ec);
+  const fs::path rel = a.lexically_relative(b);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
+nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& output_label) {
   const Study& s = loaded.study;
   nlohmann::json trials = nlohmann::json::array();
-  for (const Trial& t : s.trials)
-    trials.push_back({{"id", t.info.id},
-                      {"plane", to_string(t.info.plane)},
-                      {"excitation", to_string(t.info.excitation)},
-                      {"rom_deg", t.info.rom_deg},
-                      {"samples", t.imu_femur.gyr_rad_s.rows()}});
+  for (std::size_t i = 0; i < s.trials.size(); ++i) {
+    const Trial& t = s.trials[i];
+    nlohmann::json trial = {{"id", t.info.id},
+                            {"plane", to_string(t.info.plane)},
+                            {"excitation", to_string(t.info.excitation)},
+                            {"rom_deg", t.info.rom_deg},
+                            {"samples", t.imu_femur.gyr_rad_s.rows()}};
+    if (i < loaded.inventory.size() && loaded.limits.on_implausible == OnImplausible::gap) {
+      trial["implausible_imu_samples"] = loaded.inventory[i].implausible_imu_samples;
+      trial["implausible_marker_samples"] = loaded.inventory[i].implausible_marker_samples;
+    }
+    trials.push_back(std::move(trial));
+  }
+  const PlausibilityLimits& lim = loaded.limits;
+  const nlohmann::json limits = {{"gyroscope_rad_s", lim.gyroscope_rad_s},
+                                 {"accelerometer_m_s2", lim.accelerometer_m_s2},
+                                 {"markers_m", lim.marker_m},
+                                 {"specimen_m", lim.specimen_m},
+                                 {"rate_tolerance", lim.rate_tolerance},
+                                 {"on_implausible", to_string(lim.on_implausible)}};
   nlohmann::json models = nlohmann::json::array();
   for (ModelKind m : s.models) models.push_back(to_string(m));
-  return {{"study", loaded.study_file.string()},
+  return {{"study", loaded.study_file.filename().string()},
+          {"output", output_label},
           {"name", s.name},
           {"side", to_string(s.specimen.side)},
           {"sample_rate_hz", s.sample_rate_hz},
@@ -36,32 +76,61 @@ nlohmann::json configuration_json(const LoadedStudy& loaded) {
             {"markers", loaded.units.markers},
             {"specimen", loaded.units.specimen}}},
           {"pipeline", pipeline_options_to_json(loaded.pipeline)},
+          {"limits", limits},
           {"trials", trials}};
 }
 
 }  // namespace
 
-void write_run_outputs(const LoadedStudy& loaded, const PipelineResult& result, const RunOutputOptions& options) {
-  const stats::AnalysisPlan plan =
-      options.analysis_plan.empty() ? loaded.analysis_plan : read_analysis_plan_file(options.analysis_plan);
+RunOutputs::RunOutputs(const LoadedStudy& loaded, const RunOutputOptions& options)
+    : loaded_(loaded), options_(options) {
+  const fs::path& out = loaded.output_dir;
+  const std::string shown = out.string();
+  std::error_code ec;
+  if (is_within(loaded.root.empty() ? fs::path(".") : loaded.root, out))
+    throw InputError(shown, 0, "output: the results folder would replace the study folder (or a folder holding it); "
+                               "choose a folder inside or beside the study");
+  const fs::file_status st = fs::symlink_status(out, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(st)) throw InputError(shown, 0, "output exists and is not a folder");
+    // Only a folder imualign wrote is replaced: a run must never delete a user's other files.
+    const bool empty = fs::is_empty(out, ec);
+    if (!empty && !fs::is_regular_file(out / "run.json", ec))
+      throw InputError(shown, 0,
+                       "output is a folder that imualign did not write (no run.json): refusing to replace it; choose "
+                       "another output folder or remove it");
+  }
+  output_label_ = relative_label(out, loaded.root);
+  plan_ = options.analysis_plan.empty() ? loaded.analysis_plan : read_analysis_plan_file(options.analysis_plan);
+  if (options.write_report) (void)report::resolve_paper_values(options.paper_values);  // fails now, not after the run
+  staged_ = std::make_unique<StagedFolder>(out);
+}
+
+void RunOutputs::write(const PipelineResult& result) {
+  fault_point("tables");
   const std::string windows_text = windows_csv(result);
   // The statistics read the table exactly as written, so `imualign stats results/windows.csv` gives the same.
+  fault_point("statistics");
   const stats::AnalysisResults analysis =
-      stats::run_analysis_plan(parse_windows_table(windows_text, "windows.csv"), plan);
+      stats::run_analysis_plan(parse_windows_table(windows_text, "windows.csv"), plan_);
 
-  AtomicOutputBatch batch(loaded.output_dir);
+  AtomicOutputBatch batch(staged_->path());
   batch.add("windows.csv", windows_text);
   batch.add("alignment.csv", alignment_csv(result));
-  batch.add("run.json", run_json(result, configuration_json(loaded)).dump(2) + "\n");
+  batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   batch.add("stats.csv", stats_to_csv(analysis));
   batch.add("descriptives.csv", descriptives_to_csv(analysis));
-  batch.add("stats.json", stats_to_json(analysis, plan, "windows.csv").dump(2) + "\n");
+  batch.add("stats.json", stats_to_json(analysis, plan_, "windows.csv").dump(2) + "\n");
   batch.commit();
-  if (options.verbose) std::fprintf(stderr, "imualign: wrote tables to %s\n", loaded.output_dir.c_str());
-  if (options.write_report) {
-    const report::ReportFiles files = report::write_report(loaded.output_dir);
-    if (options.verbose) std::fprintf(stderr, "imualign: wrote %s\n", files.report_html.c_str());
+  if (options_.write_report) {
+    fault_point("report");
+    report::ReportOptions report_options;
+    report_options.paper_values = options_.paper_values;
+    report_options.results_label = output_label_;
+    report::write_report(staged_->path(), report_options);
   }
+  staged_->commit();
+  if (options_.verbose) std::fprintf(stderr, "imualign: wrote %s\n", loaded_.output_dir.c_str());
 }
 
 }  // namespace imualign::cli

@@ -29,7 +29,7 @@ const CommandRegistration registration{
       sub.add_option("--out", options->out, "Output folder (default: beside the input table)");
       return [options, &global] {
         const stats::AnalysisPlan plan =
-            options->plan.empty() ? stats::paper_analysis_plan() : read_analysis_plan_file(options->plan);
+            options->plan.empty() ? builtin_analysis_plan() : read_analysis_plan_file(options->plan);
         const stats::WindowsTable table = read_windows_table(options->windows);
         const stats::AnalysisResults results = stats::run_analysis_plan(table, plan);
         std::filesystem::path out = options->out;

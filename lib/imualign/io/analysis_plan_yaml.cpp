@@ -123,12 +123,23 @@ stats::AnalysisPlan parse_analysis_plan(const YamlDocument& doc, const YAML::Nod
   return plan;
 }
 
-stats::AnalysisPlan read_analysis_plan_file(const std::filesystem::path& path, const std::string& display_name) {
-  const YamlDocument doc = YamlDocument::load(path, display_name);
+namespace {
+
+stats::AnalysisPlan plan_of_document(const YamlDocument& doc) {
   doc.require_map(doc.root(), "", true);
   doc.check_keys(doc.root(), {"analysis"}, "");
   const std::optional<YAML::Node> node = doc.optional(doc.root(), "analysis");
   return parse_analysis_plan(doc, node ? *node : YAML::Node(), "analysis");
+}
+
+}  // namespace
+
+stats::AnalysisPlan read_analysis_plan_file(const std::filesystem::path& path, const std::string& display_name) {
+  return plan_of_document(YamlDocument::load(path, display_name));
+}
+
+stats::AnalysisPlan builtin_analysis_plan() {
+  return plan_of_document(YamlDocument::parse(std::string(embedded_analysis_yaml()), kBuiltinAnalysisPlan));
 }
 
 nlohmann::json analysis_plan_to_json(const stats::AnalysisPlan& plan) {

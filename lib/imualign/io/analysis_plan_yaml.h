@@ -25,6 +25,14 @@ stats::AnalysisPlan parse_analysis_plan(const YamlDocument& doc, const YAML::Nod
 /// Reads a file whose only top-level key is `analysis:`.
 stats::AnalysisPlan read_analysis_plan_file(const std::filesystem::path& path, const std::string& display_name = {});
 
+/// How the built-in plan is named in messages.
+inline constexpr const char* kBuiltinAnalysisPlan = "built-in config/analysis.yaml";
+/// config/analysis.yaml as compiled into the binary at build time.
+std::string_view embedded_analysis_yaml();
+/// The paper's plan as config/analysis.yaml spells it, from the copy compiled into the binary (a test holds it
+/// equal to stats::paper_analysis_plan()).
+stats::AnalysisPlan builtin_analysis_plan();
+
 /// The plan as JSON (recorded in stats.json).
 nlohmann::json analysis_plan_to_json(const stats::AnalysisPlan& plan);
 

@@ -42,7 +42,7 @@ double accelerometer_factor(const std::string& unit) { return unit == "g" ? kSta
 double length_factor(const std::string& unit) { return unit == "mm" ? 1e-3 : 1.0; }
 
 std::vector<NamedPoint> read_points(const YamlDocument& doc, const YAML::Node& map, const std::string& what,
-                                    double to_m) {
+                                    double to_m, double limit_m) {
   doc.require_map(map, what);
   std::vector<NamedPoint> points;
   std::set<std::string> seen;
@@ -51,7 +51,12 @@ std::vector<NamedPoint> read_points(const YamlDocument& doc, const YAML::Node& m
     if (!seen.insert(name).second) doc.fail(it->first, fmt::format("{}: duplicate name '{}'", what, name));
     if (name.empty() || name.find_first_of(", \t\"") != std::string::npos)
       doc.fail(it->first, fmt::format("{}: name '{}' must be non-empty without commas, spaces or quotes", what, name));
-    points.push_back({name, doc.get_vector3(it->second, yaml_path(what, name)) * to_m});
+    const Eigen::Vector3d p = doc.get_vector3(it->second, yaml_path(what, name)) * to_m;
+    if (!(p.cwiseAbs().maxCoeff() <= limit_m))
+      doc.fail(it->second, fmt::format("{}: coordinate {:.6g} m is outside the plausible range of +-{} m (limits.specimen_m "
+                                       "in study.yaml; check the unit)",
+                                       yaml_path(what, name), p.cwiseAbs().maxCoeff(), limit_m));
+    points.push_back({name, p});
   }
   return points;
 }
@@ -76,11 +81,11 @@ void check_cluster(const YamlDocument& doc, const YAML::Node& node, const std::s
 }
 
 BoneSpecimen read_bone(const YamlDocument& doc, const YAML::Node& node, const std::string& what,
-                       const std::vector<std::string>& required_landmarks, double to_m) {
+                       const std::vector<std::string>& required_landmarks, double to_m, double limit_m) {
   doc.check_keys(node, {"landmarks", "cluster"}, what);
   BoneSpecimen bone;
   const YAML::Node landmarks = doc.required(node, "landmarks", what);
-  bone.landmarks = read_points(doc, landmarks, yaml_path(what, "landmarks"), to_m);
+  bone.landmarks = read_points(doc, landmarks, yaml_path(what, "landmarks"), to_m, limit_m);
   for (const std::string& name : required_landmarks) {
     const bool present = std::any_of(bone.landmarks.begin(), bone.landmarks.end(),
                                      [&](const NamedPoint& p) { return p.name == name; });
@@ -89,12 +94,12 @@ BoneSpecimen read_bone(const YamlDocument& doc, const YAML::Node& node, const st
                                       joined(required_landmarks)));
   }
   const YAML::Node cluster = doc.required(node, "cluster", what);
-  bone.cluster = read_points(doc, cluster, yaml_path(what, "cluster"), to_m);
+  bone.cluster = read_points(doc, cluster, yaml_path(what, "cluster"), to_m, limit_m);
   check_cluster(doc, cluster, yaml_path(what, "cluster"), bone.cluster);
   return bone;
 }
 
-Specimen read_specimen_document(const YamlDocument& doc, std::string* units) {
+Specimen read_specimen_document(const YamlDocument& doc, std::string* units, double limit_m) {
   const YAML::Node& root = doc.root();
   doc.check_keys(root, {"side", "units", "femur", "tibia"}, "");
   Specimen specimen;
@@ -102,8 +107,8 @@ Specimen read_specimen_document(const YamlDocument& doc, std::string* units) {
   const std::string unit = doc.get_choice(doc.required(root, "units", ""), "units", {"mm", "m"});
   if (units) *units = unit;
   const double to_m = length_factor(unit);
-  specimen.femur = read_bone(doc, doc.required(root, "femur", ""), "femur", kFemurLandmarks, to_m);
-  specimen.tibia = read_bone(doc, doc.required(root, "tibia", ""), "tibia", kTibiaLandmarks, to_m);
+  specimen.femur = read_bone(doc, doc.required(root, "femur", ""), "femur", kFemurLandmarks, to_m, limit_m);
+  specimen.tibia = read_bone(doc, doc.required(root, "tibia", ""), "tibia", kTibiaLandmarks, to_m, limit_m);
   const YAML::Node tibia_cluster = root["tibia"]["cluster"];
   for (const NamedPoint& t : specimen.tibia.cluster)
     for (const NamedPoint& f : specimen.femur.cluster)
@@ -114,8 +119,10 @@ Specimen read_specimen_document(const YamlDocument& doc, std::string* units) {
   return specimen;
 }
 
-/// Time checks within one file: strictly increasing, interval within half a sample of 1 / sample_rate_hz.
-void check_time_column(const CsvTable& table, int column, double sample_rate_hz) {
+/// Time checks within one file: strictly increasing, every interval within half a sample of 1 / sample_rate_hz
+/// (a dropped or doubled sample), and the rate over the whole file within `rate_tolerance` of sample_rate_hz (a
+/// file recorded at another rate, which the per-step check alone lets through from 67 to 200 Hz at 100 Hz).
+void check_time_column(const CsvTable& table, int column, double sample_rate_hz, double rate_tolerance) {
   const double dt = 1.0 / sample_rate_hz;
   for (std::size_t r = 1; r < table.rows; ++r) {
     const double prev = table.at(r - 1, static_cast<std::size_t>(column));
@@ -130,9 +137,53 @@ void check_time_column(const CsvTable& table, int column, double sample_rate_hz)
                                    "{:.6g} s within half a sample)",
                                    t - prev, CsvTable::line_of_row(r - 1), sample_rate_hz, dt));
   }
+  if (table.rows >= 2) {
+    const auto c = static_cast<std::size_t>(column);
+    const double span = table.at(table.rows - 1, c) - table.at(0, c);
+    const double rate = static_cast<double>(table.rows - 1) / span;
+    if (std::abs(rate - sample_rate_hz) > rate_tolerance * sample_rate_hz)
+      throw InputError(table.file, CsvTable::line_of_row(table.rows - 1),
+                       fmt::format("time_s: {} samples over {:.6g} s is {:.6g} Hz, but sample_rate_hz is {} (more than "
+                                   "{:g} % apart; limits.rate_tolerance in study.yaml)",
+                                   table.rows, span, rate, sample_rate_hz, 100 * rate_tolerance));
+  }
 }
 
-CsvTable read_imu_csv(const fs::path& path, const std::string& display, double sample_rate_hz) {
+/// Values of `columns` (already in SI units after `factor`) outside +-limit: an InputError at file:line naming the
+/// column, or, with OnImplausible::gap, NaN in the columns' row group (a sample without that channel). Returns the
+/// samples turned into gaps.
+int check_range(CsvTable& table, const std::vector<std::array<int, 3>>& groups, double factor, double limit,
+                const PlausibilityLimits& limits, const char* quantity, const char* unit, const char* limit_key,
+                double shown_limit, const char* shown_unit) {
+  int gaps = 0;
+  const std::size_t cols = table.cols();
+  for (std::size_t r = 0; r < table.rows; ++r) {
+    for (const auto& g : groups) {
+      bool bad = false;
+      for (int k = 0; k < 3; ++k) {
+        const double v = table.values[r * cols + static_cast<std::size_t>(g[static_cast<std::size_t>(k)])];
+        if (std::isnan(v) || std::abs(v * factor) <= limit) continue;
+        if (limits.on_implausible == OnImplausible::error)
+          throw InputError(table.file, CsvTable::line_of_row(r),
+                           fmt::format("column '{}': {} {:.6g} {} is outside the plausible range of +-{:g} {} "
+                                       "(limits.{} in study.yaml; check the unit, or set limits.on_implausible: gap)",
+                                       table.header[static_cast<std::size_t>(g[static_cast<std::size_t>(k)])], quantity,
+                                       v * factor, unit, shown_limit, shown_unit, limit_key));
+        bad = true;
+      }
+      if (bad) {
+        for (int k = 0; k < 3; ++k)
+          table.values[r * cols + static_cast<std::size_t>(g[static_cast<std::size_t>(k)])] =
+              std::numeric_limits<double>::quiet_NaN();
+        ++gaps;
+      }
+    }
+  }
+  return gaps;
+}
+
+CsvTable read_imu_csv(const fs::path& path, const std::string& display, double sample_rate_hz,
+                      const PlausibilityLimits& limits) {
   CsvTable table = read_csv(
       path,
       [&](const std::vector<std::string>& header) {
@@ -142,7 +193,7 @@ CsvTable read_imu_csv(const fs::path& path, const std::string& display, double s
         return std::vector<CsvColumn>(header.size(), CsvColumn::number);
       },
       display);
-  check_time_column(table, 0, sample_rate_hz);
+  check_time_column(table, 0, sample_rate_hz, limits.rate_tolerance);
   return table;
 }
 
@@ -152,7 +203,8 @@ struct MarkerColumns {
 };
 
 CsvTable read_marker_csv(const fs::path& path, const std::string& display, const std::vector<std::string>& names,
-                         const std::string& specimen_display, double sample_rate_hz, MarkerColumns& columns) {
+                         const std::string& specimen_display, double sample_rate_hz, double rate_tolerance,
+                         MarkerColumns& columns) {
   CsvTable table = read_csv(
       path,
       [&](const std::vector<std::string>& header) {
@@ -185,7 +237,7 @@ CsvTable read_marker_csv(const fs::path& path, const std::string& display, const
         return kinds;
       },
       display);
-  check_time_column(table, 0, sample_rate_hz);
+  check_time_column(table, 0, sample_rate_hz, rate_tolerance);
   return table;
 }
 
@@ -265,11 +317,38 @@ void check_synchronised(const CsvTable& reference, const CsvTable& other, double
   }
 }
 
+PlausibilityLimits parse_limits(const YamlDocument& doc, const YAML::Node& node) {
+  doc.check_keys(node, {"gyroscope_deg_s", "accelerometer_g", "markers_m", "specimen_m", "rate_tolerance",
+                        "on_implausible"},
+                 "limits");
+  PlausibilityLimits limits;
+  const auto positive = [&](const char* key, double& value, double factor) {
+    if (const auto n = doc.optional(node, key)) {
+      const double v = doc.get_double(*n, yaml_path("limits", key));
+      if (!(v > 0.0)) doc.fail(*n, fmt::format("limits.{}: expected a positive number, found {}", key, n->Scalar()));
+      value = v * factor;
+    }
+  };
+  positive("gyroscope_deg_s", limits.gyroscope_rad_s, kDegToRad);
+  positive("accelerometer_g", limits.accelerometer_m_s2, kStandardGravity_m_s2);
+  positive("markers_m", limits.marker_m, 1.0);
+  positive("specimen_m", limits.specimen_m, 1.0);
+  if (const auto n = doc.optional(node, "rate_tolerance")) {
+    limits.rate_tolerance = doc.get_double(*n, "limits.rate_tolerance");
+    if (!(limits.rate_tolerance > 0.0 && limits.rate_tolerance < 0.5))
+      doc.fail(*n, fmt::format("limits.rate_tolerance: expected a fraction in (0, 0.5), found {}", n->Scalar()));
+  }
+  if (const auto n = doc.optional(node, "on_implausible"))
+    limits.on_implausible =
+        doc.get_choice(*n, "limits.on_implausible", {"error", "gap"}) == "gap" ? OnImplausible::gap : OnImplausible::error;
+  return limits;
+}
+
 }  // namespace
 
 Specimen read_specimen(const fs::path& specimen_yaml, const std::string& display_name) {
   const YamlDocument doc = YamlDocument::load(specimen_yaml, display_name);
-  return read_specimen_document(doc, nullptr);
+  return read_specimen_document(doc, nullptr, PlausibilityLimits{}.specimen_m);
 }
 
 LoadedStudy read_study(const fs::path& study_yaml) {
@@ -286,7 +365,7 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   if (doc.get_string(format, "format") != kStudyFormat)
     doc.fail(format, fmt::format("format: expected '{}', found '{}'", kStudyFormat, format.Scalar()));
   doc.check_keys(top, {"format", "name", "specimen", "sample_rate_hz", "units", "windows", "models", "pipeline",
-                       "analysis", "output", "trials"},
+                       "analysis", "output", "limits", "trials"},
                  "");
 
   Study& study = loaded.study;
@@ -301,6 +380,8 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   study.sample_rate_hz = doc.get_double(rate, "sample_rate_hz");
   if (study.sample_rate_hz <= 0.0)
     doc.fail(rate, fmt::format("sample_rate_hz: expected a positive number, found {}", rate.Scalar()));
+
+  if (const auto limits = doc.optional(top, "limits")) loaded.limits = parse_limits(doc, *limits);
 
   const YAML::Node units = doc.required(top, "units", "");
   doc.check_keys(units, {"gyroscope", "accelerometer", "markers"}, "units");
@@ -347,11 +428,19 @@ LoadedStudy read_study(const fs::path& study_yaml) {
       doc.fail(*out, fmt::format("output: expected a folder relative to the study folder, found the absolute path "
                                  "'{}'",
                                  output.string()));
+    // A study folder is a unit that is copied and shared: its own `output` stays inside it, so running someone's
+    // study never writes elsewhere on the machine (`run -o` may point anywhere; the user chose it there).
+    const fs::path normal = output.lexically_normal();
+    if (normal.empty() || normal == "." || normal == "./" || *normal.begin() == "..")
+      doc.fail(*out, fmt::format("output: expected a folder inside the study folder, found '{}'{}", output.string(),
+                                 normal.empty() || normal == "." || normal == "./"
+                                     ? " (the study folder itself)"
+                                     : " (it leaves the study folder; use `imualign run -o` to write elsewhere)"));
   }
   loaded.output_dir = (root / output).lexically_normal();
 
   // Optional analysis plan of the study (default: the paper's plan), read now so `check` reports its errors.
-  loaded.analysis_plan = stats::paper_analysis_plan();
+  loaded.analysis_plan = builtin_analysis_plan();
   if (const auto plan_node = doc.optional(top, "analysis")) {
     const fs::path plan_relative = doc.get_string(*plan_node, "analysis");
     loaded.analysis_plan_file = root / plan_relative;
@@ -368,7 +457,8 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   if (!fs::is_regular_file(loaded.specimen_file))
     doc.fail(specimen_node, fmt::format("specimen: file not found: {}", specimen_display));
   std::string specimen_units;
-  study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units);
+  study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units,
+                                          loaded.limits.specimen_m);
   loaded.units.specimen = specimen_units;
 
   std::vector<std::string> marker_names;
@@ -421,11 +511,23 @@ LoadedStudy read_study(const fs::path& study_yaml) {
     file("imu_tibia", source.imu_tibia, tibia_display);
     file("markers", source.markers, markers_display);
 
-    const CsvTable femur = read_imu_csv(source.imu_femur, femur_display, study.sample_rate_hz);
-    const CsvTable tibia = read_imu_csv(source.imu_tibia, tibia_display, study.sample_rate_hz);
+    CsvTable femur = read_imu_csv(source.imu_femur, femur_display, study.sample_rate_hz, loaded.limits);
+    CsvTable tibia = read_imu_csv(source.imu_tibia, tibia_display, study.sample_rate_hz, loaded.limits);
     MarkerColumns columns;
-    const CsvTable markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display,
-                                             study.sample_rate_hz, columns);
+    CsvTable markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display,
+                                       study.sample_rate_hz, loaded.limits.rate_tolerance, columns);
+    const PlausibilityLimits& lim = loaded.limits;
+    TrialInventory inventory;
+    for (CsvTable* imu : {&femur, &tibia}) {
+      inventory.implausible_imu_samples +=
+          check_range(*imu, {{1, 2, 3}}, gyr_factor, lim.gyroscope_rad_s, lim, "angular rate", "rad/s",
+                      "gyroscope_deg_s", lim.gyroscope_rad_s / kDegToRad, "deg/s");
+      inventory.implausible_imu_samples +=
+          check_range(*imu, {{4, 5, 6}}, acc_factor, lim.accelerometer_m_s2, lim, "acceleration", "m/s^2",
+                      "accelerometer_g", lim.accelerometer_m_s2 / kStandardGravity_m_s2, "g");
+    }
+    inventory.implausible_marker_samples = check_range(markers, columns.column, marker_factor, lim.marker_m, lim,
+                                                       "marker coordinate", "m", "markers_m", lim.marker_m, "m");
     if (femur.rows == 0) throw InputError(femur_display, 2, trial_what + ": no data rows after the header");
     check_synchronised(femur, tibia, study.sample_rate_hz, info.id);
     check_synchronised(femur, markers, study.sample_rate_hz, info.id);
@@ -435,7 +537,6 @@ LoadedStudy read_study(const fs::path& study_yaml) {
 
     trial.imu_femur = to_imu(femur, gyr_factor, acc_factor);
     trial.imu_tibia = to_imu(tibia, gyr_factor, acc_factor);
-    TrialInventory inventory;
     trial.markers = to_markers(markers, columns, marker_factor, inventory.markers);
     inventory.samples = static_cast<int>(femur.rows);
     inventory.duration_s = static_cast<double>(femur.rows) / study.sample_rate_hz;

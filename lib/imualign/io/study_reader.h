@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "imualign/core/study.h"
+#include "imualign/io/plausibility.h"
 #include "imualign/pipeline/pipeline_options.h"
 #include "imualign/stats/analysis_plan.h"
 
@@ -44,12 +45,15 @@ struct TrialInventory {
   int samples = 0;
   double duration_s = 0.0;          ///< samples / sample_rate_hz
   std::vector<MarkerGaps> markers;  ///< cluster markers, femur then tibia, in specimen order
+  int implausible_imu_samples = 0;     ///< gyroscope/accelerometer triples made gaps (limits.on_implausible: gap)
+  int implausible_marker_samples = 0;  ///< marker positions made gaps (limits.on_implausible: gap)
 };
 
 struct LoadedStudy {
   Study study;
   PipelineOptions pipeline;
   StudyUnits units;
+  PlausibilityLimits limits;            ///< physical ranges (study.yaml `limits:`, else the defaults)
   std::filesystem::path study_file;     ///< the study.yaml given
   std::filesystem::path root;           ///< folder of study.yaml; every path of the study is relative to it
   std::filesystem::path specimen_file;  ///< resolved specimen path

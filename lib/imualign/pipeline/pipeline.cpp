@@ -128,14 +128,24 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
 
   std::vector<int> samples;
   samples.reserve(static_cast<std::size_t>(length));
-  for (int k = task.start; k < task.start + length; ++k)
-    if (tracked.femur.valid[static_cast<std::size_t>(k)] && tracked.tibia.valid[static_cast<std::size_t>(k)])
-      samples.push_back(k);
+  int optical_invalid = 0, imu_invalid = 0;
+  for (int k = task.start; k < task.start + length; ++k) {
+    const bool optical = tracked.femur.valid[static_cast<std::size_t>(k)] && tracked.tibia.valid[static_cast<std::size_t>(k)];
+    // A non-finite IMU sample is a gap the reader made of an implausible value (limits.on_implausible: gap).
+    const bool imu = trial.imu_femur.gyr_rad_s.row(k).allFinite() && trial.imu_tibia.gyr_rad_s.row(k).allFinite();
+    optical_invalid += optical ? 0 : 1;
+    imu_invalid += optical && !imu ? 1 : 0;
+    if (optical && imu) samples.push_back(k);
+  }
   const int invalid = length - static_cast<int>(samples.size());
   if (invalid > 0) {
-    out.flags.push_back({trial.info.id, task.window, "", "",
-                         fmt::format("{} of {} frames without a valid optical pose of femur or tibia", invalid,
-                                     length)});
+    std::string reason;
+    if (optical_invalid > 0)
+      reason = fmt::format("{} of {} frames without a valid optical pose of femur or tibia", optical_invalid, length);
+    if (imu_invalid > 0)
+      reason += fmt::format("{}{} of {} frames without a valid gyroscope sample", reason.empty() ? "" : "; ",
+                            imu_invalid, length);
+    out.flags.push_back({trial.info.id, task.window, "", "", reason});
   }
   if (static_cast<double>(samples.size()) < kMinValidFraction * length) {
     out.flags.back().reason += "; window not fitted";

@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
 #include "imualign/report/results_tables.h"
 
 namespace imualign::report {
@@ -57,17 +58,15 @@ std::string cell_key(const std::string& model, const std::string& axis, const st
   return key;
 }
 
-PaperValues load_paper_values(const std::filesystem::path& path) {
-  const std::string file = path.string();
+PaperValues parse_paper_values(std::string_view yaml_text, const std::string& file) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw InputError(file, 0, "cannot read the paper values file");
+    root = YAML::Load(std::string(yaml_text));
   } catch (const YAML::Exception& e) {
     throw InputError(file, e.mark.line + 1, e.msg);
   }
   PaperValues values;
+  values.source = file;
   try {
     values.citation = text(root, "citation", file);
     for (const YAML::Node& c : root["cells"]) {
@@ -89,20 +88,21 @@ PaperValues load_paper_values(const std::filesystem::path& path) {
   return values;
 }
 
-std::optional<std::filesystem::path> find_paper_values() {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> candidates;
-  if (const char* dir = std::getenv("IMUALIGN_CONFIG_DIR")) candidates.push_back(fs::path(dir) / "paper-values.yaml");
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    candidates.push_back(exe.parent_path() / ".." / "config" / "paper-values.yaml");
-    candidates.push_back(exe.parent_path() / ".." / "share" / "imualign" / "paper-values.yaml");
+PaperValues load_paper_values(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  return parse_paper_values(read_text_file(path, file), file);
+}
+
+PaperValues builtin_paper_values() { return parse_paper_values(embedded_paper_values_yaml(), kBuiltinPaperValues); }
+
+PaperValues resolve_paper_values(const std::filesystem::path& override_path) {
+  if (!override_path.empty()) return load_paper_values(override_path);
+  if (const char* dir = std::getenv("IMUALIGN_CONFIG_DIR"); dir != nullptr && *dir != '\0') {
+    const std::filesystem::path p = std::filesystem::path(dir) / "paper-values.yaml";
+    std::error_code ec;
+    if (std::filesystem::exists(p, ec)) return load_paper_values(p);
   }
-  candidates.push_back(fs::path("config") / "paper-values.yaml");
-  for (const fs::path& p : candidates)
-    if (fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec);
-  return std::nullopt;
+  return builtin_paper_values();
 }
 
 }  // namespace imualign::report

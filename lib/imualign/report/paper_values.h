@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace imualign::report {
@@ -27,6 +28,7 @@ struct PaperFinding {
 };
 
 struct PaperValues {
+  std::string source;  ///< the file the values came from, as named in messages (kBuiltinPaperValues when built in)
   std::string citation;
   std::map<std::string, PaperCell> cells;              ///< by cell_key()
   std::map<std::string, PaperComparison> comparisons;  ///< by cell_key() without factor
@@ -41,11 +43,21 @@ struct PaperValues {
 std::string cell_key(const std::string& model, const std::string& axis, const std::string& component,
                      const std::string& factor = {}, const std::string& level = {});
 
-/// Reads paper-values.yaml; throws InputError(file, line, ...) for a malformed entry.
+/// Parses the text of a paper-values.yaml; `file` names it in messages. Throws InputError(file, line, ...).
+PaperValues parse_paper_values(std::string_view yaml_text, const std::string& file);
+
+/// Reads a paper-values.yaml file; throws InputError(file, line, ...) for a malformed entry.
 PaperValues load_paper_values(const std::filesystem::path& path);
 
-/// Where config/paper-values.yaml is looked for when no path is given: $IMUALIGN_CONFIG_DIR, then
-/// <executable dir>/../config, <executable dir>/../share/imualign, then ./config. Returns nullopt if none exists.
-std::optional<std::filesystem::path> find_paper_values();
+/// How the built-in values are named in messages and in the report.
+inline constexpr const char* kBuiltinPaperValues = "built-in config/paper-values.yaml";
+
+/// config/paper-values.yaml as compiled into the binary at build time.
+std::string_view embedded_paper_values_yaml();
+PaperValues builtin_paper_values();
+
+/// The values a report uses: `override_path` when given, else $IMUALIGN_CONFIG_DIR/paper-values.yaml when that
+/// file exists, else the built-in values. Nothing depends on the working directory or the binary's location.
+PaperValues resolve_paper_values(const std::filesystem::path& override_path = {});
 
 }  // namespace imualign::report

@@ -460,6 +460,19 @@ pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.85em; 
 @media print { body { max-width: none; } h2 { page-break-after: avoid; } }
 )";
 
+/// The results folder as the report names it: never an absolute path of the machine it ran on, so that two
+/// copies of one study give the same report.
+std::string results_folder_label(const std::filesystem::path& results_dir, const ResultsFolder& r,
+                                 const ReportOptions& options) {
+  if (!options.results_label.empty()) return options.results_label;
+  if (r.run && r.run->contains("configuration") && (*r.run)["configuration"].contains("output") &&
+      (*r.run)["configuration"]["output"].is_string())
+    return (*r.run)["configuration"]["output"].get<std::string>();
+  std::filesystem::path p = results_dir.lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p.filename().string();
+}
+
 }  // namespace
 
 void ReportOptions::validate() const {
@@ -470,16 +483,8 @@ void ReportOptions::validate() const {
 ReportFiles write_report(const std::filesystem::path& results_dir, const ReportOptions& options) {
   options.validate();
   const ResultsFolder r = read_results_folder(results_dir);
-  std::filesystem::path paper_path = options.paper_values;
-  if (paper_path.empty()) {
-    const auto found = find_paper_values();
-    if (!found)
-      throw InputError(
-          "paper-values.yaml not found (looked in $IMUALIGN_CONFIG_DIR, <binary>/../config, "
-          "<binary>/../share/imualign, ./config): pass its path with --paper-values");
-    paper_path = *found;
-  }
-  const PaperValues paper = load_paper_values(paper_path);
+  const PaperValues paper = resolve_paper_values(options.paper_values);
+  const std::string results_label = results_folder_label(results_dir, r, options);
   const std::vector<StatRow> no_stats;
   const std::vector<StatRow>& stats = r.stats ? *r.stats : no_stats;
 
@@ -516,9 +521,9 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
       "<meta charset=\"utf-8\"/>\n<title>" +
       escape_xml(options.title) + "</title>\n<style>" + kCss + "</style>\n</head>\n<body>\n";
   html += "<h1>" + escape_xml(options.title) + "</h1>\n";
-  html += "<p>Results folder: <code>" + escape_xml(results_dir.string()) +
+  html += "<p>Results folder: <code>" + escape_xml(results_label) +
           "</code>. Paper: " + escape_xml(paper.citation) + " (published values from <code>" +
-          escape_xml(paper_path.string()) + "</code>).</p>\n";
+          escape_xml(paper.source) + "</code>).</p>\n";
   html += "<p>" + escape_xml(overview) + "</p>\n";
   html += "<p class=\"note\">" + escape_xml(figure_only) + "</p>\n";
   for (const std::string& n : notes) html += "<p class=\"note\">" + escape_xml(n) + "</p>\n";
@@ -526,7 +531,7 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   for (const Table& t : tables)
     html += fmt::format("<li><a href=\"#{}\">{}</a></li>", escape_xml(t.id), escape_xml(t.title));
   html += "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#configuration\">Configuration</a></li></ul></nav>\n";
-  std::string md = "# " + options.title + "\n\nResults folder: `" + results_dir.string() +
+  std::string md = "# " + options.title + "\n\nResults folder: `" + results_label +
                    "`. Paper: " + paper.citation + ".\n\n" + overview + "\n\n" + figure_only + "\n\n";
   for (const std::string& n : notes) md += n + "\n\n";
 

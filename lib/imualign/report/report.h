@@ -11,7 +11,9 @@
 namespace imualign::report {
 
 struct ReportOptions {
-  std::filesystem::path paper_values;  ///< config/paper-values.yaml; empty: find_paper_values()
+  std::filesystem::path paper_values;  ///< overrides the built-in values (see resolve_paper_values); empty: none
+  /// How the report names the results folder; empty: run.json's configuration.output, else the folder's name.
+  std::string results_label;
   FindingsOptions findings{};
   FigureOptions figures{};
   std::string title = "imualign: inertial-sensor-to-bone alignment, in-vitro validation";

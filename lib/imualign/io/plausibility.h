@@ -1,0 +1,32 @@
+#pragma once
+// Physical ranges of the recorded quantities. A value outside is not a measurement (a corrupted file, a wrong
+// unit, a sensor fault): by default it is an InputError naming file, line and column; with
+// `limits: {on_implausible: gap}` in study.yaml it becomes a gap (NaN) that tracking and the models treat as
+// missing, counted per trial. Defaults cover the devices of the field (docs/reliability.md).
+#include <string>
+
+namespace imualign {
+
+enum class OnImplausible { error, gap };
+
+struct PlausibilityLimits {
+  /// |each gyroscope component| <= this, rad/s; default 4000 deg/s (69.8 rad/s): twice the +-2000 deg/s range of
+  /// the usual motion IMUs (Xsens MTw, APDM Opal, Delsys, Noraxon), the top of the ranges sold for sport IMUs.
+  double gyroscope_rad_s = 4000.0 * 3.14159265358979323846 / 180.0;
+  /// |each accelerometer component| <= this, m/s^2; default 32 g (313.8 m/s^2): twice the 16 g class of motion IMUs.
+  double accelerometer_m_s2 = 32.0 * 9.80665;
+  /// |each marker coordinate| <= this, metres from the lab origin; default 50 m: well beyond any capture volume
+  /// (the largest are tens of metres), well below a value that overflows later stages.
+  double marker_m = 50.0;
+  /// |each landmark / pin-marker coordinate| <= this, metres in the CT frame; default 10 m (a CT bore is < 1 m).
+  double specimen_m = 10.0;
+  /// A recorded time step and the declared sample rate may differ by this fraction overall; default 1 %.
+  double rate_tolerance = 0.01;
+  OnImplausible on_implausible = OnImplausible::error;
+
+  void validate() const;  ///< throws InputError unless every limit is finite and positive
+};
+
+std::string to_string(OnImplausible v);
+
+}  // namespace imualign
