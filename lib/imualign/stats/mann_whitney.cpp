@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <boost/math/distributions/normal.hpp>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/stats/hodges_lehmann.h"
 #include "imualign/stats/ranks.h"
 #include "imualign/stats/sample_checks.h"
 #include "imualign/stats/wilcoxon_distribution.h"
@@ -15,11 +17,6 @@ namespace imualign::stats {
 namespace {
 
 constexpr int kExactLimit = 50;  // R: exact when both samples are smaller than this
-
-double median_sorted(const std::vector<double>& v) {
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 }  // namespace
 
@@ -73,15 +70,12 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
   const bool want_exact = options.exact == ExactMode::always || (options.exact == ExactMode::automatic && small);
   r.exact = want_exact && !ranking.has_ties;
 
-  std::vector<double> diffs;
-  diffs.reserve(static_cast<std::size_t>(mn));
-  for (double x : a)
-    for (double y : b) diffs.push_back(x - y);
-  std::sort(diffs.begin(), diffs.end());
-  r.hodges_lehmann = median_sorted(diffs);
+  // The n_a n_b differences a_i - b_j stay implicit; the interval limits are their q-th smallest and q-th largest.
+  const PairwiseDifferences diffs(a, b);
+  r.hodges_lehmann = diffs.median();
   const double alpha = 1.0 - options.confidence_level;
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  const int count = static_cast<int>(diffs.size());
+  const std::uint64_t count = diffs.size();
 
   if (r.exact) {
     const WilcoxonRankSumDistribution dist(na, nb);
@@ -99,9 +93,10 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
         break;
     }
     // Distribution-free interval from order statistics of the differences (as R's exact conf.int).
-    const int q = std::max(1, dist.quantile(options.alternative == Alternative::two_sided ? alpha / 2.0 : alpha));
-    r.ci_low = options.alternative == Alternative::less ? -kInf : diffs[q - 1];
-    r.ci_high = options.alternative == Alternative::greater ? kInf : diffs[count - q];
+    const auto q = static_cast<std::uint64_t>(
+        std::max(1, dist.quantile(options.alternative == Alternative::two_sided ? alpha / 2.0 : alpha)));
+    r.ci_low = options.alternative == Alternative::less ? -kInf : diffs.kth_smallest(q);
+    r.ci_high = options.alternative == Alternative::greater ? kInf : diffs.kth_smallest(count - q + 1);
     r.method = "Mann-Whitney U, exact";
   } else {
     const boost::math::normal standard;
@@ -119,9 +114,11 @@ MannWhitneyResult mann_whitney(std::span<const double> a, std::span<const double
     // Order-statistic interval with the normal approximation of the U quantile (Lehmann 1975, Eq. 2.6).
     const double zq = boost::math::quantile(
         boost::math::complement(standard, options.alternative == Alternative::two_sided ? alpha / 2.0 : alpha));
-    const int q = std::clamp(static_cast<int>(std::floor(mn / 2.0 - zq * sigma)), 1, count);
-    r.ci_low = options.alternative == Alternative::less ? -kInf : diffs[q - 1];
-    r.ci_high = options.alternative == Alternative::greater ? kInf : diffs[count - q];
+    // Clamped while still a double, so that the conversion cannot overflow.
+    const auto q =
+        static_cast<std::uint64_t>(std::clamp(std::floor(mn / 2.0 - zq * sigma), 1.0, static_cast<double>(count)));
+    r.ci_low = options.alternative == Alternative::less ? -kInf : diffs.kth_smallest(q);
+    r.ci_high = options.alternative == Alternative::greater ? kInf : diffs.kth_smallest(count - q + 1);
     r.method = "Mann-Whitney U, normal approximation, tie-corrected";
     if (options.continuity_correction) r.method += ", continuity correction";
     if (want_exact && ranking.has_ties) r.method += " (exact not possible with ties)";

@@ -4,7 +4,8 @@
 //   exact p from the null distribution of U when there are no ties (and, in `automatic` mode, n_a, n_b < 50);
 //   else z = (U - n_a n_b / 2 - c) / sigma, sigma^2 = n_a n_b / 12 [(N + 1) - sum(t^3 - t) / (N (N - 1))],
 //   c the continuity correction (sign(U - n_a n_b / 2) / 2 two-sided, 1/2 greater, -1/2 less) when enabled.
-// Effect size r = |z| / sqrt(N). Hodges-Lehmann shift: median of all a_i - b_j, with a confidence interval.
+// Effect size r = |z| / sqrt(N). Hodges-Lehmann shift: median of all a_i - b_j, with an order-statistic confidence
+// interval (PairwiseDifferences in hodges_lehmann.h: the n_a n_b differences are never formed).
 #include <span>
 #include <string>
 
