@@ -25,6 +25,12 @@ double from_order_key(std::uint64_t key) {
   return std::bit_cast<double>((key & kSignBit) != 0 ? key & ~kSignBit : ~key);
 }
 
+// -0 and +0 compare equal, so sorting all pairs leaves the sign of a zero difference to the sort's arrangement;
+// here a zero order statistic is always +0.
+double positive_zero(double x) {
+  return x == 0.0 ? 0.0 : x;
+}
+
 std::vector<double> sorted_copy(std::span<const double> v, const char* name) {
   for (std::size_t i = 0; i < v.size(); ++i)
     if (std::isnan(v[i])) throw InputError(fmt::format("pairwise differences: sample {} value {} is NaN", name, i + 1));
@@ -108,7 +114,7 @@ double PairwiseDifferences::kth_smallest(std::uint64_t k) const {
   const double smallest = a_.front() - b_.back();
   const double largest = a_.back() - b_.front();
   std::uint64_t below = count_at_most(smallest);
-  if (below >= k) return smallest;
+  if (below >= k) return positive_zero(smallest);
   // Bracket (value of lo, value of hi] on the IEEE total order with count_at_most(lo) = below < k <= at_or_below
   // = count_at_most(hi); bisect on the order keys until the bracket is one key wide or holds few enough differences
   // to select among directly (the first steps find the binary exponent, the later ones halve the count).
@@ -127,13 +133,12 @@ double PairwiseDifferences::kth_smallest(std::uint64_t k) const {
       below = count;
     }
   }
-  // One key wide: the k-th is the element equal to the value of hi; read it off the matrix (this also settles
-  // -0 against +0).
-  if (hi - lo == 1) return largest_at_most(from_order_key(hi));
+  // One key wide: the k-th is the element equal to the value of hi; read it off the matrix.
+  if (hi - lo == 1) return positive_zero(largest_at_most(from_order_key(hi)));
   std::vector<double> candidates = between(from_order_key(lo), from_order_key(hi), at_or_below - below);
   const auto nth = candidates.begin() + static_cast<std::ptrdiff_t>(k - below - 1);
   std::nth_element(candidates.begin(), nth, candidates.end());
-  return *nth;
+  return positive_zero(*nth);
 }
 
 double PairwiseDifferences::median() const {

@@ -26,7 +26,8 @@ class PairwiseDifferences {
   /// #{(i, j) : a_i - b_j < t}, O(n_a + n_b).
   std::uint64_t count_less(double t) const;
   /// The k-th smallest difference, k in [1, size()] (1-based, as R indexes order statistics); throws InputError
-  /// for k outside that range.
+  /// for k outside that range. A zero is returned as +0 (sorting all pairs gives -0 or +0 as the sort falls when
+  /// the data hold -0).
   double kth_smallest(std::uint64_t k) const;
   /// Median: the middle order statistic, or the mean of the two middle ones when size() is even.
   /// Throws InputError when a sample is empty.
