@@ -6,8 +6,8 @@
 // (the matrix of Johnson & Mizoguchi 1978 and Monahan 1984, ACM TOMS Alg. 616). The k-th smallest is found by
 // bisection on the IEEE-754 total order of t, at most 64 walks, until the bracket holds O(n) differences, which
 // are then listed and selected among (nth_element): the result is an element of the set, bitwise equal to what
-// sorting all pairs gives. Cost O(n log n) to sort, O(64 n) per order statistic; memory O(n_a + n_b); 64-bit
-// counts.
+// sorting all pairs gives (a zero as +0, see kth_smallest). Cost O(n log n) to sort, at most 64 O(n) walks per
+// order statistic; memory O(n_a + n_b); 64-bit counts.
 #include <cstdint>
 #include <span>
 #include <vector>
