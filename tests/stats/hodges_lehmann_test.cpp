@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <bit>
 #include <boost/math/distributions/normal.hpp>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -187,11 +186,10 @@ bool is_a_difference(const std::vector<double>& a_sorted, const std::vector<doub
 }
 
 // 50,000 x 90,000 = 4.5e9 differences: past 2^31 and 2^32, 36 GB if formed.
-TEST(PairwiseDifferences, BeyondTwoToTheThirtyTwoPairsInUnderASecond) {
+// Speed is measured in bench/stats_bench.cpp, not asserted here.
+TEST(PairwiseDifferences, BeyondTwoToTheThirtyTwoPairs) {
   constexpr int kNa = 50000;
   constexpr int kNb = 90000;
-  // Release builds take ~0.1 s here on one core; the bound leaves room for a loaded shared machine.
-  constexpr double kTimeBoundS = 1.0;
   for (const bool rounded : {false, true}) {
     SCOPED_TRACE(rounded ? "values rounded to 0.01 (heavy ties)" : "continuous values");
     SeededRng rng(rounded ? 4242 : 2424);
@@ -202,18 +200,11 @@ TEST(PairwiseDifferences, BeyondTwoToTheThirtyTwoPairsInUnderASecond) {
       for (double& x : a) x = std::round(100.0 * x) / 100.0;
       for (double& y : b) y = std::round(100.0 * y) / 100.0;
     }
-    const auto start = std::chrono::steady_clock::now();
     const PairwiseDifferences diffs(a, b);
     const std::uint64_t n = diffs.size();
     const double median = diffs.median();
     const double low = diffs.kth_smallest(n / 40);  // the order statistics an interval needs
     const double high = diffs.kth_smallest(n - n / 40 + 1);
-    const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    ::testing::Test::RecordProperty(rounded ? "seconds_rounded" : "seconds_continuous", std::to_string(elapsed_s));
-    std::printf("%d x %d differences: median and two interval limits in %.3f s\n", kNa, kNb, elapsed_s);
-#ifdef NDEBUG
-    EXPECT_LT(elapsed_s, kTimeBoundS);
-#endif
     ASSERT_EQ(n, std::uint64_t{4'500'000'000});
     EXPECT_LE(low, median);
     EXPECT_LE(median, high);
