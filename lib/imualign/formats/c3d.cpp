@@ -1,0 +1,692 @@
+#include "imualign/formats/c3d.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
+
+// Section and word numbers below are those of C3D.org, "The C3D File Format User Guide" (2008 edition and the
+// c3d.org HTML version of it): the header is block 1 (256 16-bit words, word 1 first), blocks are 512 bytes and
+// numbered from 1.
+namespace imualign {
+namespace {
+
+constexpr std::uint64_t kBlockBytes = 512;
+constexpr int kProcessorIntel = 84;
+constexpr int kProcessorDec = 85;
+constexpr int kProcessorMips = 86;
+constexpr unsigned char kHeaderMagic = 0x50;
+/// Relative difference above which a header copy and its parameter are reported as disagreeing: the header
+/// floats are the same 32-bit values as the parameters when a writer is consistent, so only real differences
+/// (not rounding) exceed it.
+constexpr double kCopyAgreementRel = 1e-5;
+/// ANALOG:RATE / POINT:RATE must be this close to an integer to be taken as samples per frame (rates are floats
+/// such as 2000 and 250, so a true ratio is integral to float precision).
+constexpr double kAnalogRatioIntegralTol = 1e-3;
+/// Frames allowed when a frame holds no bytes (no points, no analog): nothing in the file bounds the count then,
+/// and the time axis alone would otherwise allocate up to 2^32 doubles. 2^24 frames is 46 h at 100 Hz.
+constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 24;
+/// |floor(residual float)| at or above this cannot be a 16-bit residual word stored as a float; such a sample is
+/// taken as invalid.
+constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
+
+enum class Processor { kIntel, kDec, kMips };
+
+const char* processor_name(Processor p) {
+  switch (p) {
+    case Processor::kIntel:
+      return "Intel";
+    case Processor::kDec:
+      return "DEC";
+    case Processor::kMips:
+      return "SGI/MIPS";
+  }
+  return "?";
+}
+
+/// VAX F-floating from its four bytes as stored by a DEC processor: two little-endian 16-bit words, the first
+/// holding sign, 8-bit exponent (bias 128) and the top 7 fraction bits, with a hidden 0.1 binary point
+/// ("0.1f x 2^(e-128)"), i.e. (1 + f/2^23) * 2^(e-129). Exponent 0 is zero (sign 0) or a reserved operand (NaN).
+float dec_float(const unsigned char* b) {
+  const std::uint32_t high = static_cast<std::uint32_t>(b[0]) | (static_cast<std::uint32_t>(b[1]) << 8);
+  const std::uint32_t low = static_cast<std::uint32_t>(b[2]) | (static_cast<std::uint32_t>(b[3]) << 8);
+  const std::uint32_t bits = (high << 16) | low;
+  const bool negative = (bits >> 31) != 0;
+  const int exponent = static_cast<int>((bits >> 23) & 0xFFu);
+  const std::uint32_t fraction = bits & 0x7FFFFFu;
+  if (exponent == 0) return negative ? std::numeric_limits<float>::quiet_NaN() : 0.0f;
+  const double magnitude = std::ldexp(1.0 + static_cast<double>(fraction) / 8388608.0, exponent - 129);
+  return static_cast<float>(negative ? -magnitude : magnitude);
+}
+
+/// Little/big-endian integers and the three float formats, all bounds-checked against the whole file.
+class Bytes {
+ public:
+  Bytes(std::string_view bytes, const std::string& file) : bytes_(bytes), file_(file) {}
+
+  std::uint64_t size() const { return bytes_.size(); }
+  const std::string& file() const { return file_; }
+  void set_processor(Processor p) { processor_ = p; }
+  Processor processor() const { return processor_; }
+
+  [[noreturn]] void fail(std::uint64_t at, const std::string& message) const {
+    throw InputError(file_, 0, fmt::format("byte {}: {}", at, message));
+  }
+
+  /// Throws unless [at, at + n) lies inside the file.
+  void need(std::uint64_t at, std::uint64_t n, const char* what) const {
+    if (at > size() || n > size() - at)
+      fail(at, fmt::format("{} ({} bytes) runs past the end of the file ({} bytes)", what, n, size()));
+  }
+
+  const unsigned char* ptr(std::uint64_t at) const {
+    return reinterpret_cast<const unsigned char*>(bytes_.data()) + at;
+  }
+
+  std::uint8_t u8(std::uint64_t at, const char* what) const {
+    need(at, 1, what);
+    return *ptr(at);
+  }
+  std::int8_t i8(std::uint64_t at, const char* what) const { return static_cast<std::int8_t>(u8(at, what)); }
+  std::uint16_t u16(std::uint64_t at, const char* what) const {
+    need(at, 2, what);
+    return u16_unchecked(ptr(at));
+  }
+  std::int16_t i16(std::uint64_t at, const char* what) const { return static_cast<std::int16_t>(u16(at, what)); }
+  float f32(std::uint64_t at, const char* what) const {
+    need(at, 4, what);
+    return f32_unchecked(ptr(at));
+  }
+
+  std::uint16_t u16_unchecked(const unsigned char* b) const {
+    if (processor_ == Processor::kMips) return static_cast<std::uint16_t>((b[0] << 8) | b[1]);
+    return static_cast<std::uint16_t>(b[0] | (b[1] << 8));
+  }
+  float f32_unchecked(const unsigned char* b) const {
+    switch (processor_) {
+      case Processor::kDec:
+        return dec_float(b);
+      case Processor::kMips: {
+        const std::uint32_t bits = (std::uint32_t{b[0]} << 24) | (std::uint32_t{b[1]} << 16) |
+                                   (std::uint32_t{b[2]} << 8) | std::uint32_t{b[3]};
+        return std::bit_cast<float>(bits);
+      }
+      case Processor::kIntel:
+        break;
+    }
+    const std::uint32_t bits =
+        std::uint32_t{b[0]} | (std::uint32_t{b[1]} << 8) | (std::uint32_t{b[2]} << 16) | (std::uint32_t{b[3]} << 24);
+    return std::bit_cast<float>(bits);
+  }
+
+ private:
+  std::string_view bytes_;
+  const std::string& file_;
+  Processor processor_ = Processor::kIntel;
+};
+
+/// One parameter record of the parameter section; its data stay in the file bytes.
+struct Parameter {
+  int group_id = 0;
+  std::string name;  // upper case
+  int type = 0;      // -1 char, 1 byte, 2 int16, 4 float
+  std::vector<std::uint64_t> dims;
+  std::uint64_t data_at = 0;  // byte offset of the data in the file
+  std::uint64_t count = 0;    // number of elements (product of dims; 1 for a scalar)
+};
+
+struct ParameterSection {
+  std::uint64_t begin = 0;  // byte offset of the section header
+  std::uint64_t end = 0;    // one past the last byte of the last parameter block
+  int blocks = 0;
+  std::map<int, std::string> group_names;   // by positive group id
+  std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
+};
+
+std::string upper(std::string s) {
+  for (char& c : s)
+    if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
+  return s;
+}
+std::string lower(std::string s) {
+  for (char& c : s)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return s;
+}
+std::string trim(std::string_view s) {
+  const auto is_pad = [](char c) { return c == ' ' || c == '\0' || c == '\t' || c == '\r' || c == '\n'; };
+  std::size_t b = 0, e = s.size();
+  while (b < e && is_pad(s[b])) ++b;
+  while (e > b && is_pad(s[e - 1])) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+/// Walks the chain of groups and parameters (User Guide, "Parameter section"): each record is a signed name
+/// length (negative = locked, 0 = end), a signed id (negative = group, positive = parameter of group |id|), the
+/// name, a 16-bit offset from that offset word to the next record (0 = last), then the group description or the
+/// parameter's type, dimensions, data and description.
+ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, int blocks,
+                                        std::vector<std::string>& warnings) {
+  ParameterSection section;
+  section.begin = begin;
+  section.blocks = blocks;
+  section.end = begin + static_cast<std::uint64_t>(blocks) * kBlockBytes;
+  if (section.end > in.size())
+    in.fail(begin + 2,
+            fmt::format("parameter section of {} blocks ends at byte {}, past the end of the file ({} bytes)", blocks,
+                        section.end, in.size()));
+  const auto need_in_section = [&](std::uint64_t at, std::uint64_t n, const char* what) {
+    if (at > section.end || n > section.end - at)
+      in.fail(at,
+              fmt::format("{} ({} bytes) runs past the end of the parameter section (byte {})", what, n, section.end));
+  };
+
+  std::uint64_t pos = begin + 4;
+  while (pos + 2 <= section.end) {
+    const int name_length = in.i8(pos, "parameter name length");
+    const int id = in.i8(pos + 1, "parameter group id");
+    if (name_length == 0) break;
+    const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
+    need_in_section(pos + 2, n + 2, "parameter name and offset");
+    const std::string name = upper(std::string(reinterpret_cast<const char*>(in.ptr(pos + 2)), n));
+    const std::uint64_t offset_at = pos + 2 + n;
+    const std::int16_t offset = in.i16(offset_at, "parameter offset");
+    const std::uint64_t body = offset_at + 2;
+
+    if (id < 0) {
+      section.group_names.emplace(-id, name);
+    } else if (id > 0) {
+      need_in_section(body, 2, "parameter type and dimension count");
+      Parameter p;
+      p.group_id = id;
+      p.name = name;
+      p.type = in.i8(body, "parameter type");
+      const int ndims = in.u8(body + 1, "parameter dimension count");
+      need_in_section(body + 2, static_cast<std::uint64_t>(ndims), "parameter dimensions");
+      p.count = 1;
+      const std::uint64_t room = section.end - (body + 2 + static_cast<std::uint64_t>(ndims));
+      for (int d = 0; d < ndims; ++d) {
+        const std::uint64_t dim = in.u8(body + 2 + static_cast<std::uint64_t>(d), "parameter dimension");
+        p.dims.push_back(dim);
+        p.count *= dim;
+        if (p.count > room)  // dims are at most 255 each, so this check before the next product avoids overflow
+          in.fail(body + 2,
+                  fmt::format("dimensions of parameter {} multiply past the end of the parameter section", name));
+      }
+      p.data_at = body + 2 + static_cast<std::uint64_t>(ndims);
+      const int element_bytes = std::abs(p.type);
+      if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
+        need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
+        // Parameters may precede their group; the group name is resolved after the whole chain is read.
+        const auto key = fmt::format("{}:{}", p.group_id, p.name);
+        if (!section.by_key.emplace(key, std::move(p)).second)
+          warnings.push_back(fmt::format("parameter {} of group {} appears twice; the first is used", name, id));
+      } else {
+        warnings.push_back(fmt::format("byte {}: parameter {} has unknown type {}; ignored", body, name, p.type));
+      }
+    } else {
+      warnings.push_back(fmt::format("byte {}: record {} has group id 0; ignored", pos, name));
+    }
+
+    if (offset == 0) break;
+    std::uint64_t next = offset_at + static_cast<std::uint64_t>(static_cast<std::int64_t>(offset));
+    if (offset < 0) {
+      // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
+      next = offset_at + static_cast<std::uint16_t>(offset);
+      if (next > section.end) in.fail(offset_at, fmt::format("parameter offset {} points before its record", offset));
+      warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
+                                     static_cast<std::uint16_t>(offset)));
+    }
+    if (next > section.end)
+      in.fail(offset_at, fmt::format("parameter offset {} points to byte {}, outside the parameter section "
+                                     "(bytes {}..{})",
+                                     offset, next, section.begin, section.end));
+    if (next <= offset_at) in.fail(offset_at, fmt::format("parameter offset {} does not advance", offset));
+    pos = next;
+  }
+
+  // Re-key by group name.
+  std::map<std::string, Parameter> by_name;
+  for (auto& [key, p] : section.by_key) {
+    const auto g = section.group_names.find(p.group_id);
+    if (g == section.group_names.end()) {
+      warnings.push_back(
+          fmt::format("parameter {} belongs to group {}, which is not defined; ignored", p.name, p.group_id));
+      continue;
+    }
+    by_name.emplace(g->second + ":" + p.name, std::move(p));
+  }
+  section.by_key = std::move(by_name);
+  return section;
+}
+
+class Parameters {
+ public:
+  Parameters(const Bytes& in, const ParameterSection& section) : in_(in), section_(section) {}
+
+  const Parameter* find(const std::string& group, const std::string& name) const {
+    const auto it = section_.by_key.find(group + ":" + name);
+    return it == section_.by_key.end() ? nullptr : &it->second;
+  }
+
+  /// Element i of a numeric parameter; int16 words are read as unsigned when `unsigned_int16` (counts and block
+  /// numbers, which the User Guide allows to exceed 32767).
+  std::optional<double> number(const Parameter* p, std::uint64_t i = 0, bool unsigned_int16 = false) const {
+    if (p == nullptr || i >= p->count) return std::nullopt;
+    switch (p->type) {
+      case 1:
+        return static_cast<double>(in_.u8(p->data_at + i, "parameter data"));
+      case 2: {
+        const std::uint16_t w = in_.u16(p->data_at + 2 * i, "parameter data");
+        return unsigned_int16 ? static_cast<double>(w) : static_cast<double>(static_cast<std::int16_t>(w));
+      }
+      case 4:
+        return static_cast<double>(in_.f32(p->data_at + 4 * i, "parameter data"));
+      default:
+        return std::nullopt;
+    }
+  }
+  std::optional<double> number(const std::string& group, const std::string& name, bool unsigned_int16 = false) const {
+    return number(find(group, name), 0, unsigned_int16);
+  }
+
+  /// A character parameter as strings: dims[0] is the string length, the other dims count the strings.
+  std::vector<std::string> strings(const Parameter* p) const {
+    std::vector<std::string> out;
+    if (p == nullptr || p->type != -1) return out;
+    const std::uint64_t length = p->dims.empty() ? 1 : p->dims[0];
+    if (length == 0) return out;
+    const std::uint64_t n = p->count / length;
+    for (std::uint64_t k = 0; k < n; ++k)
+      out.push_back(trim(std::string_view(reinterpret_cast<const char*>(in_.ptr(p->data_at + k * length)), length)));
+    return out;
+  }
+
+ private:
+  const Bytes& in_;
+  const ParameterSection& section_;
+};
+
+bool differ(double a, double b) {
+  return std::abs(a - b) > kCopyAgreementRel * std::max(std::abs(a), std::abs(b));
+}
+
+/// Length unit of POINT:UNITS -> metres per unit.
+std::optional<double> metres_per_unit(const std::string& unit) {
+  const std::string u = lower(trim(unit));
+  if (u == "mm" || u == "millimeter" || u == "millimeters" || u == "millimetre" || u == "millimetres") return 1e-3;
+  if (u == "cm" || u == "centimeter" || u == "centimeters" || u == "centimetre" || u == "centimetres") return 1e-2;
+  if (u == "m" || u == "meter" || u == "meters" || u == "metre" || u == "metres") return 1.0;
+  return std::nullopt;
+}
+
+std::string fmt_number(double v) {
+  return fmt::format("{}", v);
+}
+
+}  // namespace
+
+void C3dOptions::validate() const {
+  require(max_file_bytes > 0, "C3dOptions::max_file_bytes must be positive");
+}
+
+MarkerTable read_c3d(const std::filesystem::path& path, const C3dOptions& options, const std::string& display_name) {
+  options.validate();
+  const std::string name = display_name.empty() ? path.string() : display_name;
+  const std::string bytes = read_text_file(path, name, options.max_file_bytes);
+  return parse_c3d(bytes, name, options);
+}
+
+MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, const C3dOptions& options) {
+  options.validate();
+  Bytes in(bytes, display_name);
+  MarkerTable table;
+  table.source = display_name;
+  table.format = "c3d";
+  if (in.size() > options.max_file_bytes)
+    in.fail(0, fmt::format("{} bytes exceed the limit of {} bytes", in.size(), options.max_file_bytes));
+
+  // Header, word 1: byte 1 = block of the parameter section, byte 2 = 0x50.
+  in.need(0, kBlockBytes, "header block");
+  const std::uint64_t parameter_block = in.u8(0, "parameter block pointer");
+  if (in.u8(1, "header key") != kHeaderMagic)
+    in.fail(1, fmt::format("not a C3D file: header byte 2 is 0x{:02X}, not 0x50", in.u8(1, "header key")));
+  if (parameter_block < 2)
+    in.fail(0, fmt::format("parameter section pointer is block {}; it must come after the header block 1",
+                           parameter_block));
+  const std::uint64_t parameter_begin = (parameter_block - 1) * kBlockBytes;
+  in.need(parameter_begin, 4, "parameter section header");
+
+  // Parameter section header: byte 3 = number of parameter blocks, byte 4 = 83 + processor type.
+  const int processor_byte = in.u8(parameter_begin + 3, "processor type");
+  switch (processor_byte) {
+    case kProcessorIntel:
+      in.set_processor(Processor::kIntel);
+      break;
+    case kProcessorDec:
+      in.set_processor(Processor::kDec);
+      break;
+    case kProcessorMips:
+      in.set_processor(Processor::kMips);
+      break;
+    default:
+      in.fail(parameter_begin + 3,
+              fmt::format("unknown processor type {} (84 Intel, 85 DEC, 86 SGI/MIPS)", processor_byte));
+  }
+  int parameter_blocks = in.u8(parameter_begin + 2, "number of parameter blocks");
+
+  // Header words 2..12 in the file's byte order.
+  const long header_points = in.u16(2, "header word 2");
+  const long header_analog_total = in.u16(4, "header word 3");
+  const long header_first = in.u16(6, "header word 4");
+  const long header_last = in.u16(8, "header word 5");
+  const long header_max_gap = in.u16(10, "header word 6");
+  const double header_scale = in.f32(12, "header words 7-8");
+  const long header_data_start = in.u16(16, "header word 9");
+  const long header_analog_per_channel = in.u16(18, "header word 10");
+  const double header_rate = in.f32(20, "header words 11-12");
+
+  if (parameter_blocks == 0) {
+    // Not allowed by the guide, but the section can still be bounded by the data that follow it.
+    const std::uint64_t to_data = header_data_start > static_cast<long>(parameter_block)
+                                      ? static_cast<std::uint64_t>(header_data_start) - parameter_block
+                                      : 0;
+    if (to_data == 0 || to_data > 255)
+      in.fail(parameter_begin + 2, "the parameter section has 0 blocks and header word 9 does not bound it");
+    parameter_blocks = static_cast<int>(to_data);
+    table.warnings.push_back(
+        fmt::format("parameter section header gives 0 blocks; {} assumed from header word 9", parameter_blocks));
+  }
+  const ParameterSection section = read_parameter_section(in, parameter_begin, parameter_blocks, table.warnings);
+  const Parameters params(in, section);
+  const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
+
+  // Number of points: POINT:USED (header word 2 is its copy).
+  long points = header_points;
+  if (const auto used = params.number("POINT", "USED", true)) {
+    points = static_cast<long>(*used);
+    if (*used < 0 || *used != std::floor(*used))
+      in.fail(params.find("POINT", "USED")->data_at, fmt::format("POINT:USED is {}", *used));
+    if (points != header_points)
+      table.warnings.push_back(
+          fmt::format("POINT:USED is {} but header word 2 says {}; POINT:USED is used", points, header_points));
+  } else {
+    table.warnings.push_back(fmt::format("no POINT:USED; header word 2 gives {} points", header_points));
+  }
+
+  // Storage: a negative POINT:SCALE means 32-bit floats already in POINT:UNITS, else int16 x scale.
+  double scale = header_scale;
+  const Parameter* scale_param = params.find("POINT", "SCALE");
+  if (const auto s = params.number(scale_param)) {
+    if (differ(*s, header_scale))
+      table.warnings.push_back(
+          fmt::format("POINT:SCALE is {} but header words 7-8 say {}; POINT:SCALE is used", *s, header_scale));
+    scale = *s;
+  }
+  if (!std::isfinite(scale)) in.fail(position_of(scale_param, 12), fmt::format("point scale is {}", scale));
+  const bool float_storage = scale < 0;
+  if (scale == 0 && points > 0)
+    in.fail(position_of(scale_param, 12), "point scale is 0, so integer coordinates cannot be scaled");
+  const std::uint64_t word_bytes = float_storage ? 4 : 2;
+
+  // Frame rate: POINT:RATE (header words 11-12 are its copy).
+  double rate_hz = header_rate;
+  const Parameter* rate_param = params.find("POINT", "RATE");
+  if (const auto r = params.number(rate_param)) {
+    if (differ(*r, header_rate))
+      table.warnings.push_back(
+          fmt::format("POINT:RATE is {} but header words 11-12 say {}; POINT:RATE is used", *r, header_rate));
+    rate_hz = *r;
+  }
+  if (!(rate_hz > 0) || !std::isfinite(rate_hz))
+    in.fail(position_of(rate_param, 20), fmt::format("frame rate is {} Hz; it must be positive", rate_hz));
+
+  // Data start. The guide ("3D data section"; "Notes for programmers - C3D header", note 4) says the data
+  // section starts at the block given by POINT:DATA_START, read as unsigned 16-bit, and that header word 9 is a
+  // copy for quick access. Rule: POINT:DATA_START when present and sane (after the parameter section, not past
+  // the end of the file), else header word 9 when sane; a disagreement is a warning.
+  const auto data_start_sane = [&](long block) {
+    if (block < 1) return false;
+    const std::uint64_t at = (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
+    return at >= section.end && at <= in.size();
+  };
+  const auto data_start_problem = [&](long block, std::uint64_t at_byte) -> void {
+    const std::uint64_t at = block < 1 ? 0 : (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
+    if (at < section.end)
+      in.fail(at_byte, fmt::format("data start block {} lies inside the header or parameter section (blocks 1..{})",
+                                   block, section.end / kBlockBytes));
+    in.fail(at_byte,
+            fmt::format("data start block {} (byte {}) is past the end of the file ({} bytes)", block, at, in.size()));
+  };
+  long data_start_block = header_data_start;
+  const Parameter* data_start_param = params.find("POINT", "DATA_START");
+  if (const auto d = params.number(data_start_param, 0, true)) {
+    const long param_block = static_cast<long>(*d);
+    if (data_start_sane(param_block)) {
+      if (param_block != header_data_start)
+        table.warnings.push_back(
+            fmt::format("POINT:DATA_START is block {} but header word 9 says {}; "
+                        "POINT:DATA_START is used",
+                        param_block, header_data_start));
+      data_start_block = param_block;
+    } else if (data_start_sane(header_data_start)) {
+      table.warnings.push_back(
+          fmt::format("POINT:DATA_START (block {}) is not usable; header word 9 (block {}) is used", param_block,
+                      header_data_start));
+    } else {
+      data_start_problem(param_block, data_start_param->data_at);
+    }
+  } else {
+    table.warnings.push_back("no POINT:DATA_START; header word 9 is used");
+    if (!data_start_sane(header_data_start)) data_start_problem(header_data_start, 16);
+  }
+  const std::uint64_t data_begin = (static_cast<std::uint64_t>(data_start_block) - 1) * kBlockBytes;
+
+  // Frames: header words 4 and 5, or the 32-bit TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (two 16-bit words,
+  // low word first) that carry frame numbers beyond 65535.
+  std::int64_t first_frame = header_first;
+  std::int64_t last_frame = header_last;
+  const auto field32 = [&](const char* name) -> std::optional<std::int64_t> {
+    const Parameter* p = params.find("TRIAL", name);
+    if (p == nullptr) return std::nullopt;
+    if (p->type == 2 && p->count >= 2)
+      return static_cast<std::int64_t>(*params.number(p, 0, true)) +
+             (static_cast<std::int64_t>(*params.number(p, 1, true)) << 16);
+    const auto v = params.number(p, 0, true);
+    if (!v || !std::isfinite(*v) || std::abs(*v) > 4294967295.0) return std::nullopt;
+    return static_cast<std::int64_t>(*v);
+  };
+  const auto trial_start = field32("ACTUAL_START_FIELD");
+  const auto trial_end = field32("ACTUAL_END_FIELD");
+  if (trial_start && trial_end) {
+    if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
+      table.warnings.push_back(
+          fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words "
+                      "4-5 say {}..{}; TRIAL is used",
+                      *trial_start, *trial_end, header_first, header_last));
+    first_frame = *trial_start;
+    last_frame = *trial_end;
+  }
+  const std::int64_t frame_count = last_frame - first_frame + 1;
+  if (frame_count < 0)
+    in.fail(6, fmt::format("frame count is negative: first frame {}, last frame {}", first_frame, last_frame));
+  const auto frames = static_cast<std::uint64_t>(frame_count);
+  if (const auto pf = params.number("POINT", "FRAMES", true);
+      pf && !(trial_start && trial_end) && static_cast<std::int64_t>(*pf) != frame_count)
+    table.warnings.push_back(
+        fmt::format("POINT:FRAMES is {} but the header gives {} frames; the header is used", *pf, frame_count));
+
+  // Analog samples stored after the points of each frame: ANALOG:USED channels x ANALOG:RATE / POINT:RATE
+  // samples (header word 3 holds the product, word 10 the samples per channel).
+  long analog_channels = 0;
+  long analog_per_channel = header_analog_per_channel;
+  std::uint64_t analog_total = static_cast<std::uint64_t>(header_analog_total);
+  double analog_rate_hz = rate_hz * static_cast<double>(header_analog_per_channel);
+  std::optional<std::uint64_t> header_analog_fallback;
+  if (const auto used = params.number("ANALOG", "USED", true)) {
+    analog_channels = static_cast<long>(*used);
+    if (analog_channels == 0) {
+      analog_per_channel = 0;
+    } else if (const auto ar = params.number("ANALOG", "RATE"); ar && *ar > 0 && std::isfinite(*ar)) {
+      analog_rate_hz = *ar;
+      const double ratio = *ar / rate_hz;
+      if (ratio >= 0.5 && std::abs(ratio - std::round(ratio)) <= kAnalogRatioIntegralTol * ratio) {
+        analog_per_channel = static_cast<long>(std::round(ratio));
+      } else {
+        table.warnings.push_back(fmt::format("ANALOG:RATE / POINT:RATE = {} is not an integer; header used", ratio));
+        analog_per_channel =
+            header_analog_per_channel > 0 ? header_analog_per_channel : header_analog_total / analog_channels;
+      }
+    } else {
+      analog_per_channel =
+          header_analog_per_channel > 0 ? header_analog_per_channel : header_analog_total / analog_channels;
+    }
+    analog_total = static_cast<std::uint64_t>(analog_channels) * static_cast<std::uint64_t>(analog_per_channel);
+    if (analog_total != static_cast<std::uint64_t>(header_analog_total)) {
+      table.warnings.push_back(fmt::format("analog parameters give {} samples per frame but header word 3 says {}",
+                                           analog_total, header_analog_total));
+      header_analog_fallback = static_cast<std::uint64_t>(header_analog_total);
+    }
+  } else if (header_analog_per_channel > 0) {
+    analog_channels = header_analog_total / header_analog_per_channel;
+  }
+
+  // Frame size and the truncation check; if the analog parameters do not fit the file but header word 3 does,
+  // the header wins (the points are what this reader needs and they precede the analog samples).
+  const auto frame_bytes_for = [&](std::uint64_t analog) {
+    return (4 * static_cast<std::uint64_t>(points) + analog) * word_bytes;
+  };
+  const auto fits = [&](std::uint64_t frame_bytes) {
+    return frames == 0 || (frame_bytes <= (in.size() - data_begin) / frames);
+  };
+  std::uint64_t frame_bytes = frame_bytes_for(analog_total);
+  if (!fits(frame_bytes) && header_analog_fallback && fits(frame_bytes_for(*header_analog_fallback))) {
+    table.warnings.push_back("the analog parameters do not fit the file; header word 3 is used");
+    analog_total = *header_analog_fallback;
+    frame_bytes = frame_bytes_for(analog_total);
+  }
+  if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
+    in.fail(6, fmt::format("{} frames with no point or analog data", frames));
+  if (!fits(frame_bytes))
+    in.fail(data_begin, fmt::format("file truncated: {} frames of {} bytes ({} points, {} analog samples, {}) need "
+                                    "{} bytes from byte {}, the file has {}",
+                                    frames, frame_bytes, points, analog_total, float_storage ? "float" : "int16",
+                                    static_cast<double>(frames) * static_cast<double>(frame_bytes), data_begin,
+                                    in.size() - data_begin));
+  const std::uint64_t data_end = data_begin + frames * frame_bytes;
+  if (frame_bytes > 0 && in.size() - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
+    table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data", in.size() - data_end, frames));
+
+  // Units.
+  const Parameter* units_param = params.find("POINT", "UNITS");
+  const auto unit_strings = params.strings(units_param);
+  double unit_m = 1e-3;
+  if (units_param == nullptr || unit_strings.empty()) {
+    table.units = "mm";
+    if (points > 0) table.warnings.push_back("no POINT:UNITS; mm assumed");
+  } else {
+    table.units = unit_strings.front();
+    const auto m = metres_per_unit(table.units);
+    if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
+    unit_m = *m;
+  }
+
+  // Labels: POINT:LABELS, continued by LABELS2, LABELS3, ... for more than 255 points.
+  std::vector<std::string> labels = params.strings(params.find("POINT", "LABELS"));
+  for (int k = 2; labels.size() < static_cast<std::size_t>(points); ++k) {
+    const Parameter* more = params.find("POINT", fmt::format("LABELS{}", k));
+    if (more == nullptr) break;
+    const auto extra = params.strings(more);
+    labels.insert(labels.end(), extra.begin(), extra.end());
+  }
+  const std::size_t labels_in_file = labels.size();
+  if (labels.size() < static_cast<std::size_t>(points))
+    table.warnings.push_back(
+        fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
+  labels.resize(static_cast<std::size_t>(points));
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i].empty()) {
+      labels[i] = fmt::format("POINT{}", i + 1);
+      if (i < labels_in_file) table.warnings.push_back(fmt::format("point {} has an empty label", i + 1));
+    }
+  }
+
+  // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
+  // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
+  // integer and its low 16 bits are read as signed (65535.0 -> -1). The camera mask in the high byte is ignored.
+  const auto n_points = static_cast<std::size_t>(points);
+  const auto n_frames = static_cast<Eigen::Index>(frames);
+  table.labels = labels;
+  table.positions_m.assign(n_points, Series3(n_frames, 3));
+  table.gap_frames.assign(n_points, 0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double int_to_m = scale * unit_m;
+  for (std::uint64_t f = 0; f < frames; ++f) {
+    const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
+    for (std::size_t p = 0; p < n_points; ++p) {
+      const unsigned char* s = frame + p * 4 * word_bytes;
+      double xyz[3];
+      bool valid = true;
+      if (float_storage) {
+        for (int c = 0; c < 3; ++c) xyz[c] = static_cast<double>(in.f32_unchecked(s + 4 * c)) * unit_m;
+        const double residual = in.f32_unchecked(s + 12);
+        if (!std::isfinite(residual) || std::abs(std::floor(residual)) >= kMaxResidualFloat) {
+          valid = false;
+        } else {
+          const auto word = static_cast<std::uint16_t>(static_cast<std::int64_t>(std::floor(residual)) & 0xFFFF);
+          valid = static_cast<std::int16_t>(word) >= 0;
+        }
+        valid = valid && std::isfinite(xyz[0]) && std::isfinite(xyz[1]) && std::isfinite(xyz[2]);
+      } else {
+        for (int c = 0; c < 3; ++c)
+          xyz[c] = static_cast<double>(static_cast<std::int16_t>(in.u16_unchecked(s + 2 * c))) * int_to_m;
+        valid = static_cast<std::int16_t>(in.u16_unchecked(s + 6)) >= 0;
+      }
+      auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+      if (valid) {
+        row << xyz[0], xyz[1], xyz[2];
+      } else {
+        row.setConstant(nan);
+        ++table.gap_frames[p];
+      }
+    }
+  }
+
+  table.rate_hz = rate_hz;
+  table.first_frame = static_cast<long>(first_frame);
+  table.time_s.resize(n_frames);
+  for (Eigen::Index i = 0; i < n_frames; ++i)
+    table.time_s[i] = (static_cast<double>(first_frame - 1) + static_cast<double>(i)) / rate_hz;
+
+  table.info = {
+      {"processor", processor_name(in.processor())},
+      {"storage", float_storage ? "float" : "int16"},
+      {"scale", fmt_number(scale)},
+      {"parameter_block", fmt::format("{}", parameter_block)},
+      {"parameter_blocks", fmt::format("{}", parameter_blocks)},
+      {"data_start_block", fmt::format("{}", data_start_block)},
+      {"points", fmt::format("{}", points)},
+      {"labels_in_file", fmt::format("{}", labels_in_file)},
+      {"frames", fmt::format("{}", frames)},
+      {"first_frame", fmt::format("{}", first_frame)},
+      {"rate_hz", fmt_number(rate_hz)},
+      {"analog_channels", fmt::format("{}", analog_channels)},
+      {"analog_samples_per_frame", fmt::format("{}", analog_total)},
+      {"analog_rate_hz", fmt_number(analog_channels > 0 ? analog_rate_hz : 0.0)},
+      {"max_interpolation_gap", fmt::format("{}", header_max_gap)},
+  };
+  return table;
+}
+
+}  // namespace imualign
