@@ -1,0 +1,781 @@
+// C3D reader: synthetic files from a small writer (every processor and storage, gaps, layout variants, bad input)
+// and the c3d.org / OpenSim sample files of ../shared/real-data.
+#include "imualign/formats/c3d.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "imualign/core/error.h"
+#include "support/real_data.h"
+
+namespace imualign {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr int kIntel = 84;
+constexpr int kDec = 85;
+constexpr int kMips = 86;
+constexpr std::size_t kBlock = 512;
+
+/// A float coordinate is stored as a 32-bit float: recovered exactly to float precision (relative 2^-23, and
+/// the mm -> m product adds one double rounding, far below it).
+constexpr double kFloatRel = 1.2e-7;
+/// Eb015pi (int16 x 0.08333 mm) and Eb015pr (float) hold the same trial, and the guide's suite asks readers to
+/// agree to 1e-4 mm. Measured: every float coordinate of Eb015pr is exactly float(count x float scale), so it
+/// carries the float rounding of a ~3000 mm value (half an ulp, 1.2e-4 mm); the exact int16 reading in double
+/// therefore differs by up to 1.017e-4 mm. The 1e-4 mm bound holds once the int16 reading is rounded to float
+/// like the file's (it is then exact), and the raw difference is bounded by half a float ulp.
+constexpr double kIntFloatAgreementMm = 1e-4;
+constexpr double kHalfFloatUlpRel = 0.6e-7;  // 2^-24 = 5.96e-8
+
+// ------------------------------------------------------------------------------------------------------------
+// A minimal C3D writer for the tests.
+
+struct Sample {
+  double x = 0, y = 0, z = 0;  // in the file's units
+  double residual = 0;         // the residual word (int16) or its float copy
+};
+
+struct RawParam {
+  std::string group;
+  std::string name;
+  int type = 2;
+  std::vector<int> dims;
+  std::vector<unsigned char> data;  // already in the file's byte order
+};
+
+struct SynthC3d {
+  int processor = kIntel;
+  double scale = 0.25;  // < 0: float storage
+  double rate_hz = 100.0;
+  std::string units = "mm";
+  long first_frame = 1;
+  int parameter_block = 2;
+  std::vector<std::string> labels;
+  int labels_split = 0;  // > 0: LABELS holds this many, LABELS2 the rest
+  long used = -1;        // POINT:USED; -1 = number of samples per frame
+  std::vector<std::vector<Sample>> frames;
+  int analog_channels = 0;
+  int analog_per_channel = 0;
+  double analog_value = 1234.0;
+  bool params_before_groups = false;
+  bool locked = false;
+  bool write_units = true;
+  std::optional<long> data_start_param;  // POINT:DATA_START when it differs from the real start
+  std::optional<long> header_data_start;
+  std::optional<std::pair<std::int64_t, std::int64_t>> trial_fields;
+  std::optional<long> header_last_frame;
+  int blocks_between_params_and_data = 0;
+  std::vector<RawParam> extra;
+};
+
+struct Built {
+  std::string bytes;
+  std::size_t parameter_begin = 0;
+  std::size_t first_offset_at = 0;  // offset word of the first record
+  std::size_t data_begin = 0;
+};
+
+class Encoder {
+ public:
+  explicit Encoder(int processor) : processor_(processor) {}
+  void u16(std::vector<unsigned char>& out, std::uint16_t v) const {
+    if (processor_ == kMips) {
+      out.push_back(static_cast<unsigned char>(v >> 8));
+      out.push_back(static_cast<unsigned char>(v & 0xFF));
+    } else {
+      out.push_back(static_cast<unsigned char>(v & 0xFF));
+      out.push_back(static_cast<unsigned char>(v >> 8));
+    }
+  }
+  void i16(std::vector<unsigned char>& out, long v) const { u16(out, static_cast<std::uint16_t>(v & 0xFFFF)); }
+  void f32(std::vector<unsigned char>& out, float v) const {
+    if (processor_ == kDec) {
+      // VAX F: IEEE bits of 4v with the two 16-bit halves swapped, each little-endian; zero is all zero bits.
+      const std::uint32_t bits = v == 0.0f ? 0u : std::bit_cast<std::uint32_t>(v * 4.0f);
+      const std::uint16_t hi = static_cast<std::uint16_t>(bits >> 16), lo = static_cast<std::uint16_t>(bits);
+      out.insert(out.end(), {static_cast<unsigned char>(hi & 0xFF), static_cast<unsigned char>(hi >> 8),
+                             static_cast<unsigned char>(lo & 0xFF), static_cast<unsigned char>(lo >> 8)});
+      return;
+    }
+    const std::uint32_t bits = std::bit_cast<std::uint32_t>(v);
+    if (processor_ == kMips) {
+      for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<unsigned char>(bits >> s));
+    } else {
+      for (int s = 0; s <= 24; s += 8) out.push_back(static_cast<unsigned char>(bits >> s));
+    }
+  }
+
+ private:
+  int processor_;
+};
+
+RawParam int_param(const Encoder& e, std::string group, std::string name, std::vector<long> values, bool scalar) {
+  RawParam p{std::move(group), std::move(name), 2, {}, {}};
+  if (!scalar) p.dims = {static_cast<int>(values.size())};
+  for (long v : values) e.i16(p.data, v);
+  return p;
+}
+RawParam float_param(const Encoder& e, std::string group, std::string name, float value) {
+  RawParam p{std::move(group), std::move(name), 4, {}, {}};
+  e.f32(p.data, value);
+  return p;
+}
+RawParam string_param(std::string group, std::string name, const std::vector<std::string>& values, int length) {
+  RawParam p{std::move(group), std::move(name), -1, {length, static_cast<int>(values.size())}, {}};
+  for (const auto& v : values) {
+    std::string padded = v;
+    padded.resize(static_cast<std::size_t>(length), ' ');
+    p.data.insert(p.data.end(), padded.begin(), padded.end());
+  }
+  return p;
+}
+
+Built build(const SynthC3d& c) {
+  const Encoder e(c.processor);
+  const bool float_storage = c.scale < 0;
+  const long n_points = c.frames.empty() ? static_cast<long>(c.labels.size()) : static_cast<long>(c.frames[0].size());
+  const long used = c.used >= 0 ? c.used : n_points;
+  const long n_frames = static_cast<long>(c.frames.size());
+  const long last_frame = c.first_frame + n_frames - 1;
+
+  // Parameters; DATA_START is patched once the section size is known.
+  std::vector<RawParam> params;
+  params.push_back(int_param(e, "POINT", "USED", {used}, true));
+  params.push_back(float_param(e, "POINT", "SCALE", static_cast<float>(c.scale)));
+  params.push_back(float_param(e, "POINT", "RATE", static_cast<float>(c.rate_hz)));
+  params.push_back(int_param(e, "POINT", "DATA_START", {0}, true));
+  params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
+  if (c.write_units) params.push_back(string_param("POINT", "UNITS", {c.units}, static_cast<int>(c.units.size())));
+  if (c.labels_split > 0) {
+    const auto split = c.labels.begin() + c.labels_split;
+    params.push_back(string_param("POINT", "LABELS", {c.labels.begin(), split}, 8));
+    params.push_back(string_param("POINT", "LABELS2", {split, c.labels.end()}, 8));
+  } else if (!c.labels.empty()) {
+    params.push_back(string_param("POINT", "LABELS", c.labels, 8));
+  }
+  params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
+  params.push_back(int_param(e, "ANALOG", "USED", {c.analog_channels}, true));
+  params.push_back(float_param(e, "ANALOG", "RATE", static_cast<float>(c.rate_hz * c.analog_per_channel)));
+  if (c.trial_fields) {
+    const auto [s, t] = *c.trial_fields;
+    params.push_back(int_param(e, "TRIAL", "ACTUAL_START_FIELD", {s & 0xFFFF, s >> 16}, false));
+    params.push_back(int_param(e, "TRIAL", "ACTUAL_END_FIELD", {t & 0xFFFF, t >> 16}, false));
+  }
+  for (const auto& p : c.extra) params.push_back(p);
+
+  const std::vector<std::string> groups = {"POINT", "ANALOG", "TRIAL", "EXTRA"};
+  const auto group_id = [&](const std::string& g) {
+    for (std::size_t i = 0; i < groups.size(); ++i)
+      if (groups[i] == g) return static_cast<int>(i) + 1;
+    return 99;
+  };
+  std::vector<unsigned char> section = {1, 0x50, 0, static_cast<unsigned char>(c.processor)};
+  std::size_t first_offset_at = 0, data_start_at = 0;
+  const auto put_record = [&](const std::string& name, int id, const std::vector<unsigned char>& body) {
+    const int len = static_cast<int>(name.size());
+    section.push_back(static_cast<unsigned char>(c.locked ? -len : len));
+    section.push_back(static_cast<unsigned char>(static_cast<signed char>(id)));
+    section.insert(section.end(), name.begin(), name.end());
+    if (first_offset_at == 0) first_offset_at = section.size();
+    e.i16(section, static_cast<long>(body.size()) + 2);
+    section.insert(section.end(), body.begin(), body.end());
+  };
+  const auto put_group = [&](const std::string& g) {
+    const std::string desc = "group " + g;
+    std::vector<unsigned char> body = {static_cast<unsigned char>(desc.size())};
+    body.insert(body.end(), desc.begin(), desc.end());
+    put_record(g, -group_id(g), body);
+  };
+  const auto put_param = [&](const RawParam& p) {
+    std::vector<unsigned char> body = {static_cast<unsigned char>(static_cast<signed char>(p.type)),
+                                       static_cast<unsigned char>(p.dims.size())};
+    for (int d : p.dims) body.push_back(static_cast<unsigned char>(d));
+    const std::size_t data_in_body = body.size();
+    body.insert(body.end(), p.data.begin(), p.data.end());
+    body.push_back(0);  // empty description
+    const std::size_t record_begin = section.size();
+    put_record(p.name, group_id(p.group), body);
+    if (p.group == "POINT" && p.name == "DATA_START")
+      data_start_at = record_begin + 2 + p.name.size() + 2 + data_in_body;
+  };
+  if (!c.params_before_groups)
+    for (const auto& g : groups) put_group(g);
+  for (const auto& p : params) put_param(p);
+  if (c.params_before_groups)
+    for (const auto& g : groups) put_group(g);
+  section.push_back(0);  // name length 0 ends the chain
+  const std::size_t blocks = (section.size() + kBlock - 1) / kBlock;
+  section.resize(blocks * kBlock, 0);
+  section[2] = static_cast<unsigned char>(blocks);
+
+  const long data_block = c.parameter_block + static_cast<long>(blocks) + c.blocks_between_params_and_data;
+  {
+    std::vector<unsigned char> v;
+    e.i16(v, c.data_start_param.value_or(data_block));
+    section[data_start_at] = v[0];
+    section[data_start_at + 1] = v[1];
+  }
+
+  std::vector<unsigned char> header;
+  header.push_back(static_cast<unsigned char>(c.parameter_block));
+  header.push_back(0x50);
+  e.i16(header, used);
+  e.i16(header, c.analog_channels * c.analog_per_channel);
+  e.i16(header, c.first_frame);
+  e.i16(header, c.header_last_frame.value_or(last_frame));
+  e.i16(header, 10);
+  e.f32(header, static_cast<float>(c.scale));
+  e.i16(header, c.header_data_start.value_or(data_block));
+  e.i16(header, c.analog_per_channel);
+  e.f32(header, static_cast<float>(c.rate_hz));
+  header.resize(kBlock, 0);
+
+  std::vector<unsigned char> data;
+  for (const auto& frame : c.frames) {
+    for (const auto& s : frame) {
+      if (float_storage) {
+        for (double v : {s.x, s.y, s.z, s.residual}) e.f32(data, static_cast<float>(v));
+      } else {
+        for (double v : {s.x, s.y, s.z}) e.i16(data, std::lround(v / c.scale));
+        e.i16(data, std::lround(s.residual));
+      }
+    }
+    for (int a = 0; a < c.analog_channels * c.analog_per_channel; ++a) {
+      if (float_storage)
+        e.f32(data, static_cast<float>(c.analog_value));
+      else
+        e.i16(data, std::lround(c.analog_value));
+    }
+  }
+
+  Built out;
+  std::vector<unsigned char> file = header;
+  file.resize((static_cast<std::size_t>(c.parameter_block) - 1) * kBlock, 0);
+  out.parameter_begin = file.size();
+  out.first_offset_at = out.parameter_begin + first_offset_at;
+  file.insert(file.end(), section.begin(), section.end());
+  file.resize(file.size() + static_cast<std::size_t>(c.blocks_between_params_and_data) * kBlock, 0);
+  out.data_begin = file.size();
+  file.insert(file.end(), data.begin(), data.end());
+  file.resize((file.size() + kBlock - 1) / kBlock * kBlock, 0);
+  out.bytes.assign(file.begin(), file.end());
+  return out;
+}
+
+/// A few markers on smooth paths, in mm, inside the int16 range for scale 0.25 (|v| < 8191 mm).
+SynthC3d moving_markers(int processor, double scale, int n_points = 3, int n_frames = 5) {
+  SynthC3d c;
+  c.processor = processor;
+  c.scale = scale;
+  for (int p = 0; p < n_points; ++p) c.labels.push_back("M" + std::to_string(p + 1));
+  for (int f = 0; f < n_frames; ++f) {
+    std::vector<Sample> frame;
+    for (int p = 0; p < n_points; ++p)
+      frame.push_back({100.3 + 50.0 * p + 1.7 * f, -250.9 + 3.1 * f * p, 900.45 - 2.2 * f, 1.0});
+    c.frames.push_back(frame);
+  }
+  return c;
+}
+
+const std::string kName = "synthetic.c3d";
+
+MarkerTable parse(const SynthC3d& c) {
+  return parse_c3d(build(c).bytes, kName);
+}
+
+std::string info(const MarkerTable& t, const std::string& key) {
+  for (const auto& [k, v] : t.info)
+    if (k == key) return v;
+  return "<absent>";
+}
+
+/// The error of parsing `bytes`, which must be an InputError naming the file and a byte offset.
+std::string input_error(const std::string& bytes) {
+  try {
+    parse_c3d(bytes, kName);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), kName);
+    EXPECT_THAT(e.message(), HasSubstr("byte "));
+    return e.message();
+  }
+  ADD_FAILURE() << "no InputError";
+  return {};
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Round trips: every processor x storage.
+
+struct Variant {
+  int processor;
+  double scale;
+  const char* processor_name;
+  const char* storage;
+};
+
+class C3dRoundTrip : public ::testing::TestWithParam<Variant> {};
+
+TEST_P(C3dRoundTrip, RecoversCoordinatesLabelsAndTimeBase) {
+  const Variant v = GetParam();
+  const SynthC3d c = moving_markers(v.processor, v.scale);
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.source, kName);
+  EXPECT_EQ(t.format, "c3d");
+  EXPECT_EQ(info(t, "processor"), v.processor_name);
+  EXPECT_EQ(info(t, "storage"), v.storage);
+  ASSERT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.frames(), static_cast<long>(c.frames.size()));
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  // An int16 coordinate is the nearest count of |scale| mm: off by at most half a count.
+  const double int_tol_m = 0.5 * std::abs(v.scale) * 1e-3;
+  for (std::size_t p = 0; p < c.labels.size(); ++p) {
+    EXPECT_EQ(t.gap_frames[p], 0);
+    for (std::size_t f = 0; f < c.frames.size(); ++f) {
+      const Sample& s = c.frames[f][p];
+      const double expected[3] = {s.x * 1e-3, s.y * 1e-3, s.z * 1e-3};
+      for (int k = 0; k < 3; ++k) {
+        const double tol = v.scale < 0 ? kFloatRel * std::abs(expected[k]) : int_tol_m;
+        EXPECT_NEAR(t.positions_m[p](static_cast<Eigen::Index>(f), k), expected[k], tol)
+            << "point " << p << " frame " << f << " axis " << k;
+      }
+    }
+  }
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
+  EXPECT_DOUBLE_EQ(t.time_s[4], 0.04);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllProcessors, C3dRoundTrip,
+                         ::testing::Values(Variant{kIntel, 0.25, "Intel", "int16"},
+                                           Variant{kIntel, -0.25, "Intel", "float"},
+                                           Variant{kDec, 0.25, "DEC", "int16"}, Variant{kDec, -0.25, "DEC", "float"},
+                                           Variant{kMips, 0.25, "SGI/MIPS", "int16"},
+                                           Variant{kMips, -0.25, "SGI/MIPS", "float"}),
+                         [](const auto& param_info) {
+                           return std::string(param_info.param.processor == kIntel ? "Intel"
+                                              : param_info.param.processor == kDec ? "Dec"
+                                                                                   : "Mips") +
+                                  (param_info.param.scale < 0 ? "Float" : "Int");
+                         });
+
+// ------------------------------------------------------------------------------------------------------------
+// Gaps.
+
+TEST(C3d, NegativeIntResidualIsAGapNeverAZero) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.frames[1][0].residual = -1;
+  c.frames[2][0] = {0, 0, 0, -1};  // the writer's usual form of an invalid sample
+  c.frames[3][2].residual = -32768;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], 2);
+  EXPECT_EQ(t.gap_frames[1], 0);
+  EXPECT_EQ(t.gap_frames[2], 1);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(std::isnan(t.positions_m[0](1, k)));
+    EXPECT_TRUE(std::isnan(t.positions_m[0](2, k)));
+    EXPECT_TRUE(std::isnan(t.positions_m[2](3, k)));
+  }
+  EXPECT_FALSE(std::isnan(t.positions_m[0](0, 0)));
+}
+
+TEST(C3d, ValidIntResidualWithCameraMaskIsNotAGap) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.frames[1][0].residual = 0x7F03;  // camera mask in the high byte, residual 3 counts
+  c.frames[2][0] = {0, 0, 0, 0};     // a valid sample at the origin
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], 0);
+  EXPECT_EQ(t.positions_m[0](2, 0), 0.0);
+}
+
+TEST(C3d, FloatResidualIsTheSixteenBitWord) {
+  for (int processor : {kIntel, kDec, kMips}) {
+    SynthC3d c = moving_markers(processor, -0.1);
+    c.frames[0][0].residual = 65535.0;  // 0xFFFF = -1: invalid
+    c.frames[1][0].residual = -1.0;
+    c.frames[2][0].residual = 32768.0;       // 0x8000: invalid
+    c.frames[3][0].residual = 1024.0 + 3.0;  // camera mask + residual: valid
+    c.frames[4][0].residual = 0.75;          // a real residual in mm, as some writers store it: valid
+    c.frames[0][1].residual = 65536.0 + 5;   // low 16 bits = 5: valid
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.gap_frames[0], 3) << processor;
+    EXPECT_EQ(t.gap_frames[1], 0) << processor;
+    EXPECT_TRUE(std::isnan(t.positions_m[0](0, 1)));
+    EXPECT_TRUE(std::isnan(t.positions_m[0](1, 2)));
+    EXPECT_TRUE(std::isnan(t.positions_m[0](2, 0)));
+    EXPECT_FALSE(std::isnan(t.positions_m[0](3, 0)));
+    EXPECT_FALSE(std::isnan(t.positions_m[0](4, 0)));
+  }
+}
+
+TEST(C3d, NonFiniteFloatCoordinateIsAGap) {
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.frames[1][1].y = std::numeric_limits<double>::quiet_NaN();
+  c.frames[2][1].z = std::numeric_limits<double>::infinity();
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[1], 2);
+  EXPECT_TRUE(std::isnan(t.positions_m[1](1, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[1](2, 0)));
+}
+
+TEST(C3d, DecReservedOperandIsAGapAndDecZeroIsZero) {
+  SynthC3d c = moving_markers(kDec, -0.1);
+  c.frames[0][0] = {0, 0, 0, 0};
+  Built b = build(c);
+  // Frame 1, point 0, X: sign 1 and exponent 0 is the VAX reserved operand.
+  const std::size_t x_at = b.data_begin + 1 * (3 * 16);
+  b.bytes[x_at] = 0x00;
+  b.bytes[x_at + 1] = static_cast<char>(0x80);
+  b.bytes[x_at + 2] = 0x12;
+  b.bytes[x_at + 3] = 0x34;
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  EXPECT_EQ(t.positions_m[0](0, 0), 0.0);
+  EXPECT_TRUE(std::isnan(t.positions_m[0](1, 0)));
+  EXPECT_EQ(t.gap_frames[0], 1);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Layout variants.
+
+TEST(C3d, ParameterSectionAtBlockFourAndDataAfterAGap) {
+  SynthC3d c = moving_markers(kMips, 0.25);
+  c.parameter_block = 4;
+  c.blocks_between_params_and_data = 2;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "parameter_block"), "4");
+  EXPECT_EQ(info(t, "data_start_block"), "7");  // 4 + one parameter block + 2 empty blocks
+  EXPECT_NEAR(t.positions_m[2](4, 2), (900.45 - 8.8) * 1e-3, 0.5 * 0.25e-3);
+}
+
+TEST(C3d, ParametersBeforeTheirGroupsAndLockedNames) {
+  SynthC3d c = moving_markers(kIntel, -1.0);
+  c.params_before_groups = true;
+  c.locked = true;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels, c.labels);
+  EXPECT_EQ(info(t, "storage"), "float");
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(C3d, LabelsContinueInLabels2) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 5);
+  c.labels_split = 2;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels, c.labels);
+}
+
+TEST(C3d, UsedGovernsNotTheLabelCount) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels.push_back("EXTRA1");
+  c.labels.push_back("EXTRA2");
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("M1", "M2"));
+  EXPECT_EQ(info(t, "labels_in_file"), "4");
+}
+
+TEST(C3d, MissingLabelsAreNamedByPointNumberWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 3);
+  c.labels.resize(1);
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("M1", "POINT2", "POINT3"));
+  ASSERT_FALSE(t.warnings.empty());
+  EXPECT_THAT(t.warnings.front(), HasSubstr("POINT:LABELS names 1 of 3"));
+}
+
+TEST(C3d, AnalogSamplesBetweenFramesAreSkipped) {
+  for (double scale : {0.25, -0.25}) {
+    SynthC3d c = moving_markers(kIntel, scale);
+    c.analog_channels = 3;
+    c.analog_per_channel = 4;
+    c.analog_value = -1;  // would read as invalid residuals if the frame size were wrong
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(info(t, "analog_channels"), "3");
+    EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+    EXPECT_EQ(info(t, "analog_rate_hz"), "400");
+    EXPECT_EQ(t.gap_frames[0], 0);
+    // Frame 1 starts after the 12 analog samples of frame 0.
+    EXPECT_NEAR(t.positions_m[0](1, 0), (100.3 + 1.7) * 1e-3, 0.5 * 0.25e-3);
+    EXPECT_NEAR(t.positions_m[2](1, 1), (-250.9 + 3.1 * 2) * 1e-3, 0.5 * 0.25e-3);
+  }
+}
+
+TEST(C3d, FirstFrameSetsTheTimeBase) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 290;
+  c.rate_hz = 240;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.first_frame, 290);
+  EXPECT_DOUBLE_EQ(t.time_s[0], 289.0 / 240.0);
+  EXPECT_DOUBLE_EQ(t.time_s[4], 293.0 / 240.0);
+  EXPECT_EQ(info(t, "first_frame"), "290");
+}
+
+TEST(C3d, TrialFieldsCarryFrameCountsBeyond65535) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.first_frame = 1;
+  c.header_last_frame = 70000 & 0xFFFF;
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{1, 70000};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  const double last_x_m = (100.3 + 1.7 * 69999) * 1e-3;
+  EXPECT_NEAR(t.positions_m[0](69999, 0), last_x_m, kFloatRel * last_x_m);
+  EXPECT_DOUBLE_EQ(t.time_s[69999], 69999 / 100.0);
+}
+
+TEST(C3d, UnitsConvertToMetres) {
+  const std::vector<std::pair<std::string, double>> units = {{"mm", 1e-3}, {"m", 1.0}, {"cm", 1e-2}, {" MM ", 1e-3}};
+  for (const auto& [unit, to_m] : units) {
+    SynthC3d c = moving_markers(kIntel, -0.001);
+    c.units = unit;
+    const MarkerTable t = parse(c);
+    EXPECT_NEAR(t.positions_m[0](0, 0), 100.3 * to_m, kFloatRel * 100.3 * to_m) << unit;
+    EXPECT_EQ(t.units, unit == " MM " ? "MM" : unit);
+  }
+}
+
+TEST(C3d, DataStartParameterWinsOverHeaderWord9WithAWarning) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.blocks_between_params_and_data = 1;
+  c.header_data_start = 3;  // the block right after the parameter section: wrong copy
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "data_start_block"), "4");
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:DATA_START is block 4 but header word 9 says 3"));
+  EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, 0.5 * 0.25e-3);
+}
+
+TEST(C3d, EmptyTrialHasNoFrames) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 0);
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 0);
+  EXPECT_EQ(t.labels.size(), 2u);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Bad input: InputError naming the file and a byte offset.
+
+TEST(C3dBadInput, TruncatedData) {
+  std::string bytes = build(moving_markers(kIntel, 0.25)).bytes;
+  const Built b = build(moving_markers(kIntel, 0.25));
+  bytes.resize(b.data_begin + 10);
+  EXPECT_THAT(input_error(bytes), HasSubstr("truncated"));
+  EXPECT_THAT(input_error(std::string(100, '\0')), HasSubstr("header block"));
+  EXPECT_THAT(input_error(""), HasSubstr("byte 0"));
+  EXPECT_THAT(input_error(b.bytes.substr(0, 600)), HasSubstr("parameter section"));
+}
+
+TEST(C3dBadInput, WrongMagicByte) {
+  std::string bytes = build(moving_markers(kIntel, 0.25)).bytes;
+  bytes[1] = 0x51;
+  EXPECT_THAT(input_error(bytes), HasSubstr("byte 1: not a C3D file"));
+}
+
+TEST(C3dBadInput, UnknownProcessor) {
+  Built b = build(moving_markers(kIntel, 0.25));
+  b.bytes[b.parameter_begin + 3] = 87;
+  EXPECT_THAT(input_error(b.bytes), HasSubstr("unknown processor type 87"));
+}
+
+TEST(C3dBadInput, ParameterPointerOutsideFileOrIntoHeader) {
+  std::string bytes = build(moving_markers(kIntel, 0.25)).bytes;
+  bytes[0] = static_cast<char>(200);
+  EXPECT_THAT(input_error(bytes), HasSubstr("past the end of the file"));
+  bytes[0] = 1;
+  EXPECT_THAT(input_error(bytes), HasSubstr("byte 0: parameter section pointer is block 1"));
+}
+
+TEST(C3dBadInput, OffsetPointingOutsideTheSection) {
+  Built b = build(moving_markers(kIntel, 0.25));
+  b.bytes[b.first_offset_at] = static_cast<char>(0xF0);
+  b.bytes[b.first_offset_at + 1] = 0x7F;
+  const std::string message = input_error(b.bytes);
+  EXPECT_THAT(message, HasSubstr("byte " + std::to_string(b.first_offset_at) + ": parameter offset"));
+  EXPECT_THAT(message, HasSubstr("outside the parameter section"));
+}
+
+TEST(C3dBadInput, DimensionsMultiplyPastTheSection) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.extra.push_back(RawParam{"EXTRA", "HUGE", 4, {255, 255, 255}, {0, 0, 0, 0}});
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("multiply past"));
+}
+
+TEST(C3dBadInput, ZeroOrNegativeRate) {
+  for (double rate : {0.0, -50.0}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.rate_hz = rate;
+    EXPECT_THAT(input_error(build(c).bytes), HasSubstr("it must be positive"));
+  }
+}
+
+TEST(C3dBadInput, NegativeFrameCount) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 10;
+  c.header_last_frame = 5;
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("byte 6: frame count is negative"));
+}
+
+TEST(C3dBadInput, UsedMoreThanTheDataHold) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.used = 400;
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("400 points"));
+}
+
+TEST(C3dBadInput, DataStartInsideTheParameterSection) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.data_start_param = 2;
+  c.header_data_start = 2;
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("inside the header or parameter section"));
+}
+
+TEST(C3dBadInput, UnknownUnits) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.units = "furlong";
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("unknown POINT:UNITS 'furlong'"));
+}
+
+TEST(C3dBadInput, ReadC3dNamesTheFile) {
+  EXPECT_THROW(read_c3d("/nonexistent/x.c3d"), InputError);
+}
+
+/// Every prefix and many single-byte corruptions of a valid file either parse or throw InputError.
+TEST(C3dBadInput, CorruptionsNeverCrash) {
+  SynthC3d c = moving_markers(kDec, -0.25);
+  c.analog_channels = 2;
+  c.analog_per_channel = 2;
+  const std::string good = build(c).bytes;
+  const auto try_parse = [](const std::string& bytes) {
+    try {
+      parse_c3d(bytes, kName);
+    } catch (const InputError&) {
+    }
+  };
+  for (std::size_t n = 0; n < good.size(); n += 7) try_parse(good.substr(0, n));
+  for (std::size_t i = 0; i < 1600 && i < good.size(); ++i)
+    for (int v : {0x00, 0x7F, 0x80, 0xFF}) {
+      std::string bad = good;
+      bad[i] = static_cast<char>(v);
+      try_parse(bad);
+    }
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Real files (../shared/real-data/c3d, described in its README).
+
+struct RealExpect {
+  const char* path;
+  std::size_t labels;
+  long frames;
+  double rate_hz;
+  long first_frame;
+  const char* processor;
+  const char* storage;
+  double gap_min, gap_max;  // fraction of point samples that are gaps
+};
+
+class C3dReal : public ::testing::TestWithParam<RealExpect> {};
+
+TEST_P(C3dReal, MatchesTheReadme) {
+  const RealExpect x = GetParam();
+  IMUALIGN_REAL_DATA_OR_SKIP(file, std::string("c3d/") + x.path);
+  const MarkerTable t = read_c3d(file, {}, x.path);
+  EXPECT_EQ(t.labels.size(), x.labels);
+  EXPECT_EQ(t.frames(), x.frames);
+  EXPECT_DOUBLE_EQ(t.rate_hz, x.rate_hz);
+  EXPECT_EQ(t.first_frame, x.first_frame);
+  EXPECT_DOUBLE_EQ(t.time_s[0], static_cast<double>(x.first_frame - 1) / x.rate_hz);
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_EQ(info(t, "processor"), x.processor);
+  EXPECT_EQ(info(t, "storage"), x.storage);
+  long gaps = 0;
+  for (std::size_t p = 0; p < t.labels.size(); ++p) {
+    gaps += t.gap_frames[p];
+    long nan_rows = 0;
+    for (Eigen::Index f = 0; f < t.frames(); ++f) {
+      const bool nan = std::isnan(t.positions_m[p](f, 0));
+      EXPECT_EQ(nan, std::isnan(t.positions_m[p](f, 1)));
+      EXPECT_EQ(nan, std::isnan(t.positions_m[p](f, 2)));
+      nan_rows += nan ? 1 : 0;
+      // A lab is a few metres across; a gap read as a value or a wrong scale would leave it.
+      if (!nan) {
+        EXPECT_LT(t.positions_m[p].row(f).norm(), 10.0) << t.labels[p] << " frame " << f;
+      }
+    }
+    EXPECT_EQ(nan_rows, t.gap_frames[p]);
+  }
+  const double gap_fraction = static_cast<double>(gaps) / static_cast<double>(t.labels.size() * t.frames());
+  EXPECT_GE(gap_fraction, x.gap_min);
+  EXPECT_LE(gap_fraction, x.gap_max);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Readme, C3dReal,
+    ::testing::Values(RealExpect{"c3d.org-sample01/Eb015pi.c3d", 26, 450, 50, 1, "Intel", "int16", 0.015, 0.025},
+                      RealExpect{"c3d.org-sample01/Eb015pr.c3d", 26, 450, 50, 1, "Intel", "float", 0.015, 0.025},
+                      RealExpect{"c3d.org-sample03/gait-raw.c3d", 27, 142, 50, 1, "DEC", "int16", 0.50, 0.58},
+                      RealExpect{"c3d.org-sample26/Walking_Hybrid_1_1.c3d", 25, 672, 240, 290, "Intel", "float", 0.20,
+                                 0.26},
+                      RealExpect{"opensim/walking2.c3d", 44, 1249, 250, 1, "Intel", "float", 0.45, 0.55}),
+    [](const auto& param_info) {
+      std::string name = param_info.param.path;
+      for (char& ch : name)
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      return name;
+    });
+
+TEST(C3dReal, Eb015IntegerAndFloatFilesAgree) {
+  IMUALIGN_REAL_DATA_OR_SKIP(pi, "c3d/c3d.org-sample01/Eb015pi.c3d");
+  IMUALIGN_REAL_DATA_OR_SKIP(pr, "c3d/c3d.org-sample01/Eb015pr.c3d");
+  const MarkerTable a = read_c3d(pi);
+  const MarkerTable b = read_c3d(pr);
+  ASSERT_EQ(a.labels, b.labels);
+  ASSERT_EQ(a.frames(), b.frames());
+  EXPECT_EQ(a.gap_frames, b.gap_frames);
+  double worst_rounded_mm = 0;
+  for (std::size_t p = 0; p < a.labels.size(); ++p)
+    for (Eigen::Index f = 0; f < a.frames(); ++f) {
+      ASSERT_EQ(std::isnan(a.positions_m[p](f, 0)), std::isnan(b.positions_m[p](f, 0)));
+      if (std::isnan(a.positions_m[p](f, 0))) continue;
+      for (int k = 0; k < 3; ++k) {
+        const double int_mm = a.positions_m[p](f, k) * 1e3, float_mm = b.positions_m[p](f, k) * 1e3;
+        EXPECT_NEAR(int_mm, float_mm, kHalfFloatUlpRel * std::abs(int_mm) + 1e-12);
+        worst_rounded_mm = std::max(worst_rounded_mm, std::abs(static_cast<double>(static_cast<float>(int_mm)) -
+                                                               static_cast<double>(static_cast<float>(float_mm))));
+      }
+    }
+  EXPECT_LE(worst_rounded_mm, kIntFloatAgreementMm);
+}
+
+TEST(C3dReal, Eb015LabelsAndPlausibleCoordinates) {
+  IMUALIGN_REAL_DATA_OR_SKIP(pi, "c3d/c3d.org-sample01/Eb015pi.c3d");
+  const MarkerTable t = read_c3d(pi);
+  EXPECT_EQ(t.labels.front(), "RFT1");
+  EXPECT_EQ(t.labels.back(), "pv4");
+  EXPECT_EQ(info(t, "labels_in_file"), "48");
+  EXPECT_EQ(info(t, "analog_channels"), "16");
+  EXPECT_EQ(info(t, "analog_rate_hz"), "200");
+}
+
+TEST(C3dReal, GaitRawIsDecWithDataAtBlock22) {
+  IMUALIGN_REAL_DATA_OR_SKIP(file, "c3d/c3d.org-sample03/gait-raw.c3d");
+  const MarkerTable t = read_c3d(file);
+  EXPECT_EQ(info(t, "parameter_blocks"), "20");
+  EXPECT_EQ(info(t, "data_start_block"), "22");
+  EXPECT_EQ(info(t, "analog_channels"), "30");
+  EXPECT_EQ(info(t, "analog_rate_hz"), "800");
+  EXPECT_NEAR(std::stod(info(t, "scale")), 0.1668, 1e-4);
+  EXPECT_EQ(t.labels.front(), "SACR");
+}
+
+}  // namespace
+}  // namespace imualign
