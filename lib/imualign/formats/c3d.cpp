@@ -35,8 +35,10 @@ constexpr double kCopyAgreementRel = 1e-5;
 /// such as 2000 and 250, so a true ratio is integral to float precision).
 constexpr double kAnalogRatioIntegralTol = 1e-3;
 /// Frames allowed when a frame holds no bytes (no points, no analog): nothing in the file bounds the count then,
-/// and the time axis alone would otherwise allocate up to 2^32 doubles. 2^24 frames is 46 h at 100 Hz.
-constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 24;
+/// and the time axis alone would otherwise allocate up to 2^32 doubles. 2^20 frames is 2.9 h at 100 Hz.
+constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 20;
+/// Largest count (points, channels, samples per channel) a 16-bit C3D field can hold, read as unsigned.
+constexpr double kMaxCount = 65535.0;
 /// |floor(residual float)| at or above this cannot be a 16-bit residual word stored as a float; such a sample is
 /// taken as invalid.
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
@@ -335,6 +337,13 @@ std::string fmt_number(double v) {
   return fmt::format("{}", v);
 }
 
+/// A parameter value that must be a count or block number: a whole number in [0, 65535] (a float-typed copy
+/// from some writers included), else nullopt.
+std::optional<long> count_value(std::optional<double> v) {
+  if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxCount || *v != std::floor(*v)) return std::nullopt;
+  return static_cast<long>(*v);
+}
+
 }  // namespace
 
 void C3dOptions::validate() const {
@@ -415,9 +424,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // Number of points: POINT:USED (header word 2 is its copy).
   long points = header_points;
   if (const auto used = params.number("POINT", "USED", true)) {
-    points = static_cast<long>(*used);
-    if (*used < 0 || *used != std::floor(*used))
-      in.fail(params.find("POINT", "USED")->data_at, fmt::format("POINT:USED is {}", *used));
+    const auto count = count_value(used);
+    if (!count) in.fail(params.find("POINT", "USED")->data_at, fmt::format("POINT:USED is {}", *used));
+    points = *count;
     if (points != header_points)
       table.warnings.push_back(
           fmt::format("POINT:USED is {} but header word 2 says {}; POINT:USED is used", points, header_points));
@@ -472,7 +481,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   long data_start_block = header_data_start;
   const Parameter* data_start_param = params.find("POINT", "DATA_START");
   if (const auto d = params.number(data_start_param, 0, true)) {
-    const long param_block = static_cast<long>(*d);
+    const long param_block = count_value(d).value_or(0);
     if (data_start_sane(param_block)) {
       if (param_block != header_data_start)
         table.warnings.push_back(
@@ -509,7 +518,13 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   };
   const auto trial_start = field32("ACTUAL_START_FIELD");
   const auto trial_end = field32("ACTUAL_END_FIELD");
-  if (trial_start && trial_end) {
+  const bool trial_sane = trial_start && trial_end && *trial_start >= 1 && *trial_end >= *trial_start - 1;
+  if (trial_start && trial_end && !trial_sane)
+    table.warnings.push_back(
+        fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; header words "
+                    "4-5 are used",
+                    *trial_start, *trial_end));
+  if (trial_sane) {
     if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
       table.warnings.push_back(
           fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words "
@@ -523,7 +538,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     in.fail(6, fmt::format("frame count is negative: first frame {}, last frame {}", first_frame, last_frame));
   const auto frames = static_cast<std::uint64_t>(frame_count);
   if (const auto pf = params.number("POINT", "FRAMES", true);
-      pf && !(trial_start && trial_end) && static_cast<std::int64_t>(*pf) != frame_count)
+      pf && !trial_sane && count_value(pf).value_or(-1) != frame_count)
     table.warnings.push_back(
         fmt::format("POINT:FRAMES is {} but the header gives {} frames; the header is used", *pf, frame_count));
 
@@ -535,13 +550,16 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   double analog_rate_hz = rate_hz * static_cast<double>(header_analog_per_channel);
   std::optional<std::uint64_t> header_analog_fallback;
   if (const auto used = params.number("ANALOG", "USED", true)) {
-    analog_channels = static_cast<long>(*used);
+    const auto count = count_value(used);
+    if (!count) in.fail(params.find("ANALOG", "USED")->data_at, fmt::format("ANALOG:USED is {}", *used));
+    analog_channels = *count;
     if (analog_channels == 0) {
       analog_per_channel = 0;
     } else if (const auto ar = params.number("ANALOG", "RATE"); ar && *ar > 0 && std::isfinite(*ar)) {
       analog_rate_hz = *ar;
       const double ratio = *ar / rate_hz;
-      if (ratio >= 0.5 && std::abs(ratio - std::round(ratio)) <= kAnalogRatioIntegralTol * ratio) {
+      if (ratio >= 0.5 && ratio <= kMaxCount &&
+          std::abs(ratio - std::round(ratio)) <= kAnalogRatioIntegralTol * ratio) {
         analog_per_channel = static_cast<long>(std::round(ratio));
       } else {
         table.warnings.push_back(fmt::format("ANALOG:RATE / POINT:RATE = {} is not an integer; header used", ratio));
