@@ -697,6 +697,7 @@ TEST_P(C3dReal, MatchesTheReadme) {
   EXPECT_EQ(t.units, "mm");
   EXPECT_EQ(info(t, "processor"), x.processor);
   EXPECT_EQ(info(t, "storage"), x.storage);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
   long gaps = 0;
   for (std::size_t p = 0; p < t.labels.size(); ++p) {
     gaps += t.gap_frames[p];

@@ -2,17 +2,19 @@
 // C3D motion-capture files (C3D.org, "The C3D File Format User Guide") -> MarkerTable. Reads the header, the
 // parameter section and the 3-D point data of all three processor types (Intel, DEC, SGI/MIPS) in 16-bit integer
 // or 32-bit float storage; analog samples are skipped. Samples with a negative residual word are gaps (NaN).
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <string_view>
 
+#include "imualign/core/file_read.h"
 #include "imualign/formats/marker_table.h"
 
 namespace imualign {
 
 struct C3dOptions {
-  /// Largest file read into memory, bytes (default: core's kMaxInputFileBytes, 1 GiB).
-  std::size_t max_file_bytes = std::size_t{1} << 30;
+  /// Largest file read into memory, bytes (default kMaxInputFileBytes, 1 GiB).
+  std::size_t max_file_bytes = kMaxInputFileBytes;
 
   /// Throws InputError when an option is out of range.
   void validate() const;
