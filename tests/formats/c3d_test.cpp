@@ -533,6 +533,33 @@ TEST(C3d, TrialFieldsCarryFrameCountsBeyond65535) {
   EXPECT_DOUBLE_EQ(t.time_s[69999], 69999 / 100.0);
 }
 
+TEST(C3d, FloatLongFramesCarryCountsBeyond65535WithoutTrial) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;  // the guide's compatibility form for longer trials
+  const Encoder e(kIntel);
+  c.extra.push_back(float_param(e, "POINT", "LONG_FRAMES", 70000.0f));
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  ASSERT_FALSE(t.warnings.empty());
+  EXPECT_THAT(t.warnings.back(), HasSubstr("POINT:FRAMES is used"));
+}
+
+TEST(C3d, PointFramesWinsWhenTheHeaderCountDoesNotFitTheData) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 40);  // 320-byte frames: 9 do not fit the 4 data blocks
+  c.header_last_frame = 9;                        // 9 frames claimed, 5 stored (POINT:FRAMES = 5)
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 5);
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:FRAMES (or LONG_FRAMES) is 5 but header words 4-5 give 9"));
+}
+
+TEST(C3d, PointFramesWinsWhenOnlyItEndsInTheLastBlock) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 10, 20);  // 80-byte frames, 1600 bytes in 4 blocks
+  c.header_last_frame = 12;                           // 960 bytes: fits, but leaves more than a block unused
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 20);
+}
+
 TEST(C3d, UnitsConvertToMetres) {
   const std::vector<std::pair<std::string, double>> units = {{"mm", 1e-3}, {"m", 1.0}, {"cm", 1e-2}, {" MM ", 1e-3}};
   for (const auto& [unit, to_m] : units) {

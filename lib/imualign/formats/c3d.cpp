@@ -39,6 +39,8 @@ constexpr double kAnalogRatioIntegralTol = 1e-3;
 constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 20;
 /// Largest count (points, channels, samples per channel) a 16-bit C3D field can hold, read as unsigned.
 constexpr double kMaxCount = 65535.0;
+/// Largest frame number of the 32-bit TRIAL fields.
+constexpr double kMaxFrameNumber = 4294967295.0;
 /// |floor(residual float)| at or above this cannot be a 16-bit residual word stored as a float; such a sample is
 /// taken as invalid.
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
@@ -502,46 +504,6 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   }
   const std::uint64_t data_begin = (static_cast<std::uint64_t>(data_start_block) - 1) * kBlockBytes;
 
-  // Frames: header words 4 and 5, or the 32-bit TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (two 16-bit words,
-  // low word first) that carry frame numbers beyond 65535.
-  std::int64_t first_frame = header_first;
-  std::int64_t last_frame = header_last;
-  const auto field32 = [&](const char* name) -> std::optional<std::int64_t> {
-    const Parameter* p = params.find("TRIAL", name);
-    if (p == nullptr) return std::nullopt;
-    if (p->type == 2 && p->count >= 2)
-      return static_cast<std::int64_t>(*params.number(p, 0, true)) +
-             (static_cast<std::int64_t>(*params.number(p, 1, true)) << 16);
-    const auto v = params.number(p, 0, true);
-    if (!v || !std::isfinite(*v) || std::abs(*v) > 4294967295.0) return std::nullopt;
-    return static_cast<std::int64_t>(*v);
-  };
-  const auto trial_start = field32("ACTUAL_START_FIELD");
-  const auto trial_end = field32("ACTUAL_END_FIELD");
-  const bool trial_sane = trial_start && trial_end && *trial_start >= 1 && *trial_end >= *trial_start - 1;
-  if (trial_start && trial_end && !trial_sane)
-    table.warnings.push_back(
-        fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; header words "
-                    "4-5 are used",
-                    *trial_start, *trial_end));
-  if (trial_sane) {
-    if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
-      table.warnings.push_back(
-          fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words "
-                      "4-5 say {}..{}; TRIAL is used",
-                      *trial_start, *trial_end, header_first, header_last));
-    first_frame = *trial_start;
-    last_frame = *trial_end;
-  }
-  const std::int64_t frame_count = last_frame - first_frame + 1;
-  if (frame_count < 0)
-    in.fail(6, fmt::format("frame count is negative: first frame {}, last frame {}", first_frame, last_frame));
-  const auto frames = static_cast<std::uint64_t>(frame_count);
-  if (const auto pf = params.number("POINT", "FRAMES", true);
-      pf && !trial_sane && count_value(pf).value_or(-1) != frame_count)
-    table.warnings.push_back(
-        fmt::format("POINT:FRAMES is {} but the header gives {} frames; the header is used", *pf, frame_count));
-
   // Analog samples stored after the points of each frame: ANALOG:USED channels x ANALOG:RATE / POINT:RATE
   // samples (header word 3 holds the product, word 10 the samples per channel).
   long analog_channels = 0;
@@ -580,28 +542,95 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     analog_channels = header_analog_total / header_analog_per_channel;
   }
 
-  // Frame size and the truncation check; if the analog parameters do not fit the file but header word 3 does,
-  // the header wins (the points are what this reader needs and they precede the analog samples).
+  // Frame size; if the analog parameters do not fit the file but header word 3 does, the header wins (the points
+  // are what this reader needs and they precede the analog samples).
   const auto frame_bytes_for = [&](std::uint64_t analog) {
     return (4 * static_cast<std::uint64_t>(points) + analog) * word_bytes;
   };
-  const auto fits = [&](std::uint64_t frame_bytes) {
-    return frames == 0 || (frame_bytes <= (in.size() - data_begin) / frames);
+  const std::uint64_t data_available = in.size() - data_begin;
+  const auto fits = [&](std::int64_t count, std::uint64_t bytes_per_frame) {
+    return count == 0 || (count > 0 && bytes_per_frame <= data_available / static_cast<std::uint64_t>(count));
   };
   std::uint64_t frame_bytes = frame_bytes_for(analog_total);
-  if (!fits(frame_bytes) && header_analog_fallback && fits(frame_bytes_for(*header_analog_fallback))) {
+
+  // Frame range. The guide ("The TRIAL group") proposes that readers use the 32-bit TRIAL:ACTUAL_START_FIELD /
+  // ACTUAL_END_FIELD (two unsigned 16-bit words, least significant first; the guide's page writes the high word
+  // times 65535, a slip for 65536) when present, and header words 4-5 only otherwise. Without TRIAL, the count is
+  // header word 5 - word 4 + 1, unless POINT:LONG_FRAMES or POINT:FRAMES (unsigned int16, or float, which can
+  // exceed 65535) gives a count that fits the data while the header's does not, one beyond 65535 (the guide's
+  // "Maintaining C3D frame count compatibility": such files write the header range as 1..65535), or one whose
+  // data end in the last block of the file while the header's do not.
+  std::int64_t first_frame = header_first;
+  std::int64_t frame_count = header_last - header_first + 1;
+  const auto field32 = [&](const char* name) -> std::optional<std::int64_t> {
+    const Parameter* p = params.find("TRIAL", name);
+    if (p == nullptr) return std::nullopt;
+    if (p->type == 2 && p->count >= 2)
+      return static_cast<std::int64_t>(*params.number(p, 0, true)) +
+             (static_cast<std::int64_t>(*params.number(p, 1, true)) << 16);
+    const auto v = params.number(p, 0, true);
+    if (!v || !std::isfinite(*v) || std::abs(*v) > kMaxFrameNumber) return std::nullopt;
+    return static_cast<std::int64_t>(*v);
+  };
+  const auto trial_start = field32("ACTUAL_START_FIELD");
+  const auto trial_end = field32("ACTUAL_END_FIELD");
+  const bool trial_sane = trial_start && trial_end && *trial_start >= 1 && *trial_end >= *trial_start - 1;
+  if (trial_start && trial_end && !trial_sane)
+    table.warnings.push_back(
+        fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; header words 4-5 are used",
+                    *trial_start, *trial_end));
+  if (trial_sane) {
+    if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
+      table.warnings.push_back(fmt::format(
+          "TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words 4-5 say {}..{}; TRIAL is used",
+          *trial_start, *trial_end, header_first, header_last));
+    first_frame = *trial_start;
+    frame_count = *trial_end - *trial_start + 1;
+  } else {
+    if (frame_count < 0)
+      in.fail(6,
+              fmt::format("frame count is negative: header first frame {}, last frame {}", header_first, header_last));
+    const auto frames_param = [&](const char* name) -> std::optional<std::int64_t> {
+      const auto v = params.number(params.find("POINT", name), 0, true);
+      if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxFrameNumber || *v != std::floor(*v)) return std::nullopt;
+      return static_cast<std::int64_t>(*v);
+    };
+    auto param_count = frames_param("LONG_FRAMES");
+    if (!param_count) param_count = frames_param("FRAMES");
+    if (param_count && *param_count != frame_count) {
+      // "Matches": the data end in the file's last block, as a writer that pads to whole blocks leaves them.
+      const auto matches = [&](std::int64_t count) {
+        return fits(count, frame_bytes) &&
+               data_available - static_cast<std::uint64_t>(count) * frame_bytes < std::max(kBlockBytes, frame_bytes);
+      };
+      const bool use_param = fits(*param_count, frame_bytes) &&
+                             (!fits(frame_count, frame_bytes) || (matches(*param_count) && !matches(frame_count)) ||
+                              *param_count > static_cast<std::int64_t>(kMaxCount));
+      table.warnings.push_back(
+          fmt::format("POINT:FRAMES (or LONG_FRAMES) is {} but header words 4-5 give {} frames; "
+                      "{} is used",
+                      *param_count, frame_count, use_param ? "POINT:FRAMES" : "the header"));
+      if (use_param) frame_count = *param_count;
+    }
+  }
+  if (frame_count < 0)
+    in.fail(6, fmt::format("frame count is negative: first frame {}, {} frames", first_frame, frame_count));
+  const auto frames = static_cast<std::uint64_t>(frame_count);
+
+  if (!fits(frame_count, frame_bytes) && header_analog_fallback &&
+      fits(frame_count, frame_bytes_for(*header_analog_fallback))) {
     table.warnings.push_back("the analog parameters do not fit the file; header word 3 is used");
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
   if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
     in.fail(6, fmt::format("{} frames with no point or analog data", frames));
-  if (!fits(frame_bytes))
-    in.fail(data_begin, fmt::format("file truncated: {} frames of {} bytes ({} points, {} analog samples, {}) need "
-                                    "{} bytes from byte {}, the file has {}",
-                                    frames, frame_bytes, points, analog_total, float_storage ? "float" : "int16",
-                                    static_cast<double>(frames) * static_cast<double>(frame_bytes), data_begin,
-                                    in.size() - data_begin));
+  if (!fits(frame_count, frame_bytes))
+    in.fail(data_begin,
+            fmt::format("file truncated: {} frames of {} bytes ({} points, {} analog samples, {}) need "
+                        "{} bytes from byte {}, the file has {}",
+                        frames, frame_bytes, points, analog_total, float_storage ? "float" : "int16",
+                        static_cast<double>(frames) * static_cast<double>(frame_bytes), data_begin, data_available));
   const std::uint64_t data_end = data_begin + frames * frame_bytes;
   if (frame_bytes > 0 && in.size() - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
     table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data", in.size() - data_end, frames));
