@@ -571,6 +571,19 @@ TEST(C3d, UnitsConvertToMetres) {
   }
 }
 
+TEST(C3d, MissingOrBlankUnitsAreMillimetresWithAWarning) {
+  for (bool write : {false, true}) {
+    SynthC3d c = moving_markers(kIntel, -1.0);
+    c.write_units = write;
+    c.units = "  ";
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.units, "mm");
+    EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, kFloatRel * 100.3e-3);
+    ASSERT_EQ(t.warnings.size(), 1u);
+    EXPECT_THAT(t.warnings[0], HasSubstr("mm assumed"));
+  }
+}
+
 TEST(C3d, DataStartParameterWinsOverHeaderWord9WithAWarning) {
   SynthC3d c = moving_markers(kIntel, 0.25);
   c.blocks_between_params_and_data = 1;

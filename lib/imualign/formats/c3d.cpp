@@ -639,9 +639,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const Parameter* units_param = params.find("POINT", "UNITS");
   const auto unit_strings = params.strings(units_param);
   double unit_m = 1e-3;
-  if (units_param == nullptr || unit_strings.empty()) {
+  if (units_param == nullptr || unit_strings.empty() || unit_strings.front().empty()) {
     table.units = "mm";
-    if (points > 0) table.warnings.push_back("no POINT:UNITS; mm assumed");
+    if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
     table.units = unit_strings.front();
     const auto m = metres_per_unit(table.units);
