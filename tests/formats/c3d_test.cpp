@@ -9,7 +9,10 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <string>
@@ -795,6 +798,98 @@ TEST(C3dReal, Eb015IntegerAndFloatFilesAgree) {
       }
     }
   EXPECT_LE(worst_rounded_mm, kIntFloatAgreementMm);
+}
+
+/// Rewrites an Intel C3D file for another processor: every 16-bit word and float of the header fields the reader
+/// uses, of the parameter records and of the data section, re-encoded; characters and bytes unchanged. An
+/// independent walk of the parameter chain, so the test does not reuse the reader's.
+std::string convert_from_intel(const std::string& intel, int processor) {
+  const Encoder to(processor);
+  std::string out = intel;
+  const auto rd16 = [&](std::size_t at) {
+    return static_cast<std::uint16_t>(static_cast<unsigned char>(intel[at]) |
+                                      (static_cast<unsigned char>(intel[at + 1]) << 8));
+  };
+  const auto put = [&](std::size_t at, const std::vector<unsigned char>& bytes) {
+    for (std::size_t k = 0; k < bytes.size(); ++k) out[at + k] = static_cast<char>(bytes[k]);
+  };
+  const auto swap16 = [&](std::size_t at) {
+    std::vector<unsigned char> v;
+    to.u16(v, rd16(at));
+    put(at, v);
+  };
+  const auto swapf = [&](std::size_t at) {
+    float f;
+    std::memcpy(&f, intel.data() + at, 4);
+    std::vector<unsigned char> v;
+    to.f32(v, f);
+    put(at, v);
+  };
+  for (std::size_t w : {2, 4, 6, 8, 10, 16, 18}) swap16(w);
+  swapf(12);
+  swapf(20);
+  const std::size_t begin = (static_cast<unsigned char>(intel[0]) - 1u) * kBlock;
+  out[begin + 3] = static_cast<char>(processor);
+  std::size_t pos = begin + 4;
+  while (true) {
+    const int len = std::abs(static_cast<signed char>(intel[pos]));
+    const int id = static_cast<signed char>(intel[pos + 1]);
+    if (len == 0) break;
+    const std::size_t offset_at = pos + 2 + static_cast<std::size_t>(len);
+    const auto offset = static_cast<std::int16_t>(rd16(offset_at));
+    swap16(offset_at);
+    if (id > 0) {
+      const int type = static_cast<signed char>(intel[offset_at + 2]);
+      const int ndims = static_cast<unsigned char>(intel[offset_at + 3]);
+      std::size_t count = 1;
+      for (int d = 0; d < ndims; ++d) count *= static_cast<unsigned char>(intel[offset_at + 4 + d]);
+      const std::size_t data = offset_at + 4 + static_cast<std::size_t>(ndims);
+      for (std::size_t k = 0; k < count; ++k) {
+        if (type == 2) swap16(data + 2 * k);
+        if (type == 4) swapf(data + 4 * k);
+      }
+    }
+    if (offset == 0) break;
+    pos = offset_at + static_cast<std::size_t>(offset);
+  }
+  float scale;
+  std::memcpy(&scale, intel.data() + 12, 4);
+  const std::size_t data_begin = (rd16(16) - 1u) * kBlock;
+  const std::size_t words = static_cast<std::size_t>(rd16(8) - rd16(6) + 1) * (4u * rd16(2) + rd16(4));
+  for (std::size_t k = 0; k < words; ++k) {
+    if (scale < 0)
+      swapf(data_begin + 4 * k);
+    else
+      swap16(data_begin + 2 * k);
+  }
+  return out;
+}
+
+/// The same trial in every byte order and float format reads to the same numbers: bit for bit, since int16 words
+/// only change byte order and an IEEE float of normal range has an exact VAX F equivalent.
+TEST(C3dReal, Eb015InDecAndSgiFormReadsTheSame) {
+  for (const char* name : {"c3d/c3d.org-sample01/Eb015pi.c3d", "c3d/c3d.org-sample01/Eb015pr.c3d"}) {
+    IMUALIGN_REAL_DATA_OR_SKIP(file, name);
+    std::ifstream stream(file, std::ios::binary);
+    const std::string intel((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
+    const MarkerTable reference = parse_c3d(intel, name);
+    for (int processor : {kDec, kMips}) {
+      const MarkerTable t = parse_c3d(convert_from_intel(intel, processor), name);
+      EXPECT_EQ(info(t, "processor"), processor == kDec ? "DEC" : "SGI/MIPS");
+      EXPECT_EQ(info(t, "storage"), info(reference, "storage"));
+      ASSERT_EQ(t.labels, reference.labels);
+      ASSERT_EQ(t.frames(), reference.frames());
+      EXPECT_EQ(t.gap_frames, reference.gap_frames);
+      EXPECT_EQ(t.rate_hz, reference.rate_hz);
+      EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+      for (std::size_t p = 0; p < t.labels.size(); ++p)
+        for (Eigen::Index f = 0; f < t.frames(); ++f)
+          for (int k = 0; k < 3; ++k) {
+            const double a = reference.positions_m[p](f, k), b = t.positions_m[p](f, k);
+            ASSERT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << name << " " << processor << " " << p << " " << f;
+          }
+    }
+  }
 }
 
 TEST(C3dReal, Eb015LabelsAndPlausibleCoordinates) {
