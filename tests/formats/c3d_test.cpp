@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cctype>
 #include <cmath>
@@ -511,6 +512,39 @@ TEST(C3d, AnalogSamplesBetweenFramesAreSkipped) {
     EXPECT_NEAR(t.positions_m[0](1, 0), (100.3 + 1.7) * 1e-3, 0.5 * 0.25e-3);
     EXPECT_NEAR(t.positions_m[2](1, 1), (-250.9 + 3.1 * 2) * 1e-3, 0.5 * 0.25e-3);
   }
+}
+
+TEST(C3d, HeaderWord3WinsWhenOnlyItMatchesTheFileLength) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 40);
+  c.analog_channels = 2;
+  c.analog_per_channel = 4;  // 8 analog words: 32-byte frames, 1280 bytes in 3 blocks
+  const Encoder e(kIntel);
+  Built b = build(c);
+  // ANALOG:RATE then says 1 sample per frame: 20-byte frames fit but leave more than a block unused.
+  // ANALOG:RATE is the only parameter holding the float 400 (Hz); make it 100 Hz.
+  std::vector<unsigned char> old_rate;
+  e.f32(old_rate, 400.0f);
+  const auto found =
+      std::search(b.bytes.begin() + static_cast<std::ptrdiff_t>(b.parameter_begin), b.bytes.end(), old_rate.begin(),
+                  old_rate.end(), [](char x, unsigned char y) { return static_cast<unsigned char>(x) == y; });
+  ASSERT_NE(found, b.bytes.end());
+  const auto at = static_cast<std::size_t>(found - b.bytes.begin());
+  std::vector<unsigned char> v;
+  e.f32(v, 100.0f);
+  for (std::size_t k = 0; k < 4; ++k) b.bytes[at + k] = static_cast<char>(v[k]);
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "8");
+  EXPECT_EQ(t.gap_frames[0], 0);
+  EXPECT_NEAR(t.positions_m[1](39, 0), (150.3 + 1.7 * 39) * 1e-3, 0.5 * 0.25e-3);
+  EXPECT_THAT(t.warnings.back(), HasSubstr("header word 3 is used"));
+}
+
+TEST(C3d, DuplicateLabelsAreWarned) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 3);
+  c.labels[2] = "M1";
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_THAT(t.warnings[0], HasSubstr("points 1 and 3 are both labelled 'M1'"));
 }
 
 TEST(C3d, FirstFrameSetsTheTimeBase) {

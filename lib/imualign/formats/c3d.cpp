@@ -551,6 +551,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const auto fits = [&](std::int64_t count, std::uint64_t bytes_per_frame) {
     return count == 0 || (count > 0 && bytes_per_frame <= data_available / static_cast<std::uint64_t>(count));
   };
+  // The data end in the file's last block, as a writer that pads to whole blocks leaves them.
+  const auto ends_in_last_block = [&](std::int64_t count, std::uint64_t bytes_per_frame) {
+    return fits(count, bytes_per_frame) && data_available - static_cast<std::uint64_t>(count) * bytes_per_frame <
+                                               std::max(kBlockBytes, bytes_per_frame);
+  };
   std::uint64_t frame_bytes = frame_bytes_for(analog_total);
 
   // Frame range. The guide ("The TRIAL group") proposes that readers use the 32-bit TRIAL:ACTUAL_START_FIELD /
@@ -598,14 +603,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     auto param_count = frames_param("LONG_FRAMES");
     if (!param_count) param_count = frames_param("FRAMES");
     if (param_count && *param_count != frame_count) {
-      // "Matches": the data end in the file's last block, as a writer that pads to whole blocks leaves them.
-      const auto matches = [&](std::int64_t count) {
-        return fits(count, frame_bytes) &&
-               data_available - static_cast<std::uint64_t>(count) * frame_bytes < std::max(kBlockBytes, frame_bytes);
-      };
-      const bool use_param = fits(*param_count, frame_bytes) &&
-                             (!fits(frame_count, frame_bytes) || (matches(*param_count) && !matches(frame_count)) ||
-                              *param_count > static_cast<std::int64_t>(kMaxCount));
+      const bool use_param =
+          fits(*param_count, frame_bytes) &&
+          (!fits(frame_count, frame_bytes) ||
+           (ends_in_last_block(*param_count, frame_bytes) && !ends_in_last_block(frame_count, frame_bytes)) ||
+           *param_count > static_cast<std::int64_t>(kMaxCount));
       table.warnings.push_back(
           fmt::format("POINT:FRAMES (or LONG_FRAMES) is {} but header words 4-5 give {} frames; "
                       "{} is used",
@@ -617,9 +619,13 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     in.fail(6, fmt::format("frame count is negative: first frame {}, {} frames", first_frame, frame_count));
   const auto frames = static_cast<std::uint64_t>(frame_count);
 
-  if (!fits(frame_count, frame_bytes) && header_analog_fallback &&
-      fits(frame_count, frame_bytes_for(*header_analog_fallback))) {
-    table.warnings.push_back("the analog parameters do not fit the file; header word 3 is used");
+  // Analog parameters against header word 3: the header's count is taken when only it fits the file, or only
+  // its data end in the file's last block.
+  if (const std::uint64_t header_bytes = header_analog_fallback ? frame_bytes_for(*header_analog_fallback) : 0;
+      header_analog_fallback && fits(frame_count, header_bytes) &&
+      (!fits(frame_count, frame_bytes) ||
+       (ends_in_last_block(frame_count, header_bytes) && !ends_in_last_block(frame_count, frame_bytes)))) {
+    table.warnings.push_back("the analog parameters do not match the file's length; header word 3 is used");
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
@@ -663,6 +669,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
         fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
   labels.resize(static_cast<std::size_t>(points));
   for (std::size_t i = 0; i < labels.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j)
+      if (!labels[i].empty() && labels[j] == labels[i]) {
+        table.warnings.push_back(fmt::format("points {} and {} are both labelled '{}'", j + 1, i + 1, labels[i]));
+        break;
+      }
     if (labels[i].empty()) {
       labels[i] = fmt::format("POINT{}", i + 1);
       if (i < labels_in_file) table.warnings.push_back(fmt::format("point {} has an empty label", i + 1));
