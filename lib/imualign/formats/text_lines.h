@@ -1,0 +1,84 @@
+#pragma once
+// Line and field handling shared by the text readers (Xsens, APDM, TRC, STO): a UTF-8 BOM is skipped, LF, CRLF and
+// lone CR all end a line, lines and column counts are capped, invalid UTF-8 is refused with file:line, and numbers
+// are parsed with std::from_chars (finite only; NaN or an empty field is a gap where the caller allows one).
+// Lines are views into the caller's text: nothing is copied per line.
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace imualign::text {
+
+/// Longest accepted line (1 MiB): the widest real export seen (APDM, 6 sensors x 14 numbers) is under 2 kB a line;
+/// the cap only stops a binary or corrupt file from being split into one gigantic "line".
+inline constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
+/// Most fields accepted on a line (10,000): 1,000 markers x 3 coordinates plus time columns fit.
+inline constexpr std::size_t kMaxColumns = 10000;
+
+struct Line {
+  std::string_view text;  ///< without its line ending
+  long number = 0;        ///< 1-based line number in the file
+};
+
+/// Iterates over the lines of `text`; checks each line's length and UTF-8 validity as it is reached.
+class LineReader {
+ public:
+  LineReader(std::string_view text, std::string file);
+
+  /// The next line, or false at the end of the text. Throws InputError(file, line) on a line over kMaxLineBytes or
+  /// invalid UTF-8.
+  bool next(Line& line);
+  /// Like next() but skips lines that are empty or only blanks.
+  bool next_nonblank(Line& line);
+  /// The line number of the last line returned (0 before the first).
+  long line_number() const { return line_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  long line_ = 0;
+  std::string file_;
+};
+
+enum class Delimiter { tab, comma, semicolon, whitespace };
+
+/// Guesses the field delimiter of a header line: tab, else comma, else semicolon, else runs of spaces.
+Delimiter detect_delimiter(std::string_view header_line);
+/// "tab", "comma", "semicolon", "whitespace".
+const char* delimiter_name(Delimiter delimiter);
+
+/// Splits `line` into fields (not trimmed). With `whitespace`, runs of spaces and tabs separate fields and leading or
+/// trailing runs give no empty field; with the others every delimiter separates, so "a,,b," has four fields.
+/// Throws InputError(file, line_number) when there are more than kMaxColumns fields.
+void split_fields(std::string_view line, Delimiter delimiter, std::vector<std::string_view>& fields,
+                  const std::string& file, long line_number);
+
+bool is_blank(char c);
+std::string_view trim(std::string_view s);
+/// True when `s` is empty or blanks only.
+bool is_blank_line(std::string_view s);
+
+/// A field for an error message: control and non-ASCII bytes as \xNN, cut to `max_chars` with "...".
+std::string escaped(std::string_view s, std::size_t max_chars = 40);
+
+/// Parses a trimmed field as a finite number. Returns false (with `value` unchanged) when it is not a number at all;
+/// sets `value` to NaN for "NaN"/"nan"/"-nan"; `out_of_range` / `infinite` flag the cases the caller reports.
+struct NumberParse {
+  bool ok = false;          ///< a number (possibly NaN) was read and filled the whole field
+  bool out_of_range = false;
+  bool infinite = false;
+  double value = 0.0;
+};
+NumberParse try_parse_number(std::string_view field);
+
+/// A required or optional number in column `column`: trims the field; empty or NaN gives NaN when `gap_allowed`,
+/// else throws. inf, out-of-range and non-numbers throw InputError(file, line, "column '<column>': ...").
+double parse_number(std::string_view field, const std::string& file, long line, std::string_view column,
+                    bool gap_allowed);
+
+/// Joins names for messages: "a, b, c" (at most `max_names`, then ", ...").
+std::string join_names(const std::vector<std::string>& names, std::size_t max_names = 50);
+
+}  // namespace imualign::text
