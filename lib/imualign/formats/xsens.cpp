@@ -35,6 +35,9 @@ constexpr double kSampleTimeFineModulus = 4294967296.0;
 /// Beyond 1e-2 the nine numbers are not a rotation (a wrong column, a corrupt row) and the row is refused.
 constexpr double kMatOrthonormalTolerance = 1e-2;
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+/// Where a file has both Quat and Mat columns they are two prints of one orientation; 6-decimal rounding keeps them
+/// within ~1e-4 deg, so 0.1 deg of disagreement means the columns are not what their names say.
+constexpr double kQuatMatAgreementDeg = 0.1;
 
 struct Columns {
   int packet_counter = -1;
@@ -223,7 +226,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   std::vector<Eigen::Quaterniond> orient;
   std::vector<std::pair<long, double>> sample_time_fine;  // (sample index, ticks)
   long samples = 0, rows_read = 0, first_packet = -1, last_packet = -1, duplicates = 0;
-  long mat_projected = 0, bad_quat = 0;
+  long mat_projected = 0, bad_quat = 0, quat_mat_disagree = 0;
   const auto push_gap_row = [&] {
     if (has_acc) acc.push_back({kNaN, kNaN, kNaN});
     if (has_gyr) gyr.push_back({kNaN, kNaN, kNaN});
@@ -306,6 +309,13 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
         ++bad_quat;
       } else {
         q.coeffs() /= n;  // normalised, sign kept
+      }
+      if (all_mat && std::isfinite(q.w())) {
+        Eigen::Matrix3d r;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) r(i, j) = num(col.mat[i][j], true);
+        if (r.allFinite() && (r - q.toRotationMatrix()).cwiseAbs().maxCoeff() > kQuatMatAgreementDeg * kDegToRad)
+          ++quat_mat_disagree;
       }
       orient.push_back(q);
     } else if (orientation == Orientation::mat) {
@@ -400,6 +410,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   if (bad_quat > 0) table.warnings.push_back(fmt::format("{} all-zero quaternions read as gaps", bad_quat));
   if (mat_projected > 0)
     table.warnings.push_back(fmt::format("{} Mat rows not orthonormal to 1e-4, projected to a rotation", mat_projected));
+  if (quat_mat_disagree > 0)
+    table.warnings.push_back(fmt::format("{} rows where Quat_q0..q3 and Mat[i][j] disagree by more than {} deg; "
+                                         "Quat used",
+                                         quat_mat_disagree, kQuatMatAgreementDeg));
   if (col.packet_counter < 0) table.warnings.push_back("no PacketCounter column: dropped packets cannot be detected");
   if (rows_read == 0) table.warnings.push_back("no data rows");
   return table;
