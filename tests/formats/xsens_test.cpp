@@ -362,8 +362,9 @@ TEST(XsensReal, GaitToolboxCommaQuaternionsNegativeQ0) {
     for (const auto& q : t->global_from_sensor) EXPECT_LT(q.w(), 0.0);  // the sign is kept as exported
     expect_rest(*t, 20);
   }
-  EXPECT_NEAR(a.gyr_rad_s.rowwise().norm().maxCoeff(), 5.9, 0.3);
-  EXPECT_NEAR(b.gyr_rad_s.rowwise().norm().maxCoeff(), 8.4, 0.3);
+  // The README gives the largest single-axis rate.
+  EXPECT_NEAR(a.gyr_rad_s.cwiseAbs().maxCoeff(), 5.9, 0.1);
+  EXPECT_NEAR(b.gyr_rad_s.cwiseAbs().maxCoeff(), 8.4, 0.1);
 }
 
 }  // namespace
