@@ -1,0 +1,243 @@
+#include "imualign/formats/trc.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
+#include "imualign/formats/text_lines.h"
+
+namespace imualign {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// Header DataRate against the rate of the Time column, (n - 1) / (t_last - t_first): times printed with 3 decimals
+/// at 60 Hz (0.017 for 1/60) keep the span within 0.1 %; beyond 1 % the header is wrong and the data win.
+constexpr double kRateAgreementRelative = 0.01;
+/// Cells (frames x markers) allowed beyond 4 per input byte: rows shorter than the header allocate gaps for markers
+/// the row does not spell out; this keeps a tiny file from claiming gigabytes of them.
+constexpr double kMaxGapCellsBeyondText = 4e6;
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
+  return true;
+}
+
+text::Delimiter line_delimiter(std::string_view line) {
+  return line.find('\t') != std::string_view::npos ? text::Delimiter::tab : text::Delimiter::whitespace;
+}
+
+/// Metres per file unit, or nullopt for a unit this reader does not know.
+std::optional<double> metres_per_unit(std::string_view unit) {
+  if (iequals(unit, "mm") || iequals(unit, "millimeters") || iequals(unit, "millimetres")) return 1e-3;
+  if (iequals(unit, "cm") || iequals(unit, "centimeters") || iequals(unit, "centimetres")) return 1e-2;
+  if (iequals(unit, "m") || iequals(unit, "meters") || iequals(unit, "metres")) return 1.0;
+  return std::nullopt;
+}
+
+}  // namespace
+
+MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
+  const std::string& file = display_name;
+  MarkerTable table;
+  table.source = file;
+  table.format = "trc";
+  text::LineReader reader(text, file);
+  text::Line line;
+  std::vector<std::string_view> fields;
+  const auto next_header_line = [&](const char* what) {
+    if (!reader.next(line))
+      throw InputError(file, reader.line_number() + 1, fmt::format("file ends before the {} line", what));
+  };
+
+  // Line 1: "PathFileType<TAB>4<TAB>(X/Y/Z)<TAB>path".
+  next_header_line("PathFileType");
+  text::split_fields(line.text, text::Delimiter::whitespace, fields, file, line.number);
+  if (fields.empty() || !iequals(fields[0], "PathFileType"))
+    throw InputError(file, line.number,
+                     fmt::format("not a TRC file: expected 'PathFileType' first, found '{}'",
+                                 text::escaped(fields.empty() ? std::string_view() : fields[0])));
+  if (fields.size() >= 2) table.info.emplace_back("PathFileType", text::escaped(fields[1]));
+  if (fields.size() >= 3) table.info.emplace_back("coordinates", text::escaped(fields[2]));
+
+  // Lines 2-3: keys and values.
+  next_header_line("header key");
+  const long key_line = line.number;
+  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  std::vector<std::string> keys;
+  for (const auto f : fields) keys.emplace_back(text::trim(f));
+  while (!keys.empty() && keys.back().empty()) keys.pop_back();
+  next_header_line("header value");
+  const long value_line = line.number;
+  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  std::vector<std::string_view> values;
+  for (const auto f : fields) values.push_back(text::trim(f));
+  while (!values.empty() && values.back().empty()) values.pop_back();
+  if (values.size() < keys.size())
+    throw InputError(file, value_line,
+                     fmt::format("{} header values for {} keys on line {}", values.size(), keys.size(), key_line));
+  const auto value_of = [&](const char* key) -> std::string_view {
+    for (std::size_t k = 0; k < keys.size(); ++k)
+      if (iequals(keys[k], key)) return values[k];
+    throw InputError(file, key_line,
+                     fmt::format("header key '{}' missing (keys found: {})", key, text::join_names(keys)));
+  };
+  const auto positive_number = [&](const char* key) {
+    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    if (!(v > 0.0))
+      throw InputError(file, value_line, fmt::format("column '{}': expected a positive number, found {}", key, v));
+    return v;
+  };
+  const auto count = [&](const char* key) {
+    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    if (v < 0 || v != std::floor(v) || v > 1e12)
+      throw InputError(file, value_line, fmt::format("column '{}': expected a whole count, found {}", key, v));
+    return static_cast<long>(v);
+  };
+  const double header_rate_hz = positive_number("DataRate");
+  const long header_frames = count("NumFrames");
+  const long header_markers = count("NumMarkers");
+  table.units = std::string(value_of("Units"));
+  const std::optional<double> scale = metres_per_unit(table.units);
+  if (!scale)
+    throw InputError(file, value_line,
+                     fmt::format("unknown length unit '{}' (expected mm, cm or m)", text::escaped(table.units)));
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (iequals(keys[k], "CameraRate") || iequals(keys[k], "OrigDataRate") || iequals(keys[k], "OrigDataStartFrame") ||
+        iequals(keys[k], "OrigNumFrames"))
+      table.info.emplace_back(keys[k], text::escaped(values[k]));
+
+  // Line 4: "Frame#<TAB>Time<TAB>name<TAB><TAB><TAB>name...": a name every third column.
+  next_header_line("marker name");
+  const long names_line = line.number;
+  const text::Delimiter names_delimiter = line_delimiter(line.text);
+  text::split_fields(line.text, names_delimiter, fields, file, line.number);
+  std::vector<std::string_view> cells;
+  for (const auto f : fields) cells.push_back(text::trim(f));
+  while (!cells.empty() && cells.back().empty()) cells.pop_back();
+  if (cells.size() < 2 || !iequals(cells[0], "Frame#") || !iequals(cells[1], "Time"))
+    throw InputError(file, names_line, "expected the marker-name line to start with 'Frame#' and 'Time'");
+  if (names_delimiter == text::Delimiter::tab) {
+    for (std::size_t c = 2; c < cells.size(); ++c) {
+      const bool name_column = (c - 2) % 3 == 0;
+      if (name_column && cells[c].empty())
+        throw InputError(file, names_line, fmt::format("marker {} has no name (column {})", (c - 2) / 3 + 1, c + 1));
+      if (!name_column && !cells[c].empty())
+        throw InputError(file, names_line,
+                         fmt::format("marker name '{}' in column {}: names belong in every third column after Time",
+                                     text::escaped(cells[c]), c + 1));
+      if (name_column) table.labels.emplace_back(cells[c]);
+    }
+  } else {
+    for (std::size_t c = 2; c < cells.size(); ++c) table.labels.emplace_back(cells[c]);
+  }
+  for (std::size_t m = 0; m < table.labels.size(); ++m)
+    for (std::size_t k = 0; k < m; ++k)
+      if (table.labels[k] == table.labels[m])
+        throw InputError(file, names_line, fmt::format("duplicated marker name '{}'", text::escaped(table.labels[m])));
+  const std::size_t markers = table.labels.size();
+  if (static_cast<long>(markers) != header_markers)
+    table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}; using {}",
+                                         header_markers, markers, markers));
+
+  // Line 5: "<TAB><TAB>X1<TAB>Y1<TAB>Z1...".
+  next_header_line("X1/Y1/Z1");
+  {
+    const std::string_view t = text::trim(line.text);
+    if (!t.empty() && t.front() != 'X' && t.front() != 'x')
+      throw InputError(file, line.number,
+                       fmt::format("expected the X1 Y1 Z1 coordinate line, found '{}'", text::escaped(t)));
+  }
+
+  // Data rows.
+  std::vector<std::vector<double>> xyz(markers);  // per marker, 3 per frame
+  std::vector<double> times;
+  std::vector<long> gaps(markers, 0);
+  const double max_cells = 4.0 * static_cast<double>(text.size()) + kMaxGapCellsBeyondText;
+  long previous_frame = 0;
+  bool frames_consecutive = true;
+  while (reader.next(line)) {
+    if (text::is_blank_line(line.text)) continue;
+    text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+    if (fields.size() < 2)
+      throw InputError(file, line.number, "data row without Time: expected Frame#, Time and coordinates");
+    const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false);
+    if (frame != std::floor(frame) || std::abs(frame) > 1e12)
+      throw InputError(file, line.number,
+                       fmt::format("column 'Frame#': expected a whole number, found '{}'",
+                                   text::escaped(text::trim(fields[0]))));
+    const double t = text::parse_number(fields[1], file, line.number, "Time", false);
+    std::size_t last = fields.size();
+    while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
+    if (last > 2 + 3 * markers)
+      throw InputError(file, line.number,
+                       fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers,
+                                   names_line));
+    if (static_cast<double>(times.size() + 1) * static_cast<double>(markers) > max_cells)
+      throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
+    if (times.empty()) table.first_frame = static_cast<long>(frame);
+    else if (static_cast<long>(frame) != previous_frame + 1) frames_consecutive = false;
+    previous_frame = static_cast<long>(frame);
+    times.push_back(t);
+    for (std::size_t m = 0; m < markers; ++m) {
+      double p[3];
+      bool gap = false;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const std::size_t c = 2 + 3 * m + a;
+        p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true) : kNaN;
+        gap |= std::isnan(p[a]);
+      }
+      auto& v = xyz[m];
+      for (std::size_t a = 0; a < 3; ++a) v.push_back(gap ? kNaN : p[a] * *scale);
+      if (gap) ++gaps[m];
+    }
+  }
+  if (times.empty()) throw InputError(file, reader.line_number() + 1, "no data rows after the header");
+
+  const long frames = static_cast<long>(times.size());
+  table.time_s = Eigen::Map<const Eigen::VectorXd>(times.data(), frames);
+  table.positions_m.reserve(markers);
+  for (std::size_t m = 0; m < markers; ++m)
+    table.positions_m.push_back(Eigen::Map<const Series3>(xyz[m].data(), frames, 3));
+  table.gap_frames = gaps;
+  table.rate_hz = header_rate_hz;
+  if (frames != header_frames)
+    table.warnings.push_back(
+        fmt::format("header says NumFrames {}, the file has {} data rows; using {}", header_frames, frames, frames));
+  if (frames >= 2) {
+    const double span = times.back() - times.front();
+    if (!(span > 0.0)) {
+      table.warnings.push_back("Time column does not increase; DataRate from the header kept");
+    } else {
+      const double data_rate = static_cast<double>(frames - 1) / span;
+      if (std::abs(data_rate - header_rate_hz) > kRateAgreementRelative * header_rate_hz) {
+        table.warnings.push_back(fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}",
+                                             header_rate_hz, data_rate, data_rate));
+        table.rate_hz = data_rate;
+      }
+    }
+    for (std::size_t k = 1; k < times.size(); ++k)
+      if (!(times[k] > times[k - 1])) {
+        table.warnings.push_back(fmt::format("Time does not increase at data row {}", k + 1));
+        break;
+      }
+  }
+  if (!frames_consecutive) table.warnings.push_back("Frame# numbers are not consecutive");
+  return table;
+}
+
+MarkerTable read_trc(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  const std::string text = read_text_file(path, name);
+  return parse_trc(text, name);
+}
+
+}  // namespace imualign

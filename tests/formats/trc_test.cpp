@@ -1,0 +1,215 @@
+#include "imualign/formats/trc.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "input_error_matchers.h"
+#include "support/real_data.h"
+
+namespace imualign {
+namespace {
+
+/// Synthetic coordinates are short decimals; only the unit conversion's binary rounding separates them.
+constexpr double kExact = 1e-12;
+
+std::string header(const std::string& units = "mm", const std::string& frames = "3", const std::string& rate = "100.0",
+                   const std::string& markers = "2") {
+  return "PathFileType\t4\t(X/Y/Z)\tC:\\lab\\t.trc\n"
+         "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n" +
+         rate + "\t" + rate + "\t" + frames + "\t" + markers + "\t" + units + "\t" + rate + "\t1\t" + frames +
+         "\n"
+         "Frame#\tTime\tR.Knee\t\t\tL.Knee\t\t\t\n"
+         "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\t\n"
+         "\n";
+}
+
+TEST(Trc, ReadsMarkersInMetresWithTrailingTabs) {
+  const MarkerTable t = parse_trc(header() +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\t\n"
+                                      "2\t0.01\t1.5\t2\t3\t4\t5\t6\t\n"
+                                      "3\t0.02\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_EQ(t.format, "trc");
+  ASSERT_EQ(t.frames(), 3);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"R.Knee", "L.Knee"}));
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_NEAR(t.positions_m[0](1, 0), 1.5e-3, kExact);
+  EXPECT_NEAR(t.positions_m[1](2, 2), 6e-3, kExact);
+  EXPECT_NEAR(t.time_s[2], 0.02, kExact);
+  EXPECT_EQ(t.first_frame, 1);
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Trc, UnitsCentimetresAndMetres) {
+  const std::string rows = "1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n3\t0.02\t1\t2\t3\t4\t5\t6\n";
+  EXPECT_NEAR(parse_trc(header("cm") + rows, "a.trc").positions_m[0](0, 2), 0.03, kExact);
+  EXPECT_NEAR(parse_trc(header("m") + rows, "a.trc").positions_m[0](0, 2), 3.0, kExact);
+}
+
+TEST(Trc, GapsFromBlanksNaNAndShortRows) {
+  const MarkerTable t = parse_trc(header() +
+                                      "1\t0\t\t\t\t4\t5\t6\n"   // marker 1 blank
+                                      "2\t0.01\t1\tNaN\t3\n"    // marker 1 NaN, marker 2 missing (short row)
+                                      "3\t0.02\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_TRUE(std::isnan(t.positions_m[0](0, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[0](1, 2)));
+  EXPECT_TRUE(std::isnan(t.positions_m[1](1, 0)));
+  EXPECT_NEAR(t.positions_m[1](0, 0), 4e-3, kExact);
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{2, 1}));
+}
+
+TEST(Trc, SpacesInHeaderAndPaddedValuesCrLf) {
+  std::string text =
+      "PathFileType  4\t(X/Y/Z) C:\\run\\x.trc\r\n"
+      "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\r\n"
+      "  200.0\t  200.0\t      2\t     1\tmm\r\n"
+      "Frame#\tTime\tA\t\t\t\r\n"
+      "\t\tX1\tY1\tZ1\r\n"
+      "\r\n"
+      "1\t0.000\t1\t2\t3\r\n"
+      "2\t0.005\t1\t2\t3\r\n";
+  const MarkerTable t = parse_trc(text, "a.trc");
+  EXPECT_EQ(t.frames(), 2);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 200.0);
+}
+
+TEST(Trc, FirstFrameFromFrameNumberTimeFromTimeColumn) {
+  const MarkerTable t = parse_trc(header("mm", "3") +
+                                      "101\t0.00\t1\t2\t3\t4\t5\t6\n102\t0.01\t1\t2\t3\t4\t5\t6\n"
+                                      "103\t0.02\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_EQ(t.first_frame, 101);
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
+}
+
+TEST(Trc, HeaderCountMismatchesDataWinWithWarnings) {
+  const MarkerTable t = parse_trc(header("mm", "5", "50.0", "3") +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_EQ(t.frames(), 2);
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_NEAR(t.rate_hz, 100.0, 1e-9);  // from the Time column
+  EXPECT_EQ(t.warnings.size(), 3u);  // NumMarkers, NumFrames, DataRate
+}
+
+// ---- broken inputs -------------------------------------------------------------------------------------------
+
+const std::string kRow = "1\t0\t1\t2\t3\t4\t5\t6\n";
+
+TEST(TrcBad, NotATrcFile) {
+  EXPECT_INPUT_ERROR(parse_trc("Frame#\tTime\n", "b.trc"), "b.trc", 1, "not a TRC file");
+  EXPECT_INPUT_ERROR(parse_trc("", "b.trc"), "b.trc", 1, "file ends before the PathFileType line");
+}
+TEST(TrcBad, TruncatedHeader) {
+  EXPECT_INPUT_ERROR(parse_trc("PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tNumFrames\n", "b.trc"), "b.trc", 3,
+                     "file ends before the header value line");
+  const std::string h = header();
+  EXPECT_INPUT_ERROR(parse_trc(h.substr(0, h.find("\t\tX1")), "b.trc"), "b.trc", 5, "X1/Y1/Z1");
+}
+TEST(TrcBad, NoDataRows) { EXPECT_INPUT_ERROR(parse_trc(header(), "b.trc"), "b.trc", 7, "no data rows"); }
+TEST(TrcBad, UnknownUnit) { EXPECT_INPUT_ERROR(parse_trc(header("inch") + kRow, "b.trc"), "b.trc", 3, "unknown length unit 'inch'"); }
+TEST(TrcBad, MissingKey) {
+  EXPECT_INPUT_ERROR(parse_trc("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\n100\t1\t1\n", "b.trc"), "b.trc", 2,
+                     "header key 'Units' missing");
+}
+TEST(TrcBad, FewerValuesThanKeys) {
+  EXPECT_INPUT_ERROR(parse_trc("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\n100\t1\t1\n", "b.trc"),
+                     "b.trc", 3, "3 header values for 4 keys");
+}
+TEST(TrcBad, BadDataRate) {
+  EXPECT_INPUT_ERROR(parse_trc(header("mm", "3", "-5") + kRow, "b.trc"), "b.trc", 3, "DataRate");
+  EXPECT_INPUT_ERROR(parse_trc(header("mm", "3", "inf") + kRow, "b.trc"), "b.trc", 3, "finite");
+  EXPECT_INPUT_ERROR(parse_trc(header("mm", "2.5") + kRow, "b.trc"), "b.trc", 3, "NumFrames");
+}
+TEST(TrcBad, DuplicatedMarker) {
+  std::string h = header();
+  h.replace(h.find("L.Knee"), 6, "R.Knee");
+  EXPECT_INPUT_ERROR(parse_trc(h + kRow, "b.trc"), "b.trc", 4, "duplicated marker name 'R.Knee'");
+}
+TEST(TrcBad, NameOutOfPlace) {
+  std::string h = header();
+  h.replace(h.find("R.Knee\t\t\t"), 9, "R.Knee\tX\t\t");
+  EXPECT_INPUT_ERROR(parse_trc(h + kRow, "b.trc"), "b.trc", 4, "every third column");
+}
+TEST(TrcBad, NoFrameTimeColumns) {
+  std::string h = header();
+  h.replace(h.find("Frame#"), 6, "Frame");
+  EXPECT_INPUT_ERROR(parse_trc(h + kRow, "b.trc"), "b.trc", 4, "Frame#");
+}
+TEST(TrcBad, InfiniteCoordinate) {
+  EXPECT_INPUT_ERROR(parse_trc(header() + kRow + "2\t0.01\t1\t2\t3\t4\t-inf\t6\n", "b.trc"), "b.trc", 8,
+                     "column 'L.Knee': expected a finite number");
+}
+TEST(TrcBad, TimeMissingOrNaN) {
+  EXPECT_INPUT_ERROR(parse_trc(header() + kRow + "2\n", "b.trc"), "b.trc", 8, "without Time");
+  EXPECT_INPUT_ERROR(parse_trc(header() + kRow + "2\tNaN\t1\t2\t3\n", "b.trc"), "b.trc", 8, "column 'Time'");
+  EXPECT_INPUT_ERROR(parse_trc(header() + "x\t0\t1\t2\t3\n", "b.trc"), "b.trc", 7, "column 'Frame#'");
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1.5\t0\t1\t2\t3\n", "b.trc"), "b.trc", 7, "whole number");
+}
+TEST(TrcBad, MoreCoordinatesThanMarkers) {
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\t7\n", "b.trc"), "b.trc", 7,
+                     "7 coordinate fields for 2 markers");
+}
+TEST(TrcBad, GarbageCoordinateAndInvalidUtf8) {
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5'");
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\xC3\n", "b.trc"), "b.trc", 7, "invalid UTF-8");
+}
+TEST(TrcBad, TooManyEmptyCellsForTheFileSize) {
+  std::string names = "Frame#\tTime";
+  for (int m = 0; m < 3000; ++m) names += "\tM" + std::to_string(m) + "\t\t";
+  std::string text = "PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\tUnits\n100\t1\t3000\tmm\n" + names + "\nX1\n";
+  for (int k = 0; k < 2000; ++k) text += std::to_string(k + 1) + "\t0\n";
+  EXPECT_THROW(parse_trc(text, "b.trc"), InputError);
+}
+
+// ---- real files ----------------------------------------------------------------------------------------------
+
+/// Header/data agreement on the real files: NumFrames and NumMarkers match, no warnings.
+void expect_clean(const MarkerTable& t) {
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+TEST(TrcReal, Subject01Static) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/subject01_static.trc");
+  const MarkerTable t = read_trc(path);
+  EXPECT_EQ(t.labels.size(), 49u);
+  EXPECT_EQ(t.frames(), 300);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_EQ(t.first_frame, 1);
+  EXPECT_GE(t.index_of("R.Thigh.Upper"), 0);
+  EXPECT_GE(t.index_of("L.Shank.Rear"), 0);
+  EXPECT_GE(t.index_of("R.Knee.Lat"), 0);
+  EXPECT_NEAR(t.positions_m[0](0, 0), 0.60866431, 1e-12);  // R.ASIS x, 608.664310 mm
+  expect_clean(t);
+}
+
+TEST(TrcReal, ConstraintTest) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/constraintTest.trc");
+  const MarkerTable t = read_trc(path);
+  EXPECT_EQ(t.labels.size(), 44u);
+  EXPECT_EQ(t.frames(), 2105);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 200.0);
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_NEAR(t.time_s[t.frames() - 1], 10.52, 1e-9);
+  for (const char* m : {"R.TH1", "L.TH4", "R.SH4", "L.SH3", "R_HJC", "L_HJC"}) EXPECT_GE(t.index_of(m), 0) << m;
+  expect_clean(t);
+}
+
+TEST(TrcReal, Init100StartsAtFrame101) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/init100.trc");
+  const MarkerTable t = read_trc(path);
+  EXPECT_EQ(t.labels.size(), 22u);
+  EXPECT_EQ(t.frames(), 120);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 120.0);
+  EXPECT_EQ(t.first_frame, 101);
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
+  expect_clean(t);
+}
+
+}  // namespace
+}  // namespace imualign
