@@ -1,0 +1,189 @@
+#include "imualign/formats/sto.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+
+#include "input_error_matchers.h"
+#include "support/real_data.h"
+
+namespace imualign {
+namespace {
+
+/// Synthetic values are short decimals read back exactly up to binary rounding.
+constexpr double kExact = 1e-12;
+/// The real quaternions are printed with 16 digits; their norms are 1 to ~1e-9 (OpenSim's own output).
+constexpr double kUnitNorm = 1e-6;
+
+TEST(Sto, Version1WithDegrees) {
+  const StoTable t = parse_sto(
+      "Results\nversion=1\nnRows=2\nnColumns=3\ninDegrees=yes\nendheader\n"
+      "time\tknee_angle_r\thip_flexion_r\n"
+      "      0.1\t  -12.5\t  3\n"
+      "      0.2\t  -13.0\t  NaN\n",
+      "a.mot");
+  EXPECT_EQ(t.name, "Results");
+  EXPECT_EQ(t.header_form, "version 1");
+  EXPECT_TRUE(t.in_degrees);
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"knee_angle_r", "hip_flexion_r"}));
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_DOUBLE_EQ(t.values(1, 0), -13.0);
+  EXPECT_TRUE(std::isnan(t.values(1, 1)));
+  EXPECT_NEAR(t.rate_hz, 10.0, 1e-9);
+  EXPECT_EQ(t.rate_source, "time column");
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Sto, SimmHeaderWithTrailingTabsAndPaddedLabels) {
+  const StoTable t = parse_sto(
+      "name grf.mot\t\t\ndatacolumns 3\t\t\ndatarows 2\t\t\nrange 0.75 0.76\t\t\nendheader\t\t\n"
+      "     time\t   fx\t    fy\t\n"
+      "0.75\t1\t2\n0.76\t3\t4\n",
+      "a.mot");
+  EXPECT_EQ(t.header_form, "SIMM");
+  EXPECT_EQ(t.name, "grf.mot");
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"fx", "fy"}));
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Sto, Version3QuaternionAndVec3Cells) {
+  const std::string text =
+      "DataRate=100.000000\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.2\nendheader\n"
+      "time\tpelvis_imu\ttibia_r_imu\n"
+      "0\t2,0,0,0\t0.5,0.5,0.5,-0.5\n"
+      "0.01\t,\t\t\n";
+  // the second row is bad: ',' is not four numbers
+  EXPECT_THROW(parse_sto(text, "a.sto"), InputError);
+  const StoTable t = parse_sto(
+      "DataRate=100.000000\nDataType=Quaternion\nversion=3\nendheader\n"
+      "time\tpelvis_imu\ttibia_r_imu\n"
+      "0\t-2,0,0,0\t0.5,0.5,0.5,-0.5\n"
+      "0.01\tNaN\t0.5,0.5,0.5,-0.5\n",
+      "a.sto");
+  EXPECT_EQ(t.components, 4);
+  EXPECT_EQ(t.values.cols(), 8);
+  EXPECT_EQ(t.rate_source, "header");
+  const ImuTable imu = sto_orientation(t, "pelvis_imu");
+  EXPECT_EQ(imu.sensor, "pelvis_imu");
+  EXPECT_DOUBLE_EQ(imu.global_from_sensor[0].w(), -1.0);  // normalised, sign kept
+  EXPECT_TRUE(std::isnan(imu.global_from_sensor[1].w()));
+  EXPECT_EQ(imu.acc_m_s2.rows(), 0);
+  EXPECT_DOUBLE_EQ(imu.rate_hz, 100.0);
+
+  const StoTable v = parse_sto("DataType=Vec3\nversion=3\nendheader\ntime\tmarker\n0\t1,2,3\n1\t4,5,6\n", "v.sto");
+  EXPECT_EQ(v.components, 3);
+  EXPECT_DOUBLE_EQ(v.values(1, 2), 6.0);
+  EXPECT_INPUT_ERROR(sto_orientation(v, "marker"), "v.sto", 4, "not Quaternion");
+}
+
+TEST(Sto, CountMismatchesDataWinWithWarnings) {
+  const StoTable t = parse_sto(
+      "x\nversion=1\nnRows=5\nnColumns=9\nDataRate=50\nendheader\ntime\ta\n0\t1\n0.01\t2\n0.02\t3\n", "a.sto");
+  EXPECT_EQ(t.rows(), 3);
+  EXPECT_NEAR(t.rate_hz, 100.0, 1e-9);
+  EXPECT_EQ(t.warnings.size(), 3u);
+}
+
+TEST(Sto, CrLfAndBom) {
+  const StoTable t = parse_sto("\xEF\xBB\xBFn\r\nendheader\r\ntime a b\r\n0 1 2\r\n", "a.sto");
+  EXPECT_EQ(t.columns.size(), 2u);
+  EXPECT_DOUBLE_EQ(t.values(0, 1), 2.0);
+}
+
+// ---- broken inputs -------------------------------------------------------------------------------------------
+
+TEST(StoBad, NoEndheader) {
+  EXPECT_INPUT_ERROR(parse_sto("name x\nversion=1\n", "b.sto"), "b.sto", 3, "endheader");
+  EXPECT_INPUT_ERROR(parse_sto("", "b.sto"), "b.sto", 1, "endheader");
+}
+TEST(StoBad, NoLabels) { EXPECT_INPUT_ERROR(parse_sto("x\nendheader\n\n", "b.sto"), "b.sto", 4, "column labels"); }
+TEST(StoBad, FirstColumnNotTime) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\nframe\ta\n", "b.sto"), "b.sto", 3, "'time'");
+}
+TEST(StoBad, DuplicatedColumn) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\tb\ta\n", "b.sto"), "b.sto", 3, "duplicated column label 'a'");
+}
+TEST(StoBad, RowFieldCount) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\tb\n0\t1\t2\n1\t2\n", "b.sto"), "b.sto", 5, "expected 3 fields");
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\t1\t2\n", "b.sto"), "b.sto", 4, "found 3");
+}
+TEST(StoBad, TimeNaNOrInfiniteValue) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\nNaN\t1\n", "b.sto"), "b.sto", 4, "column 'time'");
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\tinf\n", "b.sto"), "b.sto", 4, "column 'a': expected a finite");
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\t1e500\n", "b.sto"), "b.sto", 4, "out of range");
+}
+TEST(StoBad, BadHeaderValues) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nnRows=many\nendheader\n", "b.sto"), "b.sto", 2, "nRows");
+  EXPECT_INPUT_ERROR(parse_sto("x\ninDegrees=maybe\nendheader\n", "b.sto"), "b.sto", 2, "inDegrees");
+  EXPECT_INPUT_ERROR(parse_sto("DataRate=-1\nendheader\n", "b.sto"), "b.sto", 1, "DataRate");
+  EXPECT_INPUT_ERROR(parse_sto("DataType=Vec6\nendheader\n", "b.sto"), "b.sto", 1, "DataType 'Vec6'");
+  EXPECT_INPUT_ERROR(parse_sto("name x\nrange 0 a\nendheader\n", "b.sto"), "b.sto", 2, "range");
+}
+TEST(StoBad, QuaternionCellWrongCount) {
+  EXPECT_INPUT_ERROR(parse_sto("DataType=Quaternion\nendheader\ntime\tq\n0\t1,0,0\n", "b.sto"), "b.sto", 4,
+                     "expected 4 comma-separated numbers");
+}
+TEST(StoBad, MissingOrientationColumnListsThePresentOnes) {
+  const StoTable t = parse_sto("DataType=Quaternion\nendheader\ntime\tpelvis_imu\tfemur_r_imu\n0\t1,0,0,0\t1,0,0,0\n",
+                               "b.sto");
+  EXPECT_INPUT_ERROR(sto_orientation(t, "tibia_r_imu"), "b.sto", 3, "columns: pelvis_imu, femur_r_imu");
+}
+TEST(StoBad, InvalidUtf8InLabels) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\t\xE2\x82\n", "b.sto"), "b.sto", 3, "invalid UTF-8");
+}
+
+// ---- real files ----------------------------------------------------------------------------------------------
+
+TEST(StoReal, Subject01WalkGrfSimmHeader) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/subject01_walk1_grf.mot");
+  const StoTable t = read_sto(path);
+  EXPECT_EQ(t.header_form, "SIMM");
+  EXPECT_EQ(t.rows(), 451);
+  EXPECT_EQ(t.columns.size(), 18u);  // datacolumns 19 counts time
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.75);
+  EXPECT_DOUBLE_EQ(t.time_s[450], 1.5);
+  EXPECT_NEAR(t.rate_hz, 600.0, 1.0);
+  EXPECT_EQ(t.columns[0], "ground_force_vx");
+  EXPECT_GE(t.column("ground_force_pz"), 0);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+TEST(StoReal, Leg69IkVersion1) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/leg69_IK_swing.mot");
+  const StoTable t = read_sto(path);
+  EXPECT_EQ(t.header_form, "version 1");
+  EXPECT_EQ(t.name, "Results");
+  EXPECT_TRUE(t.in_degrees);
+  EXPECT_EQ(t.rows(), 31);
+  EXPECT_EQ(t.columns.size(), 32u);  // nColumns=33 counts time
+  EXPECT_NEAR(t.time_s[0], 0.117, 1e-3);
+  EXPECT_NEAR(t.time_s[30], 0.617, 1e-3);
+  EXPECT_NEAR(t.rate_hz, 60.0, 0.1);
+  for (const char* c : {"pelvis_tilt", "pelvis_tx", "pelvis_ty", "hip_flexion_r", "knee_angle_r", "ankle_angle_r"})
+    EXPECT_GE(t.column(c), 0) << c;
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+TEST(StoReal, OrientationQuatsVersion3) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/orientation_quats.sto");
+  const StoTable t = read_sto(path);
+  EXPECT_EQ(t.header_form, "version 3");
+  EXPECT_EQ(t.data_type, "Quaternion");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.rows(), 6);
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"pelvis_imu", "tibia_r_imu", "femur_r_imu", "tibia_l_imu",
+                                                 "femur_l_imu", "calcn_l_imu", "calcn_r_imu"}));
+  for (long r = 0; r < t.rows(); ++r)
+    for (int c = 0; c < 7; ++c)
+      EXPECT_NEAR(t.values.row(r).segment<4>(4 * c).norm(), 1.0, kUnitNorm);
+  const ImuTable femur = read_sto_orientation(path, "femur_r_imu");
+  EXPECT_EQ(femur.samples(), 6);
+  EXPECT_NEAR(femur.time_s[5], 0.05, kExact);
+  EXPECT_NEAR(femur.global_from_sensor[0].w(), t.values(0, 8), kUnitNorm);
+  EXPECT_THROW(read_sto_orientation(path, "femur_imu"), InputError);
+}
+
+}  // namespace
+}  // namespace imualign
