@@ -82,6 +82,19 @@ TEST(Apdm, SingleRowDefaultsToMicroseconds) {
   EXPECT_NEAR(t.time_s[1], 0.007812, kExact);
 }
 
+TEST(Apdm, TimeWithoutUnitButFractionsIsSeconds) {
+  const ImuTable t = parse_apdm(
+      "Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\n12.5,1,2,3\n12.51,1,2,3\n12.52,1,2,3\n", "s.csv");
+  EXPECT_NEAR(t.time_s[2], 0.02, 1e-9);
+  EXPECT_NEAR(t.rate_hz, 100.0, 1e-6);
+}
+
+TEST(Apdm, Format7LabelBeforeDeviceNumber) {
+  const ImuTable t = parse_apdm(
+      "Format=7,Shank,,1234\nTime,Accelerometer,,\n,X,Y,Z\n0,1,2,3\n", "s.csv", {"1234"});
+  EXPECT_EQ(t.sensor, "Shank");
+}
+
 TEST(Apdm, SemicolonDelimiter) {
   const ImuTable t = parse_apdm("Time;A/Gyroscope/X;A/Gyroscope/Y;A/Gyroscope/Z\n0;1;2;3\n", "s.csv");
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), 2.0);

@@ -83,6 +83,23 @@ TEST(Xsens, FallbackRateAndNoRate) {
   EXPECT_THROW(parse_xsens(text, "x.txt", options), InputError);
 }
 
+TEST(Xsens, SemicolonExportWithDecimalCommas) {
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter;Acc_X;Acc_Y;Acc_Z\n1;9,81;-0,5;0.25\n", "x.txt");
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 0), 9.81);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 1), -0.5);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 0.25);
+}
+
+TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarns) {
+  const ImuTable t =
+      parse_xsens(old_header("60Hz") + "PacketCounter\tSampleTimeFine\n1\t0\n2\t100\n3\t200\n", "x.txt");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  EXPECT_EQ(t.rate_source, "header");
+  bool warned = false;
+  for (const auto& w : t.warnings) warned |= w.find("SampleTimeFine steps give 100 Hz") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 TEST(Xsens, SpaceDelimited) {
   const ImuTable t = parse_xsens(old_header() + "PacketCounter  Acc_X Acc_Y Acc_Z\n  7  1 2 3\n 8 4 5 6  \n", "x.txt");
   ASSERT_EQ(t.samples(), 2);

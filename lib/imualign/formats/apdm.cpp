@@ -54,7 +54,9 @@ struct Channel {
 struct Sensor {
   std::string label, device;
   std::vector<Channel> channels;
-  std::string display() const { return device.empty() ? label : fmt::format("{} ({})", label, device); }
+  std::string display() const {
+    return device.empty() || device == label ? label : fmt::format("{} ({})", label, device);
+  }
 };
 
 struct Header {
@@ -63,6 +65,7 @@ struct Header {
   std::size_t columns = 0;
   int time_column = -1;
   double time_scale = 1e-6;
+  bool time_unit_given = false;
   long first_line = 0, last_line = 0;
   std::vector<Sensor> sensors;
 };
@@ -188,6 +191,7 @@ Header read_header(text::LineReader& reader, const std::string& file) {
           if (h.time_column >= 0) throw InputError(file, line2, "two Time columns");
           h.time_column = static_cast<int>(c);
           h.time_scale = unit_scale(Quantity::time, qunit, file, line2, "Time");
+          h.time_unit_given = !qunit.empty();
           quantity = Quantity::skipped;
           continue;
         }
@@ -222,8 +226,13 @@ Header read_header(text::LineReader& reader, const std::string& file) {
                   static_cast<int>(c), file, line3, column_name);
     }
     if (h.time_column < 0) throw InputError(file, line2, "no Time column in the quantity row");
-    for (Sensor& s : h.sensors)
+    const auto digits = [](const std::string& x) {
+      return !x.empty() && std::all_of(x.begin(), x.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    for (Sensor& s : h.sensors) {
       if (s.label.empty()) s.label = s.device;  // one name only: it serves as both
+      else if (digits(s.label) && !digits(s.device)) std::swap(s.label, s.device);  // label written first
+    }
   } else {
     h.form = "single-row header";
     h.last_line = line1;
@@ -238,6 +247,7 @@ Header read_header(text::LineReader& reader, const std::string& file) {
         if (h.time_column >= 0) throw InputError(file, line1, "two Time columns");
         h.time_column = static_cast<int>(c);
         h.time_scale = unit_scale(Quantity::time, unit, file, line1, "Time");
+        h.time_unit_given = !unit.empty();
         continue;
       }
       const std::size_t s2 = name.rfind('/');
@@ -356,8 +366,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
       throw InputError(file, line.number,
                        fmt::format("expected {} fields (as in the header), found {}", h.columns, last));
     time.push_back(text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name,
-                                      false) *
-                   h.time_scale);
+                                      false));
     for (std::size_t g = 0; g < 4; ++g) {
       if (!present[g]) continue;
       const std::size_t n = g == 3 ? 4 : 3;
@@ -374,9 +383,19 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   }
   const long n = static_cast<long>(time.size());
   if (n == 0) throw InputError(file, reader.line_number() + 1, "no data rows after the header");
+  // APDM writes time as an integer microsecond counter; a Time column without a unit whose values have fractions
+  // is in seconds (exports converted by other tools).
+  double time_scale = h.time_scale;
+  if (!h.time_unit_given &&
+      std::any_of(time.begin(), time.end(), [](double t) { return t != std::floor(t); })) {
+    time_scale = 1.0;
+    table.info.emplace_back("time unit", "s (no unit given; values are not whole microseconds)");
+  } else {
+    table.info.emplace_back("time unit", h.time_unit_given ? "from the header" : "us (APDM default)");
+  }
   table.time_s.resize(n);
-  for (long k = 0; k < n; ++k) table.time_s[k] = time[static_cast<std::size_t>(k)] - time[0];
-  table.info.emplace_back("start time (s)", fmt::format("{:.6f}", time[0]));
+  for (long k = 0; k < n; ++k) table.time_s[k] = (time[static_cast<std::size_t>(k)] - time[0]) * time_scale;
+  table.info.emplace_back("start time (s)", fmt::format("{:.6f}", time[0] * time_scale));
   const auto series = [&](std::size_t g) {
     Series3 s(present[g] ? n : 0, 3);
     for (long k = 0; k < s.rows(); ++k)

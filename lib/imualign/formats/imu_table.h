@@ -16,7 +16,7 @@ struct ImuTable {
   std::string format;                ///< "xsens", "apdm", "sto", "csv"
   std::string sensor;                ///< the sensor's name or id in the file ("" when the file holds one unnamed)
   double rate_hz = 0.0;              ///< sample rate; 0 when neither the file nor its time column gives one
-  std::string rate_source;           ///< where rate_hz came from: "header", "time column", "SampleTimeFine", ""
+  std::string rate_source;           ///< where rate_hz came from: "header", "time column", "SampleTimeFine", "option", ""
   Eigen::VectorXd time_s;            ///< one per sample (NaN where the file has no time for a sample)
   Series3 gyr_rad_s;                 ///< angular velocity in the sensor frame, rad/s; 0 rows when absent
   Series3 acc_m_s2;                  ///< specific force in the sensor frame, m/s^2 (gravity included); 0 rows when absent

@@ -181,8 +181,16 @@ NumberParse try_parse_number(std::string_view field) {
 }
 
 double parse_number(std::string_view field, const std::string& file, long line, std::string_view column,
-                    bool gap_allowed) {
-  const std::string_view f = trim(field);
+                    bool gap_allowed, bool decimal_comma) {
+  std::string_view f = trim(field);
+  char buffer[64];
+  const std::size_t comma = f.find(',');
+  if (decimal_comma && comma != std::string_view::npos && f.size() < sizeof buffer &&
+      f.find(',', comma + 1) == std::string_view::npos && f.find('.') == std::string_view::npos) {
+    f.copy(buffer, f.size());
+    buffer[comma] = '.';
+    f = std::string_view(buffer, f.size());
+  }
   if (f.empty()) {
     if (gap_allowed) return std::numeric_limits<double>::quiet_NaN();
     throw InputError(file, line, fmt::format("column '{}': expected a number, found an empty field", escaped(column)));

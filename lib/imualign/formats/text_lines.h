@@ -75,8 +75,9 @@ NumberParse try_parse_number(std::string_view field);
 
 /// A required or optional number in column `column`: trims the field; empty or NaN gives NaN when `gap_allowed`,
 /// else throws. inf, out-of-range and non-numbers throw InputError(file, line, "column '<column>': ...").
+/// With `decimal_comma` (semicolon-separated exports from a comma-decimal locale) one ',' is read as '.'.
 double parse_number(std::string_view field, const std::string& file, long line, std::string_view column,
-                    bool gap_allowed);
+                    bool gap_allowed, bool decimal_comma = false);
 
 /// Joins names for messages: "a, b, c" (at most `max_names`, then ", ...").
 std::string join_names(const std::vector<std::string>& names, std::size_t max_names = 50);

@@ -35,6 +35,9 @@ constexpr double kSampleTimeFineModulus = 4294967296.0;
 /// Beyond 1e-2 the nine numbers are not a rotation (a wrong column, a corrupt row) and the row is refused.
 constexpr double kMatOrthonormalTolerance = 1e-2;
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+/// Update Rate against the SampleTimeFine rate: the 10 kHz clock resolves 100 Hz steps to 1 %, so beyond that the
+/// two disagree (a header copied from another file, or a resampled export) and a warning says so.
+constexpr double kRateAgreementRelative = 0.01;
 /// Where a file has both Quat and Mat columns they are two prints of one orientation; 6-decimal rounding keeps them
 /// within ~1e-4 deg, so 0.1 deg of disagreement means the columns are not what their names say.
 constexpr double kQuatMatAgreementDeg = 0.1;
@@ -135,7 +138,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (value.empty() && (iequals(key, "General information") || iequals(key, "Device information") ||
                           iequals(key, "Device settings")))
       block_form = true;
-    if (iequals(key, "Update Rate")) {
+    if (iequals(key, "Update Rate") || iequals(key, "Sample Rate") || iequals(key, "Output Rate") ||
+        iequals(key, "Sampling Rate")) {
       std::string_view v = value;
       if (v.size() >= 2 && iequals(v.substr(v.size() - 2), "Hz")) v = text::trim(v.substr(0, v.size() - 2));
       const text::NumberParse r = text::try_parse_number(v);
@@ -235,6 +239,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     ++samples;
   };
   const std::size_t ncols = names.size();
+  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81.
+  const bool decimal_comma = delimiter == text::Delimiter::semicolon;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     if (text::trim(line.text).substr(0, 2) == "//") continue;  // a comment after the header
@@ -250,7 +256,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
                                      fields.size()));
     const auto num = [&](int c, bool gap_allowed) {
       return text::parse_number(fields[static_cast<std::size_t>(c)], file, line.number,
-                                names[static_cast<std::size_t>(c)], gap_allowed);
+                                names[static_cast<std::size_t>(c)], gap_allowed, decimal_comma);
     };
     ++rows_read;
     if (col.packet_counter >= 0) {
@@ -347,10 +353,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   }
 
   // Rate.
-  if (header_rate_hz) {
-    table.rate_hz = *header_rate_hz;
-    table.rate_source = "header";
-  } else if (sample_time_fine.size() >= 2) {
+  std::optional<double> stf_rate_hz;
+  if (sample_time_fine.size() >= 2) {
     std::vector<double> steps;
     for (std::size_t k = 1; k < sample_time_fine.size(); ++k) {
       double ticks = sample_time_fine[k].second - sample_time_fine[k - 1].second;
@@ -360,9 +364,18 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     }
     if (!steps.empty()) {
       std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
-      table.rate_hz = kSampleTimeFineHz / steps[steps.size() / 2];
-      table.rate_source = "SampleTimeFine";
+      stf_rate_hz = kSampleTimeFineHz / steps[steps.size() / 2];
     }
+  }
+  if (header_rate_hz) {
+    table.rate_hz = *header_rate_hz;
+    table.rate_source = "header";
+    if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kRateAgreementRelative * *header_rate_hz)
+      table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; header kept",
+                                           *header_rate_hz, *stf_rate_hz));
+  } else if (stf_rate_hz) {
+    table.rate_hz = *stf_rate_hz;
+    table.rate_source = "SampleTimeFine";
   }
   if (table.rate_source.empty() && options.fallback_rate_hz > 0.0) {
     table.rate_hz = options.fallback_rate_hz;
