@@ -47,7 +47,7 @@ TEST(Apdm, Format7PicksSensorByLabelOrDevice) {
   EXPECT_DOUBLE_EQ(a.gyr_rad_s(1, 2), 0.6);
   EXPECT_DOUBLE_EQ(a.mag(0, 1), 50.0);
   EXPECT_DOUBLE_EQ(a.global_from_sensor[0].z(), 1.0);  // normalised
-  EXPECT_NEAR(a.time_s[1], 0.01, kExact);             // microseconds -> seconds from the first sample
+  EXPECT_NEAR(a.time_s[1], 0.01, kExact);              // microseconds -> seconds from the first sample
   EXPECT_NEAR(a.rate_hz, 100.0, 1e-9);
   EXPECT_EQ(a.rate_source, "time column");
   ApdmOptions by_device;
@@ -77,8 +77,8 @@ TEST(Apdm, SingleRowHeaderWithUnits) {
 }
 
 TEST(Apdm, SingleRowDefaultsToMicroseconds) {
-  const ImuTable t = parse_apdm(
-      "Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\r\n0,1,2,3\r\n7812,1,2,3\r\n", "s.csv");
+  const ImuTable t =
+      parse_apdm("Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\r\n0,1,2,3\r\n7812,1,2,3\r\n", "s.csv");
   EXPECT_NEAR(t.time_s[1], 0.007812, kExact);
 }
 
@@ -90,8 +90,7 @@ TEST(Apdm, TimeWithoutUnitButFractionsIsSeconds) {
 }
 
 TEST(Apdm, Format7LabelBeforeDeviceNumber) {
-  const ImuTable t = parse_apdm(
-      "Format=7,Shank,,1234\nTime,Accelerometer,,\n,X,Y,Z\n0,1,2,3\n", "s.csv", {"1234"});
+  const ImuTable t = parse_apdm("Format=7,Shank,,1234\nTime,Accelerometer,,\n,X,Y,Z\n0,1,2,3\n", "s.csv", {"1234"});
   EXPECT_EQ(t.sensor, "Shank");
 }
 
@@ -138,8 +137,7 @@ TEST(ApdmBad, NoTimeColumn) {
 }
 TEST(ApdmBad, TruncatedHeaderAndRows) {
   EXPECT_INPUT_ERROR(parse_apdm("Format=7,1,,,A\nTime,Accelerometer,,\n", "b.csv"), "b.csv", 3, "axis row");
-  EXPECT_INPUT_ERROR(parse_apdm(format7(kRow1 + "1020000,1,2"), "b.csv", {"Lumbar"}), "b.csv", 5,
-                     "expected 29 fields");
+  EXPECT_INPUT_ERROR(parse_apdm(format7(kRow1 + "1020000,1,2"), "b.csv", {"Lumbar"}), "b.csv", 5, "expected 29 fields");
   EXPECT_INPUT_ERROR(parse_apdm(format7(""), "b.csv", {"Lumbar"}), "b.csv", 4, "no data rows");
   EXPECT_INPUT_ERROR(parse_apdm("", "b.csv"), "b.csv", 1, "empty file");
 }
@@ -149,7 +147,9 @@ TEST(ApdmBad, BadNumbers) {
   EXPECT_INPUT_ERROR(parse_apdm(head + "NaN,1,2,3\n", "b.csv"), "b.csv", 2, "column 'Time'");
   EXPECT_INPUT_ERROR(parse_apdm(head + "0,1,x2,3\n", "b.csv"), "b.csv", 2, "expected a number, found 'x2'");
 }
-TEST(ApdmBad, NoSensorColumns) { EXPECT_INPUT_ERROR(parse_apdm("Time,Foo\n", "b.csv"), "b.csv", 1, "no sensor columns"); }
+TEST(ApdmBad, NoSensorColumns) {
+  EXPECT_INPUT_ERROR(parse_apdm("Time,Foo\n", "b.csv"), "b.csv", 1, "no sensor columns");
+}
 
 // ---- real file -----------------------------------------------------------------------------------------------
 

@@ -98,7 +98,9 @@ TEST(StoBad, NoEndheader) {
   EXPECT_INPUT_ERROR(parse_sto("name x\nversion=1\n", "b.sto"), "b.sto", 3, "endheader");
   EXPECT_INPUT_ERROR(parse_sto("", "b.sto"), "b.sto", 1, "endheader");
 }
-TEST(StoBad, NoLabels) { EXPECT_INPUT_ERROR(parse_sto("x\nendheader\n\n", "b.sto"), "b.sto", 4, "column labels"); }
+TEST(StoBad, NoLabels) {
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\n\n", "b.sto"), "b.sto", 4, "column labels");
+}
 TEST(StoBad, FirstColumnNotTime) {
   EXPECT_INPUT_ERROR(parse_sto("x\nendheader\nframe\ta\n", "b.sto"), "b.sto", 3, "'time'");
 }
@@ -111,7 +113,8 @@ TEST(StoBad, RowFieldCount) {
 }
 TEST(StoBad, TimeNaNOrInfiniteValue) {
   EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\nNaN\t1\n", "b.sto"), "b.sto", 4, "column 'time'");
-  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\tinf\n", "b.sto"), "b.sto", 4, "column 'a': expected a finite");
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\tinf\n", "b.sto"), "b.sto", 4,
+                     "column 'a': expected a finite");
   EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\t1e500\n", "b.sto"), "b.sto", 4, "out of range");
 }
 TEST(StoBad, BadHeaderValues) {
@@ -126,8 +129,8 @@ TEST(StoBad, QuaternionCellWrongCount) {
                      "expected 4 comma-separated numbers");
 }
 TEST(StoBad, MissingOrientationColumnListsThePresentOnes) {
-  const StoTable t = parse_sto("DataType=Quaternion\nendheader\ntime\tpelvis_imu\tfemur_r_imu\n0\t1,0,0,0\t1,0,0,0\n",
-                               "b.sto");
+  const StoTable t =
+      parse_sto("DataType=Quaternion\nendheader\ntime\tpelvis_imu\tfemur_r_imu\n0\t1,0,0,0\t1,0,0,0\n", "b.sto");
   EXPECT_INPUT_ERROR(sto_orientation(t, "tibia_r_imu"), "b.sto", 3, "columns: pelvis_imu, femur_r_imu");
 }
 TEST(StoBad, InvalidUtf8InLabels) {
@@ -176,8 +179,7 @@ TEST(StoReal, OrientationQuatsVersion3) {
   EXPECT_EQ(t.columns, (std::vector<std::string>{"pelvis_imu", "tibia_r_imu", "femur_r_imu", "tibia_l_imu",
                                                  "femur_l_imu", "calcn_l_imu", "calcn_r_imu"}));
   for (long r = 0; r < t.rows(); ++r)
-    for (int c = 0; c < 7; ++c)
-      EXPECT_NEAR(t.values.row(r).segment<4>(4 * c).norm(), 1.0, kUnitNorm);
+    for (int c = 0; c < 7; ++c) EXPECT_NEAR(t.values.row(r).segment<4>(4 * c).norm(), 1.0, kUnitNorm);
   const ImuTable femur = read_sto_orientation(path, "femur_r_imu");
   EXPECT_EQ(femur.samples(), 6);
   EXPECT_NEAR(femur.time_s[5], 0.05, kExact);

@@ -20,7 +20,9 @@ std::vector<std::string> all_lines(std::string_view s) {
 }
 
 TEST(TextLines, SkipsBomAndAcceptsLfCrlfAndCr) {
-  EXPECT_EQ(all_lines("\xEF\xBB\xBF" "a\nb\r\nc\rd"), (std::vector<std::string>{"a", "b", "c", "d"}));
+  EXPECT_EQ(all_lines("\xEF\xBB\xBF"
+                      "a\nb\r\nc\rd"),
+            (std::vector<std::string>{"a", "b", "c", "d"}));
   EXPECT_EQ(all_lines("a\n\nb\n"), (std::vector<std::string>{"a", "", "b"}));
   EXPECT_TRUE(all_lines("").empty());
 }
@@ -100,7 +102,8 @@ TEST(TextLines, ParsesNumbersGapsAndRefusesInfinities) {
 TEST(TextLines, EscapesControlBytesInMessages) {
   EXPECT_EQ(escaped("a\x01\x1b[2Jb"), "a\\x01\\x1B[2Jb");
   EXPECT_EQ(escaped(std::string(50, 'x'), 4), "xxxx...");
-  EXPECT_INPUT_ERROR(parse_number("1\x07", "f", 2, "c\x1b", true), "f", 2, "column 'c\\x1B': expected a number, found '1\\x07'");
+  EXPECT_INPUT_ERROR(parse_number("1\x07", "f", 2, "c\x1b", true), "f", 2,
+                     "column 'c\\x1B': expected a number, found '1\\x07'");
 }
 
 }  // namespace

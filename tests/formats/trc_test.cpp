@@ -51,8 +51,8 @@ TEST(Trc, UnitsCentimetresAndMetres) {
 
 TEST(Trc, GapsFromBlanksNaNAndShortRows) {
   const MarkerTable t = parse_trc(header() +
-                                      "1\t0\t\t\t\t4\t5\t6\n"   // marker 1 blank
-                                      "2\t0.01\t1\tNaN\t3\n"    // marker 1 NaN, marker 2 missing (short row)
+                                      "1\t0\t\t\t\t4\t5\t6\n"  // marker 1 blank
+                                      "2\t0.01\t1\tNaN\t3\n"   // marker 1 NaN, marker 2 missing (short row)
                                       "3\t0.02\t1\t2\t3\t4\t5\t6\n",
                                   "a.trc");
   EXPECT_TRUE(std::isnan(t.positions_m[0](0, 0)));
@@ -77,6 +77,15 @@ TEST(Trc, SpacesInHeaderAndPaddedValuesCrLf) {
   EXPECT_DOUBLE_EQ(t.rate_hz, 200.0);
 }
 
+TEST(Trc, NamesInConsecutiveColumns) {
+  const MarkerTable t = parse_trc(
+      "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+      "100\t100\t1\t2\tmm\nFrame#\tTime\tA\tB\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n1\t0\t1\t2\t3\t4\t5\t6\n",
+      "a.trc");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"A", "B"}));
+  EXPECT_NEAR(t.positions_m[1](0, 0), 4e-3, kExact);
+}
+
 TEST(Trc, FirstFrameFromFrameNumberTimeFromTimeColumn) {
   const MarkerTable t = parse_trc(header("mm", "3") +
                                       "101\t0.00\t1\t2\t3\t4\t5\t6\n102\t0.01\t1\t2\t3\t4\t5\t6\n"
@@ -87,13 +96,12 @@ TEST(Trc, FirstFrameFromFrameNumberTimeFromTimeColumn) {
 }
 
 TEST(Trc, HeaderCountMismatchesDataWinWithWarnings) {
-  const MarkerTable t = parse_trc(header("mm", "5", "50.0", "3") +
-                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n",
-                                  "a.trc");
+  const MarkerTable t =
+      parse_trc(header("mm", "5", "50.0", "3") + "1\t0.00\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n", "a.trc");
   EXPECT_EQ(t.frames(), 2);
   EXPECT_EQ(t.labels.size(), 2u);
   EXPECT_NEAR(t.rate_hz, 100.0, 1e-9);  // from the Time column
-  EXPECT_EQ(t.warnings.size(), 3u);  // NumMarkers, NumFrames, DataRate
+  EXPECT_EQ(t.warnings.size(), 3u);     // NumMarkers, NumFrames, DataRate
 }
 
 // ---- broken inputs -------------------------------------------------------------------------------------------
@@ -110,8 +118,12 @@ TEST(TrcBad, TruncatedHeader) {
   const std::string h = header();
   EXPECT_INPUT_ERROR(parse_trc(h.substr(0, h.find("\t\tX1")), "b.trc"), "b.trc", 5, "X1/Y1/Z1");
 }
-TEST(TrcBad, NoDataRows) { EXPECT_INPUT_ERROR(parse_trc(header(), "b.trc"), "b.trc", 7, "no data rows"); }
-TEST(TrcBad, UnknownUnit) { EXPECT_INPUT_ERROR(parse_trc(header("inch") + kRow, "b.trc"), "b.trc", 3, "unknown length unit 'inch'"); }
+TEST(TrcBad, NoDataRows) {
+  EXPECT_INPUT_ERROR(parse_trc(header(), "b.trc"), "b.trc", 7, "no data rows");
+}
+TEST(TrcBad, UnknownUnit) {
+  EXPECT_INPUT_ERROR(parse_trc(header("inch") + kRow, "b.trc"), "b.trc", 3, "unknown length unit 'inch'");
+}
 TEST(TrcBad, MissingKey) {
   EXPECT_INPUT_ERROR(parse_trc("PathFileType\t4\nDataRate\tNumFrames\tNumMarkers\n100\t1\t1\n", "b.trc"), "b.trc", 2,
                      "header key 'Units' missing");

@@ -27,10 +27,11 @@ std::string old_header(const char* rate = "100.0Hz") {
 }
 
 TEST(Xsens, OldHeaderTabQuaternionFile) {
-  const std::string text = old_header() +
-                           "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n"
-                           "00010\t\t1\t2\t3\t0.1\t0.2\t0.3\t-2\t0\t0\t0\n"
-                           "00011\t\t4\t5\t6\t0.4\t0.5\t0.6\t0\t0\t0\t1\n";
+  const std::string text =
+      old_header() +
+      "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n"
+      "00010\t\t1\t2\t3\t0.1\t0.2\t0.3\t-2\t0\t0\t0\n"
+      "00011\t\t4\t5\t6\t0.4\t0.5\t0.6\t0\t0\t0\t1\n";
   const ImuTable t = parse_xsens(text, "dir/trial-000_00B4227C.txt");
   EXPECT_EQ(t.format, "xsens");
   EXPECT_EQ(t.sensor, "00B4227C");
@@ -52,9 +53,9 @@ TEST(Xsens, NewHeaderCommaNoRateUsesSampleTimeFineAcrossTheWrap) {
       "\xEF\xBB\xBF// General information: \r\n//  MT Manager version: 2022.2.0 \r\n// Device information: \r\n"
       "//  DeviceId: 00B42D4B\r\n// Device settings: \r\n// Coordinate system: ENU\r\n"
       "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z\r\n"
-      "1,4294967096,0,0,9.8\r\n"   // 2^32 - 200 ticks
+      "1,4294967096,0,0,9.8\r\n"  // 2^32 - 200 ticks
       "2,4294967196,0,0,9.8\r\n"
-      "3,4,0,0,9.8\r\n"            // wrapped: +104 ticks
+      "3,4,0,0,9.8\r\n"  // wrapped: +104 ticks
       "4,104,0,0,9.8\r\n";
   const ImuTable t = parse_xsens(text, "x.txt");
   EXPECT_EQ(t.sensor, "00B42D4B");
@@ -91,8 +92,7 @@ TEST(Xsens, SemicolonExportWithDecimalCommas) {
 }
 
 TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarns) {
-  const ImuTable t =
-      parse_xsens(old_header("60Hz") + "PacketCounter\tSampleTimeFine\n1\t0\n2\t100\n3\t200\n", "x.txt");
+  const ImuTable t = parse_xsens(old_header("60Hz") + "PacketCounter\tSampleTimeFine\n1\t0\n2\t100\n3\t200\n", "x.txt");
   EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
   EXPECT_EQ(t.rate_source, "header");
   bool warned = false;
@@ -182,8 +182,8 @@ TEST(Xsens, FileWithoutAccOrGyrIsReadWithEmptyChannels) {
 }
 
 TEST(Xsens, DeviceIdHeaderWinsOverFileNameWithWarning) {
-  const ImuTable t = parse_xsens("//  DeviceId: 00B42D4B\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0\t0\t1\n",
-                                 "a_00B4227C.txt");
+  const ImuTable t =
+      parse_xsens("//  DeviceId: 00B42D4B\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0\t0\t1\n", "a_00B4227C.txt");
   EXPECT_EQ(t.sensor, "00B42D4B");
   EXPECT_FALSE(t.warnings.empty());
 }
@@ -265,7 +265,9 @@ TEST(XsensBad, ControlBytesAreEscaped) {
     EXPECT_NE(std::string(e.what()).find("\\x1B"), std::string::npos);
   }
 }
-TEST(XsensBad, MissingFile) { EXPECT_THROW(read_xsens("/nonexistent/x_00B4227C.txt"), InputError); }
+TEST(XsensBad, MissingFile) {
+  EXPECT_THROW(read_xsens("/nonexistent/x_00B4227C.txt"), InputError);
+}
 
 // ---- real files (../shared/real-data/xsens), numbers from its README -----------------------------------------
 
@@ -278,8 +280,7 @@ std::string info(const ImuTable& t, const std::string& key) {
 /// Mean over the first `n` samples of R(q) * acc: the gravity reaction in the Xsens global frame (z up).
 Eigen::Vector3d mean_global_acc(const ImuTable& t, long n) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (long k = 0; k < n; ++k)
-    sum += t.global_from_sensor[static_cast<std::size_t>(k)] * t.acc_m_s2.row(k).transpose();
+  for (long k = 0; k < n; ++k) sum += t.global_from_sensor[static_cast<std::size_t>(k)] * t.acc_m_s2.row(k).transpose();
   return sum / static_cast<double>(n);
 }
 

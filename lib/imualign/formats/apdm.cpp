@@ -45,9 +45,9 @@ enum class Quantity { time, acc, gyr, mag, orientation, skipped };
 struct Channel {
   int column = -1;
   Quantity quantity = Quantity::skipped;
-  int axis = -1;        // 0..2 for x, y, z; 0..3 for s, x, y, z
-  double scale = 1.0;   // to SI
-  std::string unit;     // as written ("" = the default)
+  int axis = -1;       // 0..2 for x, y, z; 0..3 for s, x, y, z
+  double scale = 1.0;  // to SI
+  std::string unit;    // as written ("" = the default)
   long header_line = 0;
 };
 
@@ -103,7 +103,8 @@ double unit_scale(Quantity q, std::string_view unit, const std::string& file, lo
         return 1.0;  // stored as written; the unit goes to info
       return unknown("uT, gauss or a.u.");
     case Quantity::time:
-      if (iequals(unit, "us") || unit == "\xC2\xB5s" || unit == "\xCE\xBCs" || iequals(unit, "microseconds")) return 1e-6;
+      if (iequals(unit, "us") || unit == "\xC2\xB5s" || unit == "\xCE\xBCs" || iequals(unit, "microseconds"))
+        return 1e-6;
       if (iequals(unit, "ms")) return 1e-3;
       if (iequals(unit, "s")) return 1.0;
       return unknown("us, ms or s");
@@ -145,16 +146,17 @@ void add_channel(Sensor& sensor, Quantity q, std::string_view axis_name, std::st
   ch.header_line = line;
   ch.axis = axis_of(q, axis_name);
   if (ch.axis < 0)
-    throw InputError(file, line,
-                     fmt::format("column '{}': unknown axis '{}'", text::escaped(column_name), text::escaped(axis_name)));
+    throw InputError(
+        file, line,
+        fmt::format("column '{}': unknown axis '{}'", text::escaped(column_name), text::escaped(axis_name)));
   ch.unit = std::string(unit);
   ch.scale = unit_scale(q, unit, file, line, column_name);
   for (const Channel& other : sensor.channels)
     if (other.quantity == q && other.axis == ch.axis)
-      throw InputError(file, line,
-                       fmt::format("duplicated column '{}' for sensor '{}' (columns {} and {})",
-                                   text::escaped(column_name), text::escaped(sensor.label), other.column + 1,
-                                   column + 1));
+      throw InputError(
+          file, line,
+          fmt::format("duplicated column '{}' for sensor '{}' (columns {} and {})", text::escaped(column_name),
+                      text::escaped(sensor.label), other.column + 1, column + 1));
   sensor.channels.push_back(ch);
 }
 
@@ -210,13 +212,15 @@ Header read_header(text::LineReader& reader, const std::string& file) {
       if (current != nullptr) {
         const std::string_view id = cell(row1, c);
         if (!id.empty()) {
-          if (current->device.empty()) current->device = std::string(id);
-          else if (current->label.empty()) current->label = std::string(id);
+          if (current->device.empty())
+            current->device = std::string(id);
+          else if (current->label.empty())
+            current->label = std::string(id);
           else
-            throw InputError(file, line1,
-                             fmt::format("column {}: a third name '{}' for one sensor (device {}, label {})", c + 1,
-                                         text::escaped(id), text::escaped(current->device),
-                                         text::escaped(current->label)));
+            throw InputError(
+                file, line1,
+                fmt::format("column {}: a third name '{}' for one sensor (device {}, label {})", c + 1,
+                            text::escaped(id), text::escaped(current->device), text::escaped(current->label)));
         }
       }
       if (quantity == Quantity::skipped || current == nullptr) continue;
@@ -230,8 +234,10 @@ Header read_header(text::LineReader& reader, const std::string& file) {
       return !x.empty() && std::all_of(x.begin(), x.end(), [](char c) { return c >= '0' && c <= '9'; });
     };
     for (Sensor& s : h.sensors) {
-      if (s.label.empty()) s.label = s.device;  // one name only: it serves as both
-      else if (digits(s.label) && !digits(s.device)) std::swap(s.label, s.device);  // label written first
+      if (s.label.empty())
+        s.label = s.device;  // one name only: it serves as both
+      else if (digits(s.label) && !digits(s.device))
+        std::swap(s.label, s.device);  // label written first
     }
   } else {
     h.form = "single-row header";
@@ -309,9 +315,9 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   if (matches.size() != 1) {
     const std::string listed = text::join_names(sensor_names(h));
     if (options.sensor.empty())
-      throw InputError(file, h.first_line,
-                       fmt::format("{} sensors in the file; choose one by label or device id: {}", h.sensors.size(),
-                                   listed));
+      throw InputError(
+          file, h.first_line,
+          fmt::format("{} sensors in the file; choose one by label or device id: {}", h.sensors.size(), listed));
     throw InputError(file, h.first_line,
                      fmt::format("sensor '{}' {} (sensors: {})", text::escaped(options.sensor),
                                  matches.empty() ? "not in the file" : "is ambiguous", listed));
@@ -324,7 +330,9 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   for (auto& a : col) a.fill(-1);
   for (auto& a : scale) a.fill(1.0);
   std::string mag_unit;
-  const auto slot = [](Quantity q) { return q == Quantity::acc ? 0 : q == Quantity::gyr ? 1 : q == Quantity::mag ? 2 : 3; };
+  const auto slot = [](Quantity q) {
+    return q == Quantity::acc ? 0 : q == Quantity::gyr ? 1 : q == Quantity::mag ? 2 : 3;
+  };
   for (const Channel& ch : sensor.channels) {
     col[static_cast<std::size_t>(slot(ch.quantity))][static_cast<std::size_t>(ch.axis)] = ch.column;
     scale[static_cast<std::size_t>(slot(ch.quantity))][static_cast<std::size_t>(ch.axis)] = ch.scale;
@@ -337,8 +345,9 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
     std::size_t found = 0;
     for (std::size_t a = 0; a < n; ++a) found += col[g][a] >= 0 ? 1 : 0;
     if (found != 0 && found != n)
-      throw InputError(file, h.last_line,
-                       fmt::format("sensor '{}': {} has {} of {} axes", text::escaped(sensor.label), kGroup[g], found, n));
+      throw InputError(
+          file, h.last_line,
+          fmt::format("sensor '{}': {} has {} of {} axes", text::escaped(sensor.label), kGroup[g], found, n));
     present[g] = found == n;
   }
 
@@ -365,8 +374,8 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
     if (last != h.columns)
       throw InputError(file, line.number,
                        fmt::format("expected {} fields (as in the header), found {}", h.columns, last));
-    time.push_back(text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name,
-                                      false));
+    time.push_back(
+        text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name, false));
     for (std::size_t g = 0; g < 4; ++g) {
       if (!present[g]) continue;
       const std::size_t n = g == 3 ? 4 : 3;
@@ -386,8 +395,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   // APDM writes time as an integer microsecond counter; a Time column without a unit whose values have fractions
   // is in seconds (exports converted by other tools).
   double time_scale = h.time_scale;
-  if (!h.time_unit_given &&
-      std::any_of(time.begin(), time.end(), [](double t) { return t != std::floor(t); })) {
+  if (!h.time_unit_given && std::any_of(time.begin(), time.end(), [](double t) { return t != std::floor(t); })) {
     time_scale = 1.0;
     table.info.emplace_back("time unit", "s (no unit given; values are not whole microseconds)");
   } else {
@@ -411,8 +419,10 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
       const double* q = &data[3][static_cast<std::size_t>(k * 4)];
       Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
       const double norm = quat.norm();
-      if (!std::isfinite(norm) || norm < 1e-6) quat = Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN);
-      else quat.coeffs() /= norm;
+      if (!std::isfinite(norm) || norm < 1e-6)
+        quat = Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN);
+      else
+        quat.coeffs() /= norm;
       table.global_from_sensor.push_back(quat);
     }
   }

@@ -105,10 +105,13 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
       n_columns_line = line.number;
       simm |= iequals(key, "datacolumns");
     } else if (iequals(key, "inDegrees")) {
-      if (iequals(value, "yes")) table.in_degrees = true;
-      else if (iequals(value, "no")) table.in_degrees = false;
+      if (iequals(value, "yes"))
+        table.in_degrees = true;
+      else if (iequals(value, "no"))
+        table.in_degrees = false;
       else
-        throw InputError(file, line.number, fmt::format("inDegrees: expected yes or no, found '{}'", text::escaped(value)));
+        throw InputError(file, line.number,
+                         fmt::format("inDegrees: expected yes or no, found '{}'", text::escaped(value)));
     } else if (iequals(key, "DataRate")) {
       const text::NumberParse r = text::try_parse_number(value);
       if (!r.ok || !(r.value > 0.0))
@@ -116,9 +119,12 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
                          fmt::format("DataRate: expected a positive number, found '{}'", text::escaped(value)));
       data_rate = r.value;
     } else if (iequals(key, "DataType")) {
-      if (iequals(value, "double")) table.components = 1;
-      else if (iequals(value, "Vec3")) table.components = 3;
-      else if (iequals(value, "Quaternion")) table.components = 4;
+      if (iequals(value, "double"))
+        table.components = 1;
+      else if (iequals(value, "Vec3"))
+        table.components = 3;
+      else if (iequals(value, "Quaternion"))
+        table.components = 4;
       else
         throw InputError(file, line.number,
                          fmt::format("DataType '{}' not supported (double, Vec3, Quaternion)", text::escaped(value)));
@@ -234,8 +240,8 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
     const double scale = std::max({1.0, std::abs(range->first), std::abs(range->second)});
     if (std::abs(range->first - times.front()) > kRangeAgreementRelative * scale ||
         std::abs(range->second - times.back()) > kRangeAgreementRelative * scale)
-      table.warnings.push_back(fmt::format("header range {} {} disagrees with the time column ({} to {})",
-                                           range->first, range->second, times.front(), times.back()));
+      table.warnings.push_back(fmt::format("header range {} {} disagrees with the time column ({} to {})", range->first,
+                                           range->second, times.front(), times.back()));
   }
   if (rows == 0) table.warnings.push_back("no data rows");
   return table;
@@ -253,8 +259,9 @@ ImuTable sto_orientation(const StoTable& table, const std::string& column) {
                      fmt::format("DataType is {}, not Quaternion: no orientation columns", table.data_type));
   const int c = table.column(column);
   if (c < 0)
-    throw InputError(table.source, table.labels_line,
-                     fmt::format("no column '{}' (columns: {})", text::escaped(column), text::join_names(table.columns)));
+    throw InputError(
+        table.source, table.labels_line,
+        fmt::format("no column '{}' (columns: {})", text::escaped(column), text::join_names(table.columns)));
   ImuTable imu;
   imu.source = table.source;
   imu.format = "sto";

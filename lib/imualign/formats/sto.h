@@ -16,21 +16,21 @@
 namespace imualign {
 
 struct StoTable {
-  std::string source;                                      ///< the file as named in messages
-  std::string name;                                        ///< the first header line when it is a name ("Results")
-  std::string header_form;                                 ///< "version 1", "version 3", "SIMM", "unversioned"
+  std::string source;                                       ///< the file as named in messages
+  std::string name;                                         ///< the first header line when it is a name ("Results")
+  std::string header_form;                                  ///< "version 1", "version 3", "SIMM", "unversioned"
   std::vector<std::pair<std::string, std::string>> header;  ///< header key/values as written (trimmed)
-  std::string data_type = "double";                        ///< DataType (version 3), else "double"
-  int components = 1;                                      ///< numbers per cell: 1 (double), 3 (Vec3), 4 (Quaternion)
-  bool in_degrees = false;                                 ///< inDegrees=yes (angles in degrees; not converted)
-  double rate_hz = 0.0;                                    ///< DataRate, else (rows - 1) / time span; 0 when unknown
-  std::string rate_source;                                 ///< "header", "time column" or ""
-  Eigen::VectorXd time_s;                                  ///< the time column, one per row
-  std::vector<std::string> columns;                        ///< labels after `time`, trimmed
+  std::string data_type = "double";                         ///< DataType (version 3), else "double"
+  int components = 1;                                       ///< numbers per cell: 1 (double), 3 (Vec3), 4 (Quaternion)
+  bool in_degrees = false;                                  ///< inDegrees=yes (angles in degrees; not converted)
+  double rate_hz = 0.0;                                     ///< DataRate, else (rows - 1) / time span; 0 when unknown
+  std::string rate_source;                                  ///< "header", "time column" or ""
+  Eigen::VectorXd time_s;                                   ///< the time column, one per row
+  std::vector<std::string> columns;                         ///< labels after `time`, trimmed
   /// rows x (columns x components): component k of column c is column c * components + k; NaN where missing.
   Eigen::MatrixXd values;
-  long labels_line = 0;                                    ///< line of the column labels (for later messages)
-  std::vector<std::string> warnings;                       ///< header counts that disagree with the data, ...
+  long labels_line = 0;               ///< line of the column labels (for later messages)
+  std::vector<std::string> warnings;  ///< header counts that disagree with the data, ...
 
   long rows() const { return static_cast<long>(time_s.size()); }
   /// Index of a column label (not counting time), or -1.

@@ -20,15 +20,24 @@ std::size_t utf8_sequence_length(std::string_view s, std::size_t i) {
   if (b0 < 0x80) return 1;
   std::size_t n = 0;
   unsigned lo = 0x80, hi = 0xBF;  // allowed range of the second byte
-  if (b0 >= 0xC2 && b0 <= 0xDF) n = 2;
-  else if (b0 == 0xE0) n = 3, lo = 0xA0;
-  else if (b0 >= 0xE1 && b0 <= 0xEC) n = 3;
-  else if (b0 == 0xED) n = 3, hi = 0x9F;
-  else if (b0 >= 0xEE && b0 <= 0xEF) n = 3;
-  else if (b0 == 0xF0) n = 4, lo = 0x90;
-  else if (b0 >= 0xF1 && b0 <= 0xF3) n = 4;
-  else if (b0 == 0xF4) n = 4, hi = 0x8F;
-  else return 0;
+  if (b0 >= 0xC2 && b0 <= 0xDF)
+    n = 2;
+  else if (b0 == 0xE0)
+    n = 3, lo = 0xA0;
+  else if (b0 >= 0xE1 && b0 <= 0xEC)
+    n = 3;
+  else if (b0 == 0xED)
+    n = 3, hi = 0x9F;
+  else if (b0 >= 0xEE && b0 <= 0xEF)
+    n = 3;
+  else if (b0 == 0xF0)
+    n = 4, lo = 0x90;
+  else if (b0 >= 0xF1 && b0 <= 0xF3)
+    n = 4;
+  else if (b0 == 0xF4)
+    n = 4, hi = 0x8F;
+  else
+    return 0;
   if (i + n > s.size()) return 0;
   const auto b1 = static_cast<unsigned char>(s[i + 1]);
   if (b1 < lo || b1 > hi) return 0;
@@ -93,10 +102,14 @@ Delimiter detect_delimiter(std::string_view header_line) {
 
 const char* delimiter_name(Delimiter delimiter) {
   switch (delimiter) {
-    case Delimiter::tab: return "tab";
-    case Delimiter::comma: return "comma";
-    case Delimiter::semicolon: return "semicolon";
-    case Delimiter::whitespace: return "whitespace";
+    case Delimiter::tab:
+      return "tab";
+    case Delimiter::comma:
+      return "comma";
+    case Delimiter::semicolon:
+      return "semicolon";
+    case Delimiter::whitespace:
+      return "whitespace";
   }
   return "?";
 }
@@ -133,7 +146,9 @@ void split_fields(std::string_view line, Delimiter delimiter, std::vector<std::s
   }
 }
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
+}
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && is_blank(s.front())) s.remove_prefix(1);
@@ -141,7 +156,9 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-bool is_blank_line(std::string_view s) { return trim(s).empty(); }
+bool is_blank_line(std::string_view s) {
+  return trim(s).empty();
+}
 
 std::string escaped(std::string_view s, std::size_t max_chars) {
   std::string out;
@@ -149,8 +166,10 @@ std::string escaped(std::string_view s, std::size_t max_chars) {
   if (cut) s = s.substr(0, max_chars);
   for (const char c : s) {
     const auto u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u >= 0x7F || c == '\\') out += fmt::format("\\x{:02X}", u);
-    else out += c;
+    if (u < 0x20 || u >= 0x7F || c == '\\')
+      out += fmt::format("\\x{:02X}", u);
+    else
+      out += c;
   }
   if (cut) out += "...";
   return out;
@@ -202,7 +221,8 @@ double parse_number(std::string_view field, const std::string& file, long line, 
     throw InputError(file, line,
                      fmt::format("column '{}': expected a finite number, found '{}'", escaped(column), escaped(f)));
   if (!r.ok)
-    throw InputError(file, line, fmt::format("column '{}': expected a number, found '{}'", escaped(column), escaped(f)));
+    throw InputError(file, line,
+                     fmt::format("column '{}': expected a number, found '{}'", escaped(column), escaped(f)));
   if (std::isnan(r.value) && !gap_allowed)
     throw InputError(file, line,
                      fmt::format("column '{}': expected a number, found NaN (no gaps allowed here)", escaped(column)));

@@ -66,7 +66,7 @@ std::string escaped(std::string_view s, std::size_t max_chars = 40);
 /// Parses a trimmed field as a finite number. Returns false (with `value` unchanged) when it is not a number at all;
 /// sets `value` to NaN for "NaN"/"nan"/"-nan"; `out_of_range` / `infinite` flag the cases the caller reports.
 struct NumberParse {
-  bool ok = false;          ///< a number (possibly NaN) was read and filled the whole field
+  bool ok = false;  ///< a number (possibly NaN) was read and filled the whole field
   bool out_of_range = false;
   bool infinite = false;
   double value = 0.0;

@@ -125,7 +125,12 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   while (!cells.empty() && cells.back().empty()) cells.pop_back();
   if (cells.size() < 2 || !iequals(cells[0], "Frame#") || !iequals(cells[1], "Time"))
     throw InputError(file, names_line, "expected the marker-name line to start with 'Frame#' and 'Time'");
-  if (names_delimiter == text::Delimiter::tab) {
+  // Some writers put one name per column with no empty cells between; with a name in every cell after Time there
+  // is no third-column pattern to check, and the names are read consecutively.
+  const bool consecutive_names =
+      cells.size() > 3 && std::all_of(cells.begin() + 2, cells.end(), [](std::string_view c) { return !c.empty(); });
+  if (consecutive_names) table.info.emplace_back("marker-name line", "one name per column");
+  if (names_delimiter == text::Delimiter::tab && !consecutive_names) {
     for (std::size_t c = 2; c < cells.size(); ++c) {
       const bool name_column = (c - 2) % 3 == 0;
       if (name_column && cells[c].empty())
@@ -171,20 +176,22 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       throw InputError(file, line.number, "data row without Time: expected Frame#, Time and coordinates");
     const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false);
     if (frame != std::floor(frame) || std::abs(frame) > 1e12)
-      throw InputError(file, line.number,
-                       fmt::format("column 'Frame#': expected a whole number, found '{}'",
-                                   text::escaped(text::trim(fields[0]))));
+      throw InputError(
+          file, line.number,
+          fmt::format("column 'Frame#': expected a whole number, found '{}'", text::escaped(text::trim(fields[0]))));
     const double t = text::parse_number(fields[1], file, line.number, "Time", false);
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
     if (last > 2 + 3 * markers)
-      throw InputError(file, line.number,
-                       fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers,
-                                   names_line));
+      throw InputError(
+          file, line.number,
+          fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers, names_line));
     if (static_cast<double>(times.size() + 1) * static_cast<double>(markers) > max_cells)
       throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
-    if (times.empty()) table.first_frame = static_cast<long>(frame);
-    else if (static_cast<long>(frame) != previous_frame + 1) frames_consecutive = false;
+    if (times.empty())
+      table.first_frame = static_cast<long>(frame);
+    else if (static_cast<long>(frame) != previous_frame + 1)
+      frames_consecutive = false;
     previous_frame = static_cast<long>(frame);
     times.push_back(t);
     for (std::size_t m = 0; m < markers; ++m) {
@@ -219,8 +226,9 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     } else {
       const double data_rate = static_cast<double>(frames - 1) / span;
       if (std::abs(data_rate - header_rate_hz) > kRateAgreementRelative * header_rate_hz) {
-        table.warnings.push_back(fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}",
-                                             header_rate_hz, data_rate, data_rate));
+        table.warnings.push_back(
+            fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}", header_rate_hz,
+                        data_rate, data_rate));
         table.rate_hz = data_rate;
       }
     }

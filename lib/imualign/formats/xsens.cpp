@@ -26,7 +26,8 @@ constexpr long kPacketCounterModulus = 65536;
 /// A forward step of more than half the counter range is read as the counter going back (a reordered or spliced
 /// file), not as 30,000+ dropped packets: a wrap cannot be told apart from a jump back beyond that.
 constexpr long kMaxDroppedRun = kPacketCounterModulus / 2;
-/// At most this many inserted NaN rows per row read: keeps a corrupt counter from inflating a small file into gigabytes.
+/// At most this many inserted NaN rows per row read: keeps a corrupt counter from inflating a small file into
+/// gigabytes.
 constexpr long kMaxDroppedPerReceived = 4;
 /// SampleTimeFine counts 10 kHz ticks in a 32-bit counter (MT Low Level Communication Protocol, "SampleTimeFine").
 constexpr double kSampleTimeFineHz = 10000.0;
@@ -135,8 +136,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (colon == std::string_view::npos) continue;
     const std::string_view key = text::trim(body.substr(0, colon));
     const std::string_view value = text::trim(body.substr(colon + 1));
-    if (value.empty() && (iequals(key, "General information") || iequals(key, "Device information") ||
-                          iequals(key, "Device settings")))
+    if (value.empty() &&
+        (iequals(key, "General information") || iequals(key, "Device information") || iequals(key, "Device settings")))
       block_form = true;
     if (iequals(key, "Update Rate") || iequals(key, "Sample Rate") || iequals(key, "Output Rate") ||
         iequals(key, "Sampling Rate")) {
@@ -144,9 +145,9 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       if (v.size() >= 2 && iequals(v.substr(v.size() - 2), "Hz")) v = text::trim(v.substr(0, v.size() - 2));
       const text::NumberParse r = text::try_parse_number(v);
       if (!r.ok || !(r.value > 0.0))
-        throw InputError(file, line.number,
-                         fmt::format("Update Rate: expected a positive rate such as '100.0Hz', found '{}'",
-                                     text::escaped(value)));
+        throw InputError(
+            file, line.number,
+            fmt::format("Update Rate: expected a positive rate such as '100.0Hz', found '{}'", text::escaped(value)));
       header_rate_hz = r.value;
     } else if (iequals(key, "DeviceId")) {
       device_id = std::string(value);
@@ -183,8 +184,9 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (n.empty()) throw InputError(file, header_line, fmt::format("column {} has an empty name", c + 1));
     for (std::size_t k = 0; k < c; ++k)
       if (names[k] == n)
-        throw InputError(file, header_line,
-                         fmt::format("duplicated column name '{}' (columns {} and {})", text::escaped(n), k + 1, c + 1));
+        throw InputError(
+            file, header_line,
+            fmt::format("duplicated column name '{}' (columns {} and {})", text::escaped(n), k + 1, c + 1));
     const int ci = static_cast<int>(c);
     static constexpr std::array<const char*, 3> kXyz{"X", "Y", "Z"};
     for (int a = 0; a < 3; ++a) {
@@ -215,8 +217,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   require_complete(any_mat, all_mat, "Mat[1][1]..Mat[3][3]");
   const bool has_acc = all_set(col.acc), has_gyr = all_set(col.gyr), has_mag = all_set(col.mag);
   enum class Orientation { none, quat, mat, euler };
-  const Orientation orientation = all_set(col.quat) ? Orientation::quat
-                                  : all_mat         ? Orientation::mat
+  const Orientation orientation = all_set(col.quat)    ? Orientation::quat
+                                  : all_mat            ? Orientation::mat
                                   : all_set(col.euler) ? Orientation::euler
                                                        : Orientation::none;
   table.info.emplace_back("orientation", orientation == Orientation::quat    ? "Quat_q0..q3"
@@ -267,14 +269,16 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
                                      text::escaped(text::trim(fields[static_cast<std::size_t>(col.packet_counter)]))));
       const long packet = static_cast<long>(v);
       if (last_packet >= 0) {
-        const long step = ((packet - last_packet) % kPacketCounterModulus + kPacketCounterModulus) % kPacketCounterModulus;
+        const long step =
+            ((packet - last_packet) % kPacketCounterModulus + kPacketCounterModulus) % kPacketCounterModulus;
         if (step == 0) {
           ++duplicates;
           continue;  // the same packet twice: keep the first
         }
         if (step > kMaxDroppedRun)
-          throw InputError(file, line.number,
-                           fmt::format("PacketCounter goes back from {} to {} (rows out of order?)", last_packet, packet));
+          throw InputError(
+              file, line.number,
+              fmt::format("PacketCounter goes back from {} to {} (rows out of order?)", last_packet, packet));
         if (table.dropped_samples + step - 1 > kMaxDroppedPerReceived * rows_read + kMaxDroppedRun)
           throw InputError(file, line.number,
                            fmt::format("PacketCounter jumps from {} to {}: more packets missing than the file can "
@@ -291,9 +295,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       const double v = num(col.sample_time_fine, true);
       if (!std::isnan(v)) {
         if (v < 0 || v >= kSampleTimeFineModulus || v != std::floor(v))
-          throw InputError(file, line.number,
-                           fmt::format("column 'SampleTimeFine': expected an integer 0..2^32-1, found '{}'",
-                                       text::escaped(text::trim(fields[static_cast<std::size_t>(col.sample_time_fine)]))));
+          throw InputError(
+              file, line.number,
+              fmt::format("column 'SampleTimeFine': expected an integer 0..2^32-1, found '{}'",
+                          text::escaped(text::trim(fields[static_cast<std::size_t>(col.sample_time_fine)]))));
         sample_time_fine.emplace_back(samples, v);
       }
     }
@@ -309,7 +314,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       Eigen::Quaterniond q(num(col.quat[0], true), num(col.quat[1], true), num(col.quat[2], true),
                            num(col.quat[3], true));
       const double n = q.norm();
-      if (!std::isfinite(n)) q = kNaNQuat;
+      if (!std::isfinite(n))
+        q = kNaNQuat;
       else if (n < 1e-6) {  // an all-zero quaternion is a device placeholder, not an orientation
         q = kNaNQuat;
         ++bad_quat;
@@ -422,11 +428,13 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   if (duplicates > 0) table.warnings.push_back(fmt::format("{} repeated packets skipped", duplicates));
   if (bad_quat > 0) table.warnings.push_back(fmt::format("{} all-zero quaternions read as gaps", bad_quat));
   if (mat_projected > 0)
-    table.warnings.push_back(fmt::format("{} Mat rows not orthonormal to 1e-4, projected to a rotation", mat_projected));
+    table.warnings.push_back(
+        fmt::format("{} Mat rows not orthonormal to 1e-4, projected to a rotation", mat_projected));
   if (quat_mat_disagree > 0)
-    table.warnings.push_back(fmt::format("{} rows where Quat_q0..q3 and Mat[i][j] disagree by more than {} deg; "
-                                         "Quat used",
-                                         quat_mat_disagree, kQuatMatAgreementDeg));
+    table.warnings.push_back(
+        fmt::format("{} rows where Quat_q0..q3 and Mat[i][j] disagree by more than {} deg; "
+                    "Quat used",
+                    quat_mat_disagree, kQuatMatAgreementDeg));
   if (col.packet_counter < 0) table.warnings.push_back("no PacketCounter column: dropped packets cannot be detected");
   if (rows_read == 0) table.warnings.push_back("no data rows");
   return table;
