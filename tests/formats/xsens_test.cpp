@@ -253,6 +253,9 @@ TEST(XsensBad, OnlyHeaderCommentsOrEmpty) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header(), "b.txt"), "b.txt", 5, "no column header line");
   EXPECT_INPUT_ERROR(parse_xsens("", "b.txt"), "b.txt", 1, "no column header line");
 }
+TEST(XsensBad, DataWithoutColumnHeader) {
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "00472\t9.8\t0.1\t0.2\n", "b.txt"), "b.txt", 6, "found numbers");
+}
 TEST(XsensBad, SampleTimeFineNegative) {
   EXPECT_INPUT_ERROR(parse_xsens("PacketCounter\tSampleTimeFine\n1\t-5\n", "b.txt"), "b.txt", 2, "SampleTimeFine");
 }

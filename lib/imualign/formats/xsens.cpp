@@ -178,6 +178,11 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   names.reserve(fields.size());
   for (const auto f : fields) names.emplace_back(text::trim(f));
   while (!names.empty() && names.back().empty()) names.pop_back();  // a trailing delimiter
+  if (!names.empty() && std::all_of(names.begin(), names.end(), [](const std::string& n) {
+        const text::NumberParse r = text::try_parse_number(n);
+        return r.ok && !std::isnan(r.value);
+      }))
+    throw InputError(file, header_line, "expected a column header line (PacketCounter, Acc_X, ...), found numbers");
   Columns col;
   for (std::size_t c = 0; c < names.size(); ++c) {
     const std::string& n = names[c];
