@@ -78,6 +78,13 @@ TEST(Sto, Version3QuaternionAndVec3Cells) {
   EXPECT_INPUT_ERROR(sto_orientation(v, "marker"), "v.sto", 4, "not Quaternion");
 }
 
+TEST(Sto, QuaternionCellsWithoutDataTypeAreInferred) {
+  const StoTable t = parse_sto("version=3\nendheader\ntime\tq\n0\t1,0,0,0\n", "a.sto");
+  EXPECT_EQ(t.components, 4);
+  EXPECT_EQ(t.data_type, "Quaternion");
+  EXPECT_EQ(t.warnings.size(), 1u);
+}
+
 TEST(Sto, CountMismatchesDataWinWithWarnings) {
   const StoTable t = parse_sto(
       "x\nversion=1\nnRows=5\nnColumns=9\nDataRate=50\nendheader\ntime\ta\n0\t1\n0.01\t2\n0.02\t3\n", "a.sto");

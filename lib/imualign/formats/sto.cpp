@@ -55,7 +55,7 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   std::optional<double> data_rate;
   std::optional<std::pair<double, double>> range;
   long n_rows_line = 0, n_columns_line = 0;
-  bool simm = false, ended = false, first = true;
+  bool simm = false, ended = false, first = true, data_type_given = false;
   while (reader.next(line)) {
     const std::string_view t = text::trim(line.text);
     if (iequals(t, "endheader")) {
@@ -129,6 +129,7 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
         throw InputError(file, line.number,
                          fmt::format("DataType '{}' not supported (double, Vec3, Quaternion)", text::escaped(value)));
       table.data_type = std::string(value);
+      data_type_given = true;
     } else if (iequals(key, "range")) {
       std::vector<std::string_view> parts;
       text::split_fields(value, text::Delimiter::whitespace, parts, file, line.number);
@@ -167,7 +168,7 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   }
   table.columns.assign(labels.begin() + 1, labels.end());
   const std::size_t ncols = labels.size();
-  const std::size_t width = (ncols - 1) * static_cast<std::size_t>(table.components);
+  std::size_t width = (ncols - 1) * static_cast<std::size_t>(table.components);
 
   // Rows.
   std::vector<double> times, cells;
@@ -181,6 +182,19 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
       throw InputError(file, line.number,
                        fmt::format("expected {} fields (as in the column labels at line {}), found {}", ncols,
                                    table.labels_line, last));
+    if (times.empty() && !data_type_given && ncols > 1) {
+      // No DataType line: cells "a,b,c" or "w,x,y,z" in the first row say Vec3 or Quaternion (OpenSim 4 writes
+      // DataType, but tables passed through other tools lose it).
+      const std::string_view cell = text::trim(fields[1]);
+      const auto commas = std::count(cell.begin(), cell.end(), ',');
+      if (commas == 2 || commas == 3) {
+        table.components = static_cast<int>(commas) + 1;
+        table.data_type = commas == 2 ? "Vec3" : "Quaternion";
+        width = (ncols - 1) * static_cast<std::size_t>(table.components);
+        table.warnings.push_back(
+            fmt::format("no DataType in the header: {} inferred from line {}", table.data_type, line.number));
+      }
+    }
     times.push_back(text::parse_number(fields[0], file, line.number, "time", false));
     for (std::size_t c = 1; c < ncols; ++c) {
       if (table.components == 1) {
