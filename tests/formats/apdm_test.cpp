@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -155,6 +156,7 @@ TEST(ApdmBad, NoSensorColumns) {
 
 TEST(ApdmReal, Format7SixOpals) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "apdm/opensim-tests/apdm_format7.csv");
+  EXPECT_EQ(std::filesystem::file_size(path), 3555u);  // the README's size: the expected file
   ApdmOptions o;
   o.sensor = "Right Ankle";
   const ImuTable t = read_apdm(path, o);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -148,6 +149,7 @@ TEST(StoBad, InvalidUtf8InLabels) {
 
 TEST(StoReal, Subject01WalkGrfSimmHeader) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/subject01_walk1_grf.mot");
+  EXPECT_EQ(std::filesystem::file_size(path), 68066u);  // the README's size: the expected file
   const StoTable t = read_sto(path);
   EXPECT_EQ(t.header_form, "SIMM");
   EXPECT_EQ(t.rows(), 451);
@@ -162,6 +164,7 @@ TEST(StoReal, Subject01WalkGrfSimmHeader) {
 
 TEST(StoReal, Leg69IkVersion1) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/leg69_IK_swing.mot");
+  EXPECT_EQ(std::filesystem::file_size(path), 18049u);  // the README's size: the expected file
   const StoTable t = read_sto(path);
   EXPECT_EQ(t.header_form, "version 1");
   EXPECT_EQ(t.name, "Results");
@@ -178,6 +181,7 @@ TEST(StoReal, Leg69IkVersion1) {
 
 TEST(StoReal, OrientationQuatsVersion3) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/orientation_quats.sto");
+  EXPECT_EQ(std::filesystem::file_size(path), 3463u);  // the README's size: the expected file
   const StoTable t = read_sto(path);
   EXPECT_EQ(t.header_form, "version 3");
   EXPECT_EQ(t.data_type, "Quaternion");

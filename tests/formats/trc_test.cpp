@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -187,6 +188,7 @@ void expect_clean(const MarkerTable& t) {
 
 TEST(TrcReal, Subject01Static) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/subject01_static.trc");
+  EXPECT_EQ(std::filesystem::file_size(path), 495520u);  // the README's size: the expected file
   const MarkerTable t = read_trc(path);
   EXPECT_EQ(t.labels.size(), 49u);
   EXPECT_EQ(t.frames(), 300);
@@ -202,6 +204,7 @@ TEST(TrcReal, Subject01Static) {
 
 TEST(TrcReal, ConstraintTest) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/constraintTest.trc");
+  EXPECT_EQ(std::filesystem::file_size(path), 2485906u);  // the README's size: the expected file
   const MarkerTable t = read_trc(path);
   EXPECT_EQ(t.labels.size(), 44u);
   EXPECT_EQ(t.frames(), 2105);
@@ -214,6 +217,7 @@ TEST(TrcReal, ConstraintTest) {
 
 TEST(TrcReal, Init100StartsAtFrame101) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "trc/opensim/init100.trc");
+  EXPECT_EQ(std::filesystem::file_size(path), 80736u);  // the README's size: the expected file
   const MarkerTable t = read_trc(path);
   EXPECT_EQ(t.labels.size(), 22u);
   EXPECT_EQ(t.frames(), 120);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -297,7 +298,9 @@ void expect_rest(const ImuTable& t, long n) {
 
 TEST(XsensReal, OpenSenseWalkThighAndShank) {
   IMUALIGN_REAL_DATA_OR_SKIP(thigh, "xsens/opensim-opensense-walk/MT_012005D6_009-001_00B4227C.txt");
+  EXPECT_EQ(std::filesystem::file_size(thigh), 325352u);  // the README's size: the expected file
   IMUALIGN_REAL_DATA_OR_SKIP(shank, "xsens/opensim-opensense-walk/MT_012005D6_009-001_00B4227D.txt");
+  EXPECT_EQ(std::filesystem::file_size(shank), 335336u);  // the README's size: the expected file
   const ImuTable a = read_xsens(thigh), b = read_xsens(shank);
   EXPECT_EQ(a.sensor, "00B4227C");
   EXPECT_EQ(b.sensor, "00B4227D");
@@ -323,6 +326,7 @@ TEST(XsensReal, OpenSenseWalkThighAndShank) {
 
 TEST(XsensReal, Mt46FourLineHeaderQuaternions) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "xsens/opensim-tests/MT46_01-000_00B42D4D.txt");
+  EXPECT_EQ(std::filesystem::file_size(path), 751u);  // the README's size: the expected file
   const ImuTable t = read_xsens(path);
   EXPECT_EQ(t.sensor, "00B42D4D");
   EXPECT_EQ(t.samples(), 5);
@@ -335,6 +339,7 @@ TEST(XsensReal, Mt46FourLineHeaderQuaternions) {
 
 TEST(XsensReal, Mt2022CommaMatNoUpdateRate) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "xsens/opensim-tests/MT2022_ACC_GYRO_ROT_MAT_COMMA_00B42D4B.txt");
+  EXPECT_EQ(std::filesystem::file_size(path), 1498u);  // the README's size: the expected file
   const ImuTable no_rate = read_xsens(path);
   EXPECT_EQ(no_rate.rate_hz, 0.0);  // no Update Rate line and SampleTimeFine is NaN: the caller decides
   XsensOptions options;
@@ -353,6 +358,7 @@ TEST(XsensReal, Mt2022CommaMatNoUpdateRate) {
 
 TEST(XsensReal, Mt031MovingSensorWithMag) {
   IMUALIGN_REAL_DATA_OR_SKIP(path, "xsens/opensim-tests/MT_012005D6_031-000_00B421AF.txt");
+  EXPECT_EQ(std::filesystem::file_size(path), 634283u);  // the README's size: the expected file
   const ImuTable t = read_xsens(path);
   EXPECT_EQ(t.samples(), 3369);
   EXPECT_EQ(info(t, "first packet"), "3583");
@@ -370,7 +376,9 @@ TEST(XsensReal, Mt031MovingSensorWithMag) {
 
 TEST(XsensReal, GaitToolboxCommaQuaternionsNegativeQ0) {
   IMUALIGN_REAL_DATA_OR_SKIP(thigh, "xsens/gaittoolbox-neura-sparse/S02-Trial-Walk-1-000_00B40C3C.txt");
+  EXPECT_EQ(std::filesystem::file_size(thigh), 326700u);  // the README's size: the expected file
   IMUALIGN_REAL_DATA_OR_SKIP(shank, "xsens/gaittoolbox-neura-sparse/S02-Trial-Walk-1-000_00B40C35.txt");
+  EXPECT_EQ(std::filesystem::file_size(shank), 327620u);  // the README's size: the expected file
   const ImuTable a = read_xsens(thigh), b = read_xsens(shank);
   EXPECT_EQ(a.sensor, "00B40C3C");
   EXPECT_EQ(b.sensor, "00B40C35");
