@@ -6,6 +6,8 @@
 #include <memory>
 
 #include "commands/command.h"
+#include "imualign/core/error.h"
+#include "imualign/formats/registry.h"
 #include "imualign/io/study_reader.h"
 
 namespace imualign::cli {
@@ -13,7 +15,49 @@ namespace {
 
 struct CheckOptions {
   std::string study;
+  std::string format;
+  std::string sensor;
 };
+
+void print_facts(const std::vector<std::pair<std::string, std::string>>& info,
+                 const std::vector<std::string>& warnings) {
+  for (const auto& [key, value] : info) fmt::print("  {:<22} {}\n", key, value);
+  for (const std::string& w : warnings) fmt::print("  warning: {}\n", w);
+}
+
+/// `imualign check FILE`: the inventory of one recording in any supported format.
+int check_file(const CheckOptions& o) {
+  RecordingRequest request;
+  request.path = o.study;
+  request.sensor = o.sensor;
+  request.format = o.format.empty() ? detect_format(o.study, o.study) : o.format;
+  if (request.format == "csv")
+    throw InputError(o.study, 0, "a study-format CSV is checked within its study: imualign check study.yaml");
+  const std::vector<std::string> marker_formats = formats_for(RecordingKind::markers);
+  if (std::find(marker_formats.begin(), marker_formats.end(), request.format) != marker_formats.end()) {
+    const MarkerTable t = read_marker_recording(request);
+    fmt::print("{}: {} markers\n", o.study, request.format);
+    fmt::print("  {:<22} {} Hz\n  {:<22} {} (first frame {}, {:.3f} s from {:.3f} s)\n  {:<22} {} (read as m)\n",
+               "rate", t.rate_hz, "frames", t.frames(), t.first_frame,
+               t.frames() > 0 ? t.time_s[t.frames() - 1] - t.time_s[0] : 0.0, t.frames() > 0 ? t.time_s[0] : 0.0,
+               "units", t.units);
+    print_facts(t.info, t.warnings);
+    fmt::print("  {} labels; gaps per label (frames):\n", t.labels.size());
+    for (std::size_t i = 0; i < t.labels.size(); ++i)
+      fmt::print("    {:<20} {}\n", t.labels[i], i < t.gap_frames.size() ? t.gap_frames[i] : 0);
+    return kSuccess;
+  }
+  const ImuTable t = read_imu_recording(request);
+  fmt::print("{}: {} IMU{}\n", o.study, request.format, t.sensor.empty() ? "" : " sensor " + t.sensor);
+  fmt::print("  {:<22} {} Hz ({})\n  {:<22} {}\n  {:<22} {}\n", "rate", t.rate_hz,
+             t.rate_source.empty() ? "none in the file: the study's sample_rate_hz is used" : "from " + t.rate_source,
+             "samples", t.samples(), "dropped samples", t.dropped_samples);
+  fmt::print("  {:<22} gyroscope {}, accelerometer {}, magnetometer {}, orientation {}\n", "channels",
+             t.gyr_rad_s.rows() ? "yes (rad/s)" : "no", t.acc_m_s2.rows() ? "yes (m/s^2)" : "no", t.mag.rows() ? "yes" : "no",
+             t.global_from_sensor.empty() ? "no" : "yes");
+  print_facts(t.info, t.warnings);
+  return kSuccess;
+}
 
 /// Counts of each level of a factor, in order of first appearance.
 template <class Level>
@@ -86,6 +130,8 @@ void print_inventory(const LoadedStudy& loaded) {
 }
 
 int check(const CheckOptions& o, const GlobalOptions& global) {
+  const std::string ext = std::filesystem::path(o.study).extension().string();
+  if (ext != ".yaml" && ext != ".yml") return check_file(o);
   const LoadedStudy loaded = read_study(o.study);
   if (global.quiet) return kSuccess;
   print_inventory(loaded);
@@ -97,7 +143,10 @@ const CommandRegistration registration{
     "check", "Validate a study folder and print its inventory (trials, samples, gaps, factor levels); writes nothing",
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<CheckOptions>();
-      sub.add_option("study", o->study, "study.yaml of the study folder")->required();
+      sub.add_option("study", o->study, "study.yaml of the study folder, or one recording (C3D, TRC, Xsens, APDM, STO)")
+          ->required();
+      sub.add_option("--format", o->format, "format of a recording: c3d | trc | xsens | apdm | sto (default: detected)");
+      sub.add_option("--sensor", o->sensor, "sensor of a multi-sensor recording (APDM label or id, STO column)");
       return [o, &global] { return check(*o, global); };
     }};
 

@@ -1,0 +1,133 @@
+#include "imualign/formats/registry.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <functional>
+
+#include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
+#include "imualign/formats/apdm.h"
+#include "imualign/formats/c3d.h"
+#include "imualign/formats/sto.h"
+#include "imualign/formats/trc.h"
+#include "imualign/formats/xsens.h"
+
+namespace imualign {
+namespace {
+
+struct Entry {
+  const char* name;
+  std::vector<const char*> extensions;
+  std::function<MarkerTable(const RecordingRequest&, const std::string&)> markers;  // empty: holds no markers
+  std::function<ImuTable(const RecordingRequest&, const std::string&)> imu;         // empty: holds no IMU data
+};
+
+const std::vector<Entry>& registry() {
+  static const std::vector<Entry> entries = {
+      {"c3d",
+       {".c3d"},
+       [](const RecordingRequest& r, const std::string& name) { return read_c3d(r.path, {}, name); },
+       {}},
+      {"trc", {".trc"}, [](const RecordingRequest& r, const std::string& name) {
+         return parse_trc(read_text_file(r.path, name), name);
+       }, {}},
+      {"xsens",
+       {".txt"},
+       {},
+       [](const RecordingRequest& r, const std::string& name) {
+         XsensOptions o;
+         o.fallback_rate_hz = r.fallback_rate_hz;
+         return parse_xsens(read_text_file(r.path, name), name, o);
+       }},
+      {"apdm",
+       {},
+       {},
+       [](const RecordingRequest& r, const std::string& name) {
+         ApdmOptions o;
+         o.sensor = r.sensor;
+         return parse_apdm(read_text_file(r.path, name), name, o);
+       }},
+      {"sto",
+       {".sto", ".mot"},
+       {},
+       [](const RecordingRequest& r, const std::string& name) {
+         const StoTable table = parse_sto(read_text_file(r.path, name), name);
+         if (r.sensor.empty() && table.columns.size() != 1) {
+           std::string present;
+           for (const std::string& c : table.columns) present += (present.empty() ? "" : ", ") + c;
+           throw InputError(name, table.labels_line,
+                            fmt::format("the table has {} columns; name one as the sensor: {}", table.columns.size(),
+                                        present));
+         }
+         return sto_orientation(table, r.sensor.empty() ? table.columns.front() : r.sensor);
+       }},
+      {"csv", {".csv"}, {}, {}},  // the study format's own CSV: read by io/study_reader, listed here for detection
+  };
+  return entries;
+}
+
+const Entry& entry(const std::string& format, const std::string& name) {
+  for (const Entry& e : registry())
+    if (format == e.name) return e;
+  std::string known;
+  for (const Entry& e : registry()) known += (known.empty() ? "" : ", ") + std::string(e.name);
+  throw InputError(name, 0, fmt::format("unknown format '{}' (known: {})", format, known));
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+std::string display(const RecordingRequest& r) { return r.display_name.empty() ? r.path.string() : r.display_name; }
+
+}  // namespace
+
+std::vector<std::string> formats_for(RecordingKind kind) {
+  std::vector<std::string> names;
+  for (const Entry& e : registry())
+    if (kind == RecordingKind::markers ? bool(e.markers) : bool(e.imu)) names.emplace_back(e.name);
+  return names;
+}
+
+std::string detect_format(const std::filesystem::path& path, const std::string& display_name) {
+  const std::string ext = lower(path.extension().string());
+  if (ext == ".csv") {
+    // An APDM export announces itself in its first line; anything else is the study format's CSV.
+    const std::string text = read_text_file(path, display_name);
+    std::string_view first(text);
+    if (first.substr(0, 3) == "\xEF\xBB\xBF") first.remove_prefix(3);
+    first = first.substr(0, first.find('\n'));
+    if (first.substr(0, 7) == "Format=" || first.find("/Accelerometer/") != std::string_view::npos ||
+        first.find("/Gyroscope/") != std::string_view::npos)
+      return "apdm";
+    return "csv";
+  }
+  for (const Entry& e : registry())
+    for (const char* x : e.extensions)
+      if (ext == x) return e.name;
+  throw InputError(display_name, 0,
+                   fmt::format("cannot tell the format from the extension '{}': give it as {{file: ..., format: c3d|trc|"
+                               "xsens|apdm|sto|csv}}",
+                               path.extension().string()));
+}
+
+MarkerTable read_marker_recording(const RecordingRequest& request) {
+  const std::string name = display(request);
+  const std::string format = request.format.empty() ? detect_format(request.path, name) : request.format;
+  const Entry& e = entry(format, name);
+  if (!e.markers)
+    throw InputError(name, 0, fmt::format("a {} file holds no marker trajectories (marker formats: c3d, trc, csv)", format));
+  return e.markers(request, name);
+}
+
+ImuTable read_imu_recording(const RecordingRequest& request) {
+  const std::string name = display(request);
+  const std::string format = request.format.empty() ? detect_format(request.path, name) : request.format;
+  const Entry& e = entry(format, name);
+  if (!e.imu) throw InputError(name, 0, fmt::format("a {} file holds no IMU data (IMU formats: xsens, apdm, sto, csv)", format));
+  return e.imu(request, name);
+}
+
+}  // namespace imualign
