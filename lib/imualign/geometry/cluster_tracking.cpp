@@ -5,6 +5,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/geometry/rigid_registration.h"
+#include "imualign/geometry/rigid_registration_quat.h"
 #include "imualign/geometry/rotation.h"
 
 namespace imualign {
@@ -100,13 +101,32 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
   track.valid.assign(static_cast<std::size_t>(n), 0);
   track.fit_rms_m = Eigen::VectorXd::Constant(n, kNaN);
   Eigen::Matrix3Xd target(3, source.cols());
+  const std::size_t markers_used = trajectories.size();
+  auto gather = [&](Eigen::Index t) {
+    for (std::size_t m = 0; m < markers_used; ++m) {
+      const double* p = trajectories[m].data() + 3 * t;  // Series3 is row-major: frame t is 3 contiguous values
+      target.col(static_cast<Eigen::Index>(m)) = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+  };
+  if (options.solver == RigidSolver::svd) {
+    for (Eigen::Index t = 0; t < n; ++t) {
+      gather(t);
+      const RigidFit fit = fit_rigid_svd(source, target);
+      if (!fit.ok) continue;
+      track.lab_from_ct_rotation[t] = Eigen::Quaterniond(fit.target_from_source.linear()).normalized();
+      track.lab_from_ct_translation.row(t) = fit.target_from_source.translation().transpose();
+      track.fit_rms_m[t] = fit.rms_m;
+      track.valid[t] = 1;
+    }
+    return track;
+  }
+  ClusterRegistration registration(source);  // centred CT cluster once per trial; Newton warm-started frame to frame
   for (Eigen::Index t = 0; t < n; ++t) {
-    for (std::size_t m = 0; m < trajectories.size(); ++m)
-      target.col(static_cast<Eigen::Index>(m)) = trajectories[m].row(t).transpose();
-    const RigidFit fit = fit_rigid(source, target);
+    gather(t);
+    const QuatRigidFit fit = registration.fit(target);
     if (!fit.ok) continue;
-    track.lab_from_ct_rotation[t] = Eigen::Quaterniond(fit.target_from_source.linear()).normalized();
-    track.lab_from_ct_translation.row(t) = fit.target_from_source.translation().transpose();
+    track.lab_from_ct_rotation[t] = fit.target_from_source_rotation;
+    track.lab_from_ct_translation.row(t) = fit.target_from_source_translation_m.transpose();
     track.fit_rms_m[t] = fit.rms_m;
     track.valid[t] = 1;
   }

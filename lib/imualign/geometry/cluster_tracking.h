@@ -10,10 +10,15 @@ namespace imualign {
 
 enum class GapInterpolation { none, linear, cubic };
 
+/// Per-frame rigid fit: Horn's quaternion eigenproblem with a warm-started Newton step (ClusterRegistration,
+/// the default), or the 3x3 SVD (fit_rigid_svd, Kabsch), kept as the reference.
+enum class RigidSolver { quaternion, svd };
+
 struct TrackingOptions {
   int max_gap_samples = 10;  ///< longest gap (samples) bridged by interpolation; default 10; 0 disables
   /// default cubic: the cubic polynomial through 2 seen samples each side of a gap (linear where fewer are seen)
   GapInterpolation interpolation = GapInterpolation::cubic;
+  RigidSolver solver = RigidSolver::quaternion;  ///< per-frame fit; default quaternion (same least-squares problem)
   void validate() const;
 };
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/geometry/rigid_registration_quat.h"
 
 namespace imualign {
 namespace {
@@ -38,7 +39,11 @@ double point_spread_ratio(const Eigen::Matrix3Xd& points) {
 }
 
 RigidFit fit_rigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
-  require(source.cols() == target.cols(), "fit_rigid: source has " + std::to_string(source.cols()) +
+  return fit_rigid_quat(source, target).as_rigid_fit();
+}
+
+RigidFit fit_rigid_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
+  require(source.cols() == target.cols(), "fit_rigid_svd: source has " + std::to_string(source.cols()) +
                                               " points, target " + std::to_string(target.cols()));
   std::vector<Eigen::Index> used;
   for (Eigen::Index i = 0; i < source.cols(); ++i)

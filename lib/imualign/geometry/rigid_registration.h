@@ -12,7 +12,12 @@ struct RigidFit {
 };
 
 /// Fits target_i ~ R source_i + t over columns i. Columns with a NaN in either set are skipped.
+/// Solved by the quaternion eigenproblem (geometry/rigid_registration_quat.h, Horn 1987).
 RigidFit fit_rigid(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target);
+
+/// The same least-squares fit by the 3x3 SVD of the cross-covariance with the det(V U^T) reflection correction
+/// (Kabsch 1976): the reference implementation the quaternion solver is tested against.
+RigidFit fit_rigid_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target);
 
 /// Second-largest singular value of the centred point set divided by its largest: ~0 for collinear (or
 /// coincident) points. (The smallest singular value would be 0 for every planar set, e.g. any 3 markers,
