@@ -31,13 +31,21 @@ void TrackingOptions::validate() const {
   require(max_gap_samples >= 0, "tracking: max_gap_samples must be >= 0, got " + std::to_string(max_gap_samples));
 }
 
-int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
-  options.validate();
-  if (options.max_gap_samples == 0 || options.interpolation == GapInterpolation::none) return 0;
+namespace {
+
+struct GapFill {
+  Eigen::Index row;
+  Eigen::RowVector3d value;
+};
+
+/// The rows interpolate_gaps fills and their values, in row order. Fills use only originally seen samples, so applying
+/// them in any order (or reading them beside the untouched trajectory) gives the same result.
+std::vector<GapFill> gap_fills(const Series3& trajectory, const TrackingOptions& options) {
+  std::vector<GapFill> fills;
+  if (options.max_gap_samples == 0 || options.interpolation == GapInterpolation::none) return fills;
   const Eigen::Index n = trajectory.rows();
   std::vector<bool> seen(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) seen[i] = trajectory.row(i).allFinite();
-  int filled = 0;
   Eigen::Index i = 0;
   while (i < n) {
     if (seen[i]) {
@@ -56,17 +64,25 @@ int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
       const double t[4] = {double(before - 1), double(before), double(after), double(after + 1)};
       const Eigen::RowVector3d y[4] = {trajectory.row(before - 1), trajectory.row(before), trajectory.row(after),
                                        trajectory.row(after + 1)};
-      for (Eigen::Index k = first; k <= last; ++k) trajectory.row(k) = lagrange_cubic(t, y, double(k));
+      for (Eigen::Index k = first; k <= last; ++k) fills.push_back({k, lagrange_cubic(t, y, double(k))});
     } else {
       const Eigen::RowVector3d a = trajectory.row(before), b = trajectory.row(after);
       for (Eigen::Index k = first; k <= last; ++k) {
         const double s = double(k - before) / double(after - before);
-        trajectory.row(k) = (1.0 - s) * a + s * b;
+        fills.push_back({k, (1.0 - s) * a + s * b});
       }
     }
-    filled += static_cast<int>(length);
   }
-  return filled;
+  return fills;
+}
+
+}  // namespace
+
+int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
+  options.validate();
+  const std::vector<GapFill> fills = gap_fills(trajectory, options);
+  for (const GapFill& f : fills) trajectory.row(f.row) = f.value;
+  return static_cast<int>(fills.size());
 }
 
 ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<NamedPoint>& cluster,
@@ -77,7 +93,7 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
   require(markers.names.size() == markers.positions_in_lab.size(),
           "track_cluster: marker recording has " + std::to_string(markers.names.size()) + " names but " +
               std::to_string(markers.positions_in_lab.size()) + " trajectories");
-  std::vector<Series3> trajectories;
+  std::vector<const Series3*> trajectories;  // not copied: gaps are filled from a side list while gathering
   Eigen::Matrix3Xd source(3, static_cast<Eigen::Index>(cluster.size()));
   Eigen::Index n = -1;
   for (std::size_t m = 0; m < cluster.size(); ++m) {
@@ -87,7 +103,7 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
     if (n < 0) n = p.rows();
     require(p.rows() == n, "track_cluster: marker '" + cluster[m].name + "' has " + std::to_string(p.rows()) +
                                " samples, expected " + std::to_string(n));
-    trajectories.push_back(p);
+    trajectories.push_back(&p);
     source.col(static_cast<Eigen::Index>(m)) = cluster[m].position_in_ct;
   }
   require(markers.time_s.size() == 0 || markers.time_s.size() == n, "track_cluster: marker time has " +
@@ -95,7 +111,12 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
                                                                         " samples, trajectories " + std::to_string(n));
 
   ClusterTrack track;
-  for (Series3& p : trajectories) track.interpolated_samples.push_back(interpolate_gaps(p, options));
+  std::vector<std::vector<GapFill>> fills;
+  for (const Series3* p : trajectories) {
+    fills.push_back(gap_fills(*p, options));
+    track.interpolated_samples.push_back(static_cast<int>(fills.back().size()));
+  }
+  std::vector<std::size_t> next_fill(trajectories.size(), 0);  // frames are gathered in order: one cursor per marker
   track.lab_from_ct_rotation.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
   track.lab_from_ct_translation = Series3::Constant(n, 3, kNaN);
   track.valid.assign(static_cast<std::size_t>(n), 0);
@@ -104,8 +125,15 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
   const std::size_t markers_used = trajectories.size();
   auto gather = [&](Eigen::Index t) {
     for (std::size_t m = 0; m < markers_used; ++m) {
-      const double* p = trajectories[m].data() + 3 * t;  // Series3 is row-major: frame t is 3 contiguous values
-      target.col(static_cast<Eigen::Index>(m)) = Eigen::Vector3d(p[0], p[1], p[2]);
+      const double* p = trajectories[m]->data() + 3 * t;  // Series3 is row-major: frame t is 3 contiguous values
+      Eigen::Vector3d x(p[0], p[1], p[2]);
+      if (!x.allFinite()) {
+        const std::vector<GapFill>& f = fills[m];
+        std::size_t& k = next_fill[m];
+        while (k < f.size() && f[k].row < t) ++k;
+        if (k < f.size() && f[k].row == t) x = f[k].value.transpose();
+      }
+      target.col(static_cast<Eigen::Index>(m)) = x;
     }
   };
   if (options.solver == RigidSolver::svd) {

@@ -14,36 +14,46 @@ namespace {
 // eigenvector by less than this many radians: e / (lambda_1 - lambda_2) <= e 4 lambda^2 / f'. Two orders below the
 // 1e-12 rad at which the solver is tested against the SVD, and above rounding (~1e-16 lambda_1 / gap).
 constexpr double kNewtonEigenvectorTolRad = 1e-14;
+// Relative rounding of the quartic's value near lambda_1 (Horner over 4 terms of size ~lambda^4, det K by cofactors):
+// a few units of 2.2e-16; the root then carries kQuarticRounding lambda^4 / f' of error.
+constexpr double kQuarticRounding = 8.0 * std::numeric_limits<double>::epsilon();
 
-/// Determinant of m without row `skip_row` and column `skip_col`.
-double minor3(const Eigen::Matrix4d& m, int skip_row, int skip_col) {
-  int r[3], c[3];
-  for (int i = 0, k = 0; i < 4; ++i)
-    if (i != skip_row) r[k++] = i;
-  for (int j = 0, k = 0; j < 4; ++j)
-    if (j != skip_col) c[k++] = j;
-  return m(r[0], c[0]) * (m(r[1], c[1]) * m(r[2], c[2]) - m(r[1], c[2]) * m(r[2], c[1])) -
-         m(r[0], c[1]) * (m(r[1], c[0]) * m(r[2], c[2]) - m(r[1], c[2]) * m(r[2], c[0])) +
-         m(r[0], c[2]) * (m(r[1], c[0]) * m(r[2], c[1]) - m(r[1], c[1]) * m(r[2], c[0]));
+/// adj(m) of a 4x4 matrix by Laplace expansion in 2x2 minors of rows (0, 1) and (2, 3): adj(m) m = det(m) I.
+Eigen::Matrix4d adjugate(const Eigen::Matrix4d& m) {
+  const double s0 = m(0, 0) * m(1, 1) - m(1, 0) * m(0, 1), s1 = m(0, 0) * m(1, 2) - m(1, 0) * m(0, 2);
+  const double s2 = m(0, 0) * m(1, 3) - m(1, 0) * m(0, 3), s3 = m(0, 1) * m(1, 2) - m(1, 1) * m(0, 2);
+  const double s4 = m(0, 1) * m(1, 3) - m(1, 1) * m(0, 3), s5 = m(0, 2) * m(1, 3) - m(1, 2) * m(0, 3);
+  const double c5 = m(2, 2) * m(3, 3) - m(3, 2) * m(2, 3), c4 = m(2, 1) * m(3, 3) - m(3, 1) * m(2, 3);
+  const double c3 = m(2, 1) * m(3, 2) - m(3, 1) * m(2, 2), c2 = m(2, 0) * m(3, 3) - m(3, 0) * m(2, 3);
+  const double c1 = m(2, 0) * m(3, 2) - m(3, 0) * m(2, 2), c0 = m(2, 0) * m(3, 1) - m(3, 0) * m(2, 1);
+  Eigen::Matrix4d a;
+  a(0, 0) = m(1, 1) * c5 - m(1, 2) * c4 + m(1, 3) * c3;
+  a(0, 1) = -m(0, 1) * c5 + m(0, 2) * c4 - m(0, 3) * c3;
+  a(0, 2) = m(3, 1) * s5 - m(3, 2) * s4 + m(3, 3) * s3;
+  a(0, 3) = -m(2, 1) * s5 + m(2, 2) * s4 - m(2, 3) * s3;
+  a(1, 0) = -m(1, 0) * c5 + m(1, 2) * c2 - m(1, 3) * c1;
+  a(1, 1) = m(0, 0) * c5 - m(0, 2) * c2 + m(0, 3) * c1;
+  a(1, 2) = -m(3, 0) * s5 + m(3, 2) * s2 - m(3, 3) * s1;
+  a(1, 3) = m(2, 0) * s5 - m(2, 2) * s2 + m(2, 3) * s1;
+  a(2, 0) = m(1, 0) * c4 - m(1, 1) * c2 + m(1, 3) * c0;
+  a(2, 1) = -m(0, 0) * c4 + m(0, 1) * c2 - m(0, 3) * c0;
+  a(2, 2) = m(3, 0) * s4 - m(3, 1) * s2 + m(3, 3) * s0;
+  a(2, 3) = -m(2, 0) * s4 + m(2, 1) * s2 - m(2, 3) * s0;
+  a(3, 0) = -m(1, 0) * c3 + m(1, 1) * c1 - m(1, 2) * c0;
+  a(3, 1) = m(0, 0) * c3 - m(0, 1) * c1 + m(0, 2) * c0;
+  a(3, 2) = -m(3, 0) * s3 + m(3, 1) * s1 - m(3, 2) * s0;
+  a(3, 3) = m(2, 0) * s3 - m(2, 1) * s1 + m(2, 2) * s0;
+  return a;
 }
 
 /// Unit eigenvector of symmetric k for its simple eigenvalue lambda: the column of adj(k - lambda I) with the
-/// largest diagonal cofactor (adj = prod_{j != 1} (lambda_j - lambda) v v^T, so that column is ~ v_k v with
-/// v_k^2 >= 1/4), normalised.
+/// largest diagonal entry (adj = prod_{j != 1} (lambda_j - lambda) v v^T, so that column is ~ v_i v with
+/// v_i^2 >= 1/4), normalised.
 Eigen::Vector4d adjugate_eigenvector(const Eigen::Matrix4d& k, double lambda) {
-  const Eigen::Matrix4d m = k - lambda * Eigen::Matrix4d::Identity();
-  int best = 0;
-  double best_abs = -1.0;
-  double diagonal[4];
-  for (int i = 0; i < 4; ++i) {
-    diagonal[i] = minor3(m, i, i);
-    if (std::abs(diagonal[i]) > best_abs) {
-      best_abs = std::abs(diagonal[i]);
-      best = i;
-    }
-  }
-  Eigen::Vector4d v;
-  for (int i = 0; i < 4; ++i) v[i] = i == best ? diagonal[i] : (((i + best) % 2) ? -1.0 : 1.0) * minor3(m, best, i);
+  const Eigen::Matrix4d a = adjugate(k - lambda * Eigen::Matrix4d::Identity());
+  Eigen::Index best = 0;
+  a.diagonal().cwiseAbs().maxCoeff(&best);
+  const Eigen::Vector4d v = a.col(best);
   return v / v.norm();
 }
 
@@ -141,7 +151,14 @@ QuatRotation rotation_from_cross_covariance(const Eigen::Matrix3d& b, double lam
   // than the eigenproblem), which the adjugate passes to q as error / gap ~ 1e-16 (s1 / s2)^2 rad. The Rayleigh
   // quotient of that q has only ~gap |dq|^2 + 1e-16 lambda of error, and the adjugate at it brings q back to the
   // eigen-solver's ~1e-16 s1 / s2.
+  // Refined only where that estimate, 4 kQuarticRounding lambda^6 / f'^2 rad, exceeds kNewtonEigenvectorTolRad.
   const Eigen::Vector4d first = adjugate_eigenvector(k, lambda);
+  const double slope = df(lambda), lambda3 = lambda * lambda * lambda;
+  if (4.0 * kQuarticRounding * lambda3 * lambda3 <= kNewtonEigenvectorTolRad * slope * slope) {
+    out.lambda_max = lambda;
+    out.target_from_source = canonical_quaternion(first);
+    return out;
+  }
   out.lambda_max = first.dot(k * first);
   out.target_from_source = canonical_quaternion(adjugate_eigenvector(k, out.lambda_max));
   return out;
