@@ -69,11 +69,14 @@ void BM_RigidFitQuatWarm(benchmark::State& state) {
   const Frames& f = frames();
   ClusterRegistration registration(f.source);
   std::size_t i = 0;
+  double newton_steps = 0.0;
   for (auto _ : state) {
     QuatRigidFit fit = registration.fit(f.targets[i++ % kFrames]);
+    newton_steps += fit.solver.newton_iterations;
     benchmark::DoNotOptimize(fit);
   }
   state.SetItemsProcessed(state.iterations());
+  state.counters["newton_per_fit"] = newton_steps / double(state.iterations());
 }
 BENCHMARK(BM_RigidFitQuatWarm);
 
@@ -91,14 +94,17 @@ void BM_TrackPaper(benchmark::State& state) {
   const std::size_t last = state.range(1) < 0 ? phantom.study.trials.size() : first + 1;
   std::int64_t fits = 0;
   for (auto _ : state) {
+    // The tracks are kept until every trial is done, as the pipeline keeps them (freeing each at once would make
+    // the allocator hand its pages back to the kernel, and fault them in again, on every trial).
+    std::vector<ClusterTrack> tracks;
+    tracks.reserve(2 * (last - first));
     for (std::size_t k = first; k < last; ++k) {
       const Trial& trial = phantom.study.trials[k];
-      ClusterTrack femur = track_cluster(trial.markers, phantom.study.specimen.femur.cluster, options);
-      ClusterTrack tibia = track_cluster(trial.markers, phantom.study.specimen.tibia.cluster, options);
-      benchmark::DoNotOptimize(femur);
-      benchmark::DoNotOptimize(tibia);
-      fits += static_cast<std::int64_t>(femur.valid.size() + tibia.valid.size());
+      tracks.push_back(track_cluster(trial.markers, phantom.study.specimen.femur.cluster, options));
+      tracks.push_back(track_cluster(trial.markers, phantom.study.specimen.tibia.cluster, options));
+      fits += static_cast<std::int64_t>(tracks[tracks.size() - 2].valid.size() + tracks.back().valid.size());
     }
+    benchmark::DoNotOptimize(tracks.data());
   }
   state.SetItemsProcessed(fits);
   state.SetLabel(options.solver == RigidSolver::svd ? "svd" : "quaternion");
