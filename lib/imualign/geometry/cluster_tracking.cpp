@@ -25,14 +25,6 @@ Eigen::RowVector3d lagrange_cubic(const double (&t)[4], const Eigen::RowVector3d
   return value;
 }
 
-}  // namespace
-
-void TrackingOptions::validate() const {
-  require(max_gap_samples >= 0, "tracking: max_gap_samples must be >= 0, got " + std::to_string(max_gap_samples));
-}
-
-namespace {
-
 struct GapFill {
   Eigen::Index row;
   Eigen::RowVector3d value;
@@ -77,6 +69,10 @@ std::vector<GapFill> gap_fills(const Series3& trajectory, const TrackingOptions&
 }
 
 }  // namespace
+
+void TrackingOptions::validate() const {
+  require(max_gap_samples >= 0, "tracking: max_gap_samples must be >= 0, got " + std::to_string(max_gap_samples));
+}
 
 int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
   options.validate();
