@@ -129,12 +129,13 @@ QuatRotation rotation_from_cross_covariance(const Eigen::Matrix3d& b, double lam
     const double slope = df(lambda);
     if (!(slope > 0.0)) break;
     const double step = f(lambda) / slope;
+    // 2 f'' s^2 lambda^2 <= tol f'^2, with f'' = 12 lambda^2 + 2 c2 and f' taken before the step (they change by a
+    // relative O(s / gap), immaterial to a tolerance, and this keeps them off the iteration's dependency chain).
+    const double curvature = 12.0 * lambda * lambda + 2.0 * c2;
+    const double test = 2.0 * curvature * lambda * lambda;
     lambda -= step;
     out.newton_iterations = it;
-    // 2 f'' s^2 lambda^2 <= tol f'^2, with f'' = 12 lambda^2 + 2 c2 and f' at the new lambda.
-    const double curvature = 12.0 * lambda * lambda + 2.0 * c2;
-    const double new_slope = df(lambda);
-    if (2.0 * curvature * step * step * lambda * lambda <= kNewtonEigenvectorTolRad * new_slope * new_slope) {
+    if (test * step * step <= kNewtonEigenvectorTolRad * slope * slope) {
       converged = true;
       break;
     }
