@@ -4,9 +4,10 @@
 // largest eigenvalue lambda_max of Horn's symmetric, traceless 4x4 matrix K(B), B = sum_i s_i t_i^T. lambda_max is
 // the largest root of the characteristic quartic (QUEST, Shuster & Oh 1981; FLAE, Wu et al. 2018)
 //   det(K - lambda I) = lambda^4 + c2 lambda^2 + c1 lambda + c0,  c2 = -2 |B|_F^2,  c1 = -8 det B,  c0 = det K,
-// found by Newton; q is the best-conditioned column of adj(K - lambda_max I). The exact eigen-solver is the fallback
-// where Newton does not converge or the top two eigenvalues nearly coincide. q always gives a proper rotation: a
-// mirror-image target yields the same rotation as Kabsch with the det(V U^T) correction (Horn 1987, Sec. 4 end).
+// found by Newton; q is the best-conditioned column of adj(K - lambda_max I), recomputed once at q's Rayleigh quotient
+// where the quartic's rounding would reach 1e-14 rad. The exact eigen-solver is the fallback where Newton does not
+// converge or the top two eigenvalues nearly coincide. A unit q is always a proper rotation: a mirror-image target
+// yields the same rotation as Kabsch with the det(V U^T) correction (lambda_max = s1 + s2 - s3 when det B < 0).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <limits>
@@ -29,7 +30,7 @@ struct QuatEigenOptions {
 struct QuatRotation {
   Eigen::Quaterniond target_from_source = Eigen::Quaterniond::Identity();  ///< unit, w >= 0
   double lambda_max = 0.0;        ///< largest eigenvalue of K: sum_i t_i . R s_i at the optimum, m^2
-  int newton_iterations = 0;      ///< Newton steps taken (0 when the eigen-solver was used directly)
+  int newton_iterations = 0;      ///< Newton steps taken (also when the eigen-solver then took over)
   bool used_eigensolver = false;  ///< Newton did not converge or the top eigenvalues nearly coincide
 };
 
