@@ -119,6 +119,11 @@ TEST(TrcBad, TruncatedHeader) {
   const std::string h = header();
   EXPECT_INPUT_ERROR(parse_trc(h.substr(0, h.find("\t\tX1")), "b.trc"), "b.trc", 5, "X1/Y1/Z1");
 }
+TEST(TrcBad, FileEndsInsideARow) {
+  EXPECT_INPUT_ERROR(parse_trc(header() + kRow + "2\t0.01\t1\t2", "b.trc"), "b.trc", 8, "file ends inside a data row");
+  // the same short row with a line break is a row with missing trailing markers
+  EXPECT_EQ(parse_trc(header() + kRow + "2\t0.01\t1\t2\n", "b.trc").frames(), 2);
+}
 TEST(TrcBad, NoDataRows) {
   EXPECT_INPUT_ERROR(parse_trc(header(), "b.trc"), "b.trc", 7, "no data rows");
 }

@@ -101,6 +101,15 @@ TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarns) {
   EXPECT_TRUE(warned);
 }
 
+TEST(Xsens, SpaceDelimitedWithEmptyFieldsAndDecimalCommaRate) {
+  const ImuTable t = parse_xsens(
+      "// Update Rate: 60,0Hz\nPacketCounter SampleTimeFine Year Acc_X Acc_Y Acc_Z\n00001   1 2 3\n00002   4 5 6\n",
+      "x.txt");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  ASSERT_EQ(t.samples(), 2);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(1, 2), 6.0);
+}
+
 TEST(Xsens, SpaceDelimited) {
   const ImuTable t = parse_xsens(old_header() + "PacketCounter  Acc_X Acc_Y Acc_Z\n  7  1 2 3\n 8 4 5 6  \n", "x.txt");
   ASSERT_EQ(t.samples(), 2);

@@ -108,6 +108,8 @@ const char* delimiter_name(Delimiter delimiter) {
       return "comma";
     case Delimiter::semicolon:
       return "semicolon";
+    case Delimiter::space:
+      return "space";
     case Delimiter::whitespace:
       return "whitespace";
   }
@@ -132,7 +134,10 @@ void split_fields(std::string_view line, Delimiter delimiter, std::vector<std::s
     }
     return;
   }
-  const char d = delimiter == Delimiter::tab ? '\t' : delimiter == Delimiter::comma ? ',' : ';';
+  const char d = delimiter == Delimiter::tab     ? '\t'
+                 : delimiter == Delimiter::comma ? ','
+                 : delimiter == Delimiter::space ? ' '
+                                                 : ';';
   std::size_t start = 0;
   while (true) {
     const std::size_t at = line.find(d, start);

@@ -42,7 +42,8 @@ class LineReader {
   std::string file_;
 };
 
-enum class Delimiter { tab, comma, semicolon, whitespace };
+/// `space` is one space per separator (empty fields kept); `whitespace` is runs of blanks (no empty fields).
+enum class Delimiter { tab, comma, semicolon, space, whitespace };
 
 /// Guesses the field delimiter of a header line: tab, else comma, else semicolon, else runs of spaces.
 Delimiter detect_delimiter(std::string_view header_line);

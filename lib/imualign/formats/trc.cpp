@@ -167,7 +167,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   std::vector<double> times;
   std::vector<long> gaps(markers, 0);
   const double max_cells = 4.0 * static_cast<double>(text.size()) + kMaxGapCellsBeyondText;
-  long previous_frame = 0;
+  long previous_frame = 0, last_row_line = 0;
+  bool last_row_short = false;
   bool frames_consecutive = true;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
@@ -188,6 +189,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
           fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers, names_line));
     if (static_cast<double>(times.size() + 1) * static_cast<double>(markers) > max_cells)
       throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
+    last_row_line = line.number;
+    last_row_short = last < 2 + 3 * markers;
     if (times.empty())
       table.first_frame = static_cast<long>(frame);
     else if (static_cast<long>(frame) != previous_frame + 1)
@@ -208,6 +211,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     }
   }
   if (times.empty()) throw InputError(file, reader.line_number() + 1, "no data rows after the header");
+  // A short last row is a row with missing trailing markers, unless the file stops in it: no line break at the end
+  // while the header promises more frames.
+  const bool ends_in_line_break = !text.empty() && (text.back() == '\n' || text.back() == '\r');
+  if (!ends_in_line_break && static_cast<long>(times.size()) < header_frames && last_row_short)
+    throw InputError(
+        file, last_row_line,
+        fmt::format("file ends inside a data row (NumFrames {} but {} rows): truncated?", header_frames, times.size()));
 
   const long frames = static_cast<long>(times.size());
   table.time_s = Eigen::Map<const Eigen::VectorXd>(times.data(), frames);

@@ -143,7 +143,11 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
         iequals(key, "Sampling Rate")) {
       std::string_view v = value;
       if (v.size() >= 2 && iequals(v.substr(v.size() - 2), "Hz")) v = text::trim(v.substr(0, v.size() - 2));
-      const text::NumberParse r = text::try_parse_number(v);
+      std::string rate_text(v.substr(0, 32));
+      if (rate_text.find('.') == std::string::npos && rate_text.find(',') != std::string::npos)
+        rate_text[rate_text.find(',')] = '.';  // "100,0Hz" from a comma-decimal locale
+      const text::NumberParse r =
+          rate_text.size() == v.size() ? text::try_parse_number(rate_text) : text::NumberParse{};
       if (!r.ok || !(r.value > 0.0))
         throw InputError(
             file, line.number,
@@ -252,6 +256,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (text::is_blank_line(line.text)) continue;
     if (text::trim(line.text).substr(0, 2) == "//") continue;  // a comment after the header
     text::split_fields(line.text, delimiter, fields, file, line.number);
+    if (delimiter == text::Delimiter::whitespace && fields.size() < ncols) {
+      // A space-separated export with empty fields: one space per separator, so runs of spaces are empty fields.
+      text::split_fields(text::trim(line.text), text::Delimiter::space, fields, file, line.number);
+    }
     if (fields.size() < ncols)
       throw InputError(file, line.number,
                        fmt::format("expected {} {}-separated fields (as in the header at line {}), found {}", ncols,
