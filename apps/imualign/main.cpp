@@ -1,6 +1,7 @@
 // imualign: validation of inertial-sensor-to-bone alignment of the knee (Weygers et al. 2021).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <map>
@@ -8,6 +9,7 @@
 
 #include "commands/command.h"
 #include "imualign/core/error.h"
+#include "imualign/core/text.h"
 
 namespace imualign::cli {
 namespace {
@@ -19,6 +21,24 @@ std::map<std::string, Entry>& registry() {
   static std::map<std::string, Entry> commands;
   return commands;
 }
+
+/// One stderr line `imualign: error: <message>`, control bytes and invalid UTF-8 of input files escaped.
+void print_error(const std::string& message) {
+  std::fprintf(stderr, "imualign: error: %s\n", escape_for_terminal(message).c_str());
+}
+
+/// A CLI11 usage error as one line naming the help of the subcommand it concerns.
+void print_usage_error(const CLI::App& app, const CLI::ParseError& e) {
+  std::string help = "imualign";
+  for (const CLI::App* sub = &app; !sub->get_subcommands().empty();) {
+    sub = sub->get_subcommands().back();
+    help += " " + sub->get_name();
+  }
+  std::string message = e.what();
+  std::replace(message.begin(), message.end(), '\n', ' ');
+  print_error(fmt::format("{} (see '{} --help')", message, help));
+}
+
 }  // namespace
 
 CommandRegistration::CommandRegistration(std::string name, std::string description, CommandSetup setup) {
@@ -47,21 +67,22 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kSuccess : kUsage;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    print_usage_error(app, e);
+    return kUsage;
   }
 
   try {
     for (auto& [name, action] : actions)
       if (app.got_subcommand(name)) return action();
   } catch (const InputError& e) {
-    std::fprintf(stderr, "imualign: error: %s\n", e.what());
+    print_error(e.what());
     return kInvalidInput;
   } catch (const RuntimeFailure& e) {
-    std::fprintf(stderr, "imualign: error: %s\n", e.what());
+    print_error(e.what());
     return kRuntimeFailure;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "imualign: error: internal: %s\n", e.what());
+    print_error(std::string("internal: ") + e.what());
     return kRuntimeFailure;
   }
   return kUsage;

@@ -48,7 +48,7 @@ const CommandRegistration registration{
       auto o = std::make_shared<RunOptions>();
       sub.add_option("study", o->study, "study.yaml of the study folder")->required();
       sub.add_option("-j,--jobs", o->jobs, "Worker threads (default: all cores); results do not depend on it")
-          ->check(CLI::NonNegativeNumber);
+          ->check(integer_from_to(0, kMaxJobs));
       sub.add_option("-o,--output", o->output, "Output folder (default: the study's `output`)");
       sub.add_option("--plan", o->plan, "Analysis plan YAML (default: the study's `analysis:`, else the paper's plan)");
       sub.add_flag("--no-report", o->no_report, "Write tables and statistics only");

@@ -46,7 +46,9 @@ const CommandRegistration registration{
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<SimulateOptions>();
       sub.add_option("out", o->out, "study folder to create")->required();
-      sub.add_option("--seed", o->seed, "random seed; the same seed gives the same bytes")->default_val(1);
+      sub.add_option("--seed", o->seed, "random seed; the same seed gives the same bytes")
+          ->default_val(1)
+          ->check(integer_from_to(0, UINT64_MAX));
       std::string presets;
       for (const std::string& p : phantom_preset_names()) presets += (presets.empty() ? "" : ", ") + p;
       sub.add_option("--preset", o->preset, "phantom preset: " + presets)

@@ -190,8 +190,18 @@ const CommandRegistration registration{
       sub.add_option("sweep", options->sweep_file, "Sweep file (format imualign-sweep/1, see docs/sweeps.md)");
       sub.add_option("--out", options->out, "Output folder (default: the sweep file's name without extension)");
       sub.add_option("-j,--jobs", options->jobs, "Worker threads (default: all cores); results do not depend on it")
-          ->check(CLI::NonNegativeNumber);
-      sub.add_option("--shard", options->shard, "Run only part I of N (I/N, 1-based), e.g. for a Slurm array");
+          ->check(integer_from_to(0, kMaxJobs));
+      sub.add_option("--shard", options->shard, "Run only part I of N (I/N, 1-based), e.g. for a Slurm array")
+          ->check(CLI::Validator(
+              [](std::string& text) -> std::string {
+                try {
+                  parse_shard(text);
+                  return {};
+                } catch (const InputError&) {
+                  return "expected I/N with 1 <= I <= N, e.g. 3/8, found '" + text + "'";
+                }
+              },
+              "I/N"));
       sub.add_flag("--resume", options->resume, "Continue an interrupted sweep in --out, skipping finished units");
       sub.add_flag("--dry-run", options->dry_run, "Validate the plan and print its size; run nothing");
       sub.add_flag("--list-parameters", options->list_parameters, "Print every sweepable parameter and exit");

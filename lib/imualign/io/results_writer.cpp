@@ -1,9 +1,11 @@
 #include "imualign/io/results_writer.h"
 
-#include <Eigen/Core>
 #include <fmt/format.h>
 
+#include <Eigen/Core>
 #include <cmath>
+
+#include "imualign/io/csv.h"
 
 namespace imualign {
 
@@ -23,28 +25,17 @@ std::string num(double v) {
 }
 std::string opt(const std::optional<double>& v) { return v ? num(*v) : std::string(); }
 
-// Termination texts are free text: keep them one CSV field.
-std::string csv_text(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c == '\n' ? ' ' : c;
-  }
-  return q + "\"";
-}
-
 }  // namespace
 
 std::string windows_csv_row(const WindowRecord& r) {
   const Eigen::Vector3d& a = r.error.axis_in_anat;
-  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", r.trial.id,
-                     to_string(r.trial.plane), to_string(r.trial.excitation), num(r.trial.rom_deg), r.window, r.start,
-                     to_string(r.model), to_string(r.axis), num(a.x()), num(a.y()), num(a.z()), num(r.error.err_deg),
-                     opt(r.error.transverse_deg), opt(r.error.frontal_deg), opt(r.error.sagittal_deg),
-                     num(r.axis_in_sensor.x()), num(r.axis_in_sensor.y()), num(r.axis_in_sensor.z()), num(r.cost),
-                     r.iterations, r.converged ? 1 : 0, r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames,
-                     csv_text(r.termination));
+  return fmt::format(
+      "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", csv_field(r.trial.id),
+      to_string(r.trial.plane), to_string(r.trial.excitation), num(r.trial.rom_deg), r.window, r.start,
+      to_string(r.model), to_string(r.axis), num(a.x()), num(a.y()), num(a.z()), num(r.error.err_deg),
+      opt(r.error.transverse_deg), opt(r.error.frontal_deg), opt(r.error.sagittal_deg), num(r.axis_in_sensor.x()),
+      num(r.axis_in_sensor.y()), num(r.axis_in_sensor.z()), num(r.cost), r.iterations, r.converged ? 1 : 0,
+      r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames, csv_field(r.termination));
 }
 
 std::string windows_csv(const PipelineResult& result) {
@@ -61,10 +52,10 @@ std::string alignment_csv(const PipelineResult& result) {
   for (const AlignmentRecord& a : result.alignments) {
     Eigen::Quaterniond q = a.ct_from_sensor.normalized();
     if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for q ~ -q, so tables compare by eye
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", a.label, to_string(a.bone), num(q.w()),
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(a.label), to_string(a.bone), num(q.w()),
                        num(q.x()), num(q.y()), num(q.z()), num(a.bias_in_sensor.x()), num(a.bias_in_sensor.y()),
-                       num(a.bias_in_sensor.z()), num(a.residual_rms_rad_s), num(a.angle_to_pooled_deg),
-                       a.samples_used, a.converged ? 1 : 0, a.identifiable ? 1 : 0);
+                       num(a.bias_in_sensor.z()), num(a.residual_rms_rad_s), num(a.angle_to_pooled_deg), a.samples_used,
+                       a.converged ? 1 : 0, a.identifiable ? 1 : 0);
   }
   return out;
 }

@@ -6,6 +6,7 @@
 
 #include "imualign/io/analysis_plan_yaml.h"
 #include "imualign/io/atomic_output.h"
+#include "imualign/io/csv.h"
 
 namespace imualign {
 namespace {
@@ -15,13 +16,7 @@ std::string number(double v) {
 }
 
 std::string cell(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string quoted = "\"";
-  for (char c : s) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + "\"";
+  return csv_field(s);
 }
 
 nlohmann::json json_number(double v) {

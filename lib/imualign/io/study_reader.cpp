@@ -1,7 +1,5 @@
 #include "imualign/io/study_reader.h"
 
-#include "imualign/io/analysis_plan_yaml.h"
-
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,7 +7,9 @@
 #include <map>
 #include <set>
 
+#include "imualign/core/text.h"
 #include "imualign/geometry/rigid_registration.h"
+#include "imualign/io/analysis_plan_yaml.h"
 #include "imualign/io/csv.h"
 #include "imualign/io/pipeline_options_yaml.h"
 #include "imualign/io/yaml_util.h"
@@ -41,6 +41,16 @@ double gyroscope_factor(const std::string& unit) { return unit == "deg/s" ? kDeg
 double accelerometer_factor(const std::string& unit) { return unit == "g" ? kStandardGravity_m_s2 : 1.0; }
 double length_factor(const std::string& unit) { return unit == "mm" ? 1e-3 : 1.0; }
 
+/// Fails at `at` with `not_found` when `path` does not exist; a directory, FIFO or device gets read_text_file's
+/// message naming the file itself ("is a directory, expected a file", "is not a regular file (a FIFO)").
+void require_study_file(const YamlDocument& doc, const YAML::Node& at, const fs::path& path, const std::string& display,
+                        const std::string& not_found) {
+  if (fs::is_regular_file(path)) return;
+  std::error_code ec;
+  if (fs::exists(path, ec)) require_regular_file(path, display);
+  doc.fail(at, not_found);
+}
+
 std::vector<NamedPoint> read_points(const YamlDocument& doc, const YAML::Node& map, const std::string& what,
                                     double to_m) {
   doc.require_map(map, what);
@@ -49,8 +59,10 @@ std::vector<NamedPoint> read_points(const YamlDocument& doc, const YAML::Node& m
   for (auto it = map.begin(); it != map.end(); ++it) {
     const std::string name = doc.get_string(it->first, what);
     if (!seen.insert(name).second) doc.fail(it->first, fmt::format("{}: duplicate name '{}'", what, name));
-    if (name.empty() || name.find_first_of(", \t\"") != std::string::npos)
-      doc.fail(it->first, fmt::format("{}: name '{}' must be non-empty without commas, spaces or quotes", what, name));
+    if (name.empty() || name.find_first_of(", \t\"") != std::string::npos || !identifier_problem(name).empty())
+      doc.fail(it->first, fmt::format("{}: name '{}' must be non-empty without commas, spaces, quotes or control "
+                                      "characters, at most {} bytes",
+                                      what, name, kMaxIdentifierBytes));
     points.push_back({name, doc.get_vector3(it->second, yaml_path(what, name)) * to_m});
   }
   return points;
@@ -292,9 +304,13 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   Study& study = loaded.study;
   if (const auto name = doc.optional(top, "name")) {
     study.name = doc.get_string(*name, "name");
+    if (const std::string problem = identifier_problem(study.name); !problem.empty())
+      doc.fail(*name, "name: the study name " + problem);
   } else {
     std::error_code ec;
-    study.name = fs::weakly_canonical(fs::absolute(root.empty() ? fs::path(".") : root), ec).filename().string();
+    // The folder's name may hold any bytes; escaped, it is valid UTF-8 for run.json and the report.
+    study.name = escape_for_terminal(
+        fs::weakly_canonical(fs::absolute(root.empty() ? fs::path(".") : root), ec).filename().string());
   }
 
   const YAML::Node rate = doc.required(top, "sample_rate_hz", "");
@@ -356,8 +372,8 @@ LoadedStudy read_study(const fs::path& study_yaml) {
     const fs::path plan_relative = doc.get_string(*plan_node, "analysis");
     loaded.analysis_plan_file = root / plan_relative;
     const std::string plan_display = display_path(root, plan_relative);
-    if (!fs::is_regular_file(loaded.analysis_plan_file))
-      doc.fail(*plan_node, fmt::format("analysis: file not found: {}", plan_display));
+    require_study_file(doc, *plan_node, loaded.analysis_plan_file, plan_display,
+                       fmt::format("analysis: file not found: {}", plan_display));
     loaded.analysis_plan = read_analysis_plan_file(loaded.analysis_plan_file, plan_display);
   }
 
@@ -365,8 +381,8 @@ LoadedStudy read_study(const fs::path& study_yaml) {
   const fs::path specimen_relative = doc.get_string(specimen_node, "specimen");
   loaded.specimen_file = root / specimen_relative;
   const std::string specimen_display = display_path(root, specimen_relative);
-  if (!fs::is_regular_file(loaded.specimen_file))
-    doc.fail(specimen_node, fmt::format("specimen: file not found: {}", specimen_display));
+  require_study_file(doc, specimen_node, loaded.specimen_file, specimen_display,
+                     fmt::format("specimen: file not found: {}", specimen_display));
   std::string specimen_units;
   study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units);
   loaded.units.specimen = specimen_units;
@@ -393,6 +409,8 @@ LoadedStudy read_study(const fs::path& study_yaml) {
     const YAML::Node id = doc.required(t, "id", what);
     info.id = doc.get_string(id, yaml_path(what, "id"));
     if (info.id.empty()) doc.fail(id, fmt::format("{}.id: expected a non-empty trial id", what));
+    if (const std::string problem = identifier_problem(info.id); !problem.empty())
+      doc.fail(id, fmt::format("{}.id: the trial id {}", what, problem));
     if (const auto [it, inserted] = id_lines.emplace(info.id, yaml_line(id)); !inserted)
       doc.fail(id, fmt::format("{}.id: duplicate trial id '{}' (first used on line {})", what, info.id, it->second));
     const std::string trial_what = "trial " + info.id;
@@ -413,8 +431,7 @@ LoadedStudy read_study(const fs::path& study_yaml) {
       const fs::path relative = doc.get_string(n, fmt::format("{}: {}", trial_what, key));
       resolved = root / relative;
       display = display_path(root, relative);
-      if (!fs::is_regular_file(resolved))
-        doc.fail(n, fmt::format("{}: {} file not found: {}", trial_what, key, display));
+      require_study_file(doc, n, resolved, display, fmt::format("{}: {} file not found: {}", trial_what, key, display));
     };
     std::string femur_display, tibia_display, markers_display;
     file("imu_femur", source.imu_femur, femur_display);

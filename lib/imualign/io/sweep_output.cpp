@@ -29,16 +29,6 @@ bool carried_by_windows_columns(const std::string& key) {
   return key == "plane" || key == "excitation" || key == "rom_deg";
 }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
-
 nlohmann::json json_value(const SweepValue& v) {
   if (const auto* d = std::get_if<double>(&v)) return *d;
   return std::get<std::string>(v);

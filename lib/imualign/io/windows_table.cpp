@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/core/text.h"
 #include "imualign/io/csv.h"
 
 namespace imualign {
@@ -23,43 +24,6 @@ constexpr std::array<std::string_view, 21> kColumns = {
 // clang-format on
 const std::vector<std::string> kModels = {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca"};
 const std::vector<std::string> kAxes = {"femur_flexion", "tibia_rotation"};
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
-
-// Splits one line on commas; a field in double quotes may contain commas and doubled quotes.
-std::vector<std::string> split(std::string_view line, const std::string& file, long line_no) {
-  std::vector<std::string> cells;
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"' && trim(cell).empty()) {
-      cell.clear();
-      quoted = true;
-    } else if (c == ',') {
-      cells.emplace_back(trim(cell));
-      cell.clear();
-    } else {
-      cell += c;
-    }
-  }
-  if (quoted) throw InputError(file, line_no, "unterminated quoted field");
-  cells.emplace_back(trim(cell));
-  return cells;
-}
 
 double parse_number(const std::string& s, bool allow_empty, const std::string& column, const std::string& file,
                     long line) {
@@ -81,29 +45,24 @@ double parse_number(const std::string& s, bool allow_empty, const std::string& c
 
 stats::WindowsTable parse_windows_table(std::string_view text, const std::string& file) {
   if (text.size() >= 3 && text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);
+  require_utf8(text, file);
   stats::WindowsTable table;
   table.source = file;
+  if (text.empty()) throw InputError(file, 0, "empty file (no header)");
   std::size_t pos = 0;
-  long line_no = 0;
+  long next_line = 1;
+  const std::vector<std::string> header = read_csv_record(text, pos, next_line, file);
+  const std::size_t header_size = header.size();
   std::vector<int> index;  // header position of each required column
-  std::size_t header_size = 0;
+  for (std::string_view name : kColumns) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw InputError(file, 1, fmt::format("missing column '{}' in the header", name));
+    index.push_back(static_cast<int>(it - header.begin()));
+  }
   while (pos < text.size()) {
-    const std::size_t eol = std::min(text.find('\n', pos), text.size());
-    const std::string_view line = trim(text.substr(pos, eol - pos));
-    pos = eol + 1;
-    ++line_no;
-    if (line_no == 1) {
-      const std::vector<std::string> header = split(line, file, line_no);
-      header_size = header.size();
-      for (std::string_view name : kColumns) {
-        const auto it = std::find(header.begin(), header.end(), name);
-        if (it == header.end()) throw InputError(file, 1, fmt::format("missing column '{}' in the header", name));
-        index.push_back(static_cast<int>(it - header.begin()));
-      }
-      continue;
-    }
-    if (line.empty()) continue;
-    const std::vector<std::string> cells = split(line, file, line_no);
+    const long line_no = next_line;
+    const std::vector<std::string> cells = read_csv_record(text, pos, next_line, file);
+    if (cells.size() == 1 && cells[0].empty()) continue;  // a blank line
     if (cells.size() != header_size)
       throw InputError(file, line_no, fmt::format("{} fields, the header has {}", cells.size(), header_size));
     auto cell = [&](int column) -> const std::string& { return cells[index[column]]; };
@@ -147,7 +106,6 @@ stats::WindowsTable parse_windows_table(std::string_view text, const std::string
     }
     table.rows.push_back(std::move(row));
   }
-  if (line_no == 0) throw InputError(file, 0, "empty file (no header)");
   return table;
 }
 

@@ -8,6 +8,7 @@
 #include <limits>
 #include <set>
 
+#include "imualign/core/text.h"
 #include "imualign/io/csv.h"
 
 namespace imualign {
@@ -56,6 +57,8 @@ std::string yaml_path(std::string_view parent, std::string_view key) {
 }
 
 YamlDocument YamlDocument::parse(const std::string& text, std::string file) {
+  // yaml-cpp passes invalid UTF-8 through into scalars, from where it would reach output files.
+  require_utf8(text, file);
   YAML::Node root;
   try {
     root = YAML::Load(text);

@@ -21,7 +21,7 @@ long yaml_line(const YAML::Node& node);
 /// One YAML document and the file name used in its error messages.
 class YamlDocument {
  public:
-  /// Parses text; a syntax error is reported at its line.
+  /// Parses text; invalid UTF-8 and syntax errors are reported at their line.
   static YamlDocument parse(const std::string& text, std::string file);
   /// Reads and parses a file; `display_name` names it in messages (default: the path).
   static YamlDocument load(const std::filesystem::path& path, const std::string& display_name = {});

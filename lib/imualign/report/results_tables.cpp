@@ -9,49 +9,11 @@
 #include <limits>
 
 #include "imualign/core/error.h"
+#include "imualign/core/text.h"
 #include "imualign/io/csv.h"
 
 namespace imualign::report {
 namespace {
-
-std::string trim(std::string s) {
-  const auto first = s.find_first_not_of(" \t\r");
-  if (first == std::string::npos) return {};
-  const auto last = s.find_last_not_of(" \t\r");
-  return s.substr(first, last - first + 1);
-}
-
-// Splits one CSV record starting at `pos`; advances pos past the record's line end.
-std::vector<std::string> split_record(const std::string& text, std::size_t& pos) {
-  std::vector<std::string> cells;
-  std::string cell;
-  bool quoted = false;
-  for (; pos < text.size(); ++pos) {
-    const char c = text[pos];
-    if (quoted) {
-      if (c == '"' && pos + 1 < text.size() && text[pos + 1] == '"') {
-        cell += '"';
-        ++pos;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      cells.push_back(trim(cell));
-      cell.clear();
-    } else if (c == '\n') {
-      ++pos;
-      break;
-    } else {
-      cell += c;
-    }
-  }
-  cells.push_back(trim(cell));
-  return cells;
-}
 
 struct Columns {
   const TextTable& table;
@@ -71,8 +33,7 @@ struct Columns {
     double v = 0;
     const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (ec != std::errc() || end != s.data() + s.size())
-      throw InputError(table.file, TextTable::line_of_row(row),
-                       fmt::format("column '{}': expected a number, got '{}'", name, s));
+      throw InputError(table.file, table.line(row), fmt::format("column '{}': expected a number, got '{}'", name, s));
     return v;
   }
   double number_or_nan(const std::string& name) const {
@@ -83,7 +44,7 @@ struct Columns {
     if (s.empty()) return fallback;
     if (s == "1" || s == "true") return true;
     if (s == "0" || s == "false") return false;
-    throw InputError(table.file, TextTable::line_of_row(row),
+    throw InputError(table.file, table.line(row),
                      fmt::format("column '{}': expected 0/1 or true/false, got '{}'", name, s));
   }
 };
@@ -101,17 +62,21 @@ TextTable parse_text_csv(const std::string& text, const std::string& file) {
   table.file = file;
   std::size_t pos = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;  // UTF-8 byte-order mark
   if (pos >= text.size()) throw InputError(file, 1, "empty file: expected a header line");
-  table.header = split_record(text, pos);
+  require_utf8(std::string_view(text).substr(pos), file);
   long line = 1;
+  table.header = read_csv_record(text, pos, line, file);
   while (pos < text.size()) {
-    ++line;
-    const std::size_t start = pos;
-    std::vector<std::string> cells = split_record(text, pos);
-    if (cells.size() == 1 && cells[0].empty() && text.find_first_not_of("\r\n", start) == std::string::npos) break;
+    const long start_line = line;
+    std::vector<std::string> cells = read_csv_record(text, pos, line, file);
+    if (cells.size() == 1 && cells[0].empty()) {
+      if (text.find_first_not_of(" \t\r\n", pos) == std::string::npos) break;  // blank lines at the end
+      throw InputError(file, start_line, "blank line between rows");
+    }
     if (cells.size() != table.header.size())
-      throw InputError(file, line,
+      throw InputError(file, start_line,
                        fmt::format("expected {} fields as in the header, found {}", table.header.size(), cells.size()));
     table.rows.push_back(std::move(cells));
+    table.row_lines.push_back(start_line);
   }
   return table;
 }
@@ -175,7 +140,7 @@ std::vector<WindowRow> read_windows(const std::filesystem::path& path, const std
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const Columns c{table, r};
     WindowRow w;
-    w.line = TextTable::line_of_row(r);
+    w.line = table.line(r);
     w.trial = c.cell("trial", true);
     w.plane = c.cell("plane", true);
     w.excitation = c.cell("excitation", true);
@@ -203,7 +168,7 @@ std::vector<StatRow> read_stats(const std::filesystem::path& path, const std::st
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const Columns c{table, r};
     StatRow s;
-    s.line = TextTable::line_of_row(r);
+    s.line = table.line(r);
     s.test = c.cell("test", true);
     s.model = c.cell("model", false);
     s.axis = c.cell("axis", false);

@@ -9,15 +9,18 @@
 
 namespace imualign::report {
 
-/// A CSV file read as text cells. Quoted fields ("a,b", "" for a quote) are supported.
+/// A CSV file read as text cells, RFC 4180: quoted fields ("a,b", "" for a quote, line breaks) are supported.
 struct TextTable {
   std::string file;  ///< name used in error messages
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;  ///< every row has header.size() cells
+  std::vector<long> row_lines;                 ///< 1-based first line of each row, as parsed
 
   /// Index of a column by name, or -1.
   int column(const std::string& name) const;
-  /// 1-based line of a data row (header is line 1; assumes no embedded line breaks).
+  /// 1-based first line of a data row (quoted line breaks counted); row + 2 for a table not parsed from text.
+  long line(std::size_t row) const { return row < row_lines.size() ? row_lines[row] : static_cast<long>(row) + 2; }
+  /// 1-based line of a data row when no field holds a line break (header is line 1).
   static long line_of_row(std::size_t row) { return static_cast<long>(row) + 2; }
 };
 
