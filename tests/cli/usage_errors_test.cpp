@@ -48,8 +48,9 @@ TEST(UsageErrors, MissingRequiredArguments) {
 }
 
 TEST(UsageErrors, UnknownOptions) {
-  for (const std::string sub : {"check", "run", "stats", "report", "simulate", "sweep", "merge"})
+  for (const std::string sub : {"check", "run", "stats", "report", "simulate", "sweep"})
     expect_usage_error({sub + " x.yaml --no-such-option", sub, "--no-such-option"});
+  expect_usage_error({"merge out.csv a.csv --no-such-option", "merge", "--no-such-option"});
 }
 
 TEST(UsageErrors, BadNumbers) {

@@ -31,9 +31,9 @@ class StudyTextTest : public ::testing::Test {
     return InputError("no error");
   }
 
-  /// Replaces trial T02's id line by `line` and expects an error at that line of study.yaml.
-  InputError id_error(const std::string& line) {
-    const long n = line_containing(study_, "id: T02");
+  /// Replaces the id line of trial `id` by `line` and expects an error at that line of study.yaml.
+  InputError id_error(const std::string& line, const std::string& id = "T02") {
+    const long n = line_containing(study_, "id: " + id);
     testing::replace_line(study_, n, line);
     const InputError e = read_error();
     EXPECT_EQ(e.file(), study_.string());
@@ -63,8 +63,11 @@ TEST_F(StudyTextTest, TrialIdWithControlCharacterIsRejected) {
             "allowed");
 }
 
-TEST_F(StudyTextTest, TrialIdWithEscapeOrDelIsRejected) {
+TEST_F(StudyTextTest, TrialIdWithEscapeIsRejected) {
   EXPECT_THAT(id_error("  - id: \"\\e[31mT2\"").message(), HasSubstr("control character 0x1B"));
+}
+
+TEST_F(StudyTextTest, TrialIdWithDelIsRejected) {
   EXPECT_THAT(id_error("  - id: \"T\\x7f\"").message(), HasSubstr("control character 0x7F"));
 }
 

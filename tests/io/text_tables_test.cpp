@@ -72,13 +72,14 @@ TEST(TextTables, WindowsTableRejectsInvalidUtf8AtItsLine) {
 }
 
 TEST(TextTables, WindowsTableNamesAnUnterminatedQuote) {
-  std::string text = windows_csv(result_with_ids({"T01", "T02"}));
-  text.replace(text.rfind("T02"), 3, "\"T02");
+  // Row 2 (T03) starts on line 5: row 1's termination text holds a quoted line break.
+  std::string text = windows_csv(result_with_ids({"T01", "T02", "T03"}));
+  text.replace(text.rfind("T03"), 3, "\"T03");
   try {
     parse_windows_table(text, "windows.csv");
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.line(), 5);
     EXPECT_THAT(e.message(), HasSubstr("unterminated quoted field"));
   }
 }
