@@ -1,5 +1,7 @@
 #include "imualign/io/study_reader.h"
 
+#include "imualign/io/analysis_plan_yaml.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 
 #include "imualign/core/text.h"
 #include "imualign/geometry/rigid_registration.h"
-#include "imualign/io/analysis_plan_yaml.h"
 #include "imualign/io/csv.h"
 #include "imualign/io/pipeline_options_yaml.h"
 #include "imualign/io/yaml_util.h"
