@@ -6,6 +6,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/io/study_reader.h"
+#include "imualign/io/yaml_util.h"
 #include "io/study_fixture.h"
 
 namespace imualign {
@@ -127,6 +128,19 @@ TEST_F(StudyTextTest, DirectoryAsSpecimenIsADirectoryNotMissing) {
   fs::create_directory(dir_.path() / "specimen.yaml");
   const InputError e = read_error();
   EXPECT_EQ(e.message(), "is a directory, expected a file");
+}
+
+// Every YAML input (study, specimen, analysis plan, pipeline options, sweep file) goes through YamlDocument.
+TEST(YamlUtf8, InvalidByteIsReportedAtItsLineBeforeParsing) {
+  try {
+    YamlDocument::parse("format: imualign-sweep/1\ngrid:\n  preset: [p\xE2\x82]\n", "sweep.yaml");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "sweep.yaml");
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_THAT(e.message(), HasSubstr("invalid UTF-8 byte 0xE2"));
+  }
+  EXPECT_NO_THROW(YamlDocument::parse("name: Kn\xC3\xA9" "e\n", "ok.yaml"));
 }
 
 }  // namespace
