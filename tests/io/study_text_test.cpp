@@ -140,7 +140,10 @@ TEST(YamlUtf8, InvalidByteIsReportedAtItsLineBeforeParsing) {
     EXPECT_EQ(e.line(), 3);
     EXPECT_THAT(e.message(), HasSubstr("invalid UTF-8 byte 0xE2"));
   }
-  EXPECT_NO_THROW(YamlDocument::parse("name: Kn\xC3\xA9" "e\n", "ok.yaml"));
+  EXPECT_NO_THROW(
+      YamlDocument::parse("name: Kn\xC3\xA9"
+                          "e\n",
+                          "ok.yaml"));
 }
 
 }  // namespace
