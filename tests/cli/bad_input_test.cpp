@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 
 #include <fstream>
 #include <functional>
@@ -236,6 +237,46 @@ std::vector<BadInput> cases() {
                "markers.csv:80: column 'F3_x': expected a finite number, found '-inf'"});
   c.push_back({"markers-time", "marker time_s out of step with the IMU", field(kMarkers, 300, 0, "2.9861"), 2,
                "markers.csv:300: time_s step"});
+  // --- special files, text and size (core/file_read.h, core/text.h, io/csv.h) ---
+  c.push_back({"study-dev-zero", "a device as the study file", [](const fs::path&) {}, 2,
+               "/dev/zero: is not a regular file (a character device)", "run /dev/zero"});
+  c.push_back({"study-fifo", "a FIFO as study.yaml (must not block)",
+               [](const fs::path& d) {
+                 fs::remove(d / "study.yaml");
+                 ::mkfifo((d / "study.yaml").c_str(), 0600);
+               },
+               2, "study.yaml: is not a regular file (a FIFO)"});
+  c.push_back({"study-directory", "a folder named study.yaml",
+               [](const fs::path& d) {
+                 fs::remove(d / "study.yaml");
+                 fs::create_directory(d / "study.yaml");
+               },
+               2, "study.yaml: is a directory, expected a file"});
+  c.push_back({"trial-file-directory", "a folder where a trial CSV is expected",
+               [](const fs::path& d) {
+                 fs::remove(d / kImu);
+                 fs::create_directory(d / kImu);
+               },
+               2, "imu_femur.csv: is a directory, expected a file"});
+  c.push_back({"study-utf8", "an invalid UTF-8 byte in study.yaml", text("study.yaml", "name: weygers", "name: wey\xffgers"), 2,
+               "study.yaml:4: invalid UTF-8"});
+  c.push_back({"trial-id-control", "a trial id with a control character", text("study.yaml", "id: T01", "id: \"T\\x0101\""), 2,
+               "study.yaml:13:"});
+  c.push_back({"markers-wide-header", "a marker header with 100,000 extra columns",
+               [](const fs::path& d) {
+                 testing::edit_file(d, kMarkers, [](std::string& t) {
+                   std::string extra;
+                   for (int i = 0; i < 100000; ++i) extra += ",x" + std::to_string(i);
+                   t.insert(t.find('\n'), extra);
+                 });
+               },
+               2, "markers.csv:1:"});
+  c.push_back({"markers-utf8", "an invalid UTF-8 byte in a marker header", text(kMarkers, "F1_x", "F1_\xfex"), 2,
+               "markers.csv:1:"});
+  c.push_back({"usage-no-study", "run without a study", [](const fs::path&) {}, 1, "study is required", "run"});
+  c.push_back({"usage-jobs", "--jobs -1", [](const fs::path&) {}, 1, "--jobs: must be an integer from 0 to 1024, found '-1'",
+               "run study.yaml --jobs -1"});
+  c.push_back({"usage-option", "an unknown option", [](const fs::path&) {}, 1, "--fast", "run study.yaml --fast"});
   return c;
 }
 

@@ -45,6 +45,10 @@ struct CsvTable {
     const int s = slot[col];
     return s < 0 ? std::numeric_limits<double>::quiet_NaN() : values[row * stored + static_cast<std::size_t>(s)];
   }
+  /// Sets a stored value (a reader turning an implausible value into a gap); `col` must not be ignored.
+  void set(std::size_t row, std::size_t col, double value) {
+    values[row * stored + static_cast<std::size_t>(slot[col])] = value;
+  }
   /// Index of a column by name, or -1.
   int column(std::string_view name) const;
   /// 1-based line number of a data row (the header is line 1; blank lines are not allowed between rows).

@@ -169,12 +169,11 @@ int check_range(CsvTable& table, const std::vector<std::array<int, 3>>& groups, 
                 const PlausibilityLimits& limits, const char* quantity, const char* unit, const char* limit_key,
                 double shown_limit, const char* shown_unit) {
   int gaps = 0;
-  const std::size_t cols = table.cols();
   for (std::size_t r = 0; r < table.rows; ++r) {
     for (const auto& g : groups) {
       bool bad = false;
       for (int k = 0; k < 3; ++k) {
-        const double v = table.values[r * cols + static_cast<std::size_t>(g[static_cast<std::size_t>(k)])];
+        const double v = table.at(r, static_cast<std::size_t>(g[static_cast<std::size_t>(k)]));
         if (std::isnan(v) || std::abs(v * factor) <= limit) continue;
         if (limits.on_implausible == OnImplausible::error)
           throw InputError(table.file, CsvTable::line_of_row(r),
@@ -186,8 +185,7 @@ int check_range(CsvTable& table, const std::vector<std::array<int, 3>>& groups, 
       }
       if (bad) {
         for (int k = 0; k < 3; ++k)
-          table.values[r * cols + static_cast<std::size_t>(g[static_cast<std::size_t>(k)])] =
-              std::numeric_limits<double>::quiet_NaN();
+          table.set(r, static_cast<std::size_t>(g[static_cast<std::size_t>(k)]), std::numeric_limits<double>::quiet_NaN());
         ++gaps;
       }
     }

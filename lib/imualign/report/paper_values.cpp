@@ -8,6 +8,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
+#include "imualign/core/text.h"
 #include "imualign/report/results_tables.h"
 
 namespace imualign::report {
@@ -59,6 +60,7 @@ std::string cell_key(const std::string& model, const std::string& axis, const st
 }
 
 PaperValues parse_paper_values(std::string_view yaml_text, const std::string& file) {
+  require_utf8(yaml_text, file);
   YAML::Node root;
   try {
     root = YAML::Load(std::string(yaml_text));
