@@ -265,19 +265,11 @@ void check_synchronised(const CsvTable& reference, const CsvTable& other, double
   }
 }
 
-}  // namespace
-
-Specimen read_specimen(const fs::path& specimen_yaml, const std::string& display_name) {
-  const YamlDocument doc = YamlDocument::load(specimen_yaml, display_name);
-  return read_specimen_document(doc, nullptr);
-}
-
-LoadedStudy read_study(const fs::path& study_yaml) {
+LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_yaml) {
   LoadedStudy loaded;
   loaded.study_file = study_yaml;
   loaded.root = study_yaml.parent_path();
   const fs::path& root = loaded.root;
-  const YamlDocument doc = YamlDocument::load(study_yaml);
   const YAML::Node& top = doc.root();
   doc.require_map(top, "");
 
@@ -445,6 +437,25 @@ LoadedStudy read_study(const fs::path& study_yaml) {
     loaded.inventory.push_back(std::move(inventory));
   }
   return loaded;
+}
+
+}  // namespace
+
+Specimen read_specimen(const fs::path& specimen_yaml, const std::string& display_name) {
+  const YamlDocument doc = YamlDocument::load(specimen_yaml, display_name);
+  return read_specimen_document(doc, nullptr);
+}
+
+Specimen parse_specimen(const std::string& text, const std::string& file) {
+  return read_specimen_document(YamlDocument::parse(text, file), nullptr);
+}
+
+LoadedStudy read_study(const fs::path& study_yaml) {
+  return read_study_document(YamlDocument::load(study_yaml), study_yaml);
+}
+
+LoadedStudy parse_study(const std::string& text, const fs::path& study_yaml) {
+  return read_study_document(YamlDocument::parse(text, study_yaml.string()), study_yaml);
 }
 
 }  // namespace imualign

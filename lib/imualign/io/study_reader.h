@@ -62,9 +62,14 @@ struct LoadedStudy {
 
 /// Reads and validates the whole study (all CSV files). Throws InputError on the first problem.
 LoadedStudy read_study(const std::filesystem::path& study_yaml);
+/// The same with study.yaml's text given: as if `text` were the content of `study_yaml`, whose folder is the
+/// study's root (the specimen and trial files are read from there).
+LoadedStudy parse_study(const std::string& text, const std::filesystem::path& study_yaml);
 
 /// Reads and validates a specimen file on its own (units mm | m, converted to metres).
 Specimen read_specimen(const std::filesystem::path& specimen_yaml, const std::string& display_name = {});
+/// The same from the specimen file's text; `file` names it in messages.
+Specimen parse_specimen(const std::string& text, const std::string& file);
 
 /// Smallest accepted point_spread_ratio (geometry/rigid_registration.h: second over first singular value of the
 /// centred CT pin-marker coordinates) of a cluster. Below it the markers lie within 5% of their spread from one
