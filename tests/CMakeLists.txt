@@ -20,5 +20,9 @@ imualign_tests(cli LIBS imualign::io)
 imualign_tests(sweep LIBS imualign::io imualign::sweep)
 
 # cmake --install and find_package(imualign) work for a downstream project.
+# The consumer is built with this build's compiler and flags (a sanitized build's libraries need the sanitizer
+# runtime at link time).
 add_test(NAME install/find_package
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install/find_package PROPERTIES ENVIRONMENT
+  "IMUALIGN_CONSUMER_CXX=${CMAKE_CXX_COMPILER};IMUALIGN_CONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS};IMUALIGN_CONSUMER_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}")
