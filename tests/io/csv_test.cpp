@@ -72,6 +72,17 @@ TEST(Csv, BlankLineBetweenRowsIsAnError) {
   EXPECT_THAT(e.message(), HasSubstr("blank line between data rows"));
 }
 
+// Found auditing parse_csv for tests/fuzz/fuzz_csv: the reader sized its table as (lines x header columns)
+// before reading a row, so a 200 kB file of a 100001-column header and 100000 newlines asked for 1e10 doubles
+// (80 GB) and threw std::bad_alloc instead of reporting the file. A table holds no more cells than the file bytes.
+TEST(Csv, WideHeaderOverManyLinesIsAnInputErrorNotAnAllocation) {
+  constexpr std::size_t kColumns = 100000;
+  const std::string text = std::string(kColumns, ',') + "\n" + std::string(kColumns, '\n') + "1\n";
+  const InputError e = parse_error(text, all(CsvColumn::number_or_gap));
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_THAT(e.message(), HasSubstr("blank line between data rows"));
+}
+
 TEST(Csv, WrongFieldCountNamesTheLine) {
   InputError e = parse_error("a,b,c\n1,2,3\n1,2\n", all(CsvColumn::number));
   EXPECT_EQ(e.line(), 3);

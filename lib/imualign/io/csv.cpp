@@ -69,7 +69,12 @@ CsvTable parse_csv(std::string_view text, const std::string& file, const CsvHead
 
   const char* p = text.data() + std::min(header_end + 1, text.size());
   const char* const end = text.data() + text.size();
-  const std::size_t row_estimate = static_cast<std::size_t>(std::count(p, end, '\n')) + 1;
+  // A data row takes at least `cols` bytes (cols - 1 commas and a line end or a character), so the file's size
+  // bounds the table as well as its line count does: a wide header over many short lines cannot ask for more
+  // cells than there are bytes.
+  const auto remaining = static_cast<std::size_t>(end - p);
+  const std::size_t row_estimate =
+      std::min(static_cast<std::size_t>(std::count(p, end, '\n')) + 1, remaining / cols + 1);
   table.values.resize(row_estimate * cols);
 
   std::size_t row = 0;
