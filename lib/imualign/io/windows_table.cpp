@@ -118,6 +118,9 @@ stats::WindowsTable parse_windows_table(std::string_view text, const std::string
     row.rom_deg = number(3, false);
     const double window = number(4, false);
     if (window != std::floor(window)) throw InputError(file, line_no, "column window: not an integer");
+    if (window < 0 || window > std::numeric_limits<int>::max())
+      throw InputError(file, line_no, fmt::format("column window: {} is not a window number (0 to {})", window,
+                                                  std::numeric_limits<int>::max()));
     row.window = static_cast<int>(window);
     row.model = cell(6);
     if (std::find(kModels.begin(), kModels.end(), row.model) == kModels.end())
