@@ -75,12 +75,22 @@ TEST(Csv, BlankLineBetweenRowsIsAnError) {
 // Found auditing parse_csv for tests/fuzz/fuzz_csv: the reader sized its table as (lines x header columns)
 // before reading a row, so a 200 kB file of a 100001-column header and 100000 newlines asked for 1e10 doubles
 // (80 GB) and threw std::bad_alloc instead of reporting the file. A table holds no more cells than the file bytes.
+// (Such a header is now refused by the column cap; 4000 columns, under the cap, over 100000 lines still asks the
+// old sizing for 3.2 GB.)
 TEST(Csv, WideHeaderOverManyLinesIsAnInputErrorNotAnAllocation) {
+  constexpr std::size_t kColumns = 3999;
+  const std::string wide = std::string(kColumns, ',') + "\n" + std::string(100000, '\n') + "1\n";
+  const InputError e0 = parse_error(wide, all(CsvColumn::number_or_gap));
+  EXPECT_EQ(e0.line(), 2);
+  EXPECT_THAT(e0.message(), HasSubstr("blank line between data rows"));
+}
+
+TEST(Csv, HundredThousandColumnHeaderIsRefusedAtLineOne) {
   constexpr std::size_t kColumns = 100000;
   const std::string text = std::string(kColumns, ',') + "\n" + std::string(kColumns, '\n') + "1\n";
   const InputError e = parse_error(text, all(CsvColumn::number_or_gap));
-  EXPECT_EQ(e.line(), 2);
-  EXPECT_THAT(e.message(), HasSubstr("blank line between data rows"));
+  EXPECT_EQ(e.line(), 1);
+  EXPECT_THAT(e.message(), HasSubstr("more than the 4096 a table may have"));
 }
 
 TEST(Csv, WrongFieldCountNamesTheLine) {
