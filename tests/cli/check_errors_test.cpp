@@ -125,7 +125,7 @@ TEST_F(CheckCliTest, UnknownKey) {
   replace_in_file(study_, "output: results", "outptu: results");
   expect_invalid(study_at(line_containing(study_, "outptu")),
                  "unknown key 'outptu'; did you mean 'output'? allowed keys: format, name, specimen, sample_rate_hz, "
-                 "units, windows, models, pipeline, analysis, output, limits, trials");
+                 "units, windows, models, pipeline, analysis, output, limits, sync, trials");
 }
 
 TEST_F(CheckCliTest, WrongHeader) {

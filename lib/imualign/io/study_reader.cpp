@@ -8,10 +8,13 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "imualign/core/text.h"
 #include "imualign/geometry/rigid_registration.h"
+#include "imualign/formats/registry.h"
 #include "imualign/io/csv.h"
+#include "imualign/io/foreign_recording.h"
 #include "imualign/io/pipeline_options_yaml.h"
 #include "imualign/io/yaml_util.h"
 
@@ -112,9 +115,10 @@ BoneSpecimen read_bone(const YamlDocument& doc, const YAML::Node& node, const st
   return bone;
 }
 
-Specimen read_specimen_document(const YamlDocument& doc, std::string* units, double limit_m) {
+Specimen read_specimen_document(const YamlDocument& doc, std::string* units, double limit_m,
+                                std::map<std::string, std::string>* marker_names = nullptr) {
   const YAML::Node& root = doc.root();
-  doc.check_keys(root, {"side", "units", "femur", "tibia"}, "");
+  doc.check_keys(root, {"side", "units", "femur", "tibia", "marker_names"}, "");
   Specimen specimen;
   specimen.side = *parse_side(doc.get_choice(doc.required(root, "side", ""), "side", {"left", "right"}));
   const std::string unit = doc.get_choice(doc.required(root, "units", ""), "units", {"mm", "m"});
@@ -129,7 +133,36 @@ Specimen read_specimen_document(const YamlDocument& doc, std::string* units, dou
         doc.fail(tibia_cluster, fmt::format("tibia.cluster: marker name '{}' is also used in femur.cluster; marker "
                                             "names must be unique (they name the columns of the marker CSV)",
                                             t.name));
+  if (const auto names = doc.optional(root, "marker_names")) {
+    doc.require_map(*names, "marker_names");
+    for (auto it = names->begin(); it != names->end(); ++it) {
+      const std::string cluster = doc.get_string(it->first, "marker_names");
+      const bool known = std::any_of(specimen.femur.cluster.begin(), specimen.femur.cluster.end(),
+                                     [&](const NamedPoint& p) { return p.name == cluster; }) ||
+                         std::any_of(specimen.tibia.cluster.begin(), specimen.tibia.cluster.end(),
+                                     [&](const NamedPoint& p) { return p.name == cluster; });
+      if (!known)
+        doc.fail(it->first, fmt::format("marker_names: '{}' is not a cluster marker of femur or tibia", cluster));
+      const std::string label = doc.get_string(it->second, yaml_path("marker_names", cluster));
+      if (!identifier_problem(label).empty())
+        doc.fail(it->second, fmt::format("marker_names.{}: {}", cluster, identifier_problem(label)));
+      if (marker_names) (*marker_names)[cluster] = label;
+    }
+  }
   return specimen;
+}
+
+/// `sync:` of a study or trial: `hardware`, or `{offset_s: x}`.
+SyncSpec parse_sync(const YamlDocument& doc, const YAML::Node& node, const std::string& what) {
+  SyncSpec sync;
+  if (node.IsScalar()) {
+    doc.get_choice(node, what, {"hardware"});
+    return sync;
+  }
+  doc.check_keys(node, {"offset_s"}, what);
+  sync.hardware = false;
+  sync.offset_s = doc.get_double(doc.required(node, "offset_s", what), yaml_path(what, "offset_s"));
+  return sync;
 }
 
 /// Time checks within one file: strictly increasing, every interval within half a sample of 1 / sample_rate_hz
@@ -368,7 +401,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
   if (doc.get_string(format, "format") != kStudyFormat)
     doc.fail(format, fmt::format("format: expected '{}', found '{}'", kStudyFormat, format.Scalar()));
   doc.check_keys(top, {"format", "name", "specimen", "sample_rate_hz", "units", "windows", "models", "pipeline",
-                       "analysis", "output", "limits", "trials"},
+                       "analysis", "output", "limits", "sync", "trials"},
                  "");
 
   Study& study = loaded.study;
@@ -389,6 +422,8 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     doc.fail(rate, fmt::format("sample_rate_hz: expected a positive number, found {}", rate.Scalar()));
 
   if (const auto limits = doc.optional(top, "limits")) loaded.limits = parse_limits(doc, *limits);
+  SyncSpec study_sync;
+  if (const auto sync = doc.optional(top, "sync")) study_sync = parse_sync(doc, *sync, "sync");
 
   const YAML::Node units = doc.required(top, "units", "");
   doc.check_keys(units, {"gyroscope", "accelerometer", "markers"}, "units");
@@ -464,8 +499,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
   require_study_file(doc, specimen_node, loaded.specimen_file, specimen_display,
                      fmt::format("specimen: file not found: {}", specimen_display));
   std::string specimen_units;
+  std::map<std::string, std::string> file_labels;
   study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units,
-                                          loaded.limits.specimen_m);
+                                          loaded.limits.specimen_m, &file_labels);
   loaded.units.specimen = specimen_units;
 
   std::vector<std::string> marker_names;
@@ -484,7 +520,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
   for (std::size_t i = 0; i < trials.size(); ++i) {
     const YAML::Node t = trials[i];
     const std::string what = fmt::format("trials[{}]", i);
-    doc.check_keys(t, {"id", "plane", "excitation", "rom_deg", "imu_femur", "imu_tibia", "markers"}, what);
+    doc.check_keys(t, {"id", "plane", "excitation", "rom_deg", "imu_femur", "imu_tibia", "markers", "sync"}, what);
     Trial trial;
     TrialInfo& info = trial.info;
     const YAML::Node id = doc.required(t, "id", what);
@@ -507,35 +543,95 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
 
     TrialSource source;
     source.line = yaml_line(t);
-    const auto file = [&](const char* key, fs::path& resolved, std::string& display) {
-      const YAML::Node n = doc.required(t, key, what);
-      const fs::path relative = doc.get_string(n, fmt::format("{}: {}", trial_what, key));
-      resolved = root / relative;
-      display = display_path(root, relative);
-      require_study_file(doc, n, resolved, display, fmt::format("{}: {} file not found: {}", trial_what, key, display));
+    // A file is a path (format from its extension) or {file: path, format: ..., sensor: ...}.
+    struct FileSpec {
+      std::string display, format, sensor;
     };
-    std::string femur_display, tibia_display, markers_display;
-    file("imu_femur", source.imu_femur, femur_display);
-    file("imu_tibia", source.imu_tibia, tibia_display);
-    file("markers", source.markers, markers_display);
+    const auto file = [&](const char* key, fs::path& resolved, FileSpec& spec) {
+      const YAML::Node n = doc.required(t, key, what);
+      const std::string where = fmt::format("{}: {}", trial_what, key);
+      YAML::Node path_node = n;
+      if (n.IsMap()) {
+        doc.check_keys(n, {"file", "format", "sensor"}, where);
+        path_node = doc.required(n, "file", where);
+        if (const auto f = doc.optional(n, "format"))
+          spec.format = doc.get_choice(*f, where + ".format", {"csv", "c3d", "trc", "xsens", "apdm", "sto"});
+        if (const auto sensor = doc.optional(n, "sensor")) spec.sensor = doc.get_string(*sensor, where + ".sensor");
+      }
+      const fs::path relative = doc.get_string(path_node, where);
+      resolved = root / relative;
+      spec.display = display_path(root, relative);
+      require_study_file(doc, path_node, resolved, spec.display,
+                         fmt::format("{}: {} file not found: {}", trial_what, key, spec.display));
+      if (spec.format.empty()) spec.format = detect_format(resolved, spec.display);
+    };
+    FileSpec femur_spec, tibia_spec, markers_spec;
+    file("imu_femur", source.imu_femur, femur_spec);
+    file("imu_tibia", source.imu_tibia, tibia_spec);
+    file("markers", source.markers, markers_spec);
+    const std::string& femur_display = femur_spec.display;
+    const std::string& markers_display = markers_spec.display;
+    const SyncSpec sync =
+        doc.optional(t, "sync") ? parse_sync(doc, t["sync"], trial_what + ": sync") : study_sync;
+    if (!sync.hardware && markers_spec.format == "csv")
+      doc.fail(t, fmt::format("{}: sync with an offset needs a marker recording with its own time base (C3D or TRC); "
+                              "a study CSV is synchronised by its rows",
+                              trial_what));
 
-    CsvTable femur = read_imu_csv(source.imu_femur, femur_display, study.sample_rate_hz, loaded.limits);
-    CsvTable tibia = read_imu_csv(source.imu_tibia, tibia_display, study.sample_rate_hz, loaded.limits);
+    const auto read_imu = [&](const fs::path& path, const FileSpec& spec) {
+      if (spec.format == "csv") return read_imu_csv(path, spec.display, study.sample_rate_hz, loaded.limits);
+      RecordingRequest request{path, spec.display, spec.format, spec.sensor, study.sample_rate_hz};
+      return imu_as_study_table(read_imu_recording(request), study.sample_rate_hz, loaded.limits.rate_tolerance);
+    };
+    CsvTable femur = read_imu(source.imu_femur, femur_spec);
+    CsvTable tibia = read_imu(source.imu_tibia, tibia_spec);
     MarkerColumns columns;
-    CsvTable markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display,
-                                       study.sample_rate_hz, loaded.limits.rate_tolerance, columns);
-    const PlausibilityLimits& lim = loaded.limits;
-    TrialInventory inventory;
-    for (CsvTable* imu : {&femur, &tibia}) {
-      inventory.implausible_imu_samples +=
-          check_range(*imu, {{1, 2, 3}}, gyr_factor, lim.gyroscope_rad_s, lim, "angular rate", "rad/s",
-                      "gyroscope_deg_s", lim.gyroscope_rad_s / kDegToRad, "deg/s");
-      inventory.implausible_imu_samples +=
-          check_range(*imu, {{4, 5, 6}}, acc_factor, lim.accelerometer_m_s2, lim, "acceleration", "m/s^2",
-                      "accelerometer_g", lim.accelerometer_m_s2 / kStandardGravity_m_s2, "g");
+    CsvTable markers;
+    if (markers_spec.format == "csv") {
+      markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display, study.sample_rate_hz,
+                                loaded.limits.rate_tolerance, columns);
+    } else {
+      std::vector<double> imu_time(femur.rows);
+      for (std::size_t r = 0; r < femur.rows; ++r) imu_time[r] = femur.at(r, 0);
+      const MarkerTable recording =
+          read_marker_recording(RecordingRequest{source.markers, markers_display, markers_spec.format, "", 0.0});
+      markers = markers_as_study_table(recording, marker_names, file_labels, sync, imu_time, study.sample_rate_hz,
+                                       loaded.limits.rate_tolerance);
+      columns.names = marker_names;
+      for (std::size_t m = 0; m < marker_names.size(); ++m) {
+        const int c = static_cast<int>(1 + 3 * m);
+        columns.column.push_back({c, c + 1, c + 2});
+      }
     }
-    inventory.implausible_marker_samples = check_range(markers, columns.column, marker_factor, lim.marker_m, lim,
+    // Files of other formats need not end together (an Xsens export per sensor): the trial is their common span.
+    const bool foreign = femur_spec.format != "csv" || tibia_spec.format != "csv" || markers_spec.format != "csv";
+    TrialInventory inventory;
+    if (foreign) {
+      const std::size_t common = std::min({femur.rows, tibia.rows, markers.rows});
+      inventory.trimmed_samples = static_cast<int>(std::max({femur.rows, tibia.rows, markers.rows}) - common);
+      for (CsvTable* table : {&femur, &tibia, &markers}) {
+        table->rows = common;
+        table->values.resize(common * table->stored);
+      }
+    }
+    const double femur_gyr = femur_spec.format == "csv" ? gyr_factor : 1.0;
+    const double femur_acc = femur_spec.format == "csv" ? acc_factor : 1.0;
+    const double tibia_gyr = tibia_spec.format == "csv" ? gyr_factor : 1.0;
+    const double tibia_acc = tibia_spec.format == "csv" ? acc_factor : 1.0;
+    const double markers_to_m = markers_spec.format == "csv" ? marker_factor : 1.0;
+    const PlausibilityLimits& lim = loaded.limits;
+    for (auto [imu, g, a] : {std::tuple{&femur, femur_gyr, femur_acc}, std::tuple{&tibia, tibia_gyr, tibia_acc}}) {
+      inventory.implausible_imu_samples +=
+          check_range(*imu, {{1, 2, 3}}, g, lim.gyroscope_rad_s, lim, "angular rate", "rad/s", "gyroscope_deg_s",
+                      lim.gyroscope_rad_s / kDegToRad, "deg/s");
+      inventory.implausible_imu_samples +=
+          check_range(*imu, {{4, 5, 6}}, a, lim.accelerometer_m_s2, lim, "acceleration", "m/s^2", "accelerometer_g",
+                      lim.accelerometer_m_s2 / kStandardGravity_m_s2, "g");
+    }
+    inventory.implausible_marker_samples = check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
                                                        "marker coordinate", "m", "markers_m", lim.marker_m, "m");
+    inventory.formats = femur_spec.format + ", " + tibia_spec.format + ", " + markers_spec.format;
+    inventory.sync = sync.hardware ? "hardware" : fmt::format("offset {} s (markers resampled)", sync.offset_s);
     if (femur.rows == 0) throw InputError(femur_display, 2, trial_what + ": no data rows after the header");
     check_synchronised(femur, tibia, study.sample_rate_hz, info.id);
     check_synchronised(femur, markers, study.sample_rate_hz, info.id);
@@ -543,9 +639,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       doc.fail(t, fmt::format("{}: {} samples, but windows need offset + count x length = {} + {} x {} = {} samples",
                               trial_what, femur.rows, w.offset, w.count, w.length, samples_needed));
 
-    trial.imu_femur = to_imu(femur, gyr_factor, acc_factor);
-    trial.imu_tibia = to_imu(tibia, gyr_factor, acc_factor);
-    trial.markers = to_markers(markers, columns, marker_factor, inventory.markers);
+    trial.imu_femur = to_imu(femur, femur_gyr, femur_acc);
+    trial.imu_tibia = to_imu(tibia, tibia_gyr, tibia_acc);
+    trial.markers = to_markers(markers, columns, markers_to_m, inventory.markers);
     inventory.samples = static_cast<int>(femur.rows);
     inventory.duration_s = static_cast<double>(femur.rows) / study.sample_rate_hz;
 

@@ -47,6 +47,9 @@ struct TrialInventory {
   std::vector<MarkerGaps> markers;  ///< cluster markers, femur then tibia, in specimen order
   int implausible_imu_samples = 0;     ///< gyroscope/accelerometer triples made gaps (limits.on_implausible: gap)
   int implausible_marker_samples = 0;  ///< marker positions made gaps (limits.on_implausible: gap)
+  int trimmed_samples = 0;  ///< samples past the common span of files of other formats, dropped
+  std::string formats;      ///< formats of imu_femur, imu_tibia, markers
+  std::string sync;         ///< how markers and IMUs were synchronised
 };
 
 struct LoadedStudy {

@@ -1,0 +1,173 @@
+// A study made of lab files: the trials of sample_trials written as Xsens MT Manager exports and OpenSim TRC files
+// (the numbers copied as text, so nothing is rounded on the way) give the same windows.csv as the study CSVs; and
+// markers recorded at 200 Hz with their clock 0.135 s ahead of the IMUs, resampled with `sync: {offset_s: 0.135}`,
+// give it too.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "support/command.h"
+#include "support/matchers.h"
+#include "support/study_copy.h"
+
+namespace imualign {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Largest difference of any number in windows.csv between the routes, degrees or unitless: the readers parse the
+/// same text, so only the unit conversion order (x 1e-3 vs / 1000) can differ, by an ulp, which the fits amplify
+/// at most to ~1e-12.
+constexpr double kSameResult = 1e-9;
+
+std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;  // empty fields kept (marker gaps)
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+void write_xsens(const fs::path& csv, const fs::path& txt) {
+  const auto rows = csv_rows(testing::read_text(csv));
+  std::string s =
+      "// Start Time: Unknown\n// Update Rate: 100.0Hz\n// Filter Profile: human (46.1)\n// Option Flags: none\n"
+      "// Firmware Version: 4.0.2\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n";
+  for (std::size_t r = 1; r < rows.size(); ++r)
+    s += std::to_string(1000 + r) + "\t" + rows[r][4] + "\t" + rows[r][5] + "\t" + rows[r][6] + "\t" + rows[r][1] +
+         "\t" + rows[r][2] + "\t" + rows[r][3] + "\n";
+  std::ofstream(txt) << s;
+}
+
+/// TRC of the marker CSV; with `upsample`, at 200 Hz and `lead_frames` frames ahead: frame j holds sample
+/// (j - lead) / 2 when that is whole, else the midpoint of its neighbours (the first sample before the start).
+void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead_frames) {
+  const auto rows = csv_rows(testing::read_text(csv));
+  const std::size_t markers = (rows[0].size() - 1) / 3;
+  const std::size_t n = rows.size() - 1;
+  const std::size_t frames = upsample ? 2 * n + static_cast<std::size_t>(lead_frames) : n;
+  const double rate = upsample ? 200.0 : 100.0;
+  std::string s = "PathFileType\t4\t(X/Y/Z)\tsynthetic.trc\n"
+                  "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+  s += fmt::format("{}\t{}\t{}\t{}\tmm\t{}\t1\t{}\n", rate, rate, frames, markers, rate, frames);
+  s += "Frame#\tTime";
+  for (std::size_t m = 0; m < markers; ++m) s += "\t" + rows[0][1 + 3 * m].substr(0, rows[0][1 + 3 * m].size() - 2) + "\t\t";
+  s += "\n\t";
+  for (std::size_t m = 0; m < markers; ++m) s += fmt::format("\tX{0}\tY{0}\tZ{0}", m + 1);
+  s += "\n\n";
+  for (std::size_t j = 0; j < frames; ++j) {
+    s += fmt::format("{}\t{:.6f}", j + 1, static_cast<double>(j) / rate);
+    for (std::size_t c = 1; c < rows[0].size(); ++c) {
+      if (!upsample) {
+        s += "\t" + rows[j + 1][c];
+        continue;
+      }
+      const long k = static_cast<long>(j) - lead_frames;
+      const long i = std::max(0L, k / 2);
+      if (k < 0 || k % 2 == 0 || static_cast<std::size_t>(i + 1) >= n) {
+        s += "\t" + rows[static_cast<std::size_t>(std::min<long>(i, static_cast<long>(n) - 1)) + 1][c];
+      } else {
+        const std::string& a = rows[static_cast<std::size_t>(i) + 1][c];
+        const std::string& b = rows[static_cast<std::size_t>(i) + 2][c];
+        s += a.empty() || b.empty() ? std::string("\t") : fmt::format("\t{:.9g}", 0.5 * (std::stod(a) + std::stod(b)));
+      }
+    }
+    s += "\n";
+  }
+  std::ofstream(trc) << s;
+}
+
+double largest_difference(const std::string& a, const std::string& b) {
+  const auto ra = csv_rows(a), rb = csv_rows(b);
+  EXPECT_EQ(ra.size(), rb.size());
+  double largest = 0.0;
+  for (std::size_t r = 1; r < std::min(ra.size(), rb.size()); ++r)
+    for (std::size_t c = 0; c < std::min(ra[r].size(), rb[r].size()); ++c) {
+      char* end_a = nullptr;
+      char* end_b = nullptr;
+      const double x = std::strtod(ra[r][c].c_str(), &end_a), y = std::strtod(rb[r][c].c_str(), &end_b);
+      if (end_a != ra[r][c].c_str() && end_b != rb[r][c].c_str() && *end_a == '\0' && *end_b == '\0')
+        largest = std::max(largest, std::abs(x - y));
+      else
+        EXPECT_EQ(ra[r][c], rb[r][c]) << "row " << r << " column " << c;
+    }
+  return largest;
+}
+
+class ForeignStudyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (const fs::path& d : {csv_.path(), lab_.path()}) {
+      testing::copy_sample_trials(d);
+      testing::edit_file(d, "study.yaml", [](std::string& t) { t = t.substr(0, t.find("  - id: T03")); });
+    }
+    const auto r = testing::run_imualign("-q run '" + (csv_.path() / "study.yaml").string() + "' --no-report");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    reference_ = testing::read_text(csv_.path() / "results" / "windows.csv");
+  }
+
+  void use_lab_files(bool upsample, int lead_frames) {
+    for (const char* trial : {"T01", "T02"}) {
+      const fs::path dir = lab_.path() / "trials" / trial;
+      write_xsens(dir / "imu_femur.csv", dir / "MT_femur_00B4227C.txt");
+      write_xsens(dir / "imu_tibia.csv", dir / "MT_tibia_00B4227D.txt");
+      write_trc(dir / "markers.csv", dir / "markers.trc", upsample, lead_frames);
+      const std::string t = std::string("trials/") + trial;
+      testing::replace_text(lab_.path(), "study.yaml", t + "/imu_femur.csv", t + "/MT_femur_00B4227C.txt");
+      testing::replace_text(lab_.path(), "study.yaml", t + "/imu_tibia.csv",
+                            "{file: " + t + "/MT_tibia_00B4227D.txt, format: xsens}");
+      testing::replace_text(lab_.path(), "study.yaml", t + "/markers.csv", t + "/markers.trc");
+    }
+  }
+
+  testing::TempDir csv_{"foreign-csv"}, lab_{"foreign-lab"};
+  std::string reference_;
+};
+
+TEST_F(ForeignStudyTest, XsensAndTrcGiveTheSameWindowsAsTheStudyCsv) {
+  use_lab_files(false, 0);
+  const auto check = testing::run_imualign("check '" + (lab_.path() / "study.yaml").string() + "'");
+  ASSERT_EQ(check.exit_code, 0) << check.err;
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+}
+
+TEST_F(ForeignStudyTest, MarkersAt200HzWithAnOffsetAreResampledOntoTheImuClock) {
+  use_lab_files(true, 27);  // 27 frames at 200 Hz = 0.135 s
+  testing::replace_text(lab_.path(), "study.yaml", "trials:\n", "sync: {offset_s: 0.135}\ntrials:\n");
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+}
+
+TEST_F(ForeignStudyTest, ClusterNamesMapToFileLabelsAndAMissingOneListsTheLabels) {
+  use_lab_files(false, 0);
+  for (const char* trial : {"T01", "T02"})
+    testing::replace_text(lab_.path() / "trials" / trial, "markers.trc", "\tF1\t", "\tLFEM_PIN1\t");
+  auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("markers.trc: no marker 'F1' for cluster marker F1"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("the file's labels: LFEM_PIN1, F2, F3"));
+  testing::replace_text(lab_.path(), "specimen.yaml", "tibia:\n", "marker_names: {F1: LFEM_PIN1}\ntibia:\n");
+  r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+}
+
+}  // namespace
+}  // namespace imualign
