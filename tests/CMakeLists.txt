@@ -6,7 +6,7 @@ target_compile_definitions(imualign_test_support PUBLIC IMUALIGN_SOURCE_DIR="${P
 imualign_set_warnings(imualign_test_support)
 
 imualign_tests(core LIBS imualign::core)
-imualign_tests(formats LIBS imualign::formats)
+imualign_tests(formats LIBS imualign::formats PkgConfig::MATIO)
 imualign_tests(geometry LIBS imualign::geometry imualign::simulation)
 imualign_tests(calibration LIBS imualign::calibration imualign::simulation)
 imualign_tests(models LIBS imualign::models imualign::simulation)
@@ -16,7 +16,7 @@ imualign_tests(stats LIBS imualign::stats imualign::io)
 imualign_tests(pipeline LIBS imualign::pipeline imualign::simulation imualign::io)
 imualign_tests(io LIBS imualign::io)
 imualign_tests(report LIBS imualign::report)
-imualign_tests(cli LIBS imualign::io)
+imualign_tests(cli LIBS imualign::io PkgConfig::MATIO)
 imualign_tests(sweep LIBS imualign::io imualign::sweep)
 
 # cmake --install and find_package(imualign) work for a downstream project.

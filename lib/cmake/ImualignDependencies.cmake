@@ -36,3 +36,12 @@ if(NOT PLPLOT_FOUND)
   message(FATAL_ERROR "imualign: PLplot not found. Install the Debian package 'libplplot-dev' "
                       "(apt-get install libplplot-dev) or run scripts/setup.")
 endif()
+# libmatio reads and writes MATLAB .mat files (MAT v5; v7.3 through Debian's HDF5 build) for formats/is2b;
+# Debian ships no CMake config for it either, so pkg-config.
+if(PkgConfig_FOUND)
+  pkg_check_modules(MATIO QUIET IMPORTED_TARGET matio)
+endif()
+if(NOT MATIO_FOUND)
+  message(FATAL_ERROR "imualign: matio not found. Install the Debian package 'libmatio-dev' "
+                      "(apt-get install libmatio-dev) or run scripts/setup.")
+endif()

@@ -2,6 +2,8 @@
 # stats and formats (foreign file readers) need only core; pipeline composes the numerical stages; io and report sit at the edges.
 imualign_stage(core DEPS Eigen3::Eigen fmt::fmt)
 imualign_stage(formats DEPS imualign::core)
+# matio is an implementation detail of formats/is2b.cpp: no matio type appears in a formats header.
+target_link_libraries(imualign_formats PRIVATE PkgConfig::MATIO)
 imualign_stage(geometry DEPS imualign::core)
 imualign_stage(calibration DEPS imualign::geometry)
 imualign_stage(models DEPS imualign::geometry NLopt::nlopt_cxx)

@@ -1,5 +1,6 @@
-// `imualign simulate OUT [--seed N] [--preset NAME] [--force]`: writes a digital cadaver phantom study (the paper's
-// 18 trials) with its truth.yaml to the folder OUT.
+// `imualign simulate OUT [--seed N] [--preset NAME] [--layout study|is2b] [--force]`: writes a digital cadaver phantom
+// study (the paper's 18 trials) with its truth.yaml to the folder OUT, as an imualign-study/1 folder (default) or as an
+// IS2B dataset folder (docs/formats/is2b.md).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -8,6 +9,7 @@
 #include <memory>
 
 #include "commands/command.h"
+#include "imualign/io/is2b_dataset.h"
 #include "imualign/io/study_writer.h"
 #include "imualign/simulation/phantom.h"
 
@@ -18,6 +20,7 @@ struct SimulateOptions {
   std::string out;
   std::uint64_t seed = 1;
   std::string preset = "paper";
+  std::string layout = "study";
   bool force = false;
 };
 
@@ -26,6 +29,18 @@ int simulate(const SimulateOptions& o, const GlobalOptions& global) {
   const PhantomConfig config = phantom_preset(o.preset);
   if (global.verbose) fmt::print(stderr, "simulating preset {} with seed {}\n", o.preset, o.seed);
   const PhantomStudy phantom = simulate_phantom(config, o.seed);
+  if (o.layout == "is2b") {
+    const MatVersion version = mat73_supported() ? MatVersion::mat73 : MatVersion::mat5;
+    write_is2b_phantom(phantom, o.out, version, o.force);
+    if (!global.quiet) {
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      fmt::print("wrote {} (IS2B layout, MAT {}; {} trials, preset {}, seed {}) in {:.2f} s; truth in {}/truth.yaml\n",
+                 o.out, version == MatVersion::mat73 ? "v7.3" : "v5", phantom.study.trials.size(), o.preset, o.seed,
+                 seconds, o.out);
+      std::fflush(stdout);
+    }
+    return kSuccess;
+  }
   StudyWriteOptions write;
   write.replace_existing = o.force;
   write.comments = {fmt::format("imualign phantom study, preset {}, seed {}; truth in truth.yaml", o.preset, o.seed),
@@ -52,6 +67,10 @@ const CommandRegistration registration{
       sub.add_option("--preset", o->preset, "phantom preset: " + presets)
           ->default_val("paper")
           ->check(CLI::IsMember(phantom_preset_names()));
+      sub.add_option("--layout", o->layout,
+                     "study: an imualign-study/1 folder; is2b: the IS2B dataset layout (.mat files, ct.mat, align.mat)")
+          ->default_val("study")
+          ->check(CLI::IsMember({"study", "is2b"}));
       sub.add_flag("--force", o->force, "replace OUT when it already holds a study (its results/ included)");
       return [o, &global] { return simulate(*o, global); };
     }};

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <utility>
 #include <vector>
@@ -75,9 +76,10 @@ bool is_empty_dir(const fs::path& p) {
   return fs::is_directory(p, ec) && fs::directory_iterator(p, ec) == fs::directory_iterator();
 }
 
-// Writes files (relative path, content) as `folder`, atomically with respect to the folder.
-void write_folder(const fs::path& folder, const std::vector<std::pair<std::string, std::string>>& files,
-                  bool replace_existing) {
+}  // namespace
+
+void write_folder_atomically(const fs::path& folder, const std::function<void(const fs::path&)>& fill,
+                             bool replace_existing, const std::string& identifying_file) {
   const fs::path target = fs::absolute(folder).lexically_normal();
   const fs::path parent = target.parent_path();
   const std::string name = target.filename().string();
@@ -85,10 +87,10 @@ void write_folder(const fs::path& folder, const std::vector<std::pair<std::strin
   const bool exists = fs::exists(target, ec);
   if (exists && !is_empty_dir(target)) {
     if (!replace_existing)
+      throw InputError(fmt::format("{}: exists and is not empty (use --force to replace it)", folder.string()));
+    if (!fs::exists(target / identifying_file))
       throw InputError(
-          fmt::format("{}: exists and is not empty (use --force to replace a study folder)", folder.string()));
-    if (!fs::exists(target / "study.yaml"))
-      throw InputError(fmt::format("{}: exists and holds no study.yaml; refusing to replace it", folder.string()));
+          fmt::format("{}: exists and holds no {}; refusing to replace it", folder.string(), identifying_file));
   }
   fs::create_directories(parent, ec);
   if (ec) throw RuntimeFailure(fmt::format("{}: cannot create folder: {}", parent.string(), ec.message()));
@@ -96,7 +98,8 @@ void write_folder(const fs::path& folder, const std::vector<std::pair<std::strin
   const fs::path staging = parent / fmt::format(".{}.partial-{}", name, ::getpid());
   fs::remove_all(staging, ec);
   try {
-    for (const auto& [relative, content] : files) write_file(staging / relative, content);
+    fs::create_directories(staging);
+    fill(staging);
   } catch (...) {
     fs::remove_all(staging, ec);
     throw;
@@ -119,6 +122,23 @@ void write_folder(const fs::path& folder, const std::vector<std::pair<std::strin
     throw RuntimeFailure(fmt::format("{}: cannot rename into place: {}", folder.string(), what));
   }
   if (!old.empty()) fs::remove_all(old, ec);
+}
+
+void write_files_atomically(const fs::path& folder, const std::vector<std::pair<std::string, std::string>>& files,
+                            bool replace_existing) {
+  write_folder_atomically(
+      folder,
+      [&](const fs::path& staging) {
+        for (const auto& [relative, content] : files) write_file(staging / relative, content);
+      },
+      replace_existing, "study.yaml");
+}
+
+namespace {
+
+void write_folder(const fs::path& folder, const std::vector<std::pair<std::string, std::string>>& files,
+                  bool replace_existing) {
+  write_files_atomically(folder, files, replace_existing);
 }
 
 std::vector<std::pair<std::string, std::string>> study_files(const Study& study, const StudyWriteOptions& options) {

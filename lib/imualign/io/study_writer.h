@@ -5,7 +5,10 @@
 // (truth.yaml 9), formatted by fmt, so the same study gives the same bytes on every machine. The folder is
 // assembled under a temporary sibling name and renamed into place: it appears complete or not at all.
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "imualign/core/study.h"
 #include "imualign/simulation/phantom.h"
@@ -27,6 +30,16 @@ void write_study(const Study& study, const std::filesystem::path& folder, const 
 /// Writes the phantom's study plus truth.yaml (kept out of what `run` reads).
 void write_phantom_study(const PhantomStudy& phantom, const std::filesystem::path& folder,
                          const StudyWriteOptions& options = {});
+
+/// Creates `folder` all at once: `fill` writes into a fresh hidden sibling staging folder, renamed into place when
+/// it returns; on any exception the staging folder is removed and nothing appears. An existing non-empty `folder`
+/// is an InputError unless `replace_existing` and it holds `identifying_file` (then it is replaced).
+void write_folder_atomically(const std::filesystem::path& folder,
+                             const std::function<void(const std::filesystem::path& staging)>& fill,
+                             bool replace_existing, const std::string& identifying_file);
+/// write_folder_atomically for (relative path, content) pairs; a replaceable folder holds study.yaml.
+void write_files_atomically(const std::filesystem::path& folder,
+                            const std::vector<std::pair<std::string, std::string>>& files, bool replace_existing);
 
 /// File contents, for tests and for callers that stage files themselves.
 std::string study_yaml_text(const Study& study, const std::vector<std::string>& comments = {});
