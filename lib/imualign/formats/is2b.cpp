@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -131,14 +132,56 @@ class MatReader {
       in.read(header.data(), static_cast<std::streamsize>(header.size()));
       if (!in) fail("", "cannot read the MAT header");
     }
-    const bool v73 = header.rfind("MATLAB 7.3 MAT-file", 0) == 0;
+    // Version word at bytes 124-125 (0x0100 v5, 0x0200 v7.3), in the byte order of the indicator at 126-127.
+    const bool swap = header[126] == 'M' && header[127] == 'I';
+    const unsigned version = swap ? (static_cast<unsigned char>(header[124]) << 8) | static_cast<unsigned char>(header[125])
+                                  : (static_cast<unsigned char>(header[125]) << 8) | static_cast<unsigned char>(header[124]);
+    const bool v73 = version == 0x0200;
     if (v73 && !mat73_supported())
       fail("", "MAT v7.3 (HDF5) file, but this libmatio was built without HDF5 support; re-save it with "
                "save(..., '-v7') or install a libmatio with HDF5");
+    if (!v73) check_v5_elements(path, size, header);
     g_last_matio_message.clear();
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail("", "not a MAT file (v5 or v7.3) that libmatio can open" + matio_detail());
     path_ = path;
+  }
+
+  /// MAT v5: walks the top-level data elements (8-byte tag: type, byte count) and checks each lies inside the file.
+  /// libmatio reads a short last element without an error, so a truncated file would otherwise give wrong numbers.
+  void check_v5_elements(const fs::path& path, std::uintmax_t size, const std::string& header) const {
+    const bool swap = header[126] == 'M' && header[127] == 'I';
+    if (!swap && !(header[126] == 'I' && header[127] == 'M'))
+      fail("", "not a MAT file: no endian indicator 'IM' at bytes 126-127 of the header");
+    std::ifstream in(path, std::ios::binary);
+    std::uintmax_t offset = kMatHeaderBytes;
+    constexpr int kMiMatrix = 14;
+    constexpr int kMiCompressed = 15;
+    while (offset < size) {
+      if (size - offset < 8)
+        fail("", fmt::format("byte {}: {} trailing bytes, not a whole data element tag (file truncated?)", offset,
+                             size - offset));
+      unsigned char tag[8];
+      in.seekg(static_cast<std::streamoff>(offset));
+      in.read(reinterpret_cast<char*>(tag), 8);
+      if (!in) fail("", fmt::format("byte {}: cannot read a data element tag", offset));
+      auto word = [&](int at) {
+        std::uint32_t w = 0;
+        for (int k = 0; k < 4; ++k)
+          w |= static_cast<std::uint32_t>(tag[at + (swap ? 3 - k : k)]) << (8 * k);
+        return w;
+      };
+      const std::uint32_t type = word(0);
+      const std::uint64_t bytes = word(4);
+      if (type != kMiMatrix && type != kMiCompressed)
+        fail("", fmt::format("byte {}: data element of type {}, expected a variable (miMATRIX 14 or miCOMPRESSED 15)",
+                             offset, type));
+      const std::uint64_t padded = type == kMiMatrix ? (bytes + 7) / 8 * 8 : bytes;
+      if (bytes > size - offset - 8)
+        fail("", fmt::format("byte {}: variable declares {} bytes, but the file ends {} bytes later (file truncated?)",
+                             offset, bytes, size - offset - 8));
+      offset += 8 + std::min<std::uint64_t>(padded, size - offset - 8);
+    }
   }
 
   [[noreturn]] void fail(const std::string& field_path, const std::string& what) const {
@@ -439,7 +482,7 @@ class MatWriter {
     std::error_code ec;
     fs::remove(path, ec);
     const mat_ft ft = version == MatVersion::mat73 ? MAT_FT_MAT73 : MAT_FT_MAT5;
-    mat_.reset(Mat_CreateVer(path.string().c_str(), "MATLAB 5.0 MAT-file, written by imualign", ft));
+    mat_.reset(Mat_CreateVer(path.string().c_str(), nullptr, ft));
     if (!mat_) throw RuntimeFailure(fmt::format("{}: cannot create MAT file{}", path.string(), matio_detail()));
   }
   void write(MatVar v) {
@@ -578,8 +621,9 @@ Is2bTrial read_is2b_trial(const fs::path& path, const Is2bOptions& options, cons
       {static_cast<long>(t.femur_traj.markers[0].position_m.rows()), "traj.femur"},
       {static_cast<long>(t.tibia_traj.markers[0].position_m.rows()), "traj.tibia"},
       {static_cast<long>(t.kin.flexion_deg.size()), "kin"}};
-  const auto [shortest, longest] = std::minmax_element(
-      std::begin(lengths), std::end(lengths), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const auto by_length = [](const auto& a, const auto& b) { return a.first < b.first; };
+  const auto* shortest = std::min_element(std::begin(lengths), std::end(lengths), by_length);  // first shortest
+  const auto* longest = std::max_element(std::begin(lengths), std::end(lengths), by_length);   // first longest
   if (longest->first - shortest->first > options.max_length_mismatch)
     r.fail(longest->second, fmt::format("{} samples, but {} has {}: more than {} samples apart", longest->first,
                                         shortest->second, shortest->first, options.max_length_mismatch));
