@@ -90,7 +90,8 @@ std::vector<Node> good_trial() {
   auto imu_bone = [](double base, bool fs) {
     std::vector<Node> c;
     int k = 0;
-    for (const char* n : {"Gyr_X", "Gyr_Y", "Gyr_Z", "Acc_X", "Acc_Y", "Acc_Z"}) c.push_back(leaf(n, ramp(kSamples, 1, base + 10 * k++)));
+    for (const char* n : {"Gyr_X", "Gyr_Y", "Gyr_Z", "Acc_X", "Acc_Y", "Acc_Z"})
+      c.push_back(leaf(n, ramp(kSamples, 1, base + 10 * k++)));
     if (fs) c.push_back(leaf("fs", Eigen::MatrixXd::Constant(1, 1, 100.0)));
     return c;
   };
@@ -129,7 +130,8 @@ class Is2bFiles : public ::testing::Test {
   fs::path trial_path(const std::string& name = "V_30_s_110.mat") const { return dir_.path() / name; }
 
   /// Writes the good trial after `edit` and returns the reader's error message ("" when it reads).
-  std::string error_of(const std::function<void(std::vector<Node>&)>& edit, const std::string& name = "V_30_s_110.mat") {
+  std::string error_of(const std::function<void(std::vector<Node>&)>& edit,
+                       const std::string& name = "V_30_s_110.mat") {
     std::vector<Node> vars = good_trial();
     edit(vars);
     write_mat(trial_path(name), vars);
@@ -180,7 +182,8 @@ TEST_F(Is2bFiles, WriterRoundTripsInMat5AndMat73) {
     t.femur_imu = {100.0, ramp(kSamples, 3, 0.25), ramp(kSamples, 3, -9.5)};
     t.tibia_imu = {100.0, ramp(kSamples, 3, 0.5), ramp(kSamples, 3, 9.5)};
     for (auto* b : {&t.femur_traj, &t.tibia_traj})
-      for (int k = 1; k <= 3; ++k) b->markers.push_back({"O" + std::to_string(k), Series3(ramp(kSamples, 3, 0.01 * k))});
+      for (int k = 1; k <= 3; ++k)
+        b->markers.push_back({"O" + std::to_string(k), Series3(ramp(kSamples, 3, 0.01 * k))});
     t.femur_traj.markers[0].position_m(2, 1) = kNaN;
     t.kin.flexion_deg = ramp(kSamples, 1, 1.0).col(0);
     t.kin.rotation_deg = ramp(kSamples, 1, 2.0).col(0);
@@ -225,12 +228,15 @@ TEST(Is2bName, ParsesPlaneDurationExcitationRom) {
 }
 
 TEST(Is2bName, RefusesNamesThatDoNotParse) {
-  const std::pair<const char*, const char*> bad[] = {
-      {"X_30_s_110.mat", "plane 'X'"},     {"v_30_s_110.mat", "plane 'v'"},
-      {"V_30_q_110.mat", "excitation 'q'"}, {"V_30_s.mat", "3 '_'-separated parts"},
-      {"V_030_s_110.mat", "duration '030'"}, {"V_30_s_abc.mat", "range of motion 'abc'"},
-      {"V_30_s_180.mat", "range of motion '180'"}, {"V_Fun_FemFix_rot.mat", "functional-movement"},
-      {"ct2.mat", "1 '_'-separated parts"}};
+  const std::pair<const char*, const char*> bad[] = {{"X_30_s_110.mat", "plane 'X'"},
+                                                     {"v_30_s_110.mat", "plane 'v'"},
+                                                     {"V_30_q_110.mat", "excitation 'q'"},
+                                                     {"V_30_s.mat", "3 '_'-separated parts"},
+                                                     {"V_030_s_110.mat", "duration '030'"},
+                                                     {"V_30_s_abc.mat", "range of motion 'abc'"},
+                                                     {"V_30_s_180.mat", "range of motion '180'"},
+                                                     {"V_Fun_FemFix_rot.mat", "functional-movement"},
+                                                     {"ct2.mat", "1 '_'-separated parts"}};
   for (const auto& [name, why] : bad) {
     try {
       (void)parse_is2b_trial_name(name);
@@ -249,36 +255,57 @@ TEST_F(Is2bFiles, MissingStructNamesItAndWhatTheFileDefines) {
 }
 
 TEST_F(Is2bFiles, MissingFieldNamesItsPath) {
-  EXPECT_THAT(error_of([](auto& v) { remove_at(v, {"imu", "femur", "Gyr_X"}); }),
+  EXPECT_THAT(error_of([](auto& v) {
+                remove_at(v, {"imu", "femur", "Gyr_X"});
+              }),
               HasSubstr("V_30_s_110.mat: imu.femur.Gyr_X: missing field (the struct imu.femur has: Gyr_Y"));
-  EXPECT_THAT(error_of([](auto& v) { remove_at(v, {"traj", "tibia", "o", "O3"}); }),
+  EXPECT_THAT(error_of([](auto& v) {
+                remove_at(v, {"traj", "tibia", "o", "O3"});
+              }),
               HasSubstr("traj.tibia.o.O3: missing field"));
-  EXPECT_THAT(error_of([](auto& v) { remove_at(v, {"imu", "femur", "fs"}); }), HasSubstr("imu.femur.fs: missing field"));
+  EXPECT_THAT(error_of([](auto& v) {
+                remove_at(v, {"imu", "femur", "fs"});
+              }),
+              HasSubstr("imu.femur.fs: missing field"));
   EXPECT_THAT(error_of([](auto& v) { remove_at(v, {"kin", "abduction"}); }), HasSubstr("kin.abduction: missing field"));
 }
 
 TEST_F(Is2bFiles, WrongShapeSaysExpectedAndFound) {
-  EXPECT_EQ(error_of([](auto& v) { at(v, {"imu", "femur", "Gyr_X"})->value = ramp(3, 2, 0); }),
+  EXPECT_EQ(error_of([](auto& v) {
+              at(v, {"imu", "femur", "Gyr_X"})->value = ramp(3, 2, 0);
+            }),
             "V_30_s_110.mat: imu.femur.Gyr_X: expected a double N x 1 vector, found 3 x 2");
-  EXPECT_EQ(error_of([](auto& v) { at(v, {"traj", "femur", "o", "O1"})->value = ramp(kSamples, 2, 0); }),
+  EXPECT_EQ(error_of([](auto& v) {
+              at(v, {"traj", "femur", "o", "O1"})->value = ramp(kSamples, 2, 0);
+            }),
             "V_30_s_110.mat: traj.femur.o.O1: expected a double N x 3 array (mm), found 6 x 2");
-  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value = ramp(1, 2, 100); }),
+  EXPECT_THAT(error_of([](auto& v) {
+                at(v, {"imu", "femur", "fs"})->value = ramp(1, 2, 100);
+              }),
               HasSubstr("imu.femur.fs: expected a double scalar (sample rate, Hz), found 1 x 2"));
-  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "tibia", "Acc_Z"})->value = ramp(kSamples - 1, 1, 0); }),
+  EXPECT_THAT(error_of([](auto& v) {
+                at(v, {"imu", "tibia", "Acc_Z"})->value = ramp(kSamples - 1, 1, 0);
+              }),
               HasSubstr("imu.tibia.Acc_Z: 5 samples, but imu.tibia.Gyr_X has 6"));
 }
 
 TEST_F(Is2bFiles, WrongClassSaysWhatWasFound) {
-  EXPECT_EQ(error_of([](auto& v) { at(v, {"imu", "femur", "Gyr_Y"})->single = true; }),
+  EXPECT_EQ(error_of([](auto& v) {
+              at(v, {"imu", "femur", "Gyr_Y"})->single = true;
+            }),
             "V_30_s_110.mat: imu.femur.Gyr_Y: expected a double N x 1 vector, found a 6 x 1 single array");
   EXPECT_EQ(error_of([](auto& v) { *at(v, {"kin"}) = leaf("kin", ramp(1, 1, 0)); }),
             "V_30_s_110.mat: kin: expected a 1 x 1 struct, found 1 x 1");
-  EXPECT_EQ(error_of([](auto& v) { *at(v, {"imu", "tibia"}) = leaf("tibia", ramp(2, 2, 0)); }),
+  EXPECT_EQ(error_of([](auto& v) {
+              *at(v, {"imu", "tibia"}) = leaf("tibia", ramp(2, 2, 0));
+            }),
             "V_30_s_110.mat: imu.tibia: expected a 1 x 1 struct, found 2 x 2");
 }
 
 TEST_F(Is2bFiles, NanPolicyImuRefusedMarkersGapsKinAllowedInfRefused) {
-  EXPECT_EQ(error_of([](auto& v) { at(v, {"imu", "tibia", "Gyr_Z"})->value(2, 0) = kNaN; }),
+  EXPECT_EQ(error_of([](auto& v) {
+              at(v, {"imu", "tibia", "Gyr_Z"})->value(2, 0) = kNaN;
+            }),
             "V_30_s_110.mat: imu.tibia.Gyr_Z: row 3: expected a finite number, found nan (gaps are not allowed in IMU "
             "data)");
   EXPECT_EQ(error_of([](auto& v) { at(v, {"kin", "rotation"})->value(1, 0) = kNaN; }), "");
@@ -286,7 +313,9 @@ TEST_F(Is2bFiles, NanPolicyImuRefusedMarkersGapsKinAllowedInfRefused) {
                 at(v, {"traj", "tibia", "o", "O2"})->value(0, 2) = std::numeric_limits<double>::infinity();
               }),
               HasSubstr("traj.tibia.o.O2: row 1: expected a finite number or NaN (a gap), found inf"));
-  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 0.0; }),
+  EXPECT_THAT(error_of([](auto& v) {
+                at(v, {"imu", "femur", "fs"})->value(0, 0) = 0.0;
+              }),
               HasSubstr("imu.femur.fs: expected a positive sample rate in Hz, found 0"));
 }
 
@@ -330,7 +359,8 @@ TEST_F(Is2bFiles, TruncatedAndForeignFilesAreInputErrors) {
       fs::resize_file(trial_path(), keep);
       try {
         (void)read_is2b_trial(trial_path());
-        ADD_FAILURE() << (version == MAT_FT_MAT5 ? "MAT5" : "MAT73") << " truncated to " << keep << " of " << size << " bytes read without error";
+        ADD_FAILURE() << (version == MAT_FT_MAT5 ? "MAT5" : "MAT73") << " truncated to " << keep << " of " << size
+                      << " bytes read without error";
       } catch (const InputError& e) {
         EXPECT_EQ(e.file(), "V_30_s_110.mat") << e.what();
       }
@@ -351,13 +381,13 @@ TEST_F(Is2bFiles, TruncatedAndForeignFilesAreInputErrors) {
 }
 
 TEST_F(Is2bFiles, CtAndAlignFieldErrors) {
-  std::vector<Node> ct{branch("CT", {branch("femur", {branch("a", {leaf("FHC", ramp(1, 2, 0))}),
-                                                     branch("o", {leaf("O1", ramp(1, 3, 0))})}),
-                                     branch("tibia", {})})};
+  std::vector<Node> ct{branch(
+      "CT", {branch("femur", {branch("a", {leaf("FHC", ramp(1, 2, 0))}), branch("o", {leaf("O1", ramp(1, 3, 0))})}),
+             branch("tibia", {})})};
   write_mat(dir_.path() / "ct.mat", ct);
   EXPECT_THAT([&] { (void)read_is2b_ct(dir_.path() / "ct.mat"); },
-              ::testing::ThrowsMessage<InputError>(
-                  HasSubstr("ct.mat: CT.femur.a.FHC: expected a double vector of 3 or more elements (mm), found 1 x 2")));
+              ::testing::ThrowsMessage<InputError>(HasSubstr(
+                  "ct.mat: CT.femur.a.FHC: expected a double vector of 3 or more elements (mm), found 1 x 2")));
   at(ct, {"CT", "femur", "a", "FHC"})->value = ramp(1, 4, 0);  // 4 elements: first three taken
   write_mat(dir_.path() / "ct.mat", ct);
   EXPECT_THAT([&] { (void)read_is2b_ct(dir_.path() / "ct.mat"); },

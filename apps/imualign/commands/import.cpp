@@ -49,17 +49,18 @@ const CommandRegistration registration{
       CLI::App* is2b = sub.add_subcommand(
           "is2b", "IS2B dataset (Weygers et al. 2021): trial .mat files, ct.mat, align.mat -> study folder");
       auto o = std::make_shared<ImportIs2bOptions>();
-      is2b->add_option("dataset", o->dataset, "folder holding the trial .mat files, ct.mat and align.mat")
-          ->required();
+      is2b->add_option("dataset", o->dataset, "folder holding the trial .mat files, ct.mat and align.mat")->required();
       is2b->add_option("out", o->out, "study folder to create")->required();
       is2b->add_option("--side", o->side, "specimen side (not stored in IS2B; the IS2B limb is a left leg)")
           ->default_val("left")
           ->check(CLI::IsMember({"left", "right"}));
       is2b->add_option("--name", o->name, "study name (default: the dataset folder's name)");
-      is2b->add_option("--window-length", o->windows.length, "samples per window")->default_val(500)->check(
-          CLI::PositiveNumber);
-      is2b->add_option("--window-count", o->windows.count, "windows per trial")->default_val(4)->check(
-          CLI::PositiveNumber);
+      is2b->add_option("--window-length", o->windows.length, "samples per window")
+          ->default_val(500)
+          ->check(CLI::PositiveNumber);
+      is2b->add_option("--window-count", o->windows.count, "windows per trial")
+          ->default_val(4)
+          ->check(CLI::PositiveNumber);
       is2b->add_option("--window-offset", o->windows.offset, "first sample of the first window")
           ->default_val(0)
           ->check(CLI::NonNegativeNumber);

@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kMPerMm = 1e-3;  // as the study CSV reader: mm x 0.001
+constexpr double kMPerMm = 1e-3;    // as the study CSV reader: mm x 0.001
 constexpr double kMmPerM = 1000.0;  // as the study writer: m x 1000
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// |q| of an align.mat quaternion must be 1 within this: the file stores unit quaternions to double precision,
@@ -134,12 +134,14 @@ class MatReader {
     }
     // Version word at bytes 124-125 (0x0100 v5, 0x0200 v7.3), in the byte order of the indicator at 126-127.
     const bool swap = header[126] == 'M' && header[127] == 'I';
-    const unsigned version = swap ? (static_cast<unsigned char>(header[124]) << 8) | static_cast<unsigned char>(header[125])
-                                  : (static_cast<unsigned char>(header[125]) << 8) | static_cast<unsigned char>(header[124]);
+    const unsigned version =
+        swap ? (static_cast<unsigned char>(header[124]) << 8) | static_cast<unsigned char>(header[125])
+             : (static_cast<unsigned char>(header[125]) << 8) | static_cast<unsigned char>(header[124]);
     const bool v73 = version == 0x0200;
     if (v73 && !mat73_supported())
-      fail("", "MAT v7.3 (HDF5) file, but this libmatio was built without HDF5 support; re-save it with "
-               "save(..., '-v7') or install a libmatio with HDF5");
+      fail("",
+           "MAT v7.3 (HDF5) file, but this libmatio was built without HDF5 support; re-save it with "
+           "save(..., '-v7') or install a libmatio with HDF5");
     if (!v73) check_v5_elements(path, size, header);
     g_last_matio_message.clear();
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
@@ -167,8 +169,7 @@ class MatReader {
       if (!in) fail("", fmt::format("byte {}: cannot read a data element tag", offset));
       auto word = [&](int at) {
         std::uint32_t w = 0;
-        for (int k = 0; k < 4; ++k)
-          w |= static_cast<std::uint32_t>(tag[at + (swap ? 3 - k : k)]) << (8 * k);
+        for (int k = 0; k < 4; ++k) w |= static_cast<std::uint32_t>(tag[at + (swap ? 3 - k : k)]) << (8 * k);
         return w;
       };
       const std::uint32_t type = word(0);
@@ -207,7 +208,8 @@ class MatReader {
   }
 
   void require_struct(const matvar_t* v, const std::string& field_path) const {
-    if (v->class_type != MAT_C_STRUCT) fail(field_path, fmt::format("expected a 1 x 1 struct, found {}", found_text(v)));
+    if (v->class_type != MAT_C_STRUCT)
+      fail(field_path, fmt::format("expected a 1 x 1 struct, found {}", found_text(v)));
     if (v->rank != 2 || v->dims == nullptr || v->dims[0] != 1 || v->dims[1] != 1)
       fail(field_path, fmt::format("expected a 1 x 1 struct, found a {} struct array", dims_text(v)));
   }
@@ -216,8 +218,8 @@ class MatReader {
   matvar_t* field(matvar_t* parent, const std::string& parent_path, const std::string& name, bool required) const {
     matvar_t* f = has_field(parent, name) ? Mat_VarGetStructFieldByName(parent, name.c_str(), 0) : nullptr;
     if (!f && required) {
-      fail(parent_path + "." + name, fmt::format("missing field (the struct {} has: {})", parent_path,
-                                                 field_list(parent)));
+      fail(parent_path + "." + name,
+           fmt::format("missing field (the struct {} has: {})", parent_path, field_list(parent)));
     }
     return f;
   }
@@ -251,8 +253,8 @@ class MatReader {
     const std::size_t n = static_cast<std::size_t>(r) * static_cast<std::size_t>(c);
     if (v->data == nullptr || v->data_type != MAT_T_DOUBLE || v->data_size != static_cast<int>(sizeof(double)) ||
         v->nbytes < n * sizeof(double))
-      fail(field_path, fmt::format("{} double array holds no readable double data (file truncated or damaged?)",
-                                   dims_text(v)));
+      fail(field_path,
+           fmt::format("{} double array holds no readable double data (file truncated or damaged?)", dims_text(v)));
     Eigen::MatrixXd m(r, c);
     std::memcpy(m.data(), v->data, n * sizeof(double));  // both column-major
     return m;
@@ -413,8 +415,8 @@ Is2bKinematics read_kin(const MatReader& r, matvar_t* kin) {
     const std::string field_path = std::string("kin.") + (name ? name : out.third_angle_field.c_str());
     for (Eigen::Index i = 0; i < v->size(); ++i)
       if (std::isinf((*v)[i]))
-        r.fail(field_path, fmt::format("row {}: expected a finite angle or NaN (not available), found {}", i + 1,
-                                       (*v)[i]));
+        r.fail(field_path,
+               fmt::format("row {}: expected a finite angle or NaN (not available), found {}", i + 1, (*v)[i]));
     if (v->size() != out.flexion_deg.size())
       r.fail(field_path, fmt::format("{} samples, but kin.flexion_dh has {}", v->size(), out.flexion_deg.size()));
   }
@@ -425,8 +427,8 @@ Eigen::Vector3d ct_point(const MatReader& r, matvar_t* f, const std::string& fie
   // A vector of 3 or more elements, first three used (the companion script indexes (1:3)).
   const Eigen::MatrixXd m = r.doubles(f, field_path, "a double vector of 3 or more elements (mm)", -1, -1);
   if ((m.rows() != 1 && m.cols() != 1) || m.size() < 3)
-    r.fail(field_path, fmt::format("expected a double vector of 3 or more elements (mm), found {} x {}", m.rows(),
-                                   m.cols()));
+    r.fail(field_path,
+           fmt::format("expected a double vector of 3 or more elements (mm), found {} x {}", m.rows(), m.cols()));
   const Eigen::Vector3d mm(m.data()[0], m.data()[1], m.data()[2]);
   require_finite(r, mm, field_path, "");
   return kMPerMm * mm;
@@ -690,8 +692,7 @@ bool mat73_supported() {
   return supported;
 }
 
-void write_is2b_trial(const fs::path& path, const Is2bTrial& trial, const Is2bKinFrames* frames,
-                      MatVersion version) {
+void write_is2b_trial(const fs::path& path, const Is2bTrial& trial, const Is2bKinFrames* frames, MatVersion version) {
   MatWriter w(path, version);
   Fields imu;
   imu.emplace_back("femur", struct_var("femur", imu_fields(trial.femur_imu)));

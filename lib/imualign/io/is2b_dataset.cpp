@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <optional>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include "imualign/core/error.h"
@@ -34,8 +34,8 @@ std::string study_marker_name(Bone bone, const std::string& is2b_name) {
 
 void check_landmarks(const Is2bCt& ct, const Is2bCtBone& bone, const char* bone_name, const char* const (&names)[3]) {
   for (const char* n : names) {
-    const bool found = std::any_of(bone.landmarks.begin(), bone.landmarks.end(),
-                                   [&](const NamedPoint& p) { return p.name == n; });
+    const bool found =
+        std::any_of(bone.landmarks.begin(), bone.landmarks.end(), [&](const NamedPoint& p) { return p.name == n; });
     if (!found)
       throw InputError(ct.source, 0,
                        fmt::format("CT.{}.a.{}: missing landmark (required: {}, {}, {})", bone_name, n, names[0],
@@ -119,8 +119,9 @@ Is2bDataset read_is2b_dataset(const fs::path& dataset_dir, const Is2bOptions& op
       (void)parse_is2b_trial_name(name);
     } catch (const InputError& e) {
       throw InputError(relative_name(dataset_dir, p), 0,
-                       e.message() + "; import reads a folder holding only plane-movement trials, ct.mat and "
-                                     "align.mat");
+                       e.message() +
+                           "; import reads a folder holding only plane-movement trials, ct.mat and "
+                           "align.mat");
     }
     trials.push_back(p);
   }
@@ -162,7 +163,8 @@ Study study_from_is2b(const Is2bDataset& d, const Is2bImportOptions& options) {
   for (const auto& [bone, ct_bone] : bones) {
     BoneSpecimen& b = bone == Bone::femur ? s.specimen.femur : s.specimen.tibia;
     b.landmarks = ct_bone->landmarks;
-    for (const NamedPoint& p : ct_bone->markers) b.cluster.push_back({study_marker_name(bone, p.name), p.position_in_ct});
+    for (const NamedPoint& p : ct_bone->markers)
+      b.cluster.push_back({study_marker_name(bone, p.name), p.position_in_ct});
   }
   for (const Is2bTrial& t : d.trials) {
     Trial trial;
@@ -182,8 +184,8 @@ Study study_from_is2b(const Is2bDataset& d, const Is2bImportOptions& options) {
                                          [&](const Is2bTrajectory& m) { return m.name == p.name; });
         if (!tracked)
           throw InputError(t.source, 0,
-                           fmt::format("traj.{}.o.{}: missing field, but {} CT.{}.o has this pin marker", to_string(bone),
-                                       p.name, d.ct.source, to_string(bone)));
+                           fmt::format("traj.{}.o.{}: missing field, but {} CT.{}.o has this pin marker",
+                                       to_string(bone), p.name, d.ct.source, to_string(bone)));
       }
       for (const Is2bTrajectory& m : traj->markers) {
         trial.markers.names.push_back(study_marker_name(bone, m.name));
@@ -246,8 +248,9 @@ std::string reference_kinematics_csv_text(const Is2bTrial& t) {
 std::string is2b_import_report_text(const Is2bDataset& d, const Is2bImportSummary& s) {
   std::string r;
   r += "# IS2B import report\n\n";
-  r += fmt::format("Dataset `{}`: {} trials, {} Hz, specimen side {} (given on the command line; not in the files).\n\n",
-                   d.root.string(), d.trials.size(), s.study.sample_rate_hz, to_string(s.study.specimen.side));
+  r +=
+      fmt::format("Dataset `{}`: {} trials, {} Hz, specimen side {} (given on the command line; not in the files).\n\n",
+                  d.root.string(), d.trials.size(), s.study.sample_rate_hz, to_string(s.study.specimen.side));
   r += "## Reference kinematics against imualign's Grood & Suntay angles\n\n";
   r += "Difference = dataset `kin` - imualign, degrees, over the samples where both clusters are tracked and the "
        "reference is finite. imualign: clusters tracked by rigid registration of the ct.mat pin markers, anatomical "
@@ -260,10 +263,11 @@ std::string is2b_import_report_text(const Is2bDataset& d, const Is2bImportSummar
                      c.compared, c.flexion.rms_deg, c.flexion.mean_deg, c.rotation.rms_deg, c.rotation.mean_deg,
                      c.abduction.rms_deg, c.abduction.mean_deg);
   r += "\n## align.mat\n\n";
-  r += fmt::format("align.femur = [{:.6f}, {:.6f}, {:.6f}, {:.6f}], align.tibia = [{:.6f}, {:.6f}, {:.6f}, {:.6f}] "
-                   "(w, x, y, z). Kept for reference; imualign estimates its own sensor-to-cluster alignment.\n",
-                   d.align.femur_wxyz[0], d.align.femur_wxyz[1], d.align.femur_wxyz[2], d.align.femur_wxyz[3],
-                   d.align.tibia_wxyz[0], d.align.tibia_wxyz[1], d.align.tibia_wxyz[2], d.align.tibia_wxyz[3]);
+  r += fmt::format(
+      "align.femur = [{:.6f}, {:.6f}, {:.6f}, {:.6f}], align.tibia = [{:.6f}, {:.6f}, {:.6f}, {:.6f}] "
+      "(w, x, y, z). Kept for reference; imualign estimates its own sensor-to-cluster alignment.\n",
+      d.align.femur_wxyz[0], d.align.femur_wxyz[1], d.align.femur_wxyz[2], d.align.femur_wxyz[3], d.align.tibia_wxyz[0],
+      d.align.tibia_wxyz[1], d.align.tibia_wxyz[2], d.align.tibia_wxyz[3]);
   r += "\n## Notes\n\n";
   r += "Pin markers: CT/traj `femur.o.O<k>` are study markers `F<k>`, `tibia.o.O<k>` are `T<k>`.\n";
   for (const Is2bTrial& t : d.trials)
@@ -314,7 +318,7 @@ void write_is2b_phantom(const PhantomStudy& phantom, const fs::path& folder, Mat
   // ct.mat: the specimen as written (CT noise included), pin markers renamed O1.. in cluster order.
   Is2bCt ct;
   const std::pair<const BoneSpecimen*, Is2bCtBone*> ct_bones[] = {{&study.specimen.femur, &ct.femur},
-                                                                 {&study.specimen.tibia, &ct.tibia}};
+                                                                  {&study.specimen.tibia, &ct.tibia}};
   for (const auto& [src, dst] : ct_bones) {
     dst->landmarks = src->landmarks;
     for (std::size_t k = 0; k < src->cluster.size(); ++k)
@@ -341,9 +345,9 @@ void write_is2b_phantom(const PhantomStudy& phantom, const fs::path& folder, Mat
       const PhantomTrialMotion motion = phantom_trial_motion(config, model, seed, static_cast<int>(k));
       const Eigen::Index n = trial.imu_femur.time_s.size();
       Is2bTrial t;
-      t.name = {is2b_trial_stem(info.plane, static_cast<int>(duration), info.excitation,
-                                static_cast<int>(info.rom_deg)),
-                info.plane, static_cast<int>(duration), info.excitation, static_cast<int>(info.rom_deg)};
+      t.name = {
+          is2b_trial_stem(info.plane, static_cast<int>(duration), info.excitation, static_cast<int>(info.rom_deg)),
+          info.plane, static_cast<int>(duration), info.excitation, static_cast<int>(info.rom_deg)};
       t.samples = n;
       t.sample_rate_hz = study.sample_rate_hz;
       t.femur_imu = {study.sample_rate_hz, trial.imu_femur.gyr_rad_s, trial.imu_femur.acc_m_s2};
@@ -360,8 +364,8 @@ void write_is2b_phantom(const PhantomStudy& phantom, const fs::path& folder, Mat
       t.kin.abduction_deg.resize(n);
       t.kin.third_angle_field = "abduction";
       Is2bKinFrames frames;
-      for (Series3* s : {&frames.femur_i, &frames.femur_j, &frames.femur_k, &frames.tibia_i, &frames.tibia_j,
-                         &frames.tibia_k})
+      for (Series3* s :
+           {&frames.femur_i, &frames.femur_j, &frames.femur_k, &frames.tibia_i, &frames.tibia_j, &frames.tibia_k})
         s->resize(n, 3);
       for (Eigen::Index i = 0; i < n; ++i) {
         const PhantomState state = motion.evaluate(trial.imu_femur.time_s[i]);
@@ -372,8 +376,10 @@ void write_is2b_phantom(const PhantomStudy& phantom, const fs::path& folder, Mat
           t.tibia_traj.landmarks[m].position_m.row(i) =
               (state.lab_from_tibia_ct * study.specimen.tibia.landmarks[m].position_in_ct).transpose();
         // Truth: Grood & Suntay angles of the noise-free anatomical frames.
-        const Eigen::Matrix3d lab_from_femur_anat = state.lab_from_femur_ct.linear() * model.femur.ct_from_anat.linear();
-        const Eigen::Matrix3d lab_from_tibia_anat = state.lab_from_tibia_ct.linear() * model.tibia.ct_from_anat.linear();
+        const Eigen::Matrix3d lab_from_femur_anat =
+            state.lab_from_femur_ct.linear() * model.femur.ct_from_anat.linear();
+        const Eigen::Matrix3d lab_from_tibia_anat =
+            state.lab_from_tibia_ct.linear() * model.tibia.ct_from_anat.linear();
         const KneeAnglesDeg a =
             grood_suntay_angles(lab_from_femur_anat.transpose() * lab_from_tibia_anat, study.specimen.side);
         t.kin.flexion_deg[i] = a.flexion_deg;

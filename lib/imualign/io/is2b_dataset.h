@@ -48,10 +48,10 @@ struct AngleDifference {
 struct Is2bKinematicsComparison {
   std::string trial;
   long samples = 0;
-  long compared = 0;         ///< samples with both clusters tracked and all three reference angles finite
-  AngleDifference flexion;   ///< kin.flexion_dh - flexion
-  AngleDifference rotation;  ///< kin.rotation - external rotation (= -internal)
-  AngleDifference abduction; ///< kin.abduction - abduction (= -adduction)
+  long compared = 0;          ///< samples with both clusters tracked and all three reference angles finite
+  AngleDifference flexion;    ///< kin.flexion_dh - flexion
+  AngleDifference rotation;   ///< kin.rotation - external rotation (= -internal)
+  AngleDifference abduction;  ///< kin.abduction - abduction (= -adduction)
 };
 std::vector<Is2bKinematicsComparison> compare_reference_kinematics(const Is2bDataset& dataset, const Study& study,
                                                                    const TrackingOptions& tracking = {});
@@ -73,9 +73,9 @@ Is2bImportSummary import_is2b(const std::filesystem::path& dataset_dir, const st
 std::string reference_kinematics_csv_text(const Is2bTrial& trial);
 std::string is2b_import_report_text(const Is2bDataset& dataset, const Is2bImportSummary& summary);
 
-/// Writes the phantom (its truth.config and truth.seed) as an IS2B dataset folder: <plane>_<duration>_<exc>_<rom>.mat per trial,
-/// ct.mat, align.mat, and truth.yaml (not part of IS2B; the phantom's truth). kin holds the Grood & Suntay angles of
-/// the noise-free anatomical frames. Atomic like write_study; a replaceable folder holds ct.mat.
+/// Writes the phantom (its truth.config and truth.seed) as an IS2B dataset folder: <plane>_<duration>_<exc>_<rom>.mat
+/// per trial, ct.mat, align.mat, and truth.yaml (not part of IS2B; the phantom's truth). kin holds the Grood & Suntay
+/// angles of the noise-free anatomical frames. Atomic like write_study; a replaceable folder holds ct.mat.
 void write_is2b_phantom(const PhantomStudy& phantom, const std::filesystem::path& folder, MatVersion version,
                         bool replace_existing);
 
