@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "imualign/core/error.h"
+#include "imualign/core/file_read.h"
 
 namespace imualign {
 namespace {
@@ -28,6 +29,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// |q| of an align.mat quaternion must be 1 within this: the file stores unit quaternions to double precision,
 /// so anything farther is not a rotation (a wrong field or a vector of another meaning).
 constexpr double kQuaternionNormTol = 1e-3;
+/// zlib's largest expansion is about 1032:1; a variable that declares more data than this times the file size (plus
+/// 1 MiB of slack for small files) cannot be stored in it, so it is refused before libmatio allocates for it.
+constexpr std::uint64_t kMaxZlibExpansion = 1032;
+constexpr std::uint64_t kDeclaredSlackBytes = std::uint64_t{1} << 20;
+/// Deepest struct nesting examined (IS2B nests 4 levels: traj.femur.o.O1).
+constexpr int kMaxNesting = 32;
 /// Size of the MAT-file text header (v5 and v7.3): a shorter file cannot be a MAT file.
 constexpr std::uintmax_t kMatHeaderBytes = 128;
 
@@ -147,6 +154,7 @@ class MatReader {
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail("", "not a MAT file (v5 or v7.3) that libmatio can open" + matio_detail());
     path_ = path;
+    file_size_ = size;
   }
 
   /// MAT v5: walks the top-level data elements (8-byte tag: type, byte count) and checks each lies inside the file.
@@ -191,6 +199,17 @@ class MatReader {
 
   /// Reads a top-level variable that must be a 1 x 1 struct.
   MatVar read_struct(const std::string& name) {
+    g_last_matio_message.clear();
+    // The header first (no data): a crafted file may declare dimensions far beyond what it holds, and libmatio
+    // would allocate them before finding out.
+    if (MatVar info{Mat_VarReadInfo(mat_.get(), name.c_str())}) {
+      const std::uint64_t declared = declared_bytes(info.get(), 0);
+      const std::uint64_t limit =
+          std::min<std::uint64_t>(kMaxInputFileBytes, kMaxZlibExpansion * file_size_ + kDeclaredSlackBytes);
+      if (declared > limit)
+        fail(name, fmt::format("declares {} bytes of data, more than a {}-byte file can hold (damaged file?)",
+                               declared, file_size_));
+    }
     g_last_matio_message.clear();
     MatVar v(Mat_VarRead(mat_.get(), name.c_str()));
     if (!v) {
@@ -263,6 +282,32 @@ class MatReader {
   const std::string& display() const { return display_; }
 
  private:
+  static std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+    return (a != 0 && b > std::numeric_limits<std::uint64_t>::max() / a) ? std::numeric_limits<std::uint64_t>::max()
+                                                                         : a * b;
+  }
+  /// Bytes of data a variable's header declares (structs: the sum over their fields), saturating.
+  static std::uint64_t declared_bytes(matvar_t* v, int depth) {
+    constexpr std::uint64_t kHuge = std::numeric_limits<std::uint64_t>::max();
+    if (v == nullptr) return 0;
+    if (depth > kMaxNesting || v->rank < 0 || (v->rank > 0 && v->dims == nullptr)) return kHuge;
+    std::uint64_t numel = 1;
+    for (int i = 0; i < v->rank; ++i) numel = saturating_mul(numel, v->dims[i]);
+    if (v->class_type == MAT_C_STRUCT) {
+      const unsigned fields = Mat_VarGetNumberOfFields(v);
+      if (saturating_mul(numel, fields) > (std::uint64_t{1} << 20)) return kHuge;
+      std::uint64_t total = 0;
+      for (std::uint64_t e = 0; e < numel; ++e)
+        for (unsigned f = 0; f < fields; ++f) {
+          const std::uint64_t b = declared_bytes(Mat_VarGetStructFieldByIndex(v, f, e), depth + 1);
+          total = b > kHuge - total ? kHuge : total + b;
+        }
+      return total;
+    }
+    const std::uint64_t element = std::max<std::uint64_t>(1, Mat_SizeOfClass(v->class_type));
+    return saturating_mul(saturating_mul(numel, element), v->isComplex ? 2 : 1);
+  }
+
   static bool has_field(const matvar_t* s, const std::string& name) {
     for (const std::string& f : field_names(s))
       if (f == name) return true;
@@ -288,6 +333,7 @@ class MatReader {
 
   std::string display_;
   fs::path path_;
+  std::uint64_t file_size_ = 0;
   MatFile mat_;
 };
 
