@@ -82,6 +82,13 @@ TEST(Is2bRoundTrip, ImportRefusesNonEmptyOutAndWritesNothingOnError) {
   EXPECT_EQ(read_text(out / "keep.txt"), "mine");
 
   const fs::path out2 = dir.path() / "out2";
+  // Windows longer than the 30 s trials: the staged study is read back as `run` would and refused.
+  r = run_imualign(fmt::format("import is2b '{}' '{}' --window-length 1000", mat.string(), out2.string()));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("the imported study would not validate (study.yaml:"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("3000 samples, but windows need"));
+  EXPECT_FALSE(fs::exists(out2));
+
   fs::remove(mat / "ct.mat");
   r = run_imualign(fmt::format("import is2b '{}' '{}'", mat.string(), out2.string()));
   EXPECT_EQ(r.exit_code, 2);

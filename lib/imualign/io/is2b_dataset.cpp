@@ -13,6 +13,7 @@
 #include "imualign/core/error.h"
 #include "imualign/geometry/anatomical_frame.h"
 #include "imualign/geometry/joint_angles.h"
+#include "imualign/io/study_reader.h"
 #include "imualign/io/study_writer.h"
 
 namespace imualign {
@@ -269,7 +270,7 @@ std::string is2b_import_report_text(const Is2bDataset& d, const Is2bImportSummar
       d.align.femur_wxyz[0], d.align.femur_wxyz[1], d.align.femur_wxyz[2], d.align.femur_wxyz[3], d.align.tibia_wxyz[0],
       d.align.tibia_wxyz[1], d.align.tibia_wxyz[2], d.align.tibia_wxyz[3]);
   r += "\n## Notes\n\n";
-  r += "Pin markers: CT/traj `femur.o.O<k>` are study markers `F<k>`, `tibia.o.O<k>` are `T<k>`.\n";
+  r += "- Pin markers: CT/traj `femur.o.O<k>` are study markers `F<k>`, `tibia.o.O<k>` are `T<k>`.\n";
   for (const Is2bTrial& t : d.trials)
     if (t.kin.third_angle_field == "adduction")
       r += fmt::format("- {}: kin.adduction read as abduction = -adduction\n", t.source);
@@ -301,7 +302,30 @@ Is2bImportSummary import_is2b(const fs::path& dataset_dir, const fs::path& out, 
     files.emplace_back(dir + "reference_kinematics.csv", reference_kinematics_csv_text(d.trials[k]));
   }
   files.emplace_back("import-report.md", is2b_import_report_text(d, s));
-  write_files_atomically(out, files, options.replace_existing);
+  // Staged, then read back as `imualign run` will read it: a study that would not run is not written.
+  write_folder_atomically(
+      out,
+      [&](const fs::path& staging) {
+        for (const auto& [relative, content] : files) {
+          std::ofstream f(staging / relative, std::ios::binary);
+          if (!f) {
+            fs::create_directories((staging / relative).parent_path());
+            f.open(staging / relative, std::ios::binary);
+          }
+          f << content;
+          if (!f) throw RuntimeFailure(fmt::format("{}: cannot write {}", out.string(), relative));
+        }
+        try {
+          (void)read_study(staging / "study.yaml");
+        } catch (const InputError& e) {
+          const std::string where =
+              e.file().empty() ? std::string() : fs::path(e.file()).lexically_relative(staging).generic_string();
+          throw InputError(dataset_dir.string(), 0,
+                           fmt::format("the imported study would not validate ({}{}): {}", where,
+                                       e.line() > 0 ? fmt::format(":{}", e.line()) : std::string(), e.message()));
+        }
+      },
+      options.replace_existing, "study.yaml");
   return s;
 }
 
