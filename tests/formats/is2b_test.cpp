@@ -14,6 +14,7 @@
 
 #include "imualign/core/error.h"
 #include "support/command.h"
+#include "support/matchers.h"
 
 namespace imualign {
 namespace {
@@ -396,6 +397,23 @@ TEST_F(Is2bFiles, CtAndAlignFieldErrors) {
   write_mat(dir_.path() / "align.mat", align);
   EXPECT_THAT([&] { (void)read_is2b_align(dir_.path() / "align.mat"); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("align.femur: expected a unit quaternion")));
+}
+
+}  // namespace
+}  // namespace imualign
+
+namespace imualign {
+namespace {
+
+// A damaged MAT v7.3 file found by fuzzing tests/fuzz/fuzz_is2b.cpp (an HDF5 file with mutated bytes): reading it
+// in-process segfaults inside libhdf5 (H5HG_read under Mat_VarRead). The forked probe turns that into an InputError.
+TEST(Is2bDamagedV73, HdfCrashBecomesAnInputError) {
+  if (!mat73_supported()) GTEST_SKIP() << "libmatio without HDF5";
+  TempDir dir("is2b_damaged");
+  const fs::path path = dir.path() / "V_30_s_110.mat";
+  fs::copy_file(testing::source_path("tests/formats/fixtures/damaged_v73_hdf5_segfault.mat"), path);
+  EXPECT_THAT([&] { (void)read_is2b_trial(path); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("crashed (signal")));
 }
 
 }  // namespace

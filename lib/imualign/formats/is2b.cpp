@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 #include <matio.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -150,6 +152,7 @@ class MatReader {
            "MAT v7.3 (HDF5) file, but this libmatio was built without HDF5 support; re-save it with "
            "save(..., '-v7') or install a libmatio with HDF5");
     if (!v73) check_v5_elements(path, size, header);
+    if (v73) probe_v73_in_child(path);
     g_last_matio_message.clear();
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail("", "not a MAT file (v5 or v7.3) that libmatio can open" + matio_detail());
@@ -191,6 +194,29 @@ class MatReader {
                              offset, bytes, size - offset - 8));
       offset += 8 + std::min<std::uint64_t>(padded, size - offset - 8);
     }
+  }
+
+  /// MAT v7.3 goes through HDF5, which can crash on a damaged file (fuzzing found a segfault in H5HG_read under
+  /// Mat_VarRead). The variables are therefore read once in a forked child first; if it dies, the file is refused
+  /// and this process never touches it. The real read follows the same deterministic path. No probe when fork fails.
+  void probe_v73_in_child(const fs::path& path) const {
+    const std::string name = path.string();
+    const pid_t pid = ::fork();
+    if (pid < 0) return;
+    if (pid == 0) {
+      if (mat_t* m = Mat_Open(name.c_str(), MAT_ACC_RDONLY)) {
+        for (const char* var : {"imu", "traj", "kin", "CT", "align"}) Mat_VarFree(Mat_VarRead(m, var));
+        Mat_Close(m);
+      }
+      ::_exit(0);
+    }
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0)
+      if (errno != EINTR) return;
+    if (WIFSIGNALED(status))
+      fail("", fmt::format("libmatio/HDF5 crashed (signal {}) reading this MAT v7.3 file in a probe process; the file "
+                           "is damaged or not a MATLAB file",
+                           WTERMSIG(status)));
   }
 
   [[noreturn]] void fail(const std::string& field_path, const std::string& what) const {
