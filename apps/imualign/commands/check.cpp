@@ -118,6 +118,10 @@ void print_inventory(const LoadedStudy& loaded) {
     }
     fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f}{}\n", info.id, to_string(info.plane),
                to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, gaps);
+    if (!inv.formats.empty() && inv.formats != "csv, csv, csv")
+      fmt::print("{:<10} formats (imu_femur, imu_tibia, markers) {}; sync {}{}\n", "", inv.formats, inv.sync,
+                 inv.trimmed_samples ? fmt::format("; {} samples past the common span dropped", inv.trimmed_samples)
+                                     : "");
   }
   if (long_gaps)
     fmt::print("! a gap longer than tracking.max_gap_samples ({}) is not interpolated: its frames use the remaining "
