@@ -1,0 +1,102 @@
+// `imualign convert` and `imualign check FILE` on the real recordings of ../shared/real-data (skipped when absent).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "support/command.h"
+#include "support/real_data.h"
+
+namespace imualign {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+/// Eb015pi (int16 x 0.0833 mm) and Eb015pr (float) hold one trial; the readers agree to 1e-4 mm, and the CSV's
+/// 10 significant digits add at most 5e-7 mm to it.
+constexpr double kIntVsFloatMm = 2e-4;
+
+std::vector<std::vector<std::string>> rows_of(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+TEST(Convert, C3dIntegerAndFloatStorageGiveTheSameCsv) {
+  IMUALIGN_REAL_DATA_OR_SKIP(pi, "c3d/c3d.org-sample01/Eb015pi.c3d");
+  IMUALIGN_REAL_DATA_OR_SKIP(pr, "c3d/c3d.org-sample01/Eb015pr.c3d");
+  testing::TempDir dir("convert-c3d");
+  for (const auto& [in, out] : {std::pair{pi, "pi.csv"}, std::pair{pr, "pr.csv"}}) {
+    const auto r = testing::run_imualign("-q convert '" + in.string() + "' '" + (dir.path() / out).string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  const auto a = rows_of(testing::read_text(dir.path() / "pi.csv"));
+  const auto b = rows_of(testing::read_text(dir.path() / "pr.csv"));
+  ASSERT_EQ(a.size(), 451u) << "header + 450 frames";
+  ASSERT_EQ(a[0].size(), 1u + 3 * 26) << "time + 26 markers";
+  EXPECT_EQ(a[0], b[0]);
+  EXPECT_EQ(a[0][1], "RFT1_x");
+  long gaps = 0;
+  double largest = 0.0;
+  for (std::size_t r = 1; r < a.size(); ++r)
+    for (std::size_t c = 1; c < a[r].size(); ++c) {
+      ASSERT_EQ(a[r][c].empty(), b[r][c].empty()) << "gaps differ at row " << r;
+      if (a[r][c].empty()) ++gaps;
+      else largest = std::max(largest, std::abs(std::stod(a[r][c]) - std::stod(b[r][c])));
+    }
+  EXPECT_GT(gaps, 0) << "about 1.9 % of the samples are invalid: empty fields, never zeros";
+  EXPECT_LT(largest, kIntVsFloatMm);
+}
+
+TEST(Convert, XsensWithAndWithoutGyroscope) {
+  IMUALIGN_REAL_DATA_OR_SKIP(walk, "xsens/gaittoolbox-neura-sparse/S02-Trial-Walk-1-000_00B40C3C.txt");
+  IMUALIGN_REAL_DATA_OR_SKIP(no_gyro, "xsens/opensim-opensense-walk/MT_012005D6_009-001_00B4227C.txt");
+  testing::TempDir dir("convert-xsens");
+  auto r = testing::run_imualign("-q convert '" + walk.string() + "' '" + (dir.path() / "thigh.csv").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto rows = rows_of(testing::read_text(dir.path() / "thigh.csv"));
+  ASSERT_EQ(rows.size(), 2504u) << "header + 2503 samples";
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"}));
+  EXPECT_EQ(rows[101][0], "1") << "100 Hz: sample 100 at 1 s";
+
+  const fs::path out = dir.path() / "shank.csv";
+  r = testing::run_imualign("-q convert '" + no_gyro.string() + "' '" + out.string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("00B4227C.txt: the file has no gyroscope channels"));
+  EXPECT_FALSE(fs::exists(out)) << "nothing written on error";
+  r = testing::run_imualign("-q convert '" + no_gyro.string() + "' '" + out.string() + "' --allow-missing");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(testing::read_text(out), HasSubstr("\n0,,,,"));
+}
+
+TEST(CheckFile, InventoryOfOneRecording) {
+  IMUALIGN_REAL_DATA_OR_SKIP(dec, "c3d/c3d.org-sample03/gait-raw.c3d");
+  auto r = testing::run_imualign("check '" + dec.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("c3d markers"));
+  EXPECT_THAT(r.out, HasSubstr("DEC"));
+  EXPECT_THAT(r.out, HasSubstr("frames                 142"));
+  IMUALIGN_REAL_DATA_OR_SKIP(apdm, "apdm/opensim-tests/apdm_format7.csv");
+  r = testing::run_imualign("check '" + apdm.string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << "six sensors: one must be chosen";
+  EXPECT_THAT(r.err, HasSubstr("Right Ankle (5778)"));
+  r = testing::run_imualign("check '" + apdm.string() + "' --sensor 'Right Ankle'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("apdm IMU"));
+}
+
+}  // namespace
+}  // namespace imualign
