@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "support/command.h"
+#include "support/study_copy.h"
 #include "support/real_data.h"
 
 namespace imualign {
@@ -17,23 +18,6 @@ using ::testing::HasSubstr;
 /// 10 significant digits add at most 5e-7 mm to it.
 constexpr double kIntVsFloatMm = 2e-4;
 
-std::vector<std::vector<std::string>> rows_of(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    rows.push_back(f);
-  }
-  return rows;
-}
 
 TEST(Convert, C3dIntegerAndFloatStorageGiveTheSameCsv) {
   IMUALIGN_REAL_DATA_OR_SKIP(pi, "c3d/c3d.org-sample01/Eb015pi.c3d");
@@ -43,8 +27,8 @@ TEST(Convert, C3dIntegerAndFloatStorageGiveTheSameCsv) {
     const auto r = testing::run_imualign("-q convert '" + in.string() + "' '" + (dir.path() / out).string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
-  const auto a = rows_of(testing::read_text(dir.path() / "pi.csv"));
-  const auto b = rows_of(testing::read_text(dir.path() / "pr.csv"));
+  const auto a = testing::split_csv_rows(testing::read_text(dir.path() / "pi.csv"));
+  const auto b = testing::split_csv_rows(testing::read_text(dir.path() / "pr.csv"));
   ASSERT_EQ(a.size(), 451u) << "header + 450 frames";
   ASSERT_EQ(a[0].size(), 1u + 3 * 26) << "time + 26 markers";
   EXPECT_EQ(a[0], b[0]);
@@ -67,7 +51,7 @@ TEST(Convert, XsensWithAndWithoutGyroscope) {
   testing::TempDir dir("convert-xsens");
   auto r = testing::run_imualign("-q convert '" + walk.string() + "' '" + (dir.path() / "thigh.csv").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = rows_of(testing::read_text(dir.path() / "thigh.csv"));
+  const auto rows = testing::split_csv_rows(testing::read_text(dir.path() / "thigh.csv"));
   ASSERT_EQ(rows.size(), 2504u) << "header + 2503 samples";
   EXPECT_EQ(rows[0], (std::vector<std::string>{"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"}));
   EXPECT_EQ(rows[101][0], "1") << "100 Hz: sample 100 at 1 s";

@@ -24,26 +24,9 @@ namespace fs = std::filesystem;
 /// at most to ~1e-12.
 constexpr double kSameResult = 1e-9;
 
-std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;  // empty fields kept (marker gaps)
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    rows.push_back(f);
-  }
-  return rows;
-}
 
 void write_xsens(const fs::path& csv, const fs::path& txt) {
-  const auto rows = csv_rows(testing::read_text(csv));
+  const auto rows = testing::split_csv_rows(testing::read_text(csv));
   std::string s =
       "// Start Time: Unknown\n// Update Rate: 100.0Hz\n// Filter Profile: human (46.1)\n// Option Flags: none\n"
       "// Firmware Version: 4.0.2\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n";
@@ -56,7 +39,7 @@ void write_xsens(const fs::path& csv, const fs::path& txt) {
 /// TRC of the marker CSV; with `upsample`, at 200 Hz and `lead_frames` frames ahead: frame j holds sample
 /// (j - lead) / 2 when that is whole, else the midpoint of its neighbours (the first sample before the start).
 void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead_frames) {
-  const auto rows = csv_rows(testing::read_text(csv));
+  const auto rows = testing::split_csv_rows(testing::read_text(csv));
   const std::size_t markers = (rows[0].size() - 1) / 3;
   const std::size_t n = rows.size() - 1;
   const std::size_t frames = upsample ? 2 * n + static_cast<std::size_t>(lead_frames) : n;
@@ -92,7 +75,7 @@ void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead
 }
 
 double largest_difference(const std::string& a, const std::string& b) {
-  const auto ra = csv_rows(a), rb = csv_rows(b);
+  const auto ra = testing::split_csv_rows(a), rb = testing::split_csv_rows(b);
   EXPECT_EQ(ra.size(), rb.size());
   double largest = 0.0;
   for (std::size_t r = 1; r < std::min(ra.size(), rb.size()); ++r)

@@ -62,6 +62,24 @@ void set_csv_field(const fs::path& dir, const std::string& relative, long line, 
   });
 }
 
+std::vector<std::vector<std::string>> split_csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      fields.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    rows.push_back(std::move(fields));
+  }
+  return rows;
+}
+
 std::vector<std::string> snapshot_tree(const fs::path& dir) {
   std::vector<std::string> entries;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {

@@ -23,6 +23,10 @@ void replace_text(const std::filesystem::path& dir, const std::string& relative,
 void set_csv_field(const std::filesystem::path& dir, const std::string& relative, long line, int column,
                    const std::string& value);
 
+/// The fields of each line of a CSV text split at commas, empty fields kept (no quoting: the tables written by
+/// tests and by imualign's numeric writers).
+std::vector<std::vector<std::string>> split_csv_rows(const std::string& text);
+
 /// Every path under `dir`, relative and sorted, with each regular file's size and content hash: equal snapshots
 /// mean nothing was written, renamed or left behind.
 std::vector<std::string> snapshot_tree(const std::filesystem::path& dir);
