@@ -10,7 +10,7 @@
 #include <string>
 
 #include "imualign/core/error.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace {
 

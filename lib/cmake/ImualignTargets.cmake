@@ -12,10 +12,10 @@ function(imualign_set_warnings target)
 endfunction()
 
 # imualign_stage(name DEPS dep...): a library of one pipeline stage, alias imualign::name.
-# Sources are the .cpp files of lib/imualign/<name>/.
+# Sources are the .cpp files of lib/imualign/<name>/ and its sub-folders (io/ has study/, tables/, sweep/, yaml/).
 function(imualign_stage name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(sources)
     add_library(imualign_${name} ${sources})
     set_target_properties(imualign_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -237,7 +237,7 @@ std::vector<BadInput> cases() {
                "markers.csv:80: column 'F3_x': expected a finite number, found '-inf'"});
   c.push_back({"markers-time", "marker time_s out of step with the IMU", field(kMarkers, 300, 0, "2.9861"), 2,
                "markers.csv:300: time_s step"});
-  // --- special files, text and size (core/file_read.h, core/text.h, io/csv.h) ---
+  // --- special files, text and size (core/file_read.h, core/text.h, io/tables/csv.h) ---
   c.push_back({"study-dev-zero", "a device as the study file", [](const fs::path&) {}, 2,
                "/dev/zero: is not a regular file (a character device)", "run /dev/zero"});
   c.push_back({"study-fifo", "a FIFO as study.yaml (must not block)",

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/pipeline.h"
 #include "imualign/simulation/phantom.h"
 #include "support/command.h"

@@ -1,8 +1,8 @@
-// libFuzzer harness: parse_csv (io/csv.h) on any text, every column read as number_or_gap.
+// libFuzzer harness: parse_csv (io/tables/csv.h) on any text, every column read as number_or_gap.
 #include <cmath>
 
 #include "fuzz_support.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto all_numbers = [](const std::vector<std::string>& header) {

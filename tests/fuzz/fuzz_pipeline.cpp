@@ -3,7 +3,7 @@
 // (byte % 6: T01 imu_femur, imu_tibia, markers, then T07's); the rest is the file's text. After the run the file
 // is restored, so each input changes exactly one file.
 #include "fuzz_support.h"
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/pipeline.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

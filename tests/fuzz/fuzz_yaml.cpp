@@ -3,11 +3,11 @@
 // pipeline options file and a sweep file. A text meant for one reader is a wrong input for the others, which
 // must say so with an InputError.
 #include "fuzz_support.h"
-#include "imualign/io/analysis_plan_yaml.h"
-#include "imualign/io/pipeline_options_yaml.h"
-#include "imualign/io/study_reader.h"
-#include "imualign/io/sweep_yaml.h"
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/io/yaml/pipeline_options_yaml.h"
+#include "imualign/io/study/study_reader.h"
+#include "imualign/io/sweep/sweep_yaml.h"
+#include "imualign/io/yaml/yaml_util.h"
 
 namespace {
 

@@ -1,6 +1,6 @@
 // The IS2B dataset layer on the phantom: the reference kinematics written by write_is2b_phantom are the Grood &
 // Suntay angles of the noise-free anatomical frames, and the import's comparison recovers them.
-#include "imualign/io/is2b_dataset.h"
+#include "imualign/io/study/is2b_dataset.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "imualign/io/pipeline_options_yaml.h"
+#include "imualign/io/yaml/pipeline_options_yaml.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

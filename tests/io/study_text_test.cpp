@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "imualign/core/error.h"
-#include "imualign/io/study_reader.h"
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/study/study_reader.h"
+#include "imualign/io/yaml/yaml_util.h"
 #include "io/study_fixture.h"
 
 namespace imualign {

@@ -1,11 +1,11 @@
 // The study writer: exact text format, and a write -> read round trip through the study reader.
-#include "imualign/io/study_writer.h"
+#include "imualign/io/study/study_writer.h"
 
 #include <cmath>
 #include <limits>
 
 #include "imualign/core/error.h"
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 #include "support/command.h"
 #include "support/matchers.h"
 

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "imualign/core/error.h"
-#include "imualign/io/results_writer.h"
-#include "imualign/io/windows_table.h"
+#include "imualign/io/tables/results_writer.h"
+#include "imualign/io/tables/windows_table.h"
 
 namespace imualign {
 namespace {

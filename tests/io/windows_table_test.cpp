@@ -1,4 +1,4 @@
-#include "imualign/io/windows_table.h"
+#include "imualign/io/tables/windows_table.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/yaml/yaml_util.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

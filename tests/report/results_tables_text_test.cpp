@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "imualign/core/error.h"
-#include "imualign/io/results_writer.h"
+#include "imualign/io/tables/results_writer.h"
 #include "imualign/report/results_tables.h"
 
 namespace imualign::report {

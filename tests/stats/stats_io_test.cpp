@@ -12,9 +12,9 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
-#include "imualign/io/analysis_plan_yaml.h"
-#include "imualign/io/stats_writer.h"
-#include "imualign/io/windows_table.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/io/tables/stats_writer.h"
+#include "imualign/io/tables/windows_table.h"
 #include "stats/fixtures.h"
 #include "stats/synthetic_windows.h"
 

@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 namespace {

@@ -1,5 +1,5 @@
 // Sweep outputs: journaled appends, resume after a torn tail, merge of shards (and its refusals).
-#include "imualign/io/sweep_output.h"
+#include "imualign/io/sweep/sweep_output.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "imualign/core/error.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 namespace {

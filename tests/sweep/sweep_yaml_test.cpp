@@ -1,5 +1,5 @@
 // sweep.yaml parsing: the documented format, and every error names the file, the line and what was expected.
-#include "imualign/io/sweep_yaml.h"
+#include "imualign/io/sweep/sweep_yaml.h"
 
 #include <gtest/gtest.h>
 

@@ -8,7 +8,7 @@
 #include "commands/command.h"
 #include "imualign/core/error.h"
 #include "imualign/formats/registry.h"
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 
 namespace imualign::cli {
 namespace {

@@ -11,7 +11,7 @@
 #include "commands/command.h"
 #include "imualign/core/error.h"
 #include "imualign/formats/registry.h"
-#include "imualign/io/atomic_output.h"
+#include "imualign/io/tables/atomic_output.h"
 
 namespace imualign::cli {
 namespace {

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "commands/command.h"
-#include "imualign/io/is2b_dataset.h"
+#include "imualign/io/study/is2b_dataset.h"
 
 namespace imualign::cli {
 namespace {

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "commands/command.h"
-#include "imualign/io/sweep_output.h"
+#include "imualign/io/sweep/sweep_output.h"
 
 namespace imualign::cli {
 namespace {

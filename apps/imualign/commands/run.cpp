@@ -8,7 +8,7 @@
 #include "commands/command.h"
 #include "commands/run_outputs.h"
 #include "imualign/core/fault_injection.h"
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/pipeline.h"
 
 namespace imualign::cli {

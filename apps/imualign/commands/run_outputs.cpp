@@ -6,12 +6,12 @@
 
 #include "imualign/core/fault_injection.h"
 
-#include "imualign/io/atomic_output.h"
-#include "imualign/io/pipeline_options_yaml.h"
-#include "imualign/io/results_writer.h"
-#include "imualign/io/analysis_plan_yaml.h"
-#include "imualign/io/stats_writer.h"
-#include "imualign/io/windows_table.h"
+#include "imualign/io/tables/atomic_output.h"
+#include "imualign/io/yaml/pipeline_options_yaml.h"
+#include "imualign/io/tables/results_writer.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/io/tables/stats_writer.h"
+#include "imualign/io/tables/windows_table.h"
 #include "imualign/report/report.h"
 
 namespace imualign::cli {

@@ -5,8 +5,8 @@
 #include <memory>
 #include <string>
 
-#include "imualign/io/atomic_output.h"
-#include "imualign/io/study_reader.h"
+#include "imualign/io/tables/atomic_output.h"
+#include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/pipeline_result.h"
 #include "imualign/report/paper_values.h"
 

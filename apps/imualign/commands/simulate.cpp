@@ -9,8 +9,8 @@
 #include <memory>
 
 #include "commands/command.h"
-#include "imualign/io/is2b_dataset.h"
-#include "imualign/io/study_writer.h"
+#include "imualign/io/study/is2b_dataset.h"
+#include "imualign/io/study/study_writer.h"
 #include "imualign/simulation/phantom.h"
 
 namespace imualign::cli {

@@ -5,9 +5,9 @@
 #include <memory>
 
 #include "commands/command.h"
-#include "imualign/io/analysis_plan_yaml.h"
-#include "imualign/io/stats_writer.h"
-#include "imualign/io/windows_table.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/io/tables/stats_writer.h"
+#include "imualign/io/tables/windows_table.h"
 
 namespace imualign::cli {
 namespace {

@@ -12,8 +12,8 @@
 
 #include "commands/command.h"
 #include "imualign/core/error.h"
-#include "imualign/io/sweep_output.h"
-#include "imualign/io/sweep_yaml.h"
+#include "imualign/io/sweep/sweep_output.h"
+#include "imualign/io/sweep/sweep_yaml.h"
 #include "imualign/sweep/sweep_parameters.h"
 #include "imualign/sweep/sweep_runner.h"
 #include "imualign/sweep/sweep_unit.h"

@@ -14,7 +14,7 @@
 #include <numbers>
 
 #include "imualign/core/error.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 #include "imualign/report/descriptives.h"
 #include "imualign/report/findings.h"
 

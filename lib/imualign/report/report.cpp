@@ -7,7 +7,7 @@
 #include <set>
 
 #include "imualign/core/error.h"
-#include "imualign/io/atomic_output.h"
+#include "imualign/io/tables/atomic_output.h"
 #include "imualign/report/descriptives.h"
 #include "imualign/report/paper_values.h"
 #include "imualign/report/results_tables.h"

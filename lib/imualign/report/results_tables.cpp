@@ -10,7 +10,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/text.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign::report {
 namespace {

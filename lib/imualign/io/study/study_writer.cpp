@@ -1,4 +1,4 @@
-#include "imualign/io/study_writer.h"
+#include "imualign/io/study/study_writer.h"
 
 #include <fmt/format.h>
 #include <unistd.h>

@@ -8,7 +8,7 @@
 
 #include "imualign/formats/imu_table.h"
 #include "imualign/formats/marker_table.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 

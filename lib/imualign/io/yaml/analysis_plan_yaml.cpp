@@ -1,4 +1,4 @@
-#include "imualign/io/analysis_plan_yaml.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
 
 #include <fmt/format.h>
 

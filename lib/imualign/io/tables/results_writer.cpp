@@ -1,11 +1,11 @@
-#include "imualign/io/results_writer.h"
+#include "imualign/io/tables/results_writer.h"
 
 #include <fmt/format.h>
 
 #include <Eigen/Core>
 #include <cmath>
 
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 

@@ -1,4 +1,4 @@
-#include "imualign/io/sweep_output.h"
+#include "imualign/io/sweep/sweep_output.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "imualign/core/error.h"
-#include "imualign/io/csv.h"
-#include "imualign/io/results_writer.h"
+#include "imualign/io/tables/csv.h"
+#include "imualign/io/tables/results_writer.h"
 
 namespace imualign {
 namespace fs = std::filesystem;

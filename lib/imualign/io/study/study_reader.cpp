@@ -1,6 +1,6 @@
-#include "imualign/io/study_reader.h"
+#include "imualign/io/study/study_reader.h"
 
-#include "imualign/io/analysis_plan_yaml.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
 
 #include <fmt/format.h>
 
@@ -13,10 +13,10 @@
 #include "imualign/core/text.h"
 #include "imualign/geometry/rigid_registration.h"
 #include "imualign/formats/registry.h"
-#include "imualign/io/csv.h"
-#include "imualign/io/foreign_recording.h"
-#include "imualign/io/pipeline_options_yaml.h"
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/tables/csv.h"
+#include "imualign/io/study/foreign_recording.h"
+#include "imualign/io/yaml/pipeline_options_yaml.h"
+#include "imualign/io/yaml/yaml_util.h"
 
 namespace imualign {
 namespace {

@@ -1,4 +1,4 @@
-#include "imualign/io/windows_table.h"
+#include "imualign/io/tables/windows_table.h"
 
 #include <fmt/format.h>
 
@@ -11,7 +11,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/text.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 namespace {

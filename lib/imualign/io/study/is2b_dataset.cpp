@@ -1,4 +1,4 @@
-#include "imualign/io/is2b_dataset.h"
+#include "imualign/io/study/is2b_dataset.h"
 
 #include <fmt/format.h>
 
@@ -13,8 +13,8 @@
 #include "imualign/core/error.h"
 #include "imualign/geometry/anatomical_frame.h"
 #include "imualign/geometry/joint_angles.h"
-#include "imualign/io/study_reader.h"
-#include "imualign/io/study_writer.h"
+#include "imualign/io/study/study_reader.h"
+#include "imualign/io/study/study_writer.h"
 
 namespace imualign {
 namespace {

@@ -1,4 +1,4 @@
-#include "imualign/io/sweep_yaml.h"
+#include "imualign/io/sweep/sweep_yaml.h"
 
 #include <fmt/format.h>
 
@@ -6,8 +6,8 @@
 #include <charconv>
 #include <limits>
 
-#include "imualign/io/csv.h"
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/tables/csv.h"
+#include "imualign/io/yaml/yaml_util.h"
 #include "imualign/simulation/phantom.h"
 #include "imualign/sweep/sweep_parameters.h"
 

@@ -1,4 +1,4 @@
-#include "imualign/io/atomic_output.h"
+#include "imualign/io/tables/atomic_output.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>

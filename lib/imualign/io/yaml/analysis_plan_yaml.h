@@ -13,7 +13,7 @@
 #include <string>
 #include <string_view>
 
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/yaml/yaml_util.h"
 #include "imualign/stats/analysis_plan.h"
 
 namespace imualign {

@@ -1,4 +1,4 @@
-#include "imualign/io/foreign_recording.h"
+#include "imualign/io/study/foreign_recording.h"
 
 #include <fmt/format.h>
 

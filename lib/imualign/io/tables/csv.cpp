@@ -1,4 +1,4 @@
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 #include <fmt/format.h>
 

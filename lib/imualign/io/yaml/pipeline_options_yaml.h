@@ -14,7 +14,7 @@
 #include <string>
 #include <string_view>
 
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/yaml/yaml_util.h"
 #include "imualign/pipeline/pipeline_options.h"
 
 namespace imualign {

@@ -1,4 +1,4 @@
-#include "imualign/io/plausibility.h"
+#include "imualign/io/study/plausibility.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "imualign/io/yaml_util.h"
+#include "imualign/io/yaml/yaml_util.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include <set>
 
 #include "imualign/core/text.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "imualign/core/study.h"
-#include "imualign/io/plausibility.h"
+#include "imualign/io/study/plausibility.h"
 #include "imualign/pipeline/pipeline_options.h"
 #include "imualign/stats/analysis_plan.h"
 

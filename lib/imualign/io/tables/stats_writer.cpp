@@ -1,12 +1,12 @@
-#include "imualign/io/stats_writer.h"
+#include "imualign/io/tables/stats_writer.h"
 
 #include <fmt/format.h>
 
 #include <cmath>
 
-#include "imualign/io/analysis_plan_yaml.h"
-#include "imualign/io/atomic_output.h"
-#include "imualign/io/csv.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/io/tables/atomic_output.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign {
 namespace {
