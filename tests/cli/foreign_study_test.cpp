@@ -1,12 +1,14 @@
 // A study made of lab files: the trials of sample_trials written as Xsens MT Manager exports and OpenSim TRC files
 // (the numbers copied as text, so nothing is rounded on the way) give the same windows.csv as the study CSVs; and
 // markers recorded at 200 Hz with their clock 0.135 s ahead of the IMUs, resampled with `sync: {offset_s: 0.135}`,
-// give it too.
+// give it too; and with `sync: estimate` an offset of 0.137 s (no whole number of samples) is found from the data.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -23,6 +25,14 @@ namespace fs = std::filesystem;
 /// same text, so only the unit conversion order (x 1e-3 vs / 1000) can differ, by an ulp, which the fits amplify
 /// at most to ~1e-12.
 constexpr double kSameResult = 1e-9;
+/// The estimate's route resamples twice (100 Hz -> 200 Hz in the test's TRC, then back at an estimated offset)
+/// by linear interpolation, which smooths the marker noise a little ([0.12 0.76 0.12] at 0.137 s): the hinge
+/// models' errors move by up to 0.03 degrees.
+constexpr double kResampledResult = 0.05;
+constexpr double kTrueOffsetS = 0.137;
+/// A tenth of an IMU sample: the phantom's modulated motion gives a sharp, single correlation peak.
+constexpr double kOffsetToleranceS = 0.001;
+constexpr double kMinPeakCorrelation = 0.9;  // the same motion seen by both systems, noise aside
 
 
 void write_xsens(const fs::path& csv, const fs::path& txt) {
@@ -74,6 +84,37 @@ void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead
   std::ofstream(trc) << s;
 }
 
+/// TRC of the marker CSV at 200 Hz whose clock runs `offset_s` ahead of the IMUs': frame j (time j / 200) shows IMU
+/// time j / 200 - offset_s, linearly interpolated between the 100 Hz samples (the first sample before the start).
+void write_trc_with_offset(const fs::path& csv, const fs::path& trc, double offset_s) {
+  const auto rows = testing::split_csv_rows(testing::read_text(csv));
+  const std::size_t markers = (rows[0].size() - 1) / 3;
+  const std::size_t n = rows.size() - 1;
+  const auto frames = static_cast<std::size_t>(2 * n + static_cast<std::size_t>(std::ceil(200.0 * offset_s)));
+  std::string s = "PathFileType\t4\t(X/Y/Z)\tsynthetic.trc\n"
+                  "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
+  s += fmt::format("200\t200\t{}\t{}\tmm\t200\t1\t{}\n", frames, markers, frames);
+  s += "Frame#\tTime";
+  for (std::size_t m = 0; m < markers; ++m) s += "\t" + rows[0][1 + 3 * m].substr(0, rows[0][1 + 3 * m].size() - 2) + "\t\t";
+  s += "\n\t";
+  for (std::size_t m = 0; m < markers; ++m) s += fmt::format("\tX{0}\tY{0}\tZ{0}", m + 1);
+  s += "\n\n";
+  for (std::size_t j = 0; j < frames; ++j) {
+    const double u = std::max(0.0, (static_cast<double>(j) / 200.0 - offset_s) * 100.0);
+    const auto i = std::min(static_cast<std::size_t>(u), n - 1);
+    const double w = i + 1 < n ? u - static_cast<double>(i) : 0.0;
+    s += fmt::format("{}\t{:.6f}", j + 1, static_cast<double>(j) / 200.0);
+    for (std::size_t c = 1; c < rows[0].size(); ++c) {
+      const std::string& a = rows[i + 1][c];
+      const std::string& b = rows[std::min(i + 1, n - 1) + 1][c];
+      s += a.empty() || b.empty() ? std::string("\t")
+                                  : fmt::format("\t{:.9g}", (1.0 - w) * std::stod(a) + w * std::stod(b));
+    }
+    s += "\n";
+  }
+  std::ofstream(trc) << s;
+}
+
 double largest_difference(const std::string& a, const std::string& b) {
   const auto ra = testing::split_csv_rows(a), rb = testing::split_csv_rows(b);
   EXPECT_EQ(ra.size(), rb.size());
@@ -91,6 +132,35 @@ double largest_difference(const std::string& a, const std::string& b) {
   return largest;
 }
 
+/// Largest difference of the axis errors (err_deg and its plane components) between two windows.csv texts, rows
+/// matched by position, over the rows of models whose name starts with `model_prefix` that the reference marks
+/// identifiable; a window estimated in one and not the other counts as infinite. `compared` counts the rows.
+double largest_error_difference(const std::string& a, const std::string& b, const std::string& model_prefix,
+                                int& compared) {
+  const auto ra = testing::split_csv_rows(a), rb = testing::split_csv_rows(b);
+  EXPECT_EQ(ra.size(), rb.size());
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(ra[0].begin(), ra[0].end(), name) - ra[0].begin());
+  };
+  const std::size_t identifiable = column("identifiable"), model = column("model");
+  std::vector<bool> use(ra.size(), false);
+  compared = 0;
+  for (std::size_t r = 1; r < std::min(ra.size(), rb.size()); ++r) {
+    use[r] = ra[r][identifiable] == "1" && ra[r][model].rfind(model_prefix, 0) == 0;
+    compared += use[r] ? 1 : 0;
+  }
+  double largest = 0.0;
+  for (const char* name : {"err_deg", "err_transverse_deg", "err_frontal_deg", "err_sagittal_deg"}) {
+    const std::size_t c = column(name);
+    for (std::size_t r = 1; r < std::min(ra.size(), rb.size()); ++r) {
+      if (!use[r] || (ra[r][c].empty() && rb[r][c].empty())) continue;
+      if (ra[r][c].empty() != rb[r][c].empty()) return INFINITY;
+      largest = std::max(largest, std::abs(std::stod(ra[r][c]) - std::stod(rb[r][c])));
+    }
+  }
+  return largest;
+}
+
 class ForeignStudyTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -103,12 +173,15 @@ class ForeignStudyTest : public ::testing::Test {
     reference_ = testing::read_text(csv_.path() / "results" / "windows.csv");
   }
 
-  void use_lab_files(bool upsample, int lead_frames) {
+  void use_lab_files(bool upsample, int lead_frames, double offset_s = -1.0) {
     for (const char* trial : {"T01", "T02"}) {
       const fs::path dir = lab_.path() / "trials" / trial;
       write_xsens(dir / "imu_femur.csv", dir / "MT_femur_00B4227C.txt");
       write_xsens(dir / "imu_tibia.csv", dir / "MT_tibia_00B4227D.txt");
-      write_trc(dir / "markers.csv", dir / "markers.trc", upsample, lead_frames);
+      if (offset_s >= 0.0)
+        write_trc_with_offset(dir / "markers.csv", dir / "markers.trc", offset_s);
+      else
+        write_trc(dir / "markers.csv", dir / "markers.trc", upsample, lead_frames);
       const std::string t = std::string("trials/") + trial;
       testing::replace_text(lab_.path(), "study.yaml", t + "/imu_femur.csv", t + "/MT_femur_00B4227C.txt");
       testing::replace_text(lab_.path(), "study.yaml", t + "/imu_tibia.csv",
@@ -136,6 +209,54 @@ TEST_F(ForeignStudyTest, MarkersAt200HzWithAnOffsetAreResampledOntoTheImuClock) 
   const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+}
+
+TEST_F(ForeignStudyTest, AnEstimatedOffsetIsFoundToASmallFractionOfASampleAndReported) {
+  use_lab_files(true, 0, kTrueOffsetS);
+  testing::replace_text(lab_.path(), "study.yaml", "trials:\n", "sync: estimate\ntrials:\n");
+  const auto check = testing::run_imualign("check '" + (lab_.path() / "study.yaml").string() + "'");
+  ASSERT_EQ(check.exit_code, 0) << check.err;
+  EXPECT_THAT(check.out, ::testing::HasSubstr("sync estimated offset 0.13"));
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto alignment = testing::split_csv_rows(testing::read_text(lab_.path() / "results" / "alignment.csv"));
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(alignment[0].begin(), alignment[0].end(), name) - alignment[0].begin());
+  };
+  int trials = 0;
+  for (std::size_t row = 1; row < alignment.size(); ++row) {
+    if (alignment[row][column("trial")] == "pooled") {
+      EXPECT_EQ(alignment[row][column("sync")], "");
+      continue;
+    }
+    ++trials;
+    EXPECT_EQ(alignment[row][column("sync")], "estimate");
+    EXPECT_NEAR(std::stod(alignment[row][column("sync_offset_s")]), kTrueOffsetS, kOffsetToleranceS);
+    EXPECT_GT(std::stod(alignment[row][column("sync_peak")]), kMinPeakCorrelation);
+  }
+  EXPECT_EQ(trials, 4);  // two trials x two bones
+  const std::string run_json = testing::read_text(lab_.path() / "results" / "run.json");
+  EXPECT_THAT(run_json, ::testing::HasSubstr("\"mode\": \"estimate\""));
+  EXPECT_THAT(run_json, ::testing::HasSubstr("\"peak_correlation\""));
+  // The hinge models' least-squares axes move by hundredths of a degree with the micrometres of resampling. The
+  // two-axes models' tibia axis moves by up to a degree (it is ill-conditioned on this knee; issue 11), and the
+  // iteration counts and identifiability ratios move too, so they are not compared.
+  const std::string windows = testing::read_text(lab_.path() / "results" / "windows.csv");
+  int compared = 0;
+  EXPECT_LT(largest_error_difference(reference_, windows, "hinge", compared), kResampledResult);
+  EXPECT_GE(compared, 16);  // 2 trials x 4 windows x 2 hinge models
+}
+
+TEST_F(ForeignStudyTest, AnEstimateThatCannotBeTrustedIsRefusedNamingTheTrial) {
+  use_lab_files(true, 0, kTrueOffsetS);
+  // The true offset lies outside a 0.05 s search: the best lag is on the range's edge.
+  testing::replace_text(lab_.path(), "study.yaml", "trials:\n", "sync: {estimate: {max_offset_s: 0.05}}\ntrials:\n");
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("study.yaml"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("T01: sync: estimate: "));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("edge of the searched range"));
+  EXPECT_FALSE(fs::exists(lab_.path() / "results"));
 }
 
 TEST_F(ForeignStudyTest, ClusterNamesMapToFileLabelsAndAMissingOneListsTheLabels) {

@@ -7,6 +7,7 @@
 
 #include "commands/command.h"
 #include "imualign/core/error.h"
+#include "imualign/core/text.h"
 #include "imualign/formats/registry.h"
 #include "imualign/io/study/study_reader.h"
 
@@ -118,10 +119,17 @@ void print_inventory(const LoadedStudy& loaded) {
     }
     fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f}{}\n", info.id, to_string(info.plane),
                to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, gaps);
-    if (!inv.formats.empty() && inv.formats != "csv, csv, csv")
-      fmt::print("{:<10} formats (imu_femur, imu_tibia, markers) {}; sync {}{}\n", "", inv.formats, inv.sync,
+    if (!inv.formats.empty() && inv.formats != "csv, csv, csv") {
+      for (const FileInventory& f : inv.files)
+        fmt::print("{:<10} {:<9} {} ({}): {} Hz, {:.2f} s, {}{}\n", "", f.role, escape_for_terminal(f.file), f.format,
+                   f.rate_hz > 0.0 ? fmt::format("{:g}", f.rate_hz) : std::string("no rate"), f.duration_s,
+                   f.contents,
+                   f.gaps ? fmt::format(", {} {}", f.gaps, f.role == "markers" ? "gap frames" : "dropped samples")
+                          : "");
+      fmt::print("{:<10} sync {}{}\n", "", inv.sync,
                  inv.trimmed_samples ? fmt::format("; {} samples past the common span dropped", inv.trimmed_samples)
                                      : "");
+    }
   }
   if (long_gaps)
     fmt::print("! a gap longer than tracking.max_gap_samples ({}) is not interpolated: its frames use the remaining "

@@ -48,6 +48,15 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
                             {"excitation", to_string(t.info.excitation)},
                             {"rom_deg", t.info.rom_deg},
                             {"samples", t.imu_femur.gyr_rad_s.rows()}};
+    if (i < loaded.inventory.size()) {
+      const TrialInventory& inv = loaded.inventory[i];
+      nlohmann::json sync = {{"mode", inv.sync_mode}, {"offset_s", inv.sync_offset_s}};
+      if (inv.sync_mode == "estimate") {
+        sync["peak_correlation"] = inv.sync_peak_correlation;
+        sync["second_peak_correlation"] = inv.sync_second_peak_correlation;
+      }
+      trial["sync"] = sync;
+    }
     if (i < loaded.inventory.size() && loaded.limits.on_implausible == OnImplausible::gap) {
       trial["implausible_imu_samples"] = loaded.inventory[i].implausible_imu_samples;
       trial["implausible_marker_samples"] = loaded.inventory[i].implausible_marker_samples;
@@ -116,7 +125,12 @@ void RunOutputs::write(const PipelineResult& result) {
 
   AtomicOutputBatch batch(staged_->path());
   batch.add("windows.csv", windows_text);
-  batch.add("alignment.csv", alignment_csv(result));
+  std::vector<TrialSyncRecord> sync;
+  for (std::size_t i = 0; i < loaded_.inventory.size() && i < loaded_.study.trials.size(); ++i) {
+    const TrialInventory& inv = loaded_.inventory[i];
+    sync.push_back({loaded_.study.trials[i].info.id, inv.sync_mode, inv.sync_offset_s, inv.sync_peak_correlation});
+  }
+  batch.add("alignment.csv", alignment_csv(result, sync));
   batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   batch.add("stats.csv", stats_to_csv(analysis));
   batch.add("descriptives.csv", descriptives_to_csv(analysis));

@@ -60,10 +60,8 @@ CsvTable imu_as_study_table(const ImuTable& imu, double study_rate_hz, double ra
   return t;
 }
 
-CsvTable markers_as_study_table(const MarkerTable& markers, const std::vector<std::string>& cluster_names,
-                                const std::map<std::string, std::string>& file_label, const SyncSpec& sync,
-                                const std::vector<double>& imu_time_s, double study_rate_hz, double rate_tolerance) {
-  std::vector<std::string> header{"time_s"};
+std::vector<int> cluster_label_indices(const MarkerTable& markers, const std::vector<std::string>& cluster_names,
+                                       const std::map<std::string, std::string>& file_label) {
   std::vector<int> index;
   for (const std::string& name : cluster_names) {
     const auto it = file_label.find(name);
@@ -78,9 +76,41 @@ CsvTable markers_as_study_table(const MarkerTable& markers, const std::vector<st
                                    label, name, labels));
     }
     index.push_back(i);
-    for (const char* axis : {"_x", "_y", "_z"}) header.push_back(name + axis);
   }
-  if (sync.hardware) {
+  return index;
+}
+
+ClockOffsetResult estimate_marker_clock_offset(const MarkerTable& markers, const Specimen& specimen,
+                                               const std::map<std::string, std::string>& file_label,
+                                               const Series3& femur_gyr_rad_s, const Series3& tibia_gyr_rad_s,
+                                               const Eigen::VectorXd& imu_time_s, const TrackingOptions& tracking,
+                                               const ClockOffsetOptions& options) {
+  std::vector<RateNorm> inertial, optical;
+  const double t0 = markers.frames() > 0 ? markers.time_s[0] : 0.0;
+  for (const auto& [bone, gyr] : {std::pair{&specimen.femur, &femur_gyr_rad_s}, std::pair{&specimen.tibia, &tibia_gyr_rad_s}}) {
+    std::vector<std::string> names;
+    for (const NamedPoint& p : bone->cluster) names.push_back(p.name);
+    const std::vector<int> index = cluster_label_indices(markers, names, file_label);
+    MarkerRecording recording;
+    recording.time_s = markers.time_s.array() - t0;
+    recording.names = names;
+    for (int i : index) recording.positions_in_lab.push_back(markers.positions_m[static_cast<std::size_t>(i)]);
+    const ClusterTrack track = track_cluster(recording, bone->cluster, tracking);
+    optical.push_back(
+        rate_norm_from_orientations(track.lab_from_ct_rotation, track.valid, recording.time_s, options.baseline_s));
+    inertial.push_back(rate_norm_from_gyroscope(*gyr, imu_time_s, options.baseline_s));
+  }
+  return estimate_clock_offset(inertial, optical, options);
+}
+
+CsvTable markers_as_study_table(const MarkerTable& markers, const std::vector<std::string>& cluster_names,
+                                const std::map<std::string, std::string>& file_label, const SyncSpec& sync,
+                                const std::vector<double>& imu_time_s, double study_rate_hz, double rate_tolerance) {
+  const std::vector<int> index = cluster_label_indices(markers, cluster_names, file_label);
+  std::vector<std::string> header{"time_s"};
+  for (const std::string& name : cluster_names)
+    for (const char* axis : {"_x", "_y", "_z"}) header.push_back(name + axis);
+  if (sync.mode == SyncMode::hardware) {
     check_rate(markers.source, markers.rate_hz, study_rate_hz, rate_tolerance, "marker");
     const auto n = static_cast<std::size_t>(markers.frames());
     CsvTable t = empty_table(markers.source, header, n);

@@ -21,6 +21,8 @@
 namespace imualign {
 namespace {
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
 namespace fs = std::filesystem;
 
 constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901
@@ -152,16 +154,38 @@ Specimen read_specimen_document(const YamlDocument& doc, std::string* units, dou
   return specimen;
 }
 
-/// `sync:` of a study or trial: `hardware`, or `{offset_s: x}`.
+/// `sync:` of a study or trial: `hardware`, `estimate`, `{offset_s: x}`, or `{estimate: {max_offset_s: ...,
+/// baseline_s: ..., min_peak_correlation: ..., ambiguity_margin: ...}}`.
 SyncSpec parse_sync(const YamlDocument& doc, const YAML::Node& node, const std::string& what) {
   SyncSpec sync;
   if (node.IsScalar()) {
-    doc.get_choice(node, what, {"hardware"});
+    sync.mode = doc.get_choice(node, what, {"hardware", "estimate"}) == "estimate" ? SyncMode::estimate
+                                                                                   : SyncMode::hardware;
     return sync;
   }
-  doc.check_keys(node, {"offset_s"}, what);
-  sync.hardware = false;
-  sync.offset_s = doc.get_double(doc.required(node, "offset_s", what), yaml_path(what, "offset_s"));
+  doc.check_keys(node, {"offset_s", "estimate"}, what);
+  const auto offset = doc.optional(node, "offset_s");
+  const auto estimate = doc.optional(node, "estimate");
+  if (offset.has_value() == estimate.has_value())
+    doc.fail(node, fmt::format("{}: expected exactly one of offset_s or estimate", what));
+  if (offset) {
+    sync.mode = SyncMode::offset;
+    sync.offset_s = doc.get_double(*offset, yaml_path(what, "offset_s"));
+    return sync;
+  }
+  sync.mode = SyncMode::estimate;
+  const std::string where = yaml_path(what, "estimate");
+  doc.check_keys(*estimate, {"max_offset_s", "baseline_s", "min_peak_correlation", "ambiguity_margin"}, where);
+  for (auto [key, field] : {std::pair{"max_offset_s", &sync.estimate.max_offset_s},
+                            std::pair{"baseline_s", &sync.estimate.baseline_s},
+                            std::pair{"min_peak_correlation", &sync.estimate.min_peak_correlation},
+                            std::pair{"ambiguity_margin", &sync.estimate.ambiguity_margin}})
+    if (const auto v = doc.optional(*estimate, key)) *field = doc.get_double(*v, yaml_path(where, key));
+  try {
+    sync.estimate.validate();
+  } catch (const std::invalid_argument& e) {
+    doc.fail(*estimate, fmt::format("{}: {}", where, e.what()));
+  }
   return sync;
 }
 
@@ -571,30 +595,85 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     file("markers", source.markers, markers_spec);
     const std::string& femur_display = femur_spec.display;
     const std::string& markers_display = markers_spec.display;
-    const SyncSpec sync =
+    SyncSpec sync =
         doc.optional(t, "sync") ? parse_sync(doc, t["sync"], trial_what + ": sync") : study_sync;
-    if (!sync.hardware && markers_spec.format == "csv")
+    if (sync.mode != SyncMode::hardware && markers_spec.format == "csv")
       doc.fail(t, fmt::format("{}: sync with an offset needs a marker recording with its own time base (C3D or TRC); "
                               "a study CSV is synchronised by its rows",
                               trial_what));
 
-    const auto read_imu = [&](const fs::path& path, const FileSpec& spec) {
-      if (spec.format == "csv") return read_imu_csv(path, spec.display, study.sample_rate_hz, loaded.limits);
+    TrialInventory inventory;
+    const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role) {
+      FileInventory entry{role, spec.display, spec.format, study.sample_rate_hz, 0.0, "gyr, acc", 0};
+      if (spec.format == "csv") {
+        CsvTable table = read_imu_csv(path, spec.display, study.sample_rate_hz, loaded.limits);
+        entry.duration_s = static_cast<double>(table.rows) / study.sample_rate_hz;
+        inventory.files.push_back(entry);
+        return table;
+      }
       RecordingRequest request{path, spec.display, spec.format, spec.sensor, study.sample_rate_hz};
-      return imu_as_study_table(read_imu_recording(request), study.sample_rate_hz, loaded.limits.rate_tolerance);
+      const ImuTable imu = read_imu_recording(request);
+      entry.rate_hz = imu.rate_hz;
+      entry.duration_s = imu.rate_hz > 0.0 ? static_cast<double>(imu.samples()) / imu.rate_hz : 0.0;
+      entry.contents = (imu.sensor.empty() ? std::string() : "sensor " + imu.sensor + ": ") +
+                      (imu.gyr_rad_s.rows() ? "gyr" : "no gyr") + (imu.acc_m_s2.rows() ? ", acc" : ", no acc") +
+                      (imu.global_from_sensor.empty() ? "" : ", orientation") +
+                      (imu.rate_source.empty() ? "" : "; rate from " + imu.rate_source);
+      entry.gaps = imu.dropped_samples;
+      inventory.files.push_back(entry);
+      return imu_as_study_table(imu, study.sample_rate_hz, loaded.limits.rate_tolerance);
     };
-    CsvTable femur = read_imu(source.imu_femur, femur_spec);
-    CsvTable tibia = read_imu(source.imu_tibia, tibia_spec);
+    CsvTable femur = read_imu(source.imu_femur, femur_spec, "imu_femur");
+    CsvTable tibia = read_imu(source.imu_tibia, tibia_spec, "imu_tibia");
     MarkerColumns columns;
     CsvTable markers;
     if (markers_spec.format == "csv") {
       markers = read_marker_csv(source.markers, markers_display, marker_names, specimen_display, study.sample_rate_hz,
                                 loaded.limits.rate_tolerance, columns);
+      inventory.files.push_back({"markers", markers_display, "csv", study.sample_rate_hz,
+                                 static_cast<double>(markers.rows) / study.sample_rate_hz,
+                                 fmt::format("{} cluster markers", marker_names.size()), 0});
     } else {
       std::vector<double> imu_time(femur.rows);
       for (std::size_t r = 0; r < femur.rows; ++r) imu_time[r] = femur.at(r, 0);
       const MarkerTable recording =
           read_marker_recording(RecordingRequest{source.markers, markers_display, markers_spec.format, "", 0.0});
+      {
+        FileInventory entry{"markers", markers_display, markers_spec.format, recording.rate_hz, 0.0, "", 0};
+        entry.duration_s = recording.rate_hz > 0.0 ? static_cast<double>(recording.frames()) / recording.rate_hz : 0.0;
+        for (int label : cluster_label_indices(recording, marker_names, file_labels))
+          entry.gaps += recording.gap_frames[static_cast<std::size_t>(label)];
+        entry.contents = fmt::format("{} cluster markers of {} labels, units {}", marker_names.size(),
+                                    recording.labels.size(), recording.units.empty() ? "?" : recording.units);
+        inventory.files.push_back(entry);
+      }
+      if (sync.mode == SyncMode::estimate) {
+        // The gyroscopes in rad/s, an implausible sample unknown (whether it later is an error or a gap).
+        const auto gyroscope = [&](const CsvTable& imu, const FileSpec& spec) {
+          const double factor = spec.format == "csv" ? gyr_factor : 1.0;
+          Series3 g(static_cast<Eigen::Index>(imu.rows), 3);
+          for (std::size_t r = 0; r < imu.rows; ++r)
+            for (int k = 0; k < 3; ++k) {
+              const double v = factor * imu.at(r, static_cast<std::size_t>(1 + k));
+              g(static_cast<Eigen::Index>(r), k) = std::abs(v) <= loaded.limits.gyroscope_rad_s ? v : kNaN;
+            }
+          return g;
+        };
+        const std::size_t n = std::min(femur.rows, tibia.rows);
+        Series3 femur_gyr = gyroscope(femur, femur_spec).topRows(static_cast<Eigen::Index>(n));
+        Series3 tibia_gyr = gyroscope(tibia, tibia_spec).topRows(static_cast<Eigen::Index>(n));
+        const Eigen::VectorXd imu_time_s =
+            Eigen::Map<const Eigen::VectorXd>(imu_time.data(), static_cast<Eigen::Index>(n));
+        const ClockOffsetResult estimated =
+            estimate_marker_clock_offset(recording, study.specimen, file_labels, femur_gyr, tibia_gyr, imu_time_s,
+                                         loaded.pipeline.tracking, sync.estimate);
+        if (!estimated.found)
+          doc.fail(doc.optional(t, "sync") ? t["sync"] : t,
+                   fmt::format("{}: sync: estimate: {} ({})", trial_what, estimated.problem, markers_display));
+        sync.offset_s = estimated.offset_s;
+        inventory.sync_peak_correlation = estimated.peak_correlation;
+        inventory.sync_second_peak_correlation = estimated.second_peak_correlation;
+      }
       markers = markers_as_study_table(recording, marker_names, file_labels, sync, imu_time, study.sample_rate_hz,
                                        loaded.limits.rate_tolerance);
       columns.names = marker_names;
@@ -605,7 +684,6 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     }
     // Files of other formats need not end together (an Xsens export per sensor): the trial is their common span.
     const bool foreign = femur_spec.format != "csv" || tibia_spec.format != "csv" || markers_spec.format != "csv";
-    TrialInventory inventory;
     if (foreign) {
       const std::size_t common = std::min({femur.rows, tibia.rows, markers.rows});
       inventory.trimmed_samples = static_cast<int>(std::max({femur.rows, tibia.rows, markers.rows}) - common);
@@ -631,7 +709,17 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     inventory.implausible_marker_samples = check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
                                                        "marker coordinate", "m", "markers_m", lim.marker_m, "m");
     inventory.formats = femur_spec.format + ", " + tibia_spec.format + ", " + markers_spec.format;
-    inventory.sync = sync.hardware ? "hardware" : fmt::format("offset {} s (markers resampled)", sync.offset_s);
+    inventory.sync_mode = sync.mode == SyncMode::hardware ? "hardware"
+                          : sync.mode == SyncMode::offset ? "offset"
+                                                          : "estimate";
+    inventory.sync_offset_s = sync.offset_s;
+    inventory.sync = sync.mode == SyncMode::hardware ? "hardware"
+                     : sync.mode == SyncMode::offset
+                         ? fmt::format("offset {} s (markers resampled)", sync.offset_s)
+                         : fmt::format("estimated offset {:.4f} s (correlation peak {:.3f}, next {:.3f}; markers "
+                                       "resampled)",
+                                       sync.offset_s, inventory.sync_peak_correlation,
+                                       inventory.sync_second_peak_correlation);
     if (femur.rows == 0) throw InputError(femur_display, 2, trial_what + ": no data rows after the header");
     check_synchronised(femur, tibia, study.sample_rate_hz, info.id);
     check_synchronised(femur, markers, study.sample_rate_hz, info.id);

@@ -4,6 +4,7 @@
 // Every problem is an InputError naming the file and line (YAML node mark, 1-based CSV line) and what was
 // expected.
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,17 @@ struct MarkerGaps {
   int longest_gap = 0;  ///< samples in the longest run
 };
 
+/// One trial file as read: what `imualign check` shows per file of a trial in another format than the study CSV.
+struct FileInventory {
+  std::string role;      ///< imu_femur, imu_tibia or markers
+  std::string file;      ///< as named in messages (relative to the study folder)
+  std::string format;    ///< csv, c3d, trc, xsens, apdm, sto
+  double rate_hz = 0.0;  ///< the file's own rate (0 when it gives none)
+  double duration_s = 0.0;
+  std::string contents;  ///< sensor and channels, or the markers used of the file's labels
+  long gaps = 0;         ///< dropped IMU samples, or gap frames over the markers used
+};
+
 struct TrialInventory {
   int samples = 0;
   double duration_s = 0.0;          ///< samples / sample_rate_hz
@@ -49,7 +61,12 @@ struct TrialInventory {
   int implausible_marker_samples = 0;  ///< marker positions made gaps (limits.on_implausible: gap)
   int trimmed_samples = 0;  ///< samples past the common span of files of other formats, dropped
   std::string formats;      ///< formats of imu_femur, imu_tibia, markers
-  std::string sync;         ///< how markers and IMUs were synchronised
+  std::vector<FileInventory> files;  ///< per file, for trials with a file in another format than the study CSV
+  std::string sync;         ///< how markers and IMUs were synchronised, in words
+  std::string sync_mode = "hardware";  ///< hardware, offset or estimate (study.yaml `sync:`)
+  double sync_offset_s = 0.0;          ///< marker time = IMU time + sync_offset_s (0 for hardware)
+  double sync_peak_correlation = std::numeric_limits<double>::quiet_NaN();  ///< estimate: correlation at the offset
+  double sync_second_peak_correlation = std::numeric_limits<double>::quiet_NaN();  ///< estimate: next best peak
 };
 
 struct LoadedStudy {

@@ -14,7 +14,8 @@ const char* const kWindowsCsvHeader =
     "err_sagittal_deg,sensor_x,sensor_y,sensor_z,cost,iterations,converged,identifiable,samples_used,"
     "invalid_frames,termination";
 const char* const kAlignmentCsvHeader =
-    "trial,bone,qw,qx,qy,qz,bias_x,bias_y,bias_z,rms_rad_s,angle_to_pooled_deg,samples_used,converged,identifiable";
+    "trial,bone,qw,qx,qy,qz,bias_x,bias_y,bias_z,rms_rad_s,angle_to_pooled_deg,samples_used,converged,identifiable,"
+    "sync,sync_offset_s,sync_peak";
 
 namespace {
 
@@ -47,15 +48,20 @@ std::string windows_csv(const PipelineResult& result) {
   return out;
 }
 
-std::string alignment_csv(const PipelineResult& result) {
+std::string alignment_csv(const PipelineResult& result, const std::vector<TrialSyncRecord>& sync) {
   std::string out = std::string(kAlignmentCsvHeader) + "\n";
   for (const AlignmentRecord& a : result.alignments) {
     Eigen::Quaterniond q = a.ct_from_sensor.normalized();
     if (q.w() < 0) q.coeffs() = -q.coeffs();  // one sign for q ~ -q, so tables compare by eye
-    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(a.label), to_string(a.bone), num(q.w()),
-                       num(q.x()), num(q.y()), num(q.z()), num(a.bias_in_sensor.x()), num(a.bias_in_sensor.y()),
-                       num(a.bias_in_sensor.z()), num(a.residual_rms_rad_s), num(a.angle_to_pooled_deg), a.samples_used,
-                       a.converged ? 1 : 0, a.identifiable ? 1 : 0);
+    std::string sync_columns = ",,";
+    for (const TrialSyncRecord& s : sync)
+      if (s.trial == a.label)
+        sync_columns = fmt::format("{},{},{}", csv_field(s.mode), num(s.offset_s), num(s.peak_correlation));
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(a.label), to_string(a.bone),
+                       num(q.w()), num(q.x()), num(q.y()), num(q.z()), num(a.bias_in_sensor.x()),
+                       num(a.bias_in_sensor.y()), num(a.bias_in_sensor.z()), num(a.residual_rms_rad_s),
+                       num(a.angle_to_pooled_deg), a.samples_used, a.converged ? 1 : 0, a.identifiable ? 1 : 0,
+                       sync_columns);
   }
   return out;
 }

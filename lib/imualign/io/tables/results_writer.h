@@ -1,6 +1,7 @@
 #pragma once
 // Text of the pipeline's result tables: results/windows.csv, results/alignment.csv, results/run.json.
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -15,7 +16,17 @@ extern const char* const kAlignmentCsvHeader;
 std::string windows_csv(const PipelineResult& result);
 /// One windows.csv data row (kWindowsCsvHeader columns), without the line end: reused by sweep.csv.
 std::string windows_csv_row(const WindowRecord& record);
-std::string alignment_csv(const PipelineResult& result);
+/// How one trial's optical and inertial clocks were matched (study.yaml `sync:`), for alignment.csv.
+struct TrialSyncRecord {
+  std::string trial;
+  std::string mode;               ///< hardware, offset or estimate
+  double offset_s = 0.0;          ///< marker time = IMU time + offset_s
+  double peak_correlation = 0.0;  ///< estimate only; NaN (written empty) otherwise
+};
+
+/// alignment.csv; a per-trial row carries its trial's sync columns (sync, sync_offset_s, sync_peak) when `sync`
+/// names the trial, the pooled rows leave them empty.
+std::string alignment_csv(const PipelineResult& result, const std::vector<TrialSyncRecord>& sync = {});
 
 /// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows.
 nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration);
