@@ -149,8 +149,14 @@ ClockOffsetResult estimate_clock_offset(const std::vector<RateNorm>& inertial, c
   for (std::size_t b = 0; b < inertial.size(); ++b) {
     mean_g.push_back(finite_mean(inertial[b].rate_rad_s));
     mean_o.push_back(finite_mean(optical[b].rate_rad_s));
-    needed.push_back(std::max(3L, static_cast<long>(std::ceil(options.min_overlap *
-                                                              static_cast<double>(finite_count(inertial[b].rate_rad_s))))));
+    // The shorter of the two valid spans, in inertial samples: a short marker trial inside a long IMU recording
+    // pairs all of its frames at the right lag.
+    const Eigen::VectorXd& to = optical[b].time_s;
+    const double optical_dt = to.size() > 1 ? (to[to.size() - 1] - to[0]) / static_cast<double>(to.size() - 1) : 0.0;
+    const double optical_samples =
+        static_cast<double>(finite_count(optical[b].rate_rad_s)) * optical_dt / result.step_s;
+    const double shorter = std::min(static_cast<double>(finite_count(inertial[b].rate_rad_s)), optical_samples);
+    needed.push_back(std::max(3L, static_cast<long>(std::ceil(options.min_overlap * shorter))));
   }
   for (long l = -lags; l <= lags; ++l) {
     const double tau = static_cast<double>(l) * result.step_s;
@@ -189,8 +195,8 @@ ClockOffsetResult estimate_clock_offset(const std::vector<RateNorm>& inertial, c
     if (std::isfinite(r[i]) && (peak < 0 || r[i] > r[static_cast<std::size_t>(peak)])) peak = static_cast<long>(i);
   if (peak < 0) {
     result.problem = fmt::format(
-        "no lag within +-{} s pairs {:.0f} % of the samples with a moving optical rate; the recordings do not "
-        "overlap enough in time",
+        "no lag within +-{} s pairs {:.0f} % of the shorter recording's samples with a known rate (the optical one "
+        "where the cluster is tracked); the recordings do not overlap enough in time",
         options.max_offset_s, 100.0 * options.min_overlap);
     return result;
   }

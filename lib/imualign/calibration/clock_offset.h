@@ -29,7 +29,9 @@ struct RateNorm {
 struct ClockOffsetOptions {
   double max_offset_s = 5.0;   ///< |tau| searched, s; default 5. A peak on the edge of the range is refused
   double baseline_s = 0.06;    ///< smoothing baseline of both rate norms, s; default 0.06 (3 frames each side at 100 Hz)
-  double min_overlap = 0.5;    ///< fraction of the inertial samples that must pair at every lag; default 0.5
+  /// Fraction of the shorter recording's samples with a known rate (inertial, or optical where tracked) that must
+  /// pair at a lag for it to count; default 0.5
+  double min_overlap = 0.5;
   /// Smallest peak correlation accepted; default 0.5. Below it the two signals do not share the motion.
   double min_peak_correlation = 0.5;
   /// A second local maximum at least min_peak_separation_s away whose correlation is within this margin of the
