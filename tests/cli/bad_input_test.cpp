@@ -185,8 +185,10 @@ std::vector<BadInput> cases() {
   c.push_back({"imu-text", "a word in a number column", field(kImu, 50, 4, "abc"), 2,
                "imu_femur.csv:50: column 'acc_x': expected a number, found 'abc'"});
   c.push_back({"imu-empty-field", "an empty IMU field", field(kImu, 51, 2, ""), 2,
-               "imu_femur.csv:51: column 'gyr_y': expected a number, found an empty field"});
-  c.push_back({"imu-nan", "NaN in an IMU column", field(kImu, 52, 3, "NaN"), 2, "imu_femur.csv:52: column 'gyr_z': expected a number, found NaN"});
+               "imu_femur.csv:51: column 'gyr_y': expected a number, found an empty field or NaN; a sample is complete or, "
+               "when dropped, empty in all six channels"});
+  c.push_back({"imu-nan", "NaN in an IMU column", field(kImu, 52, 3, "NaN"), 2,
+               "imu_femur.csv:52: column 'gyr_z': expected a number, found an empty field or NaN"});
   c.push_back({"imu-inf", "inf in an IMU column", field(kImu, 53, 6, "inf"), 2,
                "imu_femur.csv:53: column 'acc_z': expected a finite number, found 'inf'"});
   c.push_back({"imu-overflow", "1e999 (overflows a double)", field(kImu, 54, 1, "1e999"), 2, "number out of range: '1e999'"});

@@ -179,7 +179,8 @@ TEST_F(CheckCliTest, CollinearClusterMarkers) {
 TEST_F(CheckCliTest, NanInImuData) {
   replace_line(dir_.path() / "trials/T03/imu_femur.csv", 101, "0.99,0.1,0.2,0.3,nan,0.1,9.8");
   expect_invalid(at("trials/T03/imu_femur.csv") + ":101",
-                 "column 'acc_x': expected a number, found NaN (gaps are not allowed in this column)");
+                 "column 'acc_x': expected a number, found an empty field or NaN; a sample is complete or, when "
+                 "dropped, empty in all six channels");
 }
 
 TEST_F(CheckCliTest, RelativeStudyPathGivesRelativeFileNames) {

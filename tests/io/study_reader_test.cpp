@@ -369,14 +369,33 @@ TEST_F(StudyReaderTest, NanInImuData) {
   const InputError e = read_error();
   EXPECT_EQ(e.file(), shown("trials/T02/imu_femur.csv"));
   EXPECT_EQ(e.line(), 20);
-  EXPECT_THAT(e.message(), HasSubstr("column 'gyr_y': expected a number, found NaN (gaps are not allowed"));
+  EXPECT_THAT(e.message(), HasSubstr("column 'gyr_y': expected a number, found an empty field or NaN; a sample is "
+                                     "complete or, when dropped, empty in all six channels"));
 }
 
 TEST_F(StudyReaderTest, EmptyFieldInImuData) {
   replace_line(at("trials/T01/imu_tibia.csv"), 7, "0.05,0.1,0.2,0.2,,0.1,9.8");
   const InputError e = read_error();
   EXPECT_EQ(e.line(), 7);
-  EXPECT_THAT(e.message(), HasSubstr("column 'acc_x': expected a number, found an empty field"));
+  EXPECT_THAT(e.message(), HasSubstr("column 'acc_x': expected a number, found an empty field or NaN"));
+}
+
+TEST_F(StudyReaderTest, ADroppedImuSampleIsAGapAndCounted) {
+  // As `imualign convert` writes a dropped Xsens packet: the time, then six empty channels.
+  replace_line(at("trials/T01/imu_tibia.csv"), 7, "0.05,,,,,,");
+  replace_line(at("trials/T01/imu_tibia.csv"), 8, "0.06,NaN,NaN,NaN,NaN,NaN,NaN");
+  const LoadedStudy loaded = read_study(study_);
+  const Trial& t = loaded.study.trials[0];
+  for (Eigen::Index row : {5, 6}) {  // lines 7 and 8
+    EXPECT_TRUE(t.imu_tibia.gyr_rad_s.row(row).array().isNaN().all()) << row;
+    EXPECT_TRUE(t.imu_tibia.acc_m_s2.row(row).array().isNaN().all()) << row;
+  }
+  EXPECT_TRUE(t.imu_tibia.gyr_rad_s.row(4).allFinite());
+  EXPECT_TRUE(t.imu_tibia.gyr_rad_s.row(7).allFinite());
+  const auto& files = loaded.inventory[0].files;
+  const auto tibia = std::find_if(files.begin(), files.end(), [](const FileInventory& f) { return f.role == "imu_tibia"; });
+  ASSERT_NE(tibia, files.end());
+  EXPECT_EQ(tibia->gaps, 2);
 }
 
 TEST_F(StudyReaderTest, InfiniteMarkerCoordinate) {

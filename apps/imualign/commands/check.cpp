@@ -119,7 +119,12 @@ void print_inventory(const LoadedStudy& loaded) {
     }
     fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f}{}\n", info.id, to_string(info.plane),
                to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, gaps);
-    if (!inv.formats.empty() && inv.formats != "csv, csv, csv") {
+    const bool foreign = !inv.formats.empty() && inv.formats != "csv, csv, csv";
+    for (const FileInventory& f : inv.files)
+      if (!foreign && f.gaps > 0 && f.role != "markers")
+        fmt::print("{:<10} {:<9} {}: {} dropped samples (all six channels empty), skipped as gaps\n", "", f.role,
+                   escape_for_terminal(f.file), f.gaps);
+    if (foreign) {
       for (const FileInventory& f : inv.files)
         fmt::print("{:<10} {:<9} {} ({}): {} Hz, {:.2f} s, {}{}\n", "", f.role, escape_for_terminal(f.file), f.format,
                    f.rate_hz > 0.0 ? fmt::format("{:g}", f.rate_hz) : std::string("no rate"), f.duration_s,

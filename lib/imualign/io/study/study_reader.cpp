@@ -250,18 +250,38 @@ int check_range(CsvTable& table, const std::vector<std::array<int, 3>>& groups, 
   return gaps;
 }
 
+/// A study IMU CSV; `gap_samples` (when given) counts the dropped samples (all six channels empty).
 CsvTable read_imu_csv(const fs::path& path, const std::string& display, double sample_rate_hz,
-                      const PlausibilityLimits& limits) {
+                      const PlausibilityLimits& limits, long* gap_samples = nullptr) {
   CsvTable table = read_csv(
       path,
       [&](const std::vector<std::string>& header) {
         if (header != kImuHeader)
           throw InputError(display, 1, fmt::format("wrong IMU header: expected '{}', found '{}'",
                                                    joined(kImuHeader, ","), joined(header, ",")));
-        return std::vector<CsvColumn>(header.size(), CsvColumn::number);
+        std::vector<CsvColumn> kinds(header.size(), CsvColumn::number_or_gap);
+        kinds[0] = CsvColumn::number;
+        return kinds;
       },
       display);
   check_time_column(table, 0, sample_rate_hz, limits.rate_tolerance);
+  // A dropped sample (as `imualign convert` writes one) leaves all six channels empty; it is a gap the windows and
+  // the alignment skip. A row with some channels and not others is damaged, not dropped.
+  if (gap_samples) *gap_samples = 0;
+  for (std::size_t r = 0; r < table.rows; ++r) {
+    int missing = 0;
+    std::size_t first_missing = 0;
+    for (std::size_t c = 1; c <= 6; ++c)
+      if (std::isnan(table.at(r, c))) {
+        if (missing++ == 0) first_missing = c;
+      }
+    if (missing == 6 && gap_samples) ++*gap_samples;
+    if (missing != 0 && missing != 6)
+      throw InputError(display, CsvTable::line_of_row(r),
+                       fmt::format("column '{}': expected a number, found an empty field or NaN; a sample is complete "
+                                   "or, when dropped, empty in all six channels",
+                                   table.header[first_missing]));
+  }
   return table;
 }
 
@@ -606,7 +626,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role) {
       FileInventory entry{role, spec.display, spec.format, study.sample_rate_hz, 0.0, "gyr, acc", 0};
       if (spec.format == "csv") {
-        CsvTable table = read_imu_csv(path, spec.display, study.sample_rate_hz, loaded.limits);
+        CsvTable table = read_imu_csv(path, spec.display, study.sample_rate_hz, loaded.limits, &entry.gaps);
         entry.duration_s = static_cast<double>(table.rows) / study.sample_rate_hz;
         inventory.files.push_back(entry);
         return table;
