@@ -94,6 +94,17 @@ std::vector<BadInput> cases() {
                2, "imu_femur.csv:3001: time_s: 3000 samples over 29.99 s is 100 Hz, but sample_rate_hz is 70"});
   c.push_back({"rate-1.5pct", "time column at 101.5 Hz in a 100 Hz study", [](const fs::path& d) { retime(d, kImu, 101.5); }, 2,
                "is 101.5 Hz, but sample_rate_hz is 100 (more than 1 % apart"});
+  c.push_back({"sync-unknown", "an unknown sync: mode", [](const fs::path& d) { add_to_study(d, "sync: gps\n"); }, 2,
+               "study.yaml:12: sync: expected one of hardware, estimate, found 'gps'"});
+  c.push_back({"sync-both", "sync: with both an offset and an estimate",
+               [](const fs::path& d) { add_to_study(d, "sync: {offset_s: 0.1, estimate: {}}\n"); }, 2,
+               "sync: expected exactly one of offset_s or estimate"});
+  c.push_back({"sync-estimate-option", "a negative search range for sync: estimate",
+               [](const fs::path& d) { add_to_study(d, "sync: {estimate: {max_offset_s: -1}}\n"); }, 2,
+               "sync.estimate: max_offset_s must be positive and finite, got -1"});
+  c.push_back({"sync-estimate-csv", "sync: estimate for study CSV markers (no own clock)",
+               [](const fs::path& d) { add_to_study(d, "sync: estimate\n"); }, 2,
+               "trial T01: sync: estimate needs a marker recording with its own time base (C3D or TRC)"});
   c.push_back({"limits-unknown-key", "unknown key in limits:", [](const fs::path& d) { add_to_study(d, "limits: {gyro: 3}\n"); },
                2, "study.yaml:12: unknown key 'gyro'"});
   c.push_back({"limits-negative", "negative limit", [](const fs::path& d) { add_to_study(d, "limits: {markers_m: -1}\n"); }, 2,

@@ -184,7 +184,9 @@ SyncSpec parse_sync(const YamlDocument& doc, const YAML::Node& node, const std::
   try {
     sync.estimate.validate();
   } catch (const std::invalid_argument& e) {
-    doc.fail(*estimate, fmt::format("{}: {}", where, e.what()));
+    std::string what_failed = e.what();
+    if (const auto colon = what_failed.find(": "); colon != std::string::npos) what_failed.erase(0, colon + 2);
+    doc.fail(*estimate, fmt::format("{}: {}", where, what_failed));
   }
   return sync;
 }
@@ -618,9 +620,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     SyncSpec sync =
         doc.optional(t, "sync") ? parse_sync(doc, t["sync"], trial_what + ": sync") : study_sync;
     if (sync.mode != SyncMode::hardware && markers_spec.format == "csv")
-      doc.fail(t, fmt::format("{}: sync with an offset needs a marker recording with its own time base (C3D or TRC); "
-                              "a study CSV is synchronised by its rows",
-                              trial_what));
+      doc.fail(t, fmt::format("{}: sync: {} needs a marker recording with its own time base (C3D or TRC); a "
+                              "study CSV is synchronised by its rows",
+                              trial_what, sync.mode == SyncMode::offset ? "offset_s" : "estimate"));
 
     TrialInventory inventory;
     const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role) {
