@@ -44,6 +44,28 @@ void require_regular_file(const std::filesystem::path& path, const std::string& 
   check_mode(st.st_mode, display_name);
 }
 
+std::string read_text_head(const std::filesystem::path& path, const std::string& display_name, std::size_t bytes) {
+  require_regular_file(path, display_name);
+  Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+  if (f.fd < 0) throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw InputError(display_name, 0, fmt::format("cannot read file: {}", std::strerror(errno)));
+  check_mode(st.st_mode, display_name);
+  std::string text(bytes, '\0');
+  std::size_t used = 0;
+  while (used < bytes) {
+    const ssize_t n = ::read(f.fd, text.data() + used, bytes - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(display_name, 0, fmt::format("read error: {}", std::strerror(errno)));
+    }
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  text.resize(used);
+  return text;
+}
+
 std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
                            std::size_t max_bytes) {
   require_regular_file(path, display_name);

@@ -16,6 +16,10 @@ inline constexpr std::size_t kMaxInputFileBytes = std::size_t{1} << 30;
 std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
                            std::size_t max_bytes = kMaxInputFileBytes);
 
+/// The first `bytes` bytes of a regular file (all of it when shorter), with read_text_file's checks and errors:
+/// for telling a format from its first line without reading a large file twice.
+std::string read_text_head(const std::filesystem::path& path, const std::string& display_name, std::size_t bytes);
+
 /// Throws the same errors as read_text_file without reading: for checks made before a pipeline runs.
 void require_regular_file(const std::filesystem::path& path, const std::string& display_name);
 

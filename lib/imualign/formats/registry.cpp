@@ -95,7 +95,8 @@ std::string detect_format(const std::filesystem::path& path, const std::string& 
   const std::string ext = lower(path.extension().string());
   if (ext == ".csv") {
     // An APDM export announces itself in its first line; anything else is the study format's CSV.
-    const std::string text = read_text_file(path, display_name);
+    // The first 64 KiB hold the first line of any APDM export (its sensor labels); the file is read whole later.
+    const std::string text = read_text_head(path, display_name, std::size_t{1} << 16);
     std::string_view first(text);
     if (first.substr(0, 3) == "\xEF\xBB\xBF") first.remove_prefix(3);
     first = first.substr(0, first.find('\n'));
