@@ -256,6 +256,35 @@ TEST(Phantom, SameSeedGivesBitIdenticalStudies) {
   EXPECT_TRUE(differs_from_other_seed);
 }
 
+TEST(Phantom, ASelectionOfTrialsIsBitIdenticalToThoseTrialsOfTheWholeStudy) {
+  // What sweeps rely on to simulate only the trials a unit needs.
+  const PhantomConfig config = phantom_preset("paper");
+  const PhantomStudy whole = simulate_phantom(config, 7);
+  const PhantomStudy some = simulate_phantom(config, 7, [](const TrialInfo& t) {
+    return t.plane == MovementPlane::horizontal || t.id == "T02";
+  });
+  std::vector<const Trial*> expected;
+  for (const Trial& t : whole.study.trials)
+    if (t.info.plane == MovementPlane::horizontal || t.info.id == "T02") expected.push_back(&t);
+  ASSERT_EQ(some.study.trials.size(), expected.size());
+  ASSERT_EQ(some.truth.trials.size(), expected.size());
+  ASSERT_EQ(expected.size(), 7u);  // T02 and the 6 horizontal trials
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    const Trial& x = some.study.trials[i];
+    const Trial& y = *expected[i];
+    EXPECT_EQ(x.info.id, y.info.id);
+    ASSERT_EQ(x.imu_femur.gyr_rad_s.size(), y.imu_femur.gyr_rad_s.size());
+    EXPECT_TRUE(
+        bitwise_equal(x.imu_femur.gyr_rad_s.data(), y.imu_femur.gyr_rad_s.data(), x.imu_femur.gyr_rad_s.size()));
+    EXPECT_TRUE(bitwise_equal(x.imu_tibia.acc_m_s2.data(), y.imu_tibia.acc_m_s2.data(), x.imu_tibia.acc_m_s2.size()));
+    for (std::size_t m = 0; m < x.markers.positions_in_lab.size(); ++m)
+      EXPECT_TRUE(bitwise_equal(x.markers.positions_in_lab[m].data(), y.markers.positions_in_lab[m].data(),
+                                x.markers.positions_in_lab[m].size()));
+  }
+  for (std::size_t k = 0; k < whole.study.specimen.tibia.cluster.size(); ++k)
+    EXPECT_EQ(some.study.specimen.tibia.cluster[k].position_in_ct, whole.study.specimen.tibia.cluster[k].position_in_ct);
+}
+
 PlaneAngles planes_of(const Eigen::Vector3d& v, Bone bone) {
   if (bone == Bone::femur) return {deg_from_rad(std::atan2(v.y(), v.x())), deg_from_rad(std::atan2(v.z(), v.x()))};
   return {deg_from_rad(std::atan2(v.y(), v.z())), deg_from_rad(std::atan2(v.x(), v.z()))};

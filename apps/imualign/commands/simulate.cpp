@@ -1,14 +1,17 @@
-// `imualign simulate OUT [--seed N] [--preset NAME] [--layout study|is2b] [--force]`: writes a digital cadaver phantom
-// study (the paper's 18 trials) with its truth.yaml to the folder OUT, as an imualign-study/1 folder (default) or as an
-// IS2B dataset folder (docs/formats/is2b.md).
+// `imualign simulate OUT [--seed N] [--preset NAME] [--layout study|is2b] [--duration-s S] [--trials ID,...]
+// [--force]`: writes a digital cadaver phantom study (the paper's 18 trials, or those named) with its truth.yaml to the
+// folder OUT, as an imualign-study/1 folder (default) or as an IS2B dataset folder (docs/formats/is2b.md).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
 
 #include "commands/command.h"
+#include "imualign/core/error.h"
 #include "imualign/io/study/is2b_dataset.h"
 #include "imualign/io/study/study_writer.h"
 #include "imualign/simulation/phantom.h"
@@ -21,14 +24,35 @@ struct SimulateOptions {
   std::uint64_t seed = 1;
   std::string preset = "paper";
   std::string layout = "study";
+  double duration_s = 0.0;          ///< 0: the preset's trial_duration_s
+  std::vector<std::string> trials;  ///< empty: every trial of the design
   bool force = false;
 };
 
 int simulate(const SimulateOptions& o, const GlobalOptions& global) {
   const auto start = std::chrono::steady_clock::now();
-  const PhantomConfig config = phantom_preset(o.preset);
+  PhantomConfig config = phantom_preset(o.preset);
+  if (o.duration_s > 0.0) {
+    config.trial_duration_s = o.duration_s;
+    const long samples = std::lround(o.duration_s * config.sample_rate_hz);
+    const long needed = config.windows.offset + static_cast<long>(config.windows.count) * config.windows.length;
+    if (samples < needed)
+      throw InputError("--duration-s", 0,
+                       fmt::format("{} s gives {} samples at {} Hz; the preset's windows need {} ({} x {} from {})",
+                                   o.duration_s, samples, config.sample_rate_hz, needed, config.windows.count,
+                                   config.windows.length, config.windows.offset));
+  }
+  std::vector<std::string> known;
+  for (const TrialInfo& t : phantom_trial_design(config)) known.push_back(t.id);
+  for (const std::string& id : o.trials)
+    if (std::find(known.begin(), known.end(), id) == known.end())
+      throw InputError("--trials", 0,
+                       fmt::format("no trial '{}' in the design of preset {} ({} to {})", id, o.preset, known.front(),
+                                   known.back()));
   if (global.verbose) fmt::print(stderr, "simulating preset {} with seed {}\n", o.preset, o.seed);
-  const PhantomStudy phantom = simulate_phantom(config, o.seed);
+  const PhantomStudy phantom = simulate_phantom(config, o.seed, [&](const TrialInfo& t) {
+    return o.trials.empty() || std::find(o.trials.begin(), o.trials.end(), t.id) != o.trials.end();
+  });
   if (o.layout == "is2b") {
     const MatVersion version = mat73_supported() ? MatVersion::mat73 : MatVersion::mat5;
     write_is2b_phantom(phantom, o.out, version, o.force);
@@ -73,6 +97,10 @@ const CommandRegistration registration{
                      "study: an imualign-study/1 folder; is2b: the IS2B dataset layout (.mat files, ct.mat, align.mat)")
           ->default_val("study")
           ->check(CLI::IsMember({"study", "is2b"}));
+      sub.add_option("--duration-s", o->duration_s, "length of every trial in seconds (default: the preset's, 30)")
+          ->check(CLI::Range(1.0, 3600.0));
+      sub.add_option("--trials", o->trials, "simulate only these trials of the design, e.g. T01,T05 (default: all)")
+          ->delimiter(',');
       sub.add_flag("--force", o->force, "replace OUT when it already holds a study (its results/ included)");
       return [o, &global] { return simulate(*o, global); };
     }};

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -66,8 +67,7 @@ std::string read_text_head(const std::filesystem::path& path, const std::string&
   return text;
 }
 
-std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
-                           std::size_t max_bytes) {
+FileBytes read_file_bytes(const std::filesystem::path& path, const std::string& display_name, std::size_t max_bytes) {
   require_regular_file(path, display_name);
   // O_NONBLOCK: should the path have been replaced by a FIFO since the check, open() must not wait for a writer;
   // fstat on the open descriptor then decides.
@@ -80,16 +80,22 @@ std::string read_text_file(const std::filesystem::path& path, const std::string&
   if (size > max_bytes)
     throw InputError(display_name, 0,
                      fmt::format("file is {} bytes, more than the {} bytes an input may have", size, max_bytes));
-  std::string text(size, '\0');
+  FileBytes out;
+  std::size_t capacity = size;
+  out.data_.reset(new char[std::max<std::size_t>(capacity, 1)]);
   std::size_t used = 0;
   while (true) {
-    if (used == text.size()) {
+    if (used == capacity) {
       // The file grew while being read: read on, within the cap.
-      if (text.size() >= max_bytes)
+      if (capacity >= max_bytes)
         throw InputError(display_name, 0, fmt::format("file is more than the {} bytes an input may have", max_bytes));
-      text.resize(std::min(max_bytes, std::max<std::size_t>(text.size() * 2, 1 << 16)));
+      const std::size_t grown = std::min(max_bytes, std::max<std::size_t>(capacity * 2, 1 << 16));
+      std::unique_ptr<char[]> bigger(new char[grown]);
+      if (used > 0) std::memcpy(bigger.get(), out.data_.get(), used);
+      out.data_ = std::move(bigger);
+      capacity = grown;
     }
-    const ssize_t n = ::read(f.fd, text.data() + used, text.size() - used);
+    const ssize_t n = ::read(f.fd, out.data_.get() + used, capacity - used);
     if (n < 0) {
       if (errno == EINTR) continue;
       throw InputError(display_name, 0, fmt::format("read error: {}", std::strerror(errno)));
@@ -97,8 +103,13 @@ std::string read_text_file(const std::filesystem::path& path, const std::string&
     if (n == 0) break;
     used += static_cast<std::size_t>(n);
   }
-  text.resize(used);
-  return text;
+  out.size_ = used;
+  return out;
+}
+
+std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
+                           std::size_t max_bytes) {
+  return std::string(read_file_bytes(path, display_name, max_bytes).view());
 }
 
 }  // namespace imualign

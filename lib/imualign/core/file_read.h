@@ -4,7 +4,9 @@
 // size cap keeps a wrong path from exhausting memory.
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <string_view>
 
 namespace imualign {
 
@@ -15,6 +17,23 @@ inline constexpr std::size_t kMaxInputFileBytes = std::size_t{1} << 30;
 /// "is not a regular file (…)", a size over `max_bytes`, or the system's reason when it cannot be opened or read.
 std::string read_text_file(const std::filesystem::path& path, const std::string& display_name,
                            std::size_t max_bytes = kMaxInputFileBytes);
+
+/// A whole file's bytes in a buffer that is not zero-filled before the read: the kernel writes each byte once, which
+/// halves the memory traffic of reading a large trial file (a one-hour recording is ~100 MB of text).
+class FileBytes {
+ public:
+  std::string_view view() const { return {data_.get(), size_}; }
+  std::size_t size() const { return size_; }
+
+ private:
+  friend FileBytes read_file_bytes(const std::filesystem::path&, const std::string&, std::size_t);
+  std::unique_ptr<char[]> data_;
+  std::size_t size_ = 0;
+};
+
+/// read_text_file's checks and errors, into a FileBytes.
+FileBytes read_file_bytes(const std::filesystem::path& path, const std::string& display_name,
+                          std::size_t max_bytes = kMaxInputFileBytes);
 
 /// The first `bytes` bytes of a regular file (all of it when shorter), with read_text_file's checks and errors:
 /// for telling a format from its first line without reading a large file twice.

@@ -444,8 +444,8 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
 
 ImuTable read_apdm(const std::filesystem::path& path, const ApdmOptions& options) {
   const std::string name = path.string();
-  const std::string text = read_text_file(path, name);
-  return parse_apdm(text, name, options);
+  const FileBytes text = read_file_bytes(path, name);
+  return parse_apdm(text.view(), name, options);
 }
 
 }  // namespace imualign

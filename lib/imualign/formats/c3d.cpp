@@ -355,8 +355,8 @@ void C3dOptions::validate() const {
 MarkerTable read_c3d(const std::filesystem::path& path, const C3dOptions& options, const std::string& display_name) {
   options.validate();
   const std::string name = display_name.empty() ? path.string() : display_name;
-  const std::string bytes = read_text_file(path, name, options.max_file_bytes);
-  return parse_c3d(bytes, name, options);
+  const FileBytes bytes = read_file_bytes(path, name, options.max_file_bytes);
+  return parse_c3d(bytes.view(), name, options);
 }
 
 MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, const C3dOptions& options) {

@@ -30,7 +30,7 @@ const std::vector<Entry>& registry() {
        [](const RecordingRequest& r, const std::string& name) { return read_c3d(r.path, {}, name); },
        {}},
       {"trc", {".trc"}, [](const RecordingRequest& r, const std::string& name) {
-         return parse_trc(read_text_file(r.path, name), name);
+         return parse_trc(read_file_bytes(r.path, name).view(), name);
        }, {}},
       {"xsens",
        {".txt"},
@@ -38,7 +38,7 @@ const std::vector<Entry>& registry() {
        [](const RecordingRequest& r, const std::string& name) {
          XsensOptions o;
          o.fallback_rate_hz = r.fallback_rate_hz;
-         return parse_xsens(read_text_file(r.path, name), name, o);
+         return parse_xsens(read_file_bytes(r.path, name).view(), name, o);
        }},
       {"apdm",
        {},
@@ -46,13 +46,13 @@ const std::vector<Entry>& registry() {
        [](const RecordingRequest& r, const std::string& name) {
          ApdmOptions o;
          o.sensor = r.sensor;
-         return parse_apdm(read_text_file(r.path, name), name, o);
+         return parse_apdm(read_file_bytes(r.path, name).view(), name, o);
        }},
       {"sto",
        {".sto", ".mot"},
        {},
        [](const RecordingRequest& r, const std::string& name) {
-         const StoTable table = parse_sto(read_text_file(r.path, name), name);
+         const StoTable table = parse_sto(read_file_bytes(r.path, name).view(), name);
          if (r.sensor.empty() && table.columns.size() != 1) {
            std::string present;
            for (const std::string& c : table.columns) present += (present.empty() ? "" : ", ") + c;

@@ -263,8 +263,8 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
 
 StoTable read_sto(const std::filesystem::path& path) {
   const std::string name = path.string();
-  const std::string text = read_text_file(path, name);
-  return parse_sto(text, name);
+  const FileBytes text = read_file_bytes(path, name);
+  return parse_sto(text.view(), name);
 }
 
 ImuTable sto_orientation(const StoTable& table, const std::string& column) {

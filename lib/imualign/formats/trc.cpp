@@ -254,8 +254,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
 
 MarkerTable read_trc(const std::filesystem::path& path) {
   const std::string name = path.string();
-  const std::string text = read_text_file(path, name);
-  return parse_trc(text, name);
+  const FileBytes text = read_file_bytes(path, name);
+  return parse_trc(text.view(), name);
 }
 
 }  // namespace imualign

@@ -455,8 +455,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
 
 ImuTable read_xsens(const std::filesystem::path& path, const XsensOptions& options) {
   const std::string name = path.string();
-  const std::string text = read_text_file(path, name);
-  return parse_xsens(text, name, options);
+  const FileBytes text = read_file_bytes(path, name);
+  return parse_xsens(text.view(), name, options);
 }
 
 }  // namespace imualign

@@ -264,6 +264,11 @@ PhantomConfig phantom_preset(const std::string& name) {
 }
 
 PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed) {
+  return simulate_phantom(config, seed, [](const TrialInfo&) { return true; });
+}
+
+PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed,
+                              const std::function<bool(const TrialInfo&)>& wanted) {
   config.validate();
   const PhantomSpecimenModel model = phantom_specimen(config, seed);
 
@@ -292,10 +297,13 @@ PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed) {
   truth.tibia = bone_truth(model.tibia, study.specimen.tibia, config.side, Bone::tibia);
 
   const std::vector<TrialInfo> design = phantom_trial_design(config);
-  study.trials.resize(design.size());
-  truth.trials.resize(design.size());
-  for (std::size_t i = 0; i < design.size(); ++i)
-    simulate_trial(config, model, design[i], trial_seed(seed, static_cast<int>(i)), study.trials[i], truth.trials[i]);
+  for (std::size_t i = 0; i < design.size(); ++i) {
+    if (!wanted(design[i])) continue;
+    study.trials.emplace_back();
+    truth.trials.emplace_back();
+    simulate_trial(config, model, design[i], trial_seed(seed, static_cast<int>(i)), study.trials.back(),
+                   truth.trials.back());
+  }
   return out;
 }
 

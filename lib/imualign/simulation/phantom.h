@@ -3,6 +3,7 @@
 // Grood & Suntay knee with configurable mechanical axes and secondary kinematics, producing the paper's
 // 3 planes x 3 excitations x 2 RoM design with known truth. Deterministic for a seed on every machine.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,10 @@ struct PhantomStudy {
 
 /// Simulates the whole study. Same config and seed give bit-identical output on every machine.
 PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed);
+/// Simulates only the trials of the design for which `wanted` is true (study and truth keep design order). Every
+/// trial has its own random stream, so a trial is bit-identical to the same trial of the whole study.
+PhantomStudy simulate_phantom(const PhantomConfig& config, std::uint64_t seed,
+                              const std::function<bool(const TrialInfo&)>& wanted);
 
 /// The analytic model behind simulate_phantom(config, seed): its specimen, and the motion of trial `index`
 /// (0-based, in Study::trials order). The motion keeps a reference to `specimen`, which must outlive it.

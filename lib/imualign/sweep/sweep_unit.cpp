@@ -8,13 +8,13 @@
 namespace imualign {
 
 Study sweep_unit_study(const SweepUnitSetup& setup, const SweepUnit& unit) {
-  PhantomStudy phantom = simulate_phantom(setup.phantom, unit.seed);
-  std::vector<Trial>& trials = phantom.study.trials;
-  auto wanted = [&](const Trial& t) {
-    return std::find(setup.planes.begin(), setup.planes.end(), t.info.plane) != setup.planes.end() &&
-           std::find(setup.excitations.begin(), setup.excitations.end(), t.info.excitation) != setup.excitations.end();
+  // Only the trials of the unit's planes and excitations are simulated; each has its own random stream, so they
+  // are the same trials a whole study would hold.
+  const auto wanted = [&](const TrialInfo& t) {
+    return std::find(setup.planes.begin(), setup.planes.end(), t.plane) != setup.planes.end() &&
+           std::find(setup.excitations.begin(), setup.excitations.end(), t.excitation) != setup.excitations.end();
   };
-  trials.erase(std::remove_if(trials.begin(), trials.end(), [&](const Trial& t) { return !wanted(t); }), trials.end());
+  PhantomStudy phantom = simulate_phantom(setup.phantom, unit.seed, wanted);
   phantom.study.models = setup.models;
   return std::move(phantom.study);
 }

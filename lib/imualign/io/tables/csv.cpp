@@ -234,8 +234,8 @@ std::vector<std::string> read_csv_record(std::string_view text, std::size_t& pos
 
 CsvTable read_csv(const std::filesystem::path& path, const CsvHeaderPlan& plan, const std::string& display_name) {
   const std::string name = display_name.empty() ? path.string() : display_name;
-  const std::string text = read_text_file(path, name);
-  return parse_csv(text, name, plan);
+  const FileBytes text = read_file_bytes(path, name);
+  return parse_csv(text.view(), name, plan);
 }
 
 }  // namespace imualign
