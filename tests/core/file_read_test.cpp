@@ -20,6 +20,27 @@ TEST(ReadTextHead, ReturnsTheFirstBytesOrTheWholeShorterFile) {
   EXPECT_EQ(read_text_head(path, "a.csv", 0), "");
 }
 
+TEST(ReadFileBytes, ReadsAWholeFileOfExactlyItsStatSize) {
+  testing::TempDir dir("file-bytes");
+  const auto path = dir.path() / "t.csv";
+  std::string text(100000, 'x');
+  text[4096] = '\n';
+  std::ofstream(path) << text;
+  const FileBytes bytes = read_file_bytes(path, "t.csv");
+  EXPECT_EQ(bytes.view(), text);
+  std::ofstream(dir.path() / "empty.csv").flush();
+  EXPECT_EQ(read_file_bytes(dir.path() / "empty.csv", "empty.csv").size(), 0u);
+}
+
+TEST(ReadFileBytes, ReadsOnWhenAFileHoldsMoreThanItsStatSize) {
+  // Files under /proc report size 0 and still have content: the path a file that grows while read takes.
+  if (!std::filesystem::is_regular_file("/proc/self/status")) GTEST_SKIP() << "no /proc";
+  const FileBytes bytes = read_file_bytes("/proc/self/status", "status");
+  EXPECT_EQ(bytes.view().substr(0, 5), "Name:");
+  EXPECT_EQ(read_text_file("/proc/self/status", "status").substr(0, 5), "Name:");
+  EXPECT_THROW(read_file_bytes("/proc/self/status", "status", 16), InputError);  // more than the cap
+}
+
 TEST(ReadTextHead, RefusesWhatReadTextFileRefuses) {
   testing::TempDir dir("file-head");
   EXPECT_THROW(

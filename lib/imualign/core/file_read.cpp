@@ -86,14 +86,27 @@ FileBytes read_file_bytes(const std::filesystem::path& path, const std::string& 
   std::size_t used = 0;
   while (true) {
     if (used == capacity) {
+      // The buffer holds the size fstat gave. Probe for more before growing: the usual answer is end of file, and
+      // growing first would copy the whole file once more.
+      char probe[4096];
+      const ssize_t extra = ::read(f.fd, probe, sizeof probe);
+      if (extra < 0) {
+        if (errno == EINTR) continue;
+        throw InputError(display_name, 0, fmt::format("read error: {}", std::strerror(errno)));
+      }
+      if (extra == 0) break;
       // The file grew while being read: read on, within the cap.
-      if (capacity >= max_bytes)
+      if (capacity + static_cast<std::size_t>(extra) > max_bytes)
         throw InputError(display_name, 0, fmt::format("file is more than the {} bytes an input may have", max_bytes));
-      const std::size_t grown = std::min(max_bytes, std::max<std::size_t>(capacity * 2, 1 << 16));
+      const std::size_t grown =
+          std::min(max_bytes, std::max<std::size_t>({capacity * 2, capacity + static_cast<std::size_t>(extra), 1 << 16}));
       std::unique_ptr<char[]> bigger(new char[grown]);
       if (used > 0) std::memcpy(bigger.get(), out.data_.get(), used);
+      std::memcpy(bigger.get() + used, probe, static_cast<std::size_t>(extra));
+      used += static_cast<std::size_t>(extra);
       out.data_ = std::move(bigger);
       capacity = grown;
+      continue;
     }
     const ssize_t n = ::read(f.fd, out.data_.get() + used, capacity - used);
     if (n < 0) {
