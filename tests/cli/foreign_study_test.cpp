@@ -46,22 +46,27 @@ void write_xsens(const fs::path& csv, const fs::path& txt) {
   std::ofstream(txt) << s;
 }
 
-/// TRC of the marker CSV; with `upsample`, at 200 Hz and `lead_frames` frames ahead: frame j holds sample
-/// (j - lead) / 2 when that is whole, else the midpoint of its neighbours (the first sample before the start).
-void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead_frames) {
-  const auto rows = testing::split_csv_rows(testing::read_text(csv));
-  const std::size_t markers = (rows[0].size() - 1) / 3;
-  const std::size_t n = rows.size() - 1;
-  const std::size_t frames = upsample ? 2 * n + static_cast<std::size_t>(lead_frames) : n;
-  const double rate = upsample ? 200.0 : 100.0;
+/// The five TRC header lines (and the blank line after them) for the markers of a study CSV header.
+std::string trc_header(const std::vector<std::string>& csv_header, double rate, std::size_t frames) {
+  const std::size_t markers = (csv_header.size() - 1) / 3;
   std::string s = "PathFileType\t4\t(X/Y/Z)\tsynthetic.trc\n"
                   "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
   s += fmt::format("{}\t{}\t{}\t{}\tmm\t{}\t1\t{}\n", rate, rate, frames, markers, rate, frames);
   s += "Frame#\tTime";
-  for (std::size_t m = 0; m < markers; ++m) s += "\t" + rows[0][1 + 3 * m].substr(0, rows[0][1 + 3 * m].size() - 2) + "\t\t";
+  for (std::size_t m = 0; m < markers; ++m) s += "\t" + csv_header[1 + 3 * m].substr(0, csv_header[1 + 3 * m].size() - 2) + "\t\t";
   s += "\n\t";
   for (std::size_t m = 0; m < markers; ++m) s += fmt::format("\tX{0}\tY{0}\tZ{0}", m + 1);
-  s += "\n\n";
+  return s + "\n\n";
+}
+
+/// TRC of the marker CSV; with `upsample`, at 200 Hz and `lead_frames` frames ahead: frame j holds sample
+/// (j - lead) / 2 when that is whole, else the midpoint of its neighbours (the first sample before the start).
+void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead_frames) {
+  const auto rows = testing::split_csv_rows(testing::read_text(csv));
+  const std::size_t n = rows.size() - 1;
+  const std::size_t frames = upsample ? 2 * n + static_cast<std::size_t>(lead_frames) : n;
+  const double rate = upsample ? 200.0 : 100.0;
+  std::string s = trc_header(rows[0], rate, frames);
   for (std::size_t j = 0; j < frames; ++j) {
     s += fmt::format("{}\t{:.6f}", j + 1, static_cast<double>(j) / rate);
     for (std::size_t c = 1; c < rows[0].size(); ++c) {
@@ -88,17 +93,9 @@ void write_trc(const fs::path& csv, const fs::path& trc, bool upsample, int lead
 /// time j / 200 - offset_s, linearly interpolated between the 100 Hz samples (the first sample before the start).
 void write_trc_with_offset(const fs::path& csv, const fs::path& trc, double offset_s) {
   const auto rows = testing::split_csv_rows(testing::read_text(csv));
-  const std::size_t markers = (rows[0].size() - 1) / 3;
   const std::size_t n = rows.size() - 1;
   const auto frames = static_cast<std::size_t>(2 * n + static_cast<std::size_t>(std::ceil(200.0 * offset_s)));
-  std::string s = "PathFileType\t4\t(X/Y/Z)\tsynthetic.trc\n"
-                  "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
-  s += fmt::format("200\t200\t{}\t{}\tmm\t200\t1\t{}\n", frames, markers, frames);
-  s += "Frame#\tTime";
-  for (std::size_t m = 0; m < markers; ++m) s += "\t" + rows[0][1 + 3 * m].substr(0, rows[0][1 + 3 * m].size() - 2) + "\t\t";
-  s += "\n\t";
-  for (std::size_t m = 0; m < markers; ++m) s += fmt::format("\tX{0}\tY{0}\tZ{0}", m + 1);
-  s += "\n\n";
+  std::string s = trc_header(rows[0], 200.0, frames);
   for (std::size_t j = 0; j < frames; ++j) {
     const double u = std::max(0.0, (static_cast<double>(j) / 200.0 - offset_s) * 100.0);
     const auto i = std::min(static_cast<std::size_t>(u), n - 1);

@@ -29,10 +29,19 @@ void check_mode(mode_t mode, const std::string& display_name) {
 
 struct Fd {
   int fd = -1;
+  explicit Fd(int d) : fd(d) {}
+  Fd(Fd&& other) noexcept : fd(other.fd) { other.fd = -1; }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  Fd& operator=(Fd&&) = delete;
   ~Fd() {
     if (fd >= 0) ::close(fd);
   }
 };
+
+/// Opens a regular file for reading and gives its size. O_NONBLOCK: should the path have been replaced by a FIFO
+/// since the check, open() must not wait for a writer; fstat on the open descriptor then decides.
+Fd open_regular(const std::filesystem::path& path, const std::string& display_name, std::size_t& size);
 
 }  // namespace
 
@@ -45,13 +54,22 @@ void require_regular_file(const std::filesystem::path& path, const std::string& 
   check_mode(st.st_mode, display_name);
 }
 
-std::string read_text_head(const std::filesystem::path& path, const std::string& display_name, std::size_t bytes) {
+namespace {
+Fd open_regular(const std::filesystem::path& path, const std::string& display_name, std::size_t& size) {
   require_regular_file(path, display_name);
   Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
   if (f.fd < 0) throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
   struct stat st {};
   if (::fstat(f.fd, &st) != 0) throw InputError(display_name, 0, fmt::format("cannot read file: {}", std::strerror(errno)));
   check_mode(st.st_mode, display_name);
+  size = static_cast<std::size_t>(st.st_size);
+  return f;
+}
+}  // namespace
+
+std::string read_text_head(const std::filesystem::path& path, const std::string& display_name, std::size_t bytes) {
+  std::size_t size = 0;
+  const Fd f = open_regular(path, display_name, size);
   std::string text(bytes, '\0');
   std::size_t used = 0;
   while (used < bytes) {
@@ -68,15 +86,8 @@ std::string read_text_head(const std::filesystem::path& path, const std::string&
 }
 
 FileBytes read_file_bytes(const std::filesystem::path& path, const std::string& display_name, std::size_t max_bytes) {
-  require_regular_file(path, display_name);
-  // O_NONBLOCK: should the path have been replaced by a FIFO since the check, open() must not wait for a writer;
-  // fstat on the open descriptor then decides.
-  Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
-  if (f.fd < 0) throw InputError(display_name, 0, fmt::format("cannot open file: {}", std::strerror(errno)));
-  struct stat st {};
-  if (::fstat(f.fd, &st) != 0) throw InputError(display_name, 0, fmt::format("cannot read file: {}", std::strerror(errno)));
-  check_mode(st.st_mode, display_name);
-  const auto size = static_cast<std::size_t>(st.st_size);
+  std::size_t size = 0;
+  const Fd f = open_regular(path, display_name, size);
   if (size > max_bytes)
     throw InputError(display_name, 0,
                      fmt::format("file is {} bytes, more than the {} bytes an input may have", size, max_bytes));
