@@ -1,5 +1,6 @@
 // imualign: validation of inertial-sensor-to-bone alignment of the knee (Weygers et al. 2021).
 #include <fmt/format.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -47,7 +48,23 @@ CommandRegistration::CommandRegistration(std::string name, std::string descripti
 
 }  // namespace imualign::cli
 
+namespace {
+
+/// glibc gives freed memory back to the kernel eagerly: blocks over 128 KiB are mmapped and unmapped one by one,
+/// and the heap is trimmed whenever 128 KiB are free at its top. A study or sweep allocates and frees the same few
+/// MB of trial arrays again and again, so every trial faulted its pages in afresh. Page faults are expensive on
+/// virtual machines: a sweep of 144 trials spent 0.9 s of its 3.1 s CPU in them (BENCHMARKS.md). Freed memory is
+/// now kept for reuse; the peak resident size does not change, since it is what the largest step needs.
+void keep_freed_memory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // the largest value glibc accepts; bigger blocks are still mmapped
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);   // trim the heap only once 1 GiB is free at its top
+  mallopt(M_TOP_PAD, 64 << 20);         // grow the heap in 64 MiB steps
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  keep_freed_memory();
   using namespace imualign;
   using namespace imualign::cli;
   CLI::App app{"imualign: validation of inertial-sensor-to-bone alignment models of the knee"};
