@@ -1,4 +1,4 @@
-# Stages depend downward only: core <- geometry <- {calibration, models, evaluation, simulation};
+# Stages depend downward only: core <- geometry <- {calibration, models, evaluation, simulation, orientation};
 # stats and formats (foreign file readers) need only core; pipeline composes the numerical stages; io and report sit at the edges.
 imualign_stage(core DEPS Eigen3::Eigen fmt::fmt)
 imualign_stage(formats DEPS imualign::core)
@@ -9,6 +9,7 @@ imualign_stage(calibration DEPS imualign::geometry)
 imualign_stage(models DEPS imualign::geometry NLopt::nlopt_cxx)
 imualign_stage(evaluation DEPS imualign::geometry)
 imualign_stage(simulation DEPS imualign::geometry)
+imualign_stage(orientation DEPS imualign::geometry)
 imualign_stage(stats DEPS imualign::core Boost::headers)
 imualign_stage(pipeline DEPS imualign::calibration imualign::models imualign::evaluation Threads::Threads)
 imualign_stage(sweep DEPS imualign::pipeline imualign::simulation)
