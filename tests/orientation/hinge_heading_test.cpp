@@ -1,0 +1,126 @@
+// The heading offset of two 6D orientations from the hinge constraint: on the phantom's pure hinge, with a
+// gyroscope bias on each IMU that makes the two basic-VQF headings drift apart, the relative orientation
+// femur_from_tibia is recovered without drift, while the uncorrected one drifts by degrees per minute.
+#include "imualign/orientation/hinge_heading.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "imualign/geometry/rotation.h"
+#include "imualign/orientation/vqf_basic.h"
+#include "imualign/simulation/phantom.h"
+
+namespace imualign {
+namespace {
+
+constexpr double kRateHz = 100.0;
+/// Bias of each gyroscope, rad/s: 0.3 deg/s on every axis, opposite on the two IMUs, so the vertical components
+/// (which turn the headings) differ by up to ~1 deg/s between them.
+constexpr double kBiasRadS = 0.3 * M_PI / 180.0;
+/// What the corrected relative orientation may still drift by: the target for the relative heading.
+constexpr double kCorrectedDriftDegPerMin = 1.0;
+/// The corrected error also holds the two sensors' inclination lag (bias x tau_acc, ~1.5 deg each) and the delay
+/// of a 10 s window on a drifting heading; measured 1.0-1.5 deg RMS on the trials below (drift within 0.1 deg/min).
+constexpr double kCorrectedRmsDeg = 3.0;
+/// Uncorrected, the headings part at the difference of the vertical biases, which depends on how the sensors are
+/// held: measured 4.4-17 deg/min on these trials. The test needs the uncorrected error to drift clearly.
+constexpr double kUncorrectedDriftDegPerMin = 3.0;
+
+double slope_deg_per_min(const std::vector<double>& t, const std::vector<double>& y) {
+  double mt = 0, my = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) mt += t[i], my += y[i];
+  mt /= static_cast<double>(t.size());
+  my /= static_cast<double>(t.size());
+  double sty = 0, stt = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) sty += (t[i] - mt) * (y[i] - my), stt += (t[i] - mt) * (t[i] - mt);
+  return sty / stt * 60.0;
+}
+
+TEST(HingeHeading, RemovesTheDriftOfTwoBiasedHeadingsOnAPureHinge) {
+  const PhantomConfig config = phantom_preset("hinge");
+  constexpr std::uint64_t kSeed = 4;
+  const PhantomStudy study = simulate_phantom(config, kSeed);
+  const PhantomSpecimenModel specimen = phantom_specimen(config, kSeed);
+  for (int index : {0, 1, 13}) {  // vertical slow and fast, mixed plane: the flexion axis mostly horizontal
+    const Trial& trial = study.study.trials[static_cast<std::size_t>(index)];
+    if (trial.info.plane == MovementPlane::horizontal) continue;
+    const PhantomTrialMotion motion = phantom_trial_motion(config, specimen, kSeed, index);
+    const Eigen::Index n = trial.imu_femur.gyr_rad_s.rows();
+    std::vector<Eigen::Matrix3d> femur(static_cast<std::size_t>(n)), tibia(static_cast<std::size_t>(n));
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const PhantomState s = motion.evaluate(static_cast<double>(k) / kRateHz);
+      femur[static_cast<std::size_t>(k)] = s.femur_sensor.lab_from_body;
+      tibia[static_cast<std::size_t>(k)] = s.tibia_sensor.lab_from_body;
+    }
+    // The hinge axis in each sensor: the femur's true flexion axis, and the same line seen from the tibia IMU
+    // (constant on a pure hinge; checked at the end of the trial).
+    const Eigen::Vector3d j_f = study.truth.femur.axis_in_sensor;
+    const Eigen::Vector3d j_t = tibia[0].transpose() * femur[0] * j_f;
+    ASSERT_LT((tibia.back().transpose() * femur.back() * j_f - j_t).norm(), 1e-9);
+
+    const Series3 femur_gyr = trial.imu_femur.gyr_rad_s.rowwise() + Eigen::RowVector3d::Constant(kBiasRadS);
+    const Series3 tibia_gyr = trial.imu_tibia.gyr_rad_s.rowwise() - Eigen::RowVector3d::Constant(kBiasRadS);
+    const VqfBasicResult qf = estimate_orientation_vqf_basic(femur_gyr, trial.imu_femur.acc_m_s2, kRateHz);
+    const VqfBasicResult qt = estimate_orientation_vqf_basic(tibia_gyr, trial.imu_tibia.acc_m_s2, kRateHz);
+    const HingeHeadingResult h =
+        estimate_hinge_heading(qf.earth_from_sensor, qf.valid, qt.earth_from_sensor, qt.valid, j_f, j_t, kRateHz);
+
+    std::vector<double> t, corrected, uncorrected;
+    double sum2 = 0.0;
+    const auto start = static_cast<Eigen::Index>(6.0 * kRateHz);  // after 2 tau_acc
+    for (Eigen::Index k = start; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      ASSERT_TRUE(h.valid[i]) << trial.info.id << " sample " << k;
+      const Eigen::Quaterniond truth(femur[i].transpose() * tibia[i]);
+      const double e = deg_from_rad(h.femur_from_tibia[i].angularDistance(truth));
+      const Eigen::Quaterniond raw = qf.earth_from_sensor[i].conjugate() * qt.earth_from_sensor[i];
+      t.push_back(static_cast<double>(k) / kRateHz);
+      corrected.push_back(e);
+      uncorrected.push_back(deg_from_rad(raw.angularDistance(truth)));
+      sum2 += e * e;
+    }
+    const double rms = std::sqrt(sum2 / static_cast<double>(corrected.size()));
+    EXPECT_LT(std::abs(slope_deg_per_min(t, corrected)), kCorrectedDriftDegPerMin) << trial.info.id;
+    EXPECT_LT(rms, kCorrectedRmsDeg) << trial.info.id;
+    EXPECT_GT(std::abs(slope_deg_per_min(t, uncorrected)), kUncorrectedDriftDegPerMin) << trial.info.id;
+    RecordProperty("corrected_rms_deg_" + trial.info.id, std::to_string(rms));
+    RecordProperty("corrected_drift_deg_per_min_" + trial.info.id, std::to_string(slope_deg_per_min(t, corrected)));
+    RecordProperty("uncorrected_drift_deg_per_min_" + trial.info.id,
+                   std::to_string(slope_deg_per_min(t, uncorrected)));
+  }
+}
+
+TEST(HingeHeading, AVerticalAxisCarriesNoHeadingAndBadInputsAreRefused) {
+  // Both sensors turning about the vertical, which is the hinge axis: delta is unobservable everywhere.
+  const std::size_t n = 500;
+  RotationSeries q(n);
+  for (std::size_t k = 0; k < n; ++k) q[k] = Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * k, Eigen::Vector3d::UnitZ()));
+  const ValidMask valid(n, 1);
+  const HingeHeadingResult h =
+      estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitZ(), kRateHz);
+  EXPECT_EQ(h.samples_used, 0);
+  for (std::size_t k = 0; k < n; ++k) EXPECT_FALSE(h.valid[k]);
+  // A horizontal axis on identical orientations: delta is zero and the relative orientation the identity.
+  const HingeHeadingResult same =
+      estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(), kRateHz);
+  for (std::size_t k = 0; k < n; k += 50) {
+    ASSERT_TRUE(same.valid[k]);
+    EXPECT_NEAR(same.delta_rad[k], 0.0, 1e-12);
+    EXPECT_NEAR(same.femur_from_tibia[k].angularDistance(Eigen::Quaterniond::Identity()), 0.0, 1e-9);
+  }
+  EXPECT_THROW(estimate_hinge_heading(q, valid, RotationSeries(n - 1), ValidMask(n - 1, 1), Eigen::Vector3d::UnitX(),
+                                      Eigen::Vector3d::UnitX(), kRateHz),
+               std::invalid_argument);
+  EXPECT_THROW(estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(), kRateHz),
+               std::invalid_argument);
+  HingeHeadingOptions bad;
+  bad.window_s = 0.0;
+  EXPECT_THROW(
+      estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(), kRateHz, bad),
+      std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace imualign
