@@ -50,7 +50,8 @@ TEST(AxisConsensus, OutlyingWindowsHardlyMoveItAndTheSpreadIsTheirMedianAngle) {
   const AxisConsensusResult r = axis_consensus(axes);
   ASSERT_TRUE(r.found);
   // Geometric median: 10 outliers of 50 pull it by less than the inliers' own 2 deg scatter (0.8 deg here); the
-  // scatter matrix's principal axis moves by 3.2 deg, and a plain mean of the aligned axes by atan(10 sin 80 / (40 + 10 cos 80)) = 13 deg.
+  // scatter matrix's principal axis moves by 3.2 deg, and a plain mean of the aligned axes by
+  // atan(10 sin 80 / (40 + 10 cos 80)) = 13 deg.
   EXPECT_LT(line_angle_deg(r.axis, j), 1.0);
   EXPECT_GT(r.axis.dot(axes.front()), 0.0);  // the first window's sign
   EXPECT_NEAR(r.median_angle_deg, 2.0, 0.5);  // the inliers' tilt, the median window being an inlier
