@@ -119,7 +119,11 @@ MarkerTable read_marker_recording(const RecordingRequest& request) {
   const std::string format = request.format.empty() ? detect_format(request.path, name) : request.format;
   const Entry& e = entry(format, name);
   if (!e.markers)
-    throw InputError(name, 0, fmt::format("a {} file holds no marker trajectories (marker formats: c3d, trc, csv)", format));
+    throw InputError(name, 0,
+                     format == "csv"
+                         ? std::string("a study CSV is read by the study reader, not as a lab recording (marker "
+                                       "formats: c3d, trc)")
+                         : fmt::format("a {} file holds no marker trajectories (marker formats: c3d, trc)", format));
   return e.markers(request, name);
 }
 
@@ -127,7 +131,12 @@ ImuTable read_imu_recording(const RecordingRequest& request) {
   const std::string name = display(request);
   const std::string format = request.format.empty() ? detect_format(request.path, name) : request.format;
   const Entry& e = entry(format, name);
-  if (!e.imu) throw InputError(name, 0, fmt::format("a {} file holds no IMU data (IMU formats: xsens, apdm, sto, csv)", format));
+  if (!e.imu)
+    throw InputError(name, 0,
+                     format == "csv"
+                         ? std::string("a study CSV is read by the study reader, not as a lab recording (IMU formats: "
+                                       "xsens, apdm, sto)")
+                         : fmt::format("a {} file holds no IMU data (IMU formats: xsens, apdm, sto)", format));
   return e.imu(request, name);
 }
 

@@ -1,0 +1,236 @@
+// `imualign estimate FEMUR_IMU TIBIA_IMU -o OUT [--sensor-femur NAME] [--sensor-tibia NAME] [--window-length N]
+// [--lowpass-hz F]`: the IMU-only path (pipeline/imu_only.h) on one pair of IMU files of any supported format,
+// without markers or truth. Prints the consensus axes and an angle summary; writes OUT/windows.csv (one row per
+// window), OUT/angles.csv (one row per input sample) and OUT/estimate.json, all at once or not at all.
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "commands/command.h"
+#include "imualign/core/error.h"
+#include "imualign/formats/registry.h"
+#include "imualign/io/tables/atomic_output.h"
+#include "imualign/io/tables/csv.h"
+#include "imualign/pipeline/imu_only.h"
+
+namespace imualign::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct EstimateOptions {
+  std::string femur, tibia, out;
+  std::string sensor_femur, sensor_tibia;
+  int window_length = 500;
+  double lowpass_hz = 0.0;
+  double rate_hz = 0.0;
+  int flexion_sign = 0;
+  int tibia_sign = 0;
+};
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : std::string(); }
+
+/// A study IMU CSV (time_s,gyr_x..z,acc_x..z in rad/s and m/s^2, docs/study-format.md) as an ImuTable; its rate
+/// is that of its time column.
+ImuTable read_study_imu_csv(const std::string& path) {
+  const std::vector<std::string> expected = {"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"};
+  const CsvTable table = read_csv(
+      path,
+      [&](const std::vector<std::string>& header) {
+        if (header != expected)
+          throw InputError(path, 1, "wrong IMU header: expected 'time_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z' (rad/s, "
+                                    "m/s^2)");
+        std::vector<CsvColumn> kinds(header.size(), CsvColumn::number_or_gap);
+        kinds[0] = CsvColumn::number;
+        return kinds;
+      },
+      path);
+  ImuTable t;
+  t.source = path;
+  t.format = "csv";
+  const auto n = static_cast<Eigen::Index>(table.rows);
+  t.time_s.resize(n);
+  t.gyr_rad_s.resize(n, 3);
+  t.acc_m_s2.resize(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto r = static_cast<std::size_t>(i);
+    t.time_s[i] = table.at(r, 0);
+    for (int k = 0; k < 3; ++k) {
+      t.gyr_rad_s(i, k) = table.at(r, static_cast<std::size_t>(1 + k));
+      t.acc_m_s2(i, k) = table.at(r, static_cast<std::size_t>(4 + k));
+    }
+  }
+  if (n >= 2) {
+    const double span = t.time_s[n - 1] - t.time_s[0];
+    if (!(span > 0.0)) throw InputError(path, 3, "time_s does not increase");
+    t.rate_hz = static_cast<double>(n - 1) / span;
+    t.rate_source = "time column";
+  }
+  return t;
+}
+
+ImuTable read_imu(const std::string& path, const std::string& sensor, double rate_hz) {
+  ImuTable t = detect_format(path, path) == "csv" ? read_study_imu_csv(path)
+                                                 : read_imu_recording(RecordingRequest{path, path, "", sensor, rate_hz});
+  if (t.gyr_rad_s.rows() == 0) throw InputError(path, 0, "the file has no gyroscope channels, which the models need");
+  if (t.acc_m_s2.rows() == 0)
+    throw InputError(path, 0, "the file has no accelerometer channels, which the orientation filter needs");
+  if (!(t.rate_hz > 0.0))
+    throw InputError(path, 0, "the file gives no sample rate; pass --rate-hz");
+  return t;
+}
+
+std::string windows_csv(const ImuOnlyResult& r) {
+  std::string s = "window,start,moving,identifiable,femur_x,femur_y,femur_z,tibia_x,tibia_y,tibia_z,"
+                  "angle_to_consensus_femur_deg,angle_to_consensus_tibia_deg,termination\n";
+  for (const ImuOnlyWindow& w : r.windows) {
+    s += fmt::format("{},{},{},{}", w.window, w.start, w.moving ? 1 : 0, w.identifiable ? 1 : 0);
+    for (const Eigen::Vector3d* a : {&w.axis_femur_in_sensor, &w.axis_tibia_in_sensor})
+      for (int k = 0; k < 3; ++k) s += "," + num((*a)(k));
+    s += fmt::format(",{},{},{}\n", num(w.angle_to_consensus_femur_deg), num(w.angle_to_consensus_tibia_deg),
+                     csv_field(w.termination));
+  }
+  return s;
+}
+
+std::string angles_csv(const ImuOnlyResult& r, const Eigen::VectorXd& time_s) {
+  std::string s = "sample,time_s,flexion_deg\n";
+  for (std::size_t i = 0; i < r.flexion_deg.size(); ++i)
+    s += fmt::format("{},{},{}\n", i, num(time_s[static_cast<Eigen::Index>(i)]), num(r.flexion_deg[i]));
+  return s;
+}
+
+nlohmann::json axis_json(const AxisConsensusResult& c) {
+  if (!c.found) return nullptr;
+  return {{"axis_in_sensor", {c.axis.x(), c.axis.y(), c.axis.z()}},
+          {"median_angle_to_consensus_deg", c.median_angle_deg},
+          {"p90_angle_to_consensus_deg", c.p90_angle_deg},
+          {"windows_used", c.windows_used}};
+}
+
+int estimate(const EstimateOptions& o, const GlobalOptions& global) {
+  // The output is checked before any work: a file, or a folder that `estimate` did not write, is refused.
+  const fs::path out = o.out;
+  std::error_code ec;
+  if (fs::exists(out, ec)) {
+    if (!fs::is_directory(out, ec)) throw InputError(o.out, 0, "the output exists and is not a folder");
+    if (!fs::is_empty(out, ec) && !fs::exists(out / "estimate.json", ec))
+      throw InputError(o.out, 0, "the output is a folder that imualign estimate did not write (no estimate.json): "
+                                 "refusing to replace it");
+  }
+  const ImuTable femur = read_imu(o.femur, o.sensor_femur, o.rate_hz);
+  const ImuTable tibia = read_imu(o.tibia, o.sensor_tibia, o.rate_hz);
+  if (std::abs(femur.rate_hz - tibia.rate_hz) > 1e-6 * femur.rate_hz)
+    throw InputError(o.tibia, 0,
+                     fmt::format("rate {} Hz differs from the femur file's {} Hz; the two IMUs must be sampled "
+                                 "together",
+                                 tibia.rate_hz, femur.rate_hz));
+  // Sample i of both files is the same instant (a synchronised pair); the longer file is cut to the shorter.
+  const Eigen::Index n = std::min(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows());
+  ImuOnlyOptions options;
+  options.window_length = o.window_length;
+  options.lowpass_hz = o.lowpass_hz;
+  options.flexion_sign = o.flexion_sign;
+  options.tibia_sign = o.tibia_sign;
+  if (n < options.window_length)
+    throw InputError(o.femur, 0,
+                     fmt::format("{} common samples, fewer than one window of {}", n, options.window_length));
+  try {
+    options.validate(femur.rate_hz);
+  } catch (const std::invalid_argument& e) {
+    throw InputError("--lowpass-hz", 0, e.what());
+  }
+  ImuRecording f{femur.time_s.head(n), femur.gyr_rad_s.topRows(n), femur.acc_m_s2.topRows(n)};
+  ImuRecording t{tibia.time_s.head(n), tibia.gyr_rad_s.topRows(n), tibia.acc_m_s2.topRows(n)};
+  const ImuOnlyResult r = estimate_imu_only(f, t, femur.rate_hz, options);
+
+  nlohmann::json j = {{"format", "imualign-estimate/1"},
+                      {"femur_file", o.femur},
+                      {"tibia_file", o.tibia},
+                      {"sample_rate_hz", femur.rate_hz},
+                      {"samples", n},
+                      {"trimmed_samples", std::max(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows()) - n},
+                      {"window_length", options.window_length},
+                      {"lowpass_hz", options.lowpass_hz},
+                      {"windows", r.windows.size()},
+                      {"windows_without_motion", r.windows_without_motion},
+                      {"windows_not_identifiable", r.windows_not_identifiable},
+                      {"femur", axis_json(r.femur)},
+                      {"tibia", axis_json(r.tibia)},
+                      {"tibia_sign", r.consensus_sign},
+                      {"tibia_sign_residuals_rad_s", {r.sign_residual_rad_s[0], r.sign_residual_rad_s[1]}},
+                      {"tibia_sign_ambiguous", r.sign_ambiguous},
+                      {"flexion_sign", r.flexion_sign},
+                      {"model", "hinge_norm"}};
+  StagedFolder staged(out);
+  AtomicOutputBatch batch(staged.path());
+  batch.add("windows.csv", windows_csv(r));
+  batch.add("angles.csv", angles_csv(r, f.time_s));
+  batch.add("estimate.json", j.dump(2) + "\n");
+  batch.commit();
+  staged.commit();
+
+  if (!global.quiet) {
+    fmt::print("{} windows of {} samples: {} identifiable, {} without motion, {} not identifiable\n", r.windows.size(),
+               options.window_length, r.femur.windows_used, r.windows_without_motion, r.windows_not_identifiable);
+    for (const auto& [name, c] : {std::pair{"femur", &r.femur}, std::pair{"tibia", &r.tibia}}) {
+      if (!c->found) {
+        fmt::print("  {} axis: none (no identifiable window)\n", name);
+        continue;
+      }
+      fmt::print("  {} axis in sensor ({:+.4f}, {:+.4f}, {:+.4f}); windows to consensus: median {:.2f} deg, p90 "
+                 "{:.2f} deg\n",
+                 name, c->axis.x(), c->axis.y(), c->axis.z(), c->median_angle_deg, c->p90_angle_deg);
+    }
+    if (r.sign_ambiguous)
+      fmt::print("  ! the tibia axis's sign is not determined by these data (off-axis residuals {:.3f} and {:.3f} "
+                 "rad/s): the relative heading and the flexion angle may be those of the mirrored knee; give "
+                 "--tibia-sign\n",
+                 r.sign_residual_rad_s[0], r.sign_residual_rad_s[1]);
+    std::vector<double> flex;
+    for (double v : r.flexion_deg)
+      if (std::isfinite(v)) flex.push_back(v);
+    if (!flex.empty()) {
+      std::sort(flex.begin(), flex.end());
+      fmt::print("  flexion (relative to the first sample): 5th-95th percentile {:.1f} to {:.1f} deg over {} samples\n",
+                 flex[flex.size() / 20], flex[flex.size() * 19 / 20], flex.size());
+    }
+    fmt::print("results in {}\n", o.out);
+  }
+  return kSuccess;
+}
+
+const CommandRegistration registration{
+    "estimate",
+    "IMU-only: knee axes (Eq. 2 per window, consensus) and flexion from two IMU files, without markers",
+    [](CLI::App& sub, const GlobalOptions& global) {
+      auto o = std::make_shared<EstimateOptions>();
+      sub.add_option("femur", o->femur, "femur (thigh) IMU file, any supported IMU format")->required();
+      sub.add_option("tibia", o->tibia, "tibia (shank) IMU file, sampled together with the femur's")->required();
+      sub.add_option("-o,--out", o->out, "output folder (windows.csv, angles.csv, estimate.json)")->required();
+      sub.add_option("--sensor-femur", o->sensor_femur, "sensor of a multi-sensor femur file");
+      sub.add_option("--sensor-tibia", o->sensor_tibia, "sensor of a multi-sensor tibia file");
+      sub.add_option("--window-length", o->window_length, "samples per window (default 500)")
+          ->check(integer_from_to(10, 10000000));
+      sub.add_option("--lowpass-hz", o->lowpass_hz,
+                     "zero-phase low-pass of the gyroscopes for the models, Hz (default 0: off; 4 for skin-mounted "
+                     "sensors, docs/imu-only.md)")
+          ->check(CLI::Range(0.0, 1e6));
+      sub.add_option("--tibia-sign", o->tibia_sign,
+                     "+1 or -1: the tibia axis's sign against the femur's; 0 (default): chosen by the data")
+          ->check(CLI::IsMember({-1, 0, 1}));
+      sub.add_option("--flexion-sign", o->flexion_sign,
+                     "+1 or -1: the sign of the angle about the femur axis that is flexion; 0 (default): the angle's "
+                     "longer tail is flexion, as in gait")
+          ->check(CLI::IsMember({-1, 0, 1}));
+      sub.add_option("--rate-hz", o->rate_hz, "sample rate of files that give none (an Xsens export without Update Rate)")
+          ->check(CLI::Range(0.0, 1e6));
+      return [o, &global] { return estimate(*o, global); };
+    }};
+
+}  // namespace
+}  // namespace imualign::cli
