@@ -159,7 +159,7 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
     summary = run_in_order<UnitText>(pending.size(), OrderedRunOptions{jobs, 0, &g_stop}, work, sink);
   } catch (...) {
     if (progress) std::fputc('\n', stderr);
-    writer.close(false);
+    writer.close(false, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     throw;
@@ -168,8 +168,8 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
   std::signal(SIGTERM, SIG_DFL);
   if (progress) std::fputc('\n', stderr);
   const bool complete = finished.size() + written == shard_list.size();
-  writer.close(complete);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writer.close(complete, elapsed);
   if (summary.stopped || !complete) {
     std::fprintf(stderr,
                  "imualign: interrupted: %s holds %zu of %zu units of this shard (whole units only); "

@@ -17,83 +17,14 @@
 #include "imualign/io/tables/csv.h"
 #include "imualign/report/descriptives.h"
 #include "imualign/report/findings.h"
+#include "imualign/report/svg_page.h"
 
 namespace imualign::report {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
-// Colour-blind-safe palette (Okabe & Ito 2008), indices into PLplot's cmap0.
-struct Rgb {
-  int r, g, b;
-};
-constexpr std::array<Rgb, 9> kPalette{{{255, 255, 255},    // 0 background
-                                       {0, 0, 0},          // 1 black: frame, text, truth axis
-                                       {0, 114, 178},      // 2 blue
-                                       {213, 94, 0},       // 3 vermillion
-                                       {0, 158, 115},      // 4 bluish green
-                                       {204, 121, 167},    // 5 reddish purple
-                                       {230, 159, 0},      // 6 orange
-                                       {110, 110, 110},    // 7 grey: all windows, reference rays
-                                       {200, 200, 200}}};  // 8 light grey: grid
-constexpr int kBlack = 1, kGrey = 7, kLightGrey = 8, kFirstSeries = 2, kSeriesColours = 5;
-constexpr int kTranslucentBase = 10;  // kTranslucentBase + series colour: the same colour at kBandAlpha
-constexpr double kBandAlpha = 0.22;   // light enough that overlapping ±SD bands stay distinguishable
-
-int series_colour(std::size_t i) {
-  return kFirstSeries + static_cast<int>(i % kSeriesColours);
-}
-
-// One PLplot session writing one SVG page to a temporary file.
-class SvgPage {
- public:
-  SvgPage(int width, int height) {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            fmt::format("imualign-figure-{}-{}.svg", static_cast<long>(::getpid()), counter++);
-    plsdev("svg");
-    plsfnam(path_.string().c_str());
-    plsetopt("geometry", fmt::format("{}x{}", width, height).c_str());
-    plscmap0n(kTranslucentBase + static_cast<int>(kPalette.size()));
-    for (std::size_t i = 0; i < kPalette.size(); ++i) {
-      plscol0(static_cast<PLINT>(i), kPalette[i].r, kPalette[i].g, kPalette[i].b);
-      plscol0a(kTranslucentBase + static_cast<PLINT>(i), kPalette[i].r, kPalette[i].g, kPalette[i].b, kBandAlpha);
-    }
-    plinit();
-    pladv(0);
-    plcol0(kBlack);
-  }
-  SvgPage(const SvgPage&) = delete;
-  SvgPage& operator=(const SvgPage&) = delete;
-  ~SvgPage() {
-    if (open_) plend();
-    std::error_code ec;
-    std::filesystem::remove(path_, ec);
-  }
-  // Ends the session and returns the SVG with every id prefixed, so several figures can share one HTML page.
-  std::string finish(const std::string& id_prefix) {
-    plend();
-    open_ = false;
-    std::string svg = read_text_file(path_, path_.string());
-    replace_all(svg, "id=\"", "id=\"" + id_prefix + "-");
-    replace_all(svg, "url(#", "url(#" + id_prefix + "-");
-    replace_all(svg, "href=\"#", "href=\"#" + id_prefix + "-");
-    return svg;
-  }
-
- private:
-  static void replace_all(std::string& s, const std::string& from, const std::string& to) {
-    for (std::size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size()))
-      s.replace(pos, from.size(), to);
-  }
-  std::filesystem::path path_;
-  bool open_ = true;
-};
-
-void line(double x0, double y0, double x1, double y1) {
-  const PLFLT x[2] = {x0, x1}, y[2] = {y0, y1};
-  plline(2, x, y);
-}
+using namespace plot;
 
 // In-plane coordinates of an axis figure: u along the truth axis, v the other axis of the plane.
 struct Projection {

@@ -160,7 +160,7 @@ std::string sweep_csv_rows(const SweepPlan& plan, const SweepCell& cell, const S
 }
 
 nlohmann::json sweep_json(const SweepPlan& plan, const SweepShard& shard, const std::string& status,
-                          std::size_t units_done) {
+                          std::size_t units_done, double elapsed_s) {
   nlohmann::json j;
   j["format"] = kOutputFormat;
   j["plan_hash"] = plan_hash(plan);
@@ -204,6 +204,7 @@ nlohmann::json sweep_json(const SweepPlan& plan, const SweepShard& shard, const 
   j["shard_units"] = shard_units(plan, shard).size();
   j["units_done"] = units_done;
   j["status"] = status;
+  j["elapsed_s"] = elapsed_s;
   return j;
 }
 
@@ -281,7 +282,8 @@ SweepTableWriter::SweepTableWriter(SweepTableWriter&& other) noexcept
       csv_fd_(std::exchange(other.csv_fd_, -1)),
       journal_fd_(std::exchange(other.journal_fd_, -1)),
       csv_bytes_(other.csv_bytes_),
-      finished_(std::move(other.finished_)) {}
+      finished_(std::move(other.finished_)),
+      previous_elapsed_s_(other.previous_elapsed_s_) {}
 
 SweepTableWriter::~SweepTableWriter() {
   if (csv_fd_ >= 0) ::close(csv_fd_);
@@ -336,6 +338,12 @@ SweepTableWriter SweepTableWriter::resume(const fs::path& folder, const SweepPla
 
   SweepTableWriter w(folder, plan, shard);
   for (const auto& e : state.units) w.finished_.push_back(e.unit);
+  try {  // time already spent (absent in tables of older versions: counted as 0)
+    const nlohmann::json j = nlohmann::json::parse(read_text_file(folder / kSweepJson, kSweepJson));
+    if (j.contains("elapsed_s") && j["elapsed_s"].is_number()) w.previous_elapsed_s_ = j["elapsed_s"].get<double>();
+  } catch (const nlohmann::json::exception&) {
+    // read_sweep_table above parsed the same file, so this does not happen; the time is informational only
+  }
   w.csv_bytes_ = state.good_bytes;
   w.csv_fd_ = open_append(csv);
   w.journal_fd_ = open_append(folder / kSweepJournal);
@@ -352,12 +360,15 @@ void SweepTableWriter::append(std::size_t unit, const std::string& rows) {
   finished_.push_back(unit);
 }
 
-void SweepTableWriter::close(bool complete) {
+void SweepTableWriter::close(bool complete, double run_seconds) {
   if (csv_fd_ >= 0 && ::fsync(csv_fd_) != 0)
     throw RuntimeFailure(fmt::format("{}: fsync failed: {}", (folder_ / kSweepCsv).string(), std::strerror(errno)));
   if (journal_fd_ >= 0) ::fsync(journal_fd_);
   write_file_atomically(folder_ / kSweepJson,
-                        sweep_json(plan_, shard_, complete ? "complete" : "partial", finished_.size()).dump(2) + "\n");
+                        sweep_json(plan_, shard_, complete ? "complete" : "partial", finished_.size(),
+                                   previous_elapsed_s_ + run_seconds)
+                            .dump(2) +
+                            "\n");
 }
 
 void merge_sweep_tables(const fs::path& out, const std::vector<fs::path>& shard_csvs) {

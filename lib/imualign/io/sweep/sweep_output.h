@@ -33,9 +33,10 @@ std::string sweep_csv_header(const SweepPlan& plan);
 std::string sweep_csv_rows(const SweepPlan& plan, const SweepCell& cell, const SweepUnit& unit,
                            const PipelineResult& result);
 
-/// sweep.json content; `status` is "running" or "complete".
+/// sweep.json content; `status` is "running", "partial" or "complete"; `elapsed_s` the wall time (seconds)
+/// spent running units, summed over resumed runs.
 nlohmann::json sweep_json(const SweepPlan& plan, const SweepShard& shard, const std::string& status,
-                          std::size_t units_done);
+                          std::size_t units_done, double elapsed_s = 0.0);
 
 /// One finished unit as recorded in the journal.
 struct SweepJournalEntry {
@@ -84,8 +85,9 @@ class SweepTableWriter {
   /// Appends a unit's rows, then its journal line; throws RuntimeFailure on an I/O error.
   void append(std::size_t unit, const std::string& rows);
 
-  /// Rewrites sweep.json with status "complete" (when every unit of the shard is in) or "partial".
-  void close(bool complete);
+  /// Rewrites sweep.json with status "complete" (when every unit of the shard is in) or "partial", and the wall
+  /// time of this run (`run_seconds`) added to that of the runs it resumed.
+  void close(bool complete, double run_seconds = 0.0);
 
  private:
   SweepTableWriter(std::filesystem::path folder, SweepPlan plan, SweepShard shard);
@@ -96,6 +98,7 @@ class SweepTableWriter {
   int journal_fd_ = -1;
   std::uint64_t csv_bytes_ = 0;
   std::vector<std::size_t> finished_;
+  double previous_elapsed_s_ = 0.0;  ///< sweep.json's elapsed_s of the runs this one resumed
 };
 
 /// Joins shard tables (each a sweep.csv with its sweep.json and sweep.journal beside it) into `out`, written
