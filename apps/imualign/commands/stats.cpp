@@ -8,6 +8,8 @@
 #include "imualign/io/yaml/analysis_plan_yaml.h"
 #include "imualign/io/tables/stats_writer.h"
 #include "imualign/io/tables/windows_table.h"
+#include "imualign/core/error.h"
+#include "imualign/report/sweep_results.h"
 
 namespace imualign::cli {
 namespace {
@@ -28,6 +30,15 @@ const CommandRegistration registration{
       sub.add_option("--plan", options->plan, "Analysis plan YAML (default: the paper's plan, config/analysis.yaml)");
       sub.add_option("--out", options->out, "Output folder (default: beside the input table)");
       return [options, &global] {
+        if (report::is_sweep_table(options->windows)) {
+          // The paper's plan pools every row; in a sweep that mixes cells (and treats dependent windows as a sample).
+          std::filesystem::path folder = std::filesystem::path(options->windows).parent_path();
+          if (folder.empty()) folder = ".";
+          throw InputError(options->windows, 1,
+                           "this is a sweep table (written by `imualign sweep`), not one study's windows.csv: the "
+                           "paper's analysis plan would mix its cells; run `imualign report " +
+                               folder.string() + "` for the sweep's effects per parameter");
+        }
         const stats::AnalysisPlan plan =
             options->plan.empty() ? builtin_analysis_plan() : read_analysis_plan_file(options->plan);
         const stats::WindowsTable table = read_windows_table(options->windows);
