@@ -16,11 +16,15 @@ using imualign::testing::near_relative;
 using imualign::testing::num;
 
 constexpr double kRhoRelTol = 1e-12;        // Pearson on the same mid-ranks as R's cor(rank(x), rank(y))
-constexpr double kSRelTol = 1e-9;           // S = (n^3 - n)(1 - rho)/6: cancellation near rho = 1 magnifies rho's ulp
+constexpr double kSRelTol = 1e-12;          // S = (n^3 - n)(1 - rho)/6, relative to (n^3 - n)/6: rho's rounding only
 constexpr double kExactPRelTol = 1e-12;     // counts over n! permutations, exact in doubles
 constexpr double kEdgeworthPRelTol = 1e-9;  // same series as R; Boost's normal tail against R's pnorm
 constexpr double kTPRelTol = 1e-6;          // Student t tail by Boost vs R's pt
 constexpr double kZeroPAbsTol = 1e-300;     // R's p of exactly 0 for a perfect correlation
+// A perfect rank correlation: R's cor() of the ranks may come out 1 - 1 ulp, so its t-approximation p is a
+// rounding artefact (about 1e-24) where ours, with rho exactly 1, is 0; both are below any p of interest.
+constexpr double kPerfectRhoTol = 1e-12;
+constexpr double kPerfectPAbsTol = 1e-20;
 
 struct Pairs {
   std::vector<double> x, y;
@@ -50,10 +54,14 @@ TEST(Spearman, MatchesRCorTestOnEveryFixture) {
     o.exact = row.at("exact") == "TRUE";
     const SpearmanResult r = spearman(d.x, d.y, o);
     EXPECT_TRUE(near_relative(r.rho, num(row, "rho"), kRhoRelTol));
-    EXPECT_TRUE(num(row, "s") == 0.0 ? std::abs(r.s) < 1e-9 : near_relative(r.s, num(row, "s"), kSRelTol));
+    // S relative to its scale (n^3 - n)/6: near rho = 1, R's S is a rounding residue of 1 - rho.
+    const double s_scale = (std::pow(r.n, 3) - r.n) / 6.0;
+    EXPECT_NEAR(r.s, num(row, "s"), kSRelTol * s_scale);
     const double p = num(row, "p");
     if (p == 0.0) {
       EXPECT_NEAR(r.p_value, 0.0, kZeroPAbsTol);
+    } else if (!r.exact && std::abs(std::abs(num(row, "rho")) - 1.0) < kPerfectRhoTol && p < kPerfectPAbsTol) {
+      EXPECT_LT(r.p_value, kPerfectPAbsTol);
     } else if (r.exact) {
       EXPECT_TRUE(near_relative(r.p_value, p, r.n <= 9 ? kExactPRelTol : kEdgeworthPRelTol));
       worst_exact.add(r.p_value, p);

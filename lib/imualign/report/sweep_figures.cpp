@@ -65,6 +65,17 @@ double spread(std::size_t i, std::size_t n) {
   return n < 2 ? 0.0 : -1.0 + 2.0 * static_cast<double>(i) / static_cast<double>(n - 1);
 }
 
+// Unit dots as small filled diamonds: a polygon is a quarter of the SVG bytes of a PLplot symbol (a text glyph in
+// its own clip group), which matters with hundreds of units per panel.
+void dots(const std::vector<PLFLT>& xs, const std::vector<PLFLT>& ys, double x_range, double y_range) {
+  constexpr double kDotFraction = 0.006;  // dot half-size as a fraction of the panel's width and height
+  const double hx = kDotFraction * x_range, hy = kDotFraction * y_range * 1.05;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const PLFLT px[4] = {xs[i] - hx, xs[i], xs[i] + hx, xs[i]}, py[4] = {ys[i], ys[i] - hy, ys[i], ys[i] + hy};
+    plfill(4, px, py);
+  }
+}
+
 std::vector<std::size_t> series_of(const SweepResults& r, const std::string& model, const std::string& axis) {
   std::vector<std::size_t> out;
   for (std::size_t s = 0; s < r.series.size(); ++s)
@@ -117,7 +128,8 @@ std::string level_svg(const std::string& id, const std::string& title, const Swe
     double x0 = 0, x1 = 0;
     panel_frame(k, series.size(), x0, x1);
     plvpor(x0, x1, 0.24, 0.86);
-    plwind(ax.lo, ax.hi, 0.0, y_top(tops));
+    const double top = y_top(tops);
+    plwind(ax.lo, ax.hi, 0.0, top);
 
     // Unit medians, spread around their level.
     std::vector<std::vector<double>> by_level(param.levels.size());
@@ -130,7 +142,7 @@ std::string level_svg(const std::string& id, const std::string& title, const Swe
         xs.push_back(ax.x[l] - 2.5 * dx + dx * spread(i, by_level[l].size()));
         ys.push_back(by_level[l][i]);
       }
-      if (!xs.empty()) plpoin(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), kDotSymbol);
+      dots(xs, ys, ax.hi - ax.lo, top);
     }
     if (e) {
       const int colour = series_colour(k);
@@ -217,9 +229,10 @@ std::string scatter_svg(const std::string& id, const std::string& title, const S
     double x0 = 0, x1 = 0;
     panel_frame(k, series.size(), x0, x1);
     plvpor(x0, x1, 0.24, 0.86);
-    plwind(param.lo - pad, param.hi + pad, 0.0, y_top(sv.values));
+    const double top = y_top(sv.values);
+    plwind(param.lo - pad, param.hi + pad, 0.0, top);
     plcol0(kGrey);
-    if (!x.empty()) plpoin(static_cast<PLINT>(x.size()), x.data(), sv.values.data(), kDotSymbol);
+    dots(x, sv.values, param.hi - param.lo + 2 * pad, top);
     const std::size_t window = std::max(kRunningMedianMinUnits, x.size() / kRunningMedianFraction);
     const auto rm = running_median(x, sv.values, window);
     std::vector<PLFLT> rx, ry;

@@ -21,12 +21,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// windows.csv columns (rom_deg among them) carry 10 significant digits (io/tables/results_writer.cpp).
+constexpr double kPrintedDigitsRelTol = 1e-9;
 constexpr const char* kSweepOutputFormat = "imualign-sweep-output/1";  // io/sweep/sweep_output.cpp writes it
-
-// Keys the per-trial windows.csv columns carry instead of a parameter column (io/sweep/sweep_output.h).
-bool carried_by_windows_columns(const std::string& key) {
-  return key == "plane" || key == "excitation" || key == "rom_deg";
-}
 
 // 1-based line of the first occurrence of "key" in a JSON text, or 0.
 long line_of_key(const std::string& text, const std::string& key) {
@@ -266,6 +263,8 @@ SweepResults read_sweep_results(const fs::path& dir) {
   // Parameter columns, and the per-trial columns that carry plane / excitation / rom_deg when they are swept.
   std::vector<std::pair<std::size_t, std::size_t>> param_columns;  // (parameter, column)
   for (std::size_t p = 0; p < r.parameters.size(); ++p) param_columns.emplace_back(p, column(r.parameters[p].key));
+  std::vector<std::pair<std::size_t, std::size_t>> fixed_columns;  // (fixed setting, column)
+  for (std::size_t k = 0; k < r.fixed.size(); ++k) fixed_columns.emplace_back(k, column(r.fixed[k].first));
 
   std::map<std::pair<std::string, std::string>, std::size_t> model_axis_index;
   std::vector<std::pair<std::string, std::string>> model_axis_seen;
@@ -311,9 +310,9 @@ SweepResults read_sweep_results(const fs::path& dir) {
       } else {
         same = cell_text == param.levels[static_cast<std::size_t>(cv.level)];
       }
-      if (!same && carried_by_windows_columns(param.key) && param.key == "rom_deg") {
-        double v = 0;  // windows.csv writes RoM with 10 significant digits
-        same = parse_double(cell_text, v) && std::abs(v - cv.value) <= 1e-9 * std::max(1.0, std::abs(cv.value));
+      if (!same && param.key == "rom_deg") {
+        double v = 0;  // the per-trial rom_deg column of windows.csv has 10 significant digits
+        same = parse_double(cell_text, v) && std::abs(v - cv.value) <= kPrintedDigitsRelTol * std::max(1.0, std::abs(cv.value));
       }
       if (!same)
         throw InputError(csv_name, row_line,
@@ -321,6 +320,15 @@ SweepResults read_sweep_results(const fs::path& dir) {
                                      param.kind == SweepParameterKind::random_numeric
                                          ? fmt::format("{}", cv.value)
                                          : param.levels[static_cast<std::size_t>(cv.level)]));
+    }
+    for (const auto& [k, col] : fixed_columns) {
+      const auto& [key, want] = r.fixed[k];
+      double a = 0, b = 0;
+      const bool same = f[col] == want || (parse_double(f[col], a) && parse_double(want, b) &&
+                                           std::abs(a - b) <= kPrintedDigitsRelTol * std::max(1.0, std::abs(b)));
+      if (!same)
+        throw InputError(csv_name, row_line,
+                         fmt::format("column {} is '{}', but sweep.json fixes it at {}", key, f[col], want));
     }
     const std::pair<std::string, std::string> ma{f[c_model], f[c_axis]};
     if (ma.first.empty() || ma.second.empty()) throw InputError(csv_name, row_line, "empty model or axis");
