@@ -2,8 +2,9 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cp
 foreach(source ${bench_sources})
   get_filename_component(base ${source} NAME_WE)
   add_executable(${base} ${source})
-  target_link_libraries(${base} PRIVATE imualign::io imualign::pipeline imualign::simulation benchmark::benchmark
-                                        benchmark::benchmark_main)
+  target_link_libraries(${base} PRIVATE imualign::io imualign::report imualign::pipeline imualign::simulation
+                                        benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${base} PRIVATE IMUALIGN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   imualign_set_warnings(${base})
   set_target_properties(${base} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()

@@ -40,9 +40,8 @@ LevelAxis level_axis(const SweepParameter& p) {
     a.log = *mn > 0 && *mx / *mn >= kLogAxisMinRatio;
     for (double v : p.level_values) a.x.push_back(a.log ? std::log10(v) : v);
     const auto [lo, hi] = std::minmax_element(a.x.begin(), a.x.end());
-    const double pad = 0.08 * (*hi - *lo);
-    a.lo = *lo - pad;
-    a.hi = *hi + pad;
+    a.lo = *lo;
+    a.hi = *hi;
   } else {
     for (std::size_t i = 0; i < p.levels.size(); ++i) a.x.push_back(static_cast<double>(i));
     a.lo = -0.5;
@@ -113,8 +112,13 @@ void panel_frame(std::size_t k, std::size_t panels, double& x0, double& x1) {
 std::string level_svg(const std::string& id, const std::string& title, const SweepResults& r,
                       const std::vector<SweepEffect>& effects, std::size_t p, const std::vector<std::size_t>& series) {
   const SweepParameter& param = r.parameters[p];
-  const LevelAxis ax = level_axis(param);
+  LevelAxis ax = level_axis(param);
   const double dx = kJitter * spacing(ax);
+  if (ax.numeric) {  // room for the dots left of the first level and the mean whisker right of the last
+    const double pad = std::max(0.08 * (ax.hi - ax.lo), 4.0 * dx);
+    ax.lo -= pad;
+    ax.hi += pad;
+  }
   SvgPage page(kPanelFigureWidth, kPanelFigureHeight);
   plschr(0, 0.85);
   for (std::size_t k = 0; k < series.size(); ++k) {
@@ -127,7 +131,7 @@ std::string level_svg(const std::string& id, const std::string& title, const Swe
         if (g.summary.n > 1) tops.push_back(g.summary.mean + g.summary.sd);
     double x0 = 0, x1 = 0;
     panel_frame(k, series.size(), x0, x1);
-    plvpor(x0, x1, 0.24, 0.86);
+    plvpor(x0, x1, 0.27, 0.86);
     const double top = y_top(tops);
     plwind(ax.lo, ax.hi, 0.0, top);
 
@@ -198,11 +202,11 @@ std::string level_svg(const std::string& id, const std::string& title, const Swe
         plmtex("b", 1.3, (ax.x[l] - ax.lo) / (ax.hi - ax.lo), 0.5, param.levels[l].c_str());
     }
     plmtex("t", 0.8, 0.5, 0.5, fmt::format("{} error", to_string(r.series[s].component)).c_str());
-    plmtex("b", 2.8, 0.5, 0.5, param.key.c_str());
+    plmtex("b", 2.6, 0.5, 0.5, param.key.c_str());
     if (k == 0) plmtex("l", 3.2, 0.5, 0.5, "unit median |error| (°)");
     if (e) {
       plschr(0, 0.7);
-      plmtex("b", 4.4, 0.5, 0.5,
+      plmtex("b", 5.6, 0.5, 0.5,
              e->computed ? fmt::format("Kruskal–Wallis p = {}, ε² = {:.3f}", format_sweep_p(e->p), e->effect).c_str()
                          : "Kruskal–Wallis: not computed");
       plschr(0, 0.85);
@@ -228,7 +232,7 @@ std::string scatter_svg(const std::string& id, const std::string& title, const S
     for (std::size_t u : sv.units) x.push_back(r.cells[r.units[u].cell][p].value);
     double x0 = 0, x1 = 0;
     panel_frame(k, series.size(), x0, x1);
-    plvpor(x0, x1, 0.24, 0.86);
+    plvpor(x0, x1, 0.27, 0.86);
     const double top = y_top(sv.values);
     plwind(param.lo - pad, param.hi + pad, 0.0, top);
     plcol0(kGrey);
@@ -247,11 +251,11 @@ std::string scatter_svg(const std::string& id, const std::string& title, const S
     plcol0(kBlack);
     plbox("bcnst", 0, 0, "bcnstv", 0, 0);
     plmtex("t", 0.8, 0.5, 0.5, fmt::format("{} error", to_string(r.series[s].component)).c_str());
-    plmtex("b", 2.8, 0.5, 0.5, fmt::format("{} (drawn)", param.key).c_str());
+    plmtex("b", 2.6, 0.5, 0.5, fmt::format("{} (drawn)", param.key).c_str());
     if (k == 0) plmtex("l", 3.2, 0.5, 0.5, "unit median |error| (°)");
     if (const SweepEffect* e = find_effect(effects, p, s)) {
       plschr(0, 0.7);
-      plmtex("b", 4.4, 0.5, 0.5,
+      plmtex("b", 5.6, 0.5, 0.5,
              e->computed ? fmt::format("Spearman ρ = {:.3f}, p = {}", e->statistic, format_sweep_p(e->p)).c_str()
                          : "Spearman: not computed");
       plschr(0, 0.85);
