@@ -111,6 +111,22 @@ TEST_F(SweepOutputTest, ResumeDropsAUnitWhoseBytesWereCorrupted) {
   EXPECT_EQ(w.finished_units(), (std::vector<std::size_t>{0, 1, 2}));
 }
 
+TEST_F(SweepOutputTest, ElapsedTimeAddsUpOverResumedRuns) {
+  const fs::path folder = root_ / "timed";
+  {
+    SweepTableWriter w = SweepTableWriter::create(folder, plan_, SweepShard{1, 1});
+    w.append(0, fake_rows(0));
+    w.close(false, 2.5);
+  }
+  EXPECT_EQ(nlohmann::json::parse(slurp(folder / kSweepJson))["elapsed_s"], 2.5);
+  SweepTableWriter w = SweepTableWriter::resume(folder, plan_, SweepShard{1, 1});
+  for (std::size_t u = 1; u < unit_count(plan_); ++u) w.append(u, fake_rows(u));
+  w.close(true, 1.0);
+  const nlohmann::json j = nlohmann::json::parse(slurp(folder / kSweepJson));
+  EXPECT_EQ(j["elapsed_s"], 3.5);
+  EXPECT_EQ(j["status"], "complete");
+}
+
 TEST_F(SweepOutputTest, ResumeRefusesAnotherPlanOrShard) {
   write_shard(root_ / "a", SweepShard{1, 2}, 1);
   SweepPlan other = plan_;
@@ -125,6 +141,15 @@ TEST_F(SweepOutputTest, MergedShardsEqualTheSingleTable) {
   const fs::path out = root_ / "merged" / "sweep.csv";
   merge_sweep_tables(out, {root_ / "s3" / kSweepCsv, root_ / "s1" / kSweepCsv, root_ / "s2" / kSweepCsv});
   EXPECT_EQ(slurp(out), slurp(root_ / "all" / kSweepCsv));
+  // Beside a merged sweep.csv: the whole plan's sweep.json, as an unsharded run would leave it.
+  const nlohmann::json merged = nlohmann::json::parse(slurp(root_ / "merged" / kSweepJson));
+  const nlohmann::json single = nlohmann::json::parse(slurp(root_ / "all" / kSweepJson));
+  EXPECT_EQ(merged["plan_hash"], single["plan_hash"]);
+  EXPECT_EQ(merged["cells"], single["cells"]);
+  EXPECT_EQ(merged["shard"]["count"], 1);
+  EXPECT_EQ(merged["units_done"], single["unit_count"]);
+  EXPECT_EQ(merged["status"], "complete");
+  EXPECT_EQ(merged["merged_shards"], 3);
 }
 
 std::string merge_error(const fs::path& out, const std::vector<fs::path>& inputs) {

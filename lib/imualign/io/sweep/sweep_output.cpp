@@ -468,6 +468,25 @@ void merge_sweep_tables(const fs::path& out, const std::vector<fs::path>& shard_
   }
   fs::rename(tmp, out, ec);
   if (ec) throw RuntimeFailure(fmt::format("{}: cannot rename into place: {}", out.string(), ec.message()));
+
+  // A merged sweep.csv gets the sweep.json of the whole plan beside it, so `imualign report` reads it like an
+  // unsharded sweep: the shards' plan with shard 1/1, every unit done, and their times summed.
+  if (out.filename() != kSweepCsv) return;
+  nlohmann::json merged;
+  double elapsed_s = 0.0;
+  for (std::size_t s = 0; s < shard_csvs.size(); ++s) {
+    const fs::path json_path = beside(shard_csvs[s], kSweepJson);
+    nlohmann::json j = nlohmann::json::parse(read_text_file(json_path, json_path.string()));  // read_sweep_table parsed it
+    if (j.contains("elapsed_s") && j["elapsed_s"].is_number()) elapsed_s += j["elapsed_s"].get<double>();
+    if (s == 0) merged = std::move(j);
+  }
+  merged["shard"] = {{"index", 1}, {"count", 1}};
+  merged["shard_units"] = units;
+  merged["units_done"] = units;
+  merged["status"] = "complete";
+  merged["elapsed_s"] = elapsed_s;
+  merged["merged_shards"] = shard_csvs.size();
+  write_file_atomically(beside(out, kSweepJson), merged.dump(2) + "\n");
 }
 
 }  // namespace imualign

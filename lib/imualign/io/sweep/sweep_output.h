@@ -102,8 +102,10 @@ class SweepTableWriter {
 };
 
 /// Joins shard tables (each a sweep.csv with its sweep.json and sweep.journal beside it) into `out`, written
-/// atomically, byte-identical to the table of an unsharded run. Throws InputError naming the files and units
-/// when the shards belong to different plans, overlap, miss units, or have torn tails.
+/// atomically, byte-identical to the table of an unsharded run; when `out` is named sweep.csv, also writes the
+/// plan's sweep.json beside it (shard 1/1, complete, elapsed_s summed over the shards), so the merged folder is a
+/// sweep folder for `imualign report`. Throws InputError naming the files and units when the shards belong to
+/// different plans, overlap, miss units, or have torn tails.
 void merge_sweep_tables(const std::filesystem::path& out, const std::vector<std::filesystem::path>& shard_csvs);
 
 /// Writes `content` to `path` atomically (temporary beside it, then rename); throws RuntimeFailure.
