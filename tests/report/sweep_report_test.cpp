@@ -5,13 +5,12 @@
 // line and leaves the previous report untouched.
 #include "imualign/report/sweep_report.h"
 
-#include "imualign/report/sweep_figures.h"
-
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -19,6 +18,7 @@
 #include <sstream>
 
 #include "imualign/core/error.h"
+#include "imualign/report/sweep_figures.h"
 #include "imualign/stats/kruskal_wallis.h"
 #include "imualign/stats/p_adjust.h"
 #include "imualign/stats/spearman.h"
@@ -341,10 +341,14 @@ TEST_F(SweepReportTest, FiguresAndHtmlAreWellFormedXmlAndSelfContained) {
     for (const XmlElement* e : all) texts += e->name == "text";
     EXPECT_GE(texts, 8u) << f << ": title, axis and tick labels are text";
   }
-  EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "sweep_level_knee-femur_frontal_offset_deg_hinge_norm_femur_flexion.svg"));
-  EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "sweep_scatter_knee-tibia_frontal_offset_deg_two_axes_tibia_rotation.svg"));
-  EXPECT_TRUE(fs::is_regular_file(out() / "figures" / "sweep_heat_knee-femur_frontal_offset_deg_windows-length_two_axes_femur_flexion.svg"));
-  const auto heat = parse_xml(slurp(out() / "figures" / "sweep_heat_knee-femur_frontal_offset_deg_windows-length_hinge_norm_femur_flexion.svg"));
+  EXPECT_TRUE(fs::is_regular_file(out() / "figures" /
+                                  "sweep_level_knee-femur_frontal_offset_deg_hinge_norm_femur_flexion.svg"));
+  EXPECT_TRUE(fs::is_regular_file(out() / "figures" /
+                                  "sweep_scatter_knee-tibia_frontal_offset_deg_two_axes_tibia_rotation.svg"));
+  EXPECT_TRUE(fs::is_regular_file(
+      out() / "figures" / "sweep_heat_knee-femur_frontal_offset_deg_windows-length_two_axes_femur_flexion.svg"));
+  const auto heat = parse_xml(slurp(
+      out() / "figures" / "sweep_heat_knee-femur_frontal_offset_deg_windows-length_hinge_norm_femur_flexion.svg"));
   EXPECT_NE(heat->text.find("°"), std::string::npos) << "cell values are printed";
 
   std::unique_ptr<XmlElement> root;
@@ -377,6 +381,31 @@ TEST_F(SweepReportTest, FiguresAndHtmlAreWellFormedXmlAndSelfContained) {
   EXPECT_TRUE(is_sweep_table(out() / "sweep.csv"));
   EXPECT_FALSE(is_sweep_table(out() / "sweep-effects.csv"));
   EXPECT_TRUE(is_sweep_folder(out()));
+}
+
+// A screenshot with content compresses far worse than a blank page of the same size; 5x is a wide margin, as in
+// report_test (measured here: see the [ measured ] line).
+constexpr double kScreenshotContentRatio = 5.0;
+
+TEST_F(SweepReportTest, HeadlessChromiumScreenshotIsNotBlank) {
+  const fs::path chromium = "/usr/bin/chromium";
+  if (!fs::exists(chromium)) GTEST_SKIP() << "chromium not installed (apt-get install chromium): render check skipped";
+  auto shoot = [&](const fs::path& page, const fs::path& png) {
+    const std::string cmd = chromium.string() +
+                            " --headless --no-sandbox --disable-gpu --disable-background-networking "
+                            "--hide-scrollbars --window-size=1200,4000 --screenshot='" +
+                            png.string() + "' 'file://" + page.string() + "' > /dev/null 2>&1";
+    return std::system(cmd.c_str());
+  };
+  const fs::path shots = *root_ / "shots";
+  fs::create_directories(shots);
+  std::ofstream(shots / "blank.html") << "<!DOCTYPE html><html><head><title>b</title></head><body></body></html>\n";
+  ASSERT_EQ(shoot(shots / "blank.html", shots / "blank.png"), 0);
+  ASSERT_EQ(shoot(out() / "sweep-report.html", shots / "report.png"), 0);
+  const auto blank = static_cast<double>(fs::file_size(shots / "blank.png"));
+  const auto report = static_cast<double>(fs::file_size(shots / "report.png"));
+  std::printf("[ measured ] screenshot: blank %.0f B, sweep report %.0f B\n", blank, report);
+  EXPECT_GT(report, kScreenshotContentRatio * blank);
 }
 
 class SweepReportInputTest : public ::testing::Test {
@@ -448,8 +477,8 @@ TEST_F(SweepReportInputTest, ParameterValueOtherThanTheCellsNamesFileAndLine) {
   for (int i = 0; i < 4; ++i) std::getline(in, row);  // line 5
   auto fields = split_csv_line(row);
   const auto names = split_csv_line(header);
-  const std::size_t col = static_cast<std::size_t>(
-      std::find(names.begin(), names.end(), "knee.femur_frontal_offset_deg") - names.begin());
+  const std::size_t col =
+      static_cast<std::size_t>(std::find(names.begin(), names.end(), "knee.femur_frontal_offset_deg") - names.begin());
   ASSERT_LT(col, names.size());
   fields[col] = fields[col] == "0" ? "8" : "0";
   std::string broken;

@@ -3,12 +3,11 @@
 // (sweep-report.html, sweep-summary.md, sweep-effects.csv, figures/sweep_*.svg).
 #include "imualign/report/report.h"
 
-#include "imualign/report/sweep_report.h"
-
 #include <cstdio>
 #include <filesystem>
 
 #include "commands/command.h"
+#include "imualign/report/sweep_report.h"
 
 namespace imualign::cli {
 namespace {
@@ -20,7 +19,9 @@ struct ReportCommandOptions {
 };
 
 const CommandRegistration kRegistration{
-    "report", "Write summary.md, report.html and figures/ from an existing results folder (or the sweep report of a sweep folder)",
+    "report",
+    "Write summary.md, report.html and figures/ from an existing results folder (or the sweep report of a sweep "
+    "folder)",
     [](CLI::App& sub, const GlobalOptions& global) -> std::function<int()> {
       auto opts = std::make_shared<ReportCommandOptions>();
       sub.add_option("results_dir", opts->results_dir,

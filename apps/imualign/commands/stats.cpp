@@ -5,10 +5,10 @@
 #include <memory>
 
 #include "commands/command.h"
-#include "imualign/io/yaml/analysis_plan_yaml.h"
+#include "imualign/core/error.h"
 #include "imualign/io/tables/stats_writer.h"
 #include "imualign/io/tables/windows_table.h"
-#include "imualign/core/error.h"
+#include "imualign/io/yaml/analysis_plan_yaml.h"
 #include "imualign/report/sweep_results.h"
 
 namespace imualign::cli {

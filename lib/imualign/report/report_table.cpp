@@ -41,7 +41,6 @@ std::string escape_md(const std::string& s) {
   return out;
 }
 
-
 std::string html_table(const Table& t) {
   std::string h = fmt::format("<section id=\"{}\">\n<h2>{}</h2>\n", escape_xml(t.id), escape_xml(t.title));
   if (!t.intro.empty()) h += "<p>" + escape_xml(t.intro) + "</p>\n";

@@ -20,9 +20,9 @@ namespace imualign::report {
 
 /// Unit medians of one group: a level of a grid/choice parameter, or a half of the draws of a numeric one.
 struct SweepGroupSummary {
-  std::string label;               ///< level as in sweep.csv, or "lower half" / "upper half"
-  double value = 0.0;              ///< numeric level (NaN for names); for halves, the median drawn value
-  Summary summary;                 ///< of the unit medians (degrees)
+  std::string label;   ///< level as in sweep.csv, or "lower half" / "upper half"
+  double value = 0.0;  ///< numeric level (NaN for names); for halves, the median drawn value
+  Summary summary;     ///< of the unit medians (degrees)
 };
 
 struct SweepEffect {
@@ -32,17 +32,17 @@ struct SweepEffect {
   SweepParameterKind kind = SweepParameterKind::grid;
   std::string model, axis;
   Component component = Component::total;
-  int levels = 0;             ///< levels present (random numeric: distinct drawn values)
-  std::size_t n_units = 0;    ///< units with a value of this series
+  int levels = 0;           ///< levels present (random numeric: distinct drawn values)
+  std::size_t n_units = 0;  ///< units with a value of this series
   bool computed = false;
-  std::string method;         ///< test and branch, or why it was not computed
-  double statistic = 0.0;     ///< H (Kruskal-Wallis) or rho (Spearman); NaN when not computed
-  double df = 0.0;            ///< k - 1 (Kruskal-Wallis), NaN for Spearman
+  std::string method;      ///< test and branch, or why it was not computed
+  double statistic = 0.0;  ///< H (Kruskal-Wallis) or rho (Spearman); NaN when not computed
+  double df = 0.0;         ///< k - 1 (Kruskal-Wallis), NaN for Spearman
   double p = 0.0, p_adjusted = 0.0;
-  double effect = 0.0;        ///< epsilon^2 or |rho|
-  std::string effect_measure; ///< "epsilon_squared" | "abs_rho"
-  double strength = 0.0;      ///< ranking key: epsilon^2 or rho^2 (0 when not computed)
-  std::vector<SweepGroupSummary> groups;  ///< per level (or the two halves of the draws)
+  double effect = 0.0;                         ///< epsilon^2 or |rho|
+  std::string effect_measure;                  ///< "epsilon_squared" | "abs_rho"
+  double strength = 0.0;                       ///< ranking key: epsilon^2 or rho^2 (0 when not computed)
+  std::vector<SweepGroupSummary> groups;       ///< per level (or the two halves of the draws)
   double median_low = 0.0, median_high = 0.0;  ///< smallest and largest group median (degrees)
   std::string group_low, group_high;           ///< their labels
 

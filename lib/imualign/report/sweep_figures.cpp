@@ -220,7 +220,8 @@ std::string level_svg(const std::string& id, const std::string& title, const Swe
 }
 
 std::string scatter_svg(const std::string& id, const std::string& title, const SweepResults& r,
-                        const std::vector<SweepEffect>& effects, std::size_t p, const std::vector<std::size_t>& series) {
+                        const std::vector<SweepEffect>& effects, std::size_t p,
+                        const std::vector<std::size_t>& series) {
   const SweepParameter& param = r.parameters[p];
   SvgPage page(kPanelFigureWidth, kPanelFigureHeight);
   plschr(0, 0.85);
@@ -268,8 +269,8 @@ std::string scatter_svg(const std::string& id, const std::string& title, const S
   return page.finish(id);
 }
 
-std::string heat_svg(const std::string& id, const std::string& title, const SweepParameter& a,
-                     const SweepParameter& b, const std::vector<std::vector<double>>& median) {
+std::string heat_svg(const std::string& id, const std::string& title, const SweepParameter& a, const SweepParameter& b,
+                     const std::vector<std::vector<double>>& median) {
   SvgPage page(kHeatWidth, kHeatHeight);
   // Sequential colour map for the cells: light yellow (low) to dark blue (high).
   const PLFLT pos[2] = {0.0, 1.0}, red[2] = {1.0, 0.03}, green[2] = {0.97, 0.19}, blue[2] = {0.80, 0.42};
@@ -391,8 +392,8 @@ std::vector<Figure> sweep_heat_maps(const SweepResults& r) {
         const SeriesValues sv = series_values(r, s);
         for (std::size_t k = 0; k < sv.values.size(); ++k) {
           const auto& cell = r.cells[r.units[sv.units[k]].cell];
-          cells[static_cast<std::size_t>(cell[grid[i]].level)][static_cast<std::size_t>(cell[grid[j]].level)]
-              .push_back(sv.values[k]);
+          cells[static_cast<std::size_t>(cell[grid[i]].level)][static_cast<std::size_t>(cell[grid[j]].level)].push_back(
+              sv.values[k]);
         }
         std::vector<std::vector<double>> median(a.levels.size(), std::vector<double>(b.levels.size()));
         for (std::size_t x = 0; x < a.levels.size(); ++x)
@@ -401,7 +402,8 @@ std::vector<Figure> sweep_heat_maps(const SweepResults& r) {
         const std::string& model = r.series[s].model;
         const std::string& axis = r.series[s].axis;
         f.id = fmt::format("fig-sweep-heat-{}-{}-{}-{}", file_fragment(a.key), file_fragment(b.key), model, axis);
-        f.file_name = fmt::format("sweep_heat_{}_{}_{}_{}.svg", file_fragment(a.key), file_fragment(b.key), model, axis);
+        f.file_name =
+            fmt::format("sweep_heat_{}_{}_{}_{}.svg", file_fragment(a.key), file_fragment(b.key), model, axis);
         f.title = fmt::format("{} × {}: {}, {}", a.key, b.key, model_label(model), axis_label(axis));
         f.caption = fmt::format(
             "Median over units of the unit median absolute error (total angle, degrees) per level pair of {} (x) "

@@ -48,8 +48,18 @@ Table largest_effects_table(const std::vector<SweepEffect>& ranked, std::size_t 
       "medians over the parameter's levels (for a random number: the lower and upper half of its draws). All rows: "
       "sweep-effects.csv.",
       std::min(top, ranked.size()), ranked.size());
-  t.header = {"#",           "Parameter", "Model", "Axis", "Component", "Test", "Statistic", "p", "p (Holm)",
-              "Effect",      "Group medians (°): lowest – highest", "Units"};
+  t.header = {"#",
+              "Parameter",
+              "Model",
+              "Axis",
+              "Component",
+              "Test",
+              "Statistic",
+              "p",
+              "p (Holm)",
+              "Effect",
+              "Group medians (°): lowest – highest",
+              "Units"};
   std::size_t i = 0;
   for (const SweepEffect& e : ranked) {
     if (i >= top || !e.computed) break;
@@ -99,8 +109,8 @@ Table plan_table(const SweepResults& r) {
   row("phantom trials", std::to_string(trials), "plan:trials");
   row("rows whose model did not converge (included)", std::to_string(r.unconverged_rows), "plan:unconverged");
   row("status", r.status + (r.shard_count > 1 ? fmt::format(", shard {}/{}", r.shard_index, r.shard_count) : ""));
-  row("time taken", r.elapsed_s ? fmt::format("{:.1f} s", *r.elapsed_s)
-                                : "not recorded (sweep.json of an older imualign)");
+  row("time taken",
+      r.elapsed_s ? fmt::format("{:.1f} s", *r.elapsed_s) : "not recorded (sweep.json of an older imualign)");
   for (const auto& [key, value] : r.fixed) row("fixed: " + key, value);
   for (const SweepParameter& p : r.parameters) {
     std::string levels;
@@ -152,25 +162,27 @@ Table levels_table(const SweepResults& r, const std::vector<SweepEffect>& effect
                   "uses every drawn value."
                 : "Per level, the median [IQR] and mean ± SD of the units' median absolute errors (degrees), pooled "
                   "over the other parameters' levels.";
-  t.header = {"Model", "Axis", "Component", param.kind == SweepParameterKind::random_numeric ? "Draws" : "Level",
-              "Units", "Median [IQR] (°)", "Mean ± SD (°)"};
+  t.header = {"Model",        "Axis",
+              "Component",    param.kind == SweepParameterKind::random_numeric ? "Draws" : "Level",
+              "Units",        "Median [IQR] (°)",
+              "Mean ± SD (°)"};
   for (const SweepEffect& e : effects) {
     if (e.parameter != p) continue;
     for (const SweepGroupSummary& g : e.groups) {
-      const std::string base = fmt::format("level:{}:{}:{}:{}:{}", e.key, e.model, e.axis, to_string(e.component), g.label);
+      const std::string base =
+          fmt::format("level:{}:{}:{}:{}:{}", e.key, e.model, e.axis, to_string(e.component), g.label);
       const Summary& s = g.summary;
       const std::string label = param.kind == SweepParameterKind::random_numeric
                                     ? fmt::format("{} (median draw {:.4g})", g.label, g.value)
                                     : g.label;
-      t.rows.push_back({{model_label(e.model), "", "", ""},
-                        {axis_label(e.axis), "", "", ""},
-                        {to_string(e.component), "", "", ""},
-                        {label, "", "", ""},
-                        {std::to_string(s.n), base + ":n", "", ""},
-                        {s.n ? fmt::format("{} [{}, {}]", deg(s.median), deg(s.q1), deg(s.q3)) : "—", base + ":median_iqr",
-                         "", ""},
-                        {s.n ? fmt::format("{} ± {}", deg(s.mean), s.n > 1 ? deg(s.sd) : "n/a") : "—", base + ":mean_sd",
-                         "", ""}});
+      t.rows.push_back(
+          {{model_label(e.model), "", "", ""},
+           {axis_label(e.axis), "", "", ""},
+           {to_string(e.component), "", "", ""},
+           {label, "", "", ""},
+           {std::to_string(s.n), base + ":n", "", ""},
+           {s.n ? fmt::format("{} [{}, {}]", deg(s.median), deg(s.q1), deg(s.q3)) : "—", base + ":median_iqr", "", ""},
+           {s.n ? fmt::format("{} ± {}", deg(s.mean), s.n > 1 ? deg(s.sd) : "n/a") : "—", base + ":mean_sd", "", ""}});
     }
   }
   return t;
@@ -186,9 +198,21 @@ Table tests_table(const std::vector<SweepEffect>& effects) {
       "numbers). Stratified: Kruskal–Wallis within each combination of the other grid parameters' levels, H and df "
       "summed (strata with fewer than 2 units per level are left out). p Holm-adjusted across the parameters of one "
       "model × axis × component, pooled and stratified families separately.";
-  t.header = {"Parameter",  "Model",        "Axis",         "Component",         "Units", "Test",
-              "Statistic",  "df",           "p",            "p (Holm)",          "Effect",
-              "Stratified H (df)", "Stratified p", "Stratified p (Holm)", "Method"};
+  t.header = {"Parameter",
+              "Model",
+              "Axis",
+              "Component",
+              "Units",
+              "Test",
+              "Statistic",
+              "df",
+              "p",
+              "p (Holm)",
+              "Effect",
+              "Stratified H (df)",
+              "Stratified p",
+              "Stratified p (Holm)",
+              "Method"};
   for (const SweepEffect& e : effects) {
     t.rows.push_back(
         {{e.key, "", "", ""},
@@ -201,7 +225,8 @@ Table tests_table(const std::vector<SweepEffect>& effects) {
          {num(e.df, 0), "", "", ""},
          {format_sweep_p(e.p), effect_key(e, "p"), "", ""},
          {format_sweep_p(e.p_adjusted), effect_key(e, "p_adjusted"), "", ""},
-         {e.computed ? fmt::format("{} = {}", measure_label(e), num(e.effect, 3)) : "—", effect_key(e, "effect"), "", ""},
+         {e.computed ? fmt::format("{} = {}", measure_label(e), num(e.effect, 3)) : "—", effect_key(e, "effect"), "",
+          ""},
          {e.stratified_computed ? fmt::format("{} ({})", num(e.stratified_h, 3), num(e.stratified_df, 0)) : "—",
           effect_key(e, "stratified_h"), "", ""},
          {format_sweep_p(e.stratified_p), effect_key(e, "stratified_p"), "", ""},
@@ -263,8 +288,9 @@ SweepReportFiles write_sweep_report(const std::filesystem::path& sweep_dir, cons
                                 r.status, r.units.size(), r.unit_count,
                                 r.shard_count > 1 ? fmt::format(" (shard {}/{})", r.shard_index, r.shard_count) : ""));
   if (r.parameters.empty())
-    notes.push_back("The sweep varies no parameter (every grid key has one level and there is no random section): "
-                    "there are no effects to test.");
+    notes.push_back(
+        "The sweep varies no parameter (every grid key has one level and there is no random section): "
+        "there are no effects to test.");
 
   const std::string label = folder_label(sweep_dir);
   std::string html =
@@ -283,8 +309,9 @@ SweepReportFiles write_sweep_report(const std::filesystem::path& sweep_dir, cons
   html += "<nav><ul>";
   for (const Table& t : tables)
     html += fmt::format("<li><a href=\"#{}\">{}</a></li>", escape_xml(t.id), escape_xml(t.title));
-  html += "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#interactions\">Interactions</a></li>"
-          "<li><a href=\"#claims\">What the statistics claim</a></li></ul></nav>\n";
+  html +=
+      "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#interactions\">Interactions</a></li>"
+      "<li><a href=\"#claims\">What the statistics claim</a></li></ul></nav>\n";
   for (const Table& t : tables) {
     html += html_table(t);
     md += md_table(t);

@@ -146,8 +146,8 @@ SweepResults read_sweep_results(const fs::path& dir) {
     r.plan = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::parse_error& e) {
     const std::size_t byte = std::min<std::size_t>(e.byte, json_text.size());
-    const long line =
-        1 + static_cast<long>(std::count(json_text.begin(), json_text.begin() + static_cast<std::ptrdiff_t>(byte), '\n'));
+    const long line = 1 + static_cast<long>(std::count(json_text.begin(),
+                                                       json_text.begin() + static_cast<std::ptrdiff_t>(byte), '\n'));
     throw InputError(json_name, line, fmt::format("not valid JSON: {}", e.what()));
   }
   const JsonReader jr(json_name, json_text);
@@ -223,7 +223,8 @@ SweepResults read_sweep_results(const fs::path& dir) {
   }
 
   const nlohmann::json& cells = jr.array(j, "cells");
-  if (cells.size() != r.cell_count) jr.fail("cells", fmt::format("{} cells listed, cell_count is {}", cells.size(), r.cell_count));
+  if (cells.size() != r.cell_count)
+    jr.fail("cells", fmt::format("{} cells listed, cell_count is {}", cells.size(), r.cell_count));
   r.cells.resize(r.cell_count);
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const nlohmann::json& values = jr.at(cells[c], "values");
@@ -236,7 +237,8 @@ SweepResults read_sweep_results(const fs::path& dir) {
         cv.value = v.get<double>();
       } else {
         const auto it = std::find(p.levels.begin(), p.levels.end(), value_text(v));
-        if (it == p.levels.end()) jr.fail(p.key, fmt::format("cell {}: {} = {} is not one of its levels", c, p.key, value_text(v)));
+        if (it == p.levels.end())
+          jr.fail(p.key, fmt::format("cell {}: {} = {} is not one of its levels", c, p.key, value_text(v)));
         cv.level = static_cast<int>(it - p.levels.begin());
         cv.value = p.level_values[static_cast<std::size_t>(cv.level)];
       }
@@ -304,15 +306,17 @@ SweepResults read_sweep_results(const fs::path& dir) {
       bool same = false;
       if (param.numeric) {
         double v = 0;
-        const double want = param.kind == SweepParameterKind::random_numeric ? cv.value
-                                                                             : param.level_values[static_cast<std::size_t>(cv.level)];
+        const double want = param.kind == SweepParameterKind::random_numeric
+                                ? cv.value
+                                : param.level_values[static_cast<std::size_t>(cv.level)];
         same = parse_double(cell_text, v) && v == want;
       } else {
         same = cell_text == param.levels[static_cast<std::size_t>(cv.level)];
       }
       if (!same && param.key == "rom_deg") {
         double v = 0;  // the per-trial rom_deg column of windows.csv has 10 significant digits
-        same = parse_double(cell_text, v) && std::abs(v - cv.value) <= kPrintedDigitsRelTol * std::max(1.0, std::abs(cv.value));
+        same = parse_double(cell_text, v) &&
+               std::abs(v - cv.value) <= kPrintedDigitsRelTol * std::max(1.0, std::abs(cv.value));
       }
       if (!same)
         throw InputError(csv_name, row_line,
@@ -381,8 +385,8 @@ SweepResults read_sweep_results(const fs::path& dir) {
     for (Component c : plane_components(ma.second)) comps.push_back(c);
     for (Component c : comps) {
       r.series.push_back({ma.first, ma.second, c});
-      series_source.emplace_back(mi, static_cast<std::size_t>(std::find(components.begin(), components.end(), c) -
-                                                              components.begin()));
+      series_source.emplace_back(
+          mi, static_cast<std::size_t>(std::find(components.begin(), components.end(), c) - components.begin()));
     }
   }
   for (auto& [unit, acc] : units) {

@@ -25,10 +25,10 @@ std::string to_string(SweepParameterKind kind);  ///< "grid", "random_numeric", 
 struct SweepParameter {
   std::string key;
   SweepParameterKind kind = SweepParameterKind::grid;
-  bool numeric = false;               ///< levels (or draws) are numbers
-  std::vector<std::string> levels;    ///< grid / choice levels as written in sweep.csv, plan order
-  std::vector<double> level_values;   ///< numeric levels (NaN for names)
-  double lo = 0.0, hi = 0.0;          ///< range of a uniform draw
+  bool numeric = false;              ///< levels (or draws) are numbers
+  std::vector<std::string> levels;   ///< grid / choice levels as written in sweep.csv, plan order
+  std::vector<double> level_values;  ///< numeric levels (NaN for names)
+  double lo = 0.0, hi = 0.0;         ///< range of a uniform draw
 };
 
 /// The value of a parameter in one cell: a level index (grid, choice) or a drawn number (random_numeric).
@@ -49,9 +49,9 @@ struct SweepUnitResult {
   std::size_t cell = 0;
   int replicate = 0;
   std::uint64_t seed = 0;
-  std::size_t rows = 0;         ///< sweep.csv rows (trial x window x model x axis)
-  std::size_t trials = 0;       ///< distinct trials
-  std::size_t unconverged = 0;  ///< rows whose model did not converge (included, as in the study report)
+  std::size_t rows = 0;                ///< sweep.csv rows (trial x window x model x axis)
+  std::size_t trials = 0;              ///< distinct trials
+  std::size_t unconverged = 0;         ///< rows whose model did not converge (included, as in the study report)
   std::vector<double> median_abs_deg;  ///< per series: median |error| over the unit's windows; NaN when none
 };
 

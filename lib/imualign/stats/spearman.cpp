@@ -40,7 +40,8 @@ long count_s_at_least(int n, double s) {
   long count = 0;
   do {
     int sum = 0;
-    for (int i = 0; i < n; ++i) sum += (i + 1 - perm[static_cast<std::size_t>(i)]) * (i + 1 - perm[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < n; ++i)
+      sum += (i + 1 - perm[static_cast<std::size_t>(i)]) * (i + 1 - perm[static_cast<std::size_t>(i)]);
     if (static_cast<double>(sum) >= s) ++count;
   } while (std::next_permutation(perm.begin(), perm.begin() + n));
   return count;
@@ -68,17 +69,17 @@ double spearman_s_tail(int n, double s, bool lower_tail) {
   const double x = (6.0 * (s - 1.0) * b / (nd * nd - 1.0) - 1.0) * std::sqrt(nd - 1.0);
   const double x2 = x * x;
   const double inner = c[8] - c[9] * b + x2 * b * (c[10] - c[11] * x2);
-  const double poly = c[0] + b * (c[1] + c[2] * b) + x2 * (-c[3] + b * (c[4] + c[5] * b) - x2 * b * (c[6] + c[7] * b - x2 * inner));
+  const double poly =
+      c[0] + b * (c[1] + c[2] * b) + x2 * (-c[3] + b * (c[4] + c[5] * b) - x2 * b * (c[6] + c[7] * b - x2 * inner));
   const double correction = x * b * poly / std::exp(x2 / 2.0);
   const boost::math::normal z;
-  const double p = lower_tail ? boost::math::cdf(z, x) - correction
-                              : boost::math::cdf(boost::math::complement(z, x)) + correction;
+  const double p =
+      lower_tail ? boost::math::cdf(z, x) - correction : boost::math::cdf(boost::math::complement(z, x)) + correction;
   return std::clamp(p, 0.0, 1.0);
 }
 
 SpearmanResult spearman(std::span<const double> x, std::span<const double> y, const SpearmanOptions& options) {
-  if (x.size() != y.size())
-    throw InputError(fmt::format("Spearman: x has {} values, y has {}", x.size(), y.size()));
+  if (x.size() != y.size()) throw InputError(fmt::format("Spearman: x has {} values, y has {}", x.size(), y.size()));
   require_sample(x, 3, "Spearman, x");
   require_sample(y, 3, "Spearman, y");
   const Ranking rx = rank_average(x), ry = rank_average(y);

@@ -39,9 +39,10 @@ StratifiedKruskalWallisResult stratified_kruskal_wallis(const std::vector<std::v
     }
   }
   if (r.strata_used == 0)
-    throw InputError(fmt::format("stratified Kruskal-Wallis: none of {} strata has 2 or more groups of at least 2 "
-                                 "values that are not all tied",
-                                 strata.size()));
+    throw InputError(
+        fmt::format("stratified Kruskal-Wallis: none of {} strata has 2 or more groups of at least 2 "
+                    "values that are not all tied",
+                    strata.size()));
   r.p_value = boost::math::cdf(boost::math::complement(boost::math::chi_squared(r.df), std::max(r.h, 0.0)));
   r.epsilon_squared = r.h / denominator;
   r.method = fmt::format("Kruskal-Wallis within {} strata, H and df summed, chi-squared p{}", r.strata_used,

@@ -11,12 +11,12 @@
 namespace imualign::stats {
 
 struct StratifiedKruskalWallisResult {
-  double h = 0.0;   ///< sum of the strata's H
-  int df = 0;       ///< sum of the strata's k - 1
+  double h = 0.0;  ///< sum of the strata's H
+  int df = 0;      ///< sum of the strata's k - 1
   double p_value = 1.0;
-  int n = 0;              ///< observations in the strata used
-  int strata_used = 0;    ///< strata that entered the sum
-  int strata_skipped = 0; ///< strata left out (see above)
+  int n = 0;                     ///< observations in the strata used
+  int strata_used = 0;           ///< strata that entered the sum
+  int strata_skipped = 0;        ///< strata left out (see above)
   double epsilon_squared = 0.0;  ///< H / sum_s (N_s - 1)
   std::string method;
 };
