@@ -24,6 +24,7 @@
 #include "imualign/stats/spearman.h"
 #include "report/sweep_fixture.h"
 #include "report/xml_lite.h"
+#include "support/matchers.h"
 
 namespace imualign::report {
 namespace {
@@ -512,6 +513,18 @@ TEST_F(SweepReportInputTest, SweepJsonWithoutCellsNamesFile) {
   json.replace(at, std::string("\"cell_count\"").size(), "\"cell_total\"");
   std::ofstream(dir() / "sweep.json", std::ios::binary | std::ios::trunc) << json;
   expect_input_error_and_untouched("sweep.json", 0, "cell_count");
+}
+
+// tests/report/fixtures/sweep: the fuzz harness's seed (fuzz_sweep_results), the tiny sweep with 2 replicates
+// (written by `imualign sweep sweep.yaml --out .` in that folder); it must stay a valid sweep folder.
+TEST(SweepResultsFixture, TheCommittedSweepFolderParses) {
+  const SweepResults r = read_sweep_results(imualign::testing::source_path("tests/report/fixtures/sweep"));
+  EXPECT_EQ(r.units.size(), 16u);
+  EXPECT_EQ(r.rows, 48u);
+  ASSERT_EQ(r.parameters.size(), 3u);
+  EXPECT_EQ(r.parameters[2].kind, SweepParameterKind::random_numeric);
+  EXPECT_EQ(r.fixed.size(), 6u);
+  EXPECT_EQ(r.series.size(), 9u);
 }
 
 TEST(SweepReportHelpers, RunningMedianFollowsAStep) {

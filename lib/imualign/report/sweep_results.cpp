@@ -133,15 +133,19 @@ bool is_sweep_table(const fs::path& path) {
 }
 
 SweepResults read_sweep_results(const fs::path& dir) {
-  SweepResults r;
-  r.dir = dir;
   const fs::path json_path = dir / "sweep.json";
   const fs::path csv_path = dir / "sweep.csv";
-  const std::string json_name = json_path.string();
-  const std::string csv_name = csv_path.string();
+  const std::string json_text = read_text_file(json_path, json_path.string());
+  const std::string csv_text = read_text_file(csv_path, csv_path.string());
+  SweepResults r = parse_sweep_results(json_text, json_path.string(), csv_text, csv_path.string());
+  r.dir = dir;
+  return r;
+}
 
+SweepResults parse_sweep_results(const std::string& json_text, const std::string& json_name, std::string_view text,
+                                 const std::string& csv_name) {
+  SweepResults r;
   // ---- sweep.json ----
-  const std::string json_text = read_text_file(json_path, json_name);
   try {
     r.plan = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::parse_error& e) {
@@ -247,7 +251,6 @@ SweepResults read_sweep_results(const fs::path& dir) {
   }
 
   // ---- sweep.csv ----
-  const std::string text = read_text_file(csv_path, csv_name);
   std::size_t pos = 0;
   long line = 1;
   if (text.empty()) throw InputError(csv_name, 1, "empty file: no header");

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "imualign/report/results_tables.h"
@@ -86,5 +87,9 @@ bool is_sweep_table(const std::filesystem::path& path);
 /// bad numbers, a cell or replicate outside the plan, parameter values that differ from the cell's in sweep.json)
 /// and for a table without any unit.
 SweepResults read_sweep_results(const std::filesystem::path& dir);
+
+/// The same from the texts of sweep.json and sweep.csv; the names are used in messages (and dir stays empty).
+SweepResults parse_sweep_results(const std::string& json_text, const std::string& json_name, std::string_view csv_text,
+                                 const std::string& csv_name);
 
 }  // namespace imualign::report
