@@ -506,6 +506,16 @@ TEST_F(SweepReportInputTest, TruncatedSweepJsonNamesFileAndLine) {
   expect_input_error_and_untouched("sweep.json", lines, "not valid JSON");
 }
 
+// Found by fuzz_sweep_results: nlohmann::json throws out_of_range, not parse_error, for a number beyond double.
+TEST_F(SweepReportInputTest, NumberBeyondDoubleInSweepJsonIsAnInputError) {
+  std::string json = slurp(dir() / "sweep.json");
+  const std::size_t at = json.find("\"seed\": ");
+  ASSERT_NE(at, std::string::npos);
+  json.insert(at + 8, "2.85e850, \"x\": ");
+  std::ofstream(dir() / "sweep.json", std::ios::binary | std::ios::trunc) << json;
+  expect_input_error_and_untouched("sweep.json", 0, "number overflow");
+}
+
 TEST_F(SweepReportInputTest, SweepJsonWithoutCellsNamesFile) {
   std::string json = slurp(dir() / "sweep.json");
   const std::size_t at = json.find("\"cell_count\"");

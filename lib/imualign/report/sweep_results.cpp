@@ -153,6 +153,8 @@ SweepResults parse_sweep_results(const std::string& json_text, const std::string
     const long line = 1 + static_cast<long>(std::count(json_text.begin(),
                                                        json_text.begin() + static_cast<std::ptrdiff_t>(byte), '\n'));
     throw InputError(json_name, line, fmt::format("not valid JSON: {}", e.what()));
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double's range (out_of_range.406)
+    throw InputError(json_name, 0, fmt::format("not valid JSON: {}", e.what()));
   }
   const JsonReader jr(json_name, json_text);
   const nlohmann::json& j = r.plan;
