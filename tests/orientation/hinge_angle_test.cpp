@@ -12,6 +12,7 @@
 #include "imualign/orientation/hinge_heading.h"
 #include "imualign/orientation/vqf_basic.h"
 #include "imualign/simulation/phantom.h"
+#include "orientation/orientation_fixture.h"
 #include "support/matchers.h"
 
 namespace imualign {
@@ -45,21 +46,15 @@ TEST(HingeAngle, RecoversTheAngleOfASyntheticHingeExactlyThroughHalfATurn) {
 }
 
 TEST(HingeAngle, ImuOnlyFlexionOfThePhantomHingeAgainstTruth) {
-  const PhantomConfig config = phantom_preset("hinge");
-  constexpr std::uint64_t kSeed = 4;
-  const PhantomStudy study = simulate_phantom(config, kSeed);
-  const PhantomSpecimenModel specimen = phantom_specimen(config, kSeed);
   for (int index : {0, 1, 13}) {
-    const Trial& trial = study.study.trials[static_cast<std::size_t>(index)];
-    const PhantomTrialMotion motion = phantom_trial_motion(config, specimen, kSeed, index);
+    const testing::BiasedHingeTrial fixture(index, kBiasRadS);
+    const Trial& trial = *fixture.trial;
+    const PhantomTrialMotion& motion = fixture.motion;
     const Eigen::Index n = trial.imu_femur.gyr_rad_s.rows();
-    const PhantomState s0 = motion.evaluate(0.0);
-    const Eigen::Vector3d j_f = study.truth.femur.axis_in_sensor;
-    const Eigen::Vector3d j_t = s0.tibia_sensor.lab_from_body.transpose() * s0.femur_sensor.lab_from_body * j_f;
-    const Series3 femur_gyr = trial.imu_femur.gyr_rad_s.rowwise() + Eigen::RowVector3d::Constant(kBiasRadS);
-    const Series3 tibia_gyr = trial.imu_tibia.gyr_rad_s.rowwise() - Eigen::RowVector3d::Constant(kBiasRadS);
-    const VqfBasicResult qf = estimate_orientation_vqf_basic(femur_gyr, trial.imu_femur.acc_m_s2, kRateHz);
-    const VqfBasicResult qt = estimate_orientation_vqf_basic(tibia_gyr, trial.imu_tibia.acc_m_s2, kRateHz);
+    const Eigen::Vector3d& j_f = fixture.axis_in_femur_sensor;
+    const Eigen::Vector3d& j_t = fixture.axis_in_tibia_sensor;
+    const VqfBasicResult& qf = fixture.femur;
+    const VqfBasicResult& qt = fixture.tibia;
     const HingeHeadingResult h =
         estimate_hinge_heading(qf.earth_from_sensor, qf.valid, qt.earth_from_sensor, qt.valid, j_f, j_t, kRateHz);
     const HingeAngleResult angle = hinge_flexion_angle(h.femur_from_tibia, h.valid, j_f, j_t);

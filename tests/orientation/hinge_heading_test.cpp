@@ -11,6 +11,7 @@
 #include "imualign/geometry/rotation.h"
 #include "imualign/orientation/vqf_basic.h"
 #include "imualign/simulation/phantom.h"
+#include "orientation/orientation_fixture.h"
 
 namespace imualign {
 namespace {
@@ -28,42 +29,23 @@ constexpr double kCorrectedRmsDeg = 3.0;
 /// held: measured 4.4-17 deg/min on these trials. The test needs the uncorrected error to drift clearly.
 constexpr double kUncorrectedDriftDegPerMin = 3.0;
 
-double slope_deg_per_min(const std::vector<double>& t, const std::vector<double>& y) {
-  double mt = 0, my = 0;
-  for (std::size_t i = 0; i < t.size(); ++i) mt += t[i], my += y[i];
-  mt /= static_cast<double>(t.size());
-  my /= static_cast<double>(t.size());
-  double sty = 0, stt = 0;
-  for (std::size_t i = 0; i < t.size(); ++i) sty += (t[i] - mt) * (y[i] - my), stt += (t[i] - mt) * (t[i] - mt);
-  return sty / stt * 60.0;
-}
-
 TEST(HingeHeading, RemovesTheDriftOfTwoBiasedHeadingsOnAPureHinge) {
-  const PhantomConfig config = phantom_preset("hinge");
-  constexpr std::uint64_t kSeed = 4;
-  const PhantomStudy study = simulate_phantom(config, kSeed);
-  const PhantomSpecimenModel specimen = phantom_specimen(config, kSeed);
   for (int index : {0, 1, 13}) {  // vertical slow and fast, mixed plane: the flexion axis mostly horizontal
-    const Trial& trial = study.study.trials[static_cast<std::size_t>(index)];
-    if (trial.info.plane == MovementPlane::horizontal) continue;
-    const PhantomTrialMotion motion = phantom_trial_motion(config, specimen, kSeed, index);
+    const testing::BiasedHingeTrial fixture(index, kBiasRadS);
+    const Trial& trial = *fixture.trial;
     const Eigen::Index n = trial.imu_femur.gyr_rad_s.rows();
     std::vector<Eigen::Matrix3d> femur(static_cast<std::size_t>(n)), tibia(static_cast<std::size_t>(n));
     for (Eigen::Index k = 0; k < n; ++k) {
-      const PhantomState s = motion.evaluate(static_cast<double>(k) / kRateHz);
+      const PhantomState s = fixture.motion.evaluate(static_cast<double>(k) / kRateHz);
       femur[static_cast<std::size_t>(k)] = s.femur_sensor.lab_from_body;
       tibia[static_cast<std::size_t>(k)] = s.tibia_sensor.lab_from_body;
     }
-    // The hinge axis in each sensor: the femur's true flexion axis, and the same line seen from the tibia IMU
-    // (constant on a pure hinge; checked at the end of the trial).
-    const Eigen::Vector3d j_f = study.truth.femur.axis_in_sensor;
-    const Eigen::Vector3d j_t = tibia[0].transpose() * femur[0] * j_f;
+    // The hinge axis is constant in both sensors on a pure hinge: checked at the end of the trial.
+    const Eigen::Vector3d& j_f = fixture.axis_in_femur_sensor;
+    const Eigen::Vector3d& j_t = fixture.axis_in_tibia_sensor;
     ASSERT_LT((tibia.back().transpose() * femur.back() * j_f - j_t).norm(), 1e-9);
-
-    const Series3 femur_gyr = trial.imu_femur.gyr_rad_s.rowwise() + Eigen::RowVector3d::Constant(kBiasRadS);
-    const Series3 tibia_gyr = trial.imu_tibia.gyr_rad_s.rowwise() - Eigen::RowVector3d::Constant(kBiasRadS);
-    const VqfBasicResult qf = estimate_orientation_vqf_basic(femur_gyr, trial.imu_femur.acc_m_s2, kRateHz);
-    const VqfBasicResult qt = estimate_orientation_vqf_basic(tibia_gyr, trial.imu_tibia.acc_m_s2, kRateHz);
+    const VqfBasicResult& qf = fixture.femur;
+    const VqfBasicResult& qt = fixture.tibia;
     const HingeHeadingResult h =
         estimate_hinge_heading(qf.earth_from_sensor, qf.valid, qt.earth_from_sensor, qt.valid, j_f, j_t, kRateHz);
 
@@ -82,13 +64,13 @@ TEST(HingeHeading, RemovesTheDriftOfTwoBiasedHeadingsOnAPureHinge) {
       sum2 += e * e;
     }
     const double rms = std::sqrt(sum2 / static_cast<double>(corrected.size()));
-    EXPECT_LT(std::abs(slope_deg_per_min(t, corrected)), kCorrectedDriftDegPerMin) << trial.info.id;
+    EXPECT_LT(std::abs(testing::slope_per_minute(t, corrected)), kCorrectedDriftDegPerMin) << trial.info.id;
     EXPECT_LT(rms, kCorrectedRmsDeg) << trial.info.id;
-    EXPECT_GT(std::abs(slope_deg_per_min(t, uncorrected)), kUncorrectedDriftDegPerMin) << trial.info.id;
+    EXPECT_GT(std::abs(testing::slope_per_minute(t, uncorrected)), kUncorrectedDriftDegPerMin) << trial.info.id;
     RecordProperty("corrected_rms_deg_" + trial.info.id, std::to_string(rms));
-    RecordProperty("corrected_drift_deg_per_min_" + trial.info.id, std::to_string(slope_deg_per_min(t, corrected)));
+    RecordProperty("corrected_drift_deg_per_min_" + trial.info.id, std::to_string(testing::slope_per_minute(t, corrected)));
     RecordProperty("uncorrected_drift_deg_per_min_" + trial.info.id,
-                   std::to_string(slope_deg_per_min(t, uncorrected)));
+                   std::to_string(testing::slope_per_minute(t, uncorrected)));
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include "imualign/geometry/rotation.h"
 #include "imualign/simulation/phantom.h"
+#include "orientation/orientation_fixture.h"
 #include "support/matchers.h"
 
 namespace imualign {
@@ -92,16 +93,10 @@ double heading_offset_rad(const Eigen::Matrix3d& est, const Eigen::Matrix3d& tru
   return std::atan2(d(1, 0) - d(0, 1), d(0, 0) + d(1, 1));
 }
 
-/// Least-squares slope of y over t (unwrapped angles in rad, t in s), in deg per minute.
+/// Drift of unwrapped angles y (rad) over t (s), in deg per minute.
 double drift_deg_per_min(const std::vector<double>& t, std::vector<double> y) {
   for (std::size_t i = 1; i < y.size(); ++i) y[i] = y[i - 1] + std::remainder(y[i] - y[i - 1], 2 * M_PI);
-  double mt = 0, my = 0;
-  for (std::size_t i = 0; i < t.size(); ++i) mt += t[i], my += y[i];
-  mt /= static_cast<double>(t.size());
-  my /= static_cast<double>(t.size());
-  double sty = 0, stt = 0;
-  for (std::size_t i = 0; i < t.size(); ++i) sty += (t[i] - mt) * (y[i] - my), stt += (t[i] - mt) * (t[i] - mt);
-  return deg_from_rad(sty / stt) * 60.0;
+  return deg_from_rad(testing::slope_per_minute(t, y));
 }
 
 TEST(VqfBasic, PhantomBonePinImusInclinationAndHeadingDrift) {
