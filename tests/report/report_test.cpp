@@ -215,22 +215,13 @@ TEST_P(ReportTest, HtmlIsWellFormedXhtmlWithEveryTableAndInlineFigure) {
   std::unique_ptr<XmlElement> root;
   ASSERT_NO_THROW(root = parse_xml(slurp(dir_ / "report.html")));
   EXPECT_EQ(root->name, "html");
-  std::vector<const XmlElement*> all;
-  root->collect(all);
-  std::set<std::string> ids;
-  std::size_t svgs = 0, external = 0;
-  for (const XmlElement* e : all) {
-    if (const std::string* id = e->attribute("id")) {
-      EXPECT_TRUE(ids.insert(*id).second) << "duplicate id " << *id;
-    }
-    svgs += e->name == "svg";
-    for (const char* a : {"src", "href"})
-      if (const std::string* v = e->attribute(a)) external += v->rfind("http", 0) == 0;
-    EXPECT_NE(e->name, "script");
-    EXPECT_NE(e->name, "link") << "no external stylesheet";
-  }
-  EXPECT_EQ(svgs, files_->figures.size());
-  EXPECT_EQ(external, 0u) << "self-contained: no network references";
+  const testing::HtmlFacts html = testing::html_facts(*root);
+  const std::set<std::string>& ids = html.ids;
+  EXPECT_TRUE(html.duplicate_ids.empty()) << "duplicate id " << html.duplicate_ids.front();
+  EXPECT_EQ(html.scripts, 0u);
+  EXPECT_EQ(html.links, 0u) << "no external stylesheet";
+  EXPECT_EQ(html.svgs, files_->figures.size());
+  EXPECT_EQ(html.external, 0u) << "self-contained: no network references";
   for (const char* id :
        {"paper-findings", "headline", "breakdown-hinge_norm-femur_flexion", "breakdown-hinge_rotation-femur_flexion",
         "breakdown-two_axes-femur_flexion", "breakdown-two_axes-tibia_rotation", "kruskal-wallis", "post-hoc",

@@ -354,21 +354,12 @@ TEST_F(SweepReportTest, FiguresAndHtmlAreWellFormedXmlAndSelfContained) {
 
   std::unique_ptr<XmlElement> root;
   ASSERT_NO_THROW(root = parse_xml(slurp(out() / "sweep-report.html")));
-  std::vector<const XmlElement*> all;
-  root->collect(all);
-  std::set<std::string> ids;
-  std::size_t svgs = 0, external = 0;
-  for (const XmlElement* e : all) {
-    if (const std::string* id = e->attribute("id")) {
-      EXPECT_TRUE(ids.insert(*id).second) << "duplicate id " << *id;
-    }
-    svgs += e->name == "svg";
-    for (const char* a : {"src", "href"})
-      if (const std::string* v = e->attribute(a)) external += v->rfind("http", 0) == 0;
-    EXPECT_NE(e->name, "script");
-  }
-  EXPECT_EQ(svgs, files_->figures.size());
-  EXPECT_EQ(external, 0u);
+  const testing::HtmlFacts html = testing::html_facts(*root);
+  const std::set<std::string>& ids = html.ids;
+  EXPECT_TRUE(html.duplicate_ids.empty()) << "duplicate id " << html.duplicate_ids.front();
+  EXPECT_EQ(html.scripts, 0u);
+  EXPECT_EQ(html.svgs, files_->figures.size());
+  EXPECT_EQ(html.external, 0u);
   for (const char* id : {"largest-effects", "plan", "levels-knee-femur_frontal_offset_deg", "levels-windows-length",
                          "levels-knee-tibia_frontal_offset_deg", "tests", "cells", "figures", "interactions", "claims"})
     EXPECT_TRUE(ids.count(id)) << "missing section " << id;

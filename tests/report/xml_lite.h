@@ -4,6 +4,7 @@
 #include <cctype>
 #include <map>
 #include <memory>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +27,32 @@ struct XmlElement {
     for (const auto& c : children) c->collect(out);
   }
 };
+
+/// What a self-contained report page is made of, for the checks both reports share.
+struct HtmlFacts {
+  std::set<std::string> ids;               ///< every id attribute
+  std::vector<std::string> duplicate_ids;  ///< ids seen more than once
+  std::size_t svgs = 0;                    ///< inline <svg> figures
+  std::size_t external = 0;                ///< src or href attributes that start with http
+  std::size_t scripts = 0;                 ///< <script> elements
+  std::size_t links = 0;                   ///< <link> elements (external stylesheets)
+};
+
+inline HtmlFacts html_facts(const XmlElement& root) {
+  std::vector<const XmlElement*> all;
+  root.collect(all);
+  HtmlFacts f;
+  for (const XmlElement* e : all) {
+    if (const std::string* id = e->attribute("id"))
+      if (!f.ids.insert(*id).second) f.duplicate_ids.push_back(*id);
+    f.svgs += e->name == "svg";
+    f.scripts += e->name == "script";
+    f.links += e->name == "link";
+    for (const char* a : {"src", "href"})
+      if (const std::string* v = e->attribute(a)) f.external += v->rfind("http", 0) == 0;
+  }
+  return f;
+}
 
 class XmlError : public std::runtime_error {
  public:
