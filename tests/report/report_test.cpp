@@ -195,11 +195,7 @@ TEST_P(ReportTest, EverySvgIsWellFormedXmlWithLabels) {
     std::unique_ptr<XmlElement> root;
     ASSERT_NO_THROW(root = parse_xml(slurp(f))) << f;
     EXPECT_EQ(root->name, "svg") << f;
-    std::vector<const XmlElement*> all;
-    root->collect(all);
-    std::size_t texts = 0;
-    for (const XmlElement* e : all) texts += e->name == "text";
-    EXPECT_GE(texts, 10u) << f << ": axis labels, tick labels, title and legend are text";
+    EXPECT_GE(testing::count_elements(*root, "text"), 10u) << f << ": axis labels, tick labels, title and legend are text";
   }
   const std::string svg = slurp(dir_ / "figures" / "axis_hinge_rotation_femur_flexion_transverse.svg");
   const auto root = parse_xml(svg);

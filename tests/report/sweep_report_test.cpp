@@ -336,11 +336,7 @@ TEST_F(SweepReportTest, FiguresAndHtmlAreWellFormedXmlAndSelfContained) {
     std::unique_ptr<XmlElement> svg;
     ASSERT_NO_THROW(svg = parse_xml(slurp(f))) << f;
     EXPECT_EQ(svg->name, "svg") << f;
-    std::vector<const XmlElement*> all;
-    svg->collect(all);
-    std::size_t texts = 0;
-    for (const XmlElement* e : all) texts += e->name == "text";
-    EXPECT_GE(texts, 8u) << f << ": title, axis and tick labels are text";
+    EXPECT_GE(testing::count_elements(*svg, "text"), 8u) << f << ": title, axis and tick labels are text";
   }
   EXPECT_TRUE(fs::is_regular_file(out() / "figures" /
                                   "sweep_level_knee-femur_frontal_offset_deg_hinge_norm_femur_flexion.svg"));

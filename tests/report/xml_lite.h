@@ -28,6 +28,15 @@ struct XmlElement {
   }
 };
 
+/// Elements named `name` in the tree under `root` (root included).
+inline std::size_t count_elements(const XmlElement& root, const std::string& name) {
+  std::vector<const XmlElement*> all;
+  root.collect(all);
+  std::size_t n = 0;
+  for (const XmlElement* e : all) n += e->name == name;
+  return n;
+}
+
 /// What a self-contained report page is made of, for the checks both reports share.
 struct HtmlFacts {
   std::set<std::string> ids;               ///< every id attribute
