@@ -16,6 +16,9 @@ pipeline:
     min_moving_samples: 100             # samples above min_rate_rad_s needed to identify the rotation (default 100)
     min_direction_ratio: 0.001          # sigma_2 / sigma_1 of the rate cross-covariance below which the rotation is not identifiable (default 0.001)
   remove_bias: true                     # subtract the alignment stage's gyroscope bias before the models (default true)
+  models:
+    lowpass_hz: 0                       # zero-phase Butterworth low-pass of the gyroscope (and accelerometer) as the models see it, Hz; 0 disables; about 4 for skin-mounted sensors (docs/imu-only.md) (default 0)
+    lowpass_order: 2                    # Butterworth order of one pass of the models' low-pass (run forward and backward) (default 2)
   hinge:
     solver: gauss_newton                # gauss_newton (analytic Jacobian) | nlopt (LBFGS on the same cost) (default gauss_newton)
     max_iterations: 100                 # cap on Gauss-Newton iterations per start (default 100)

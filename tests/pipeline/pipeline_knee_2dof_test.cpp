@@ -28,7 +28,9 @@ double median(std::vector<double> v) {
 TEST(Knee2DofPipeline, HingePresetGivesTheFlexionAxisExactlyAndFlagsTheTibiaAxis) {
   PhantomConfig config = phantom_preset("hinge");
   config.trial_duration_s = 11.0;
-  config.windows = {500, 2, 0};
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
   PhantomStudy phantom = simulate_phantom(config, 3);
   phantom.study.models = {ModelKind::knee_2dof};
   const PipelineResult result = run_pipeline(phantom.study, PipelineOptions{}, {2});
@@ -54,7 +56,9 @@ TEST(Knee2DofPipeline, HingePresetGivesTheFlexionAxisExactlyAndFlagsTheTibiaAxis
 TEST(Knee2DofPipeline, Knee2DofPresetRecoversBothMechanicalAxes) {
   PhantomConfig config = phantom_preset("knee_2dof");
   config.trial_duration_s = 11.0;
-  config.windows = {500, 2, 0};
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
   PhantomStudy phantom = simulate_phantom(config, 1);
   phantom.study.models = {ModelKind::knee_2dof, ModelKind::two_axes_pca};
   const PipelineResult result = run_pipeline(phantom.study, PipelineOptions{}, {2});

@@ -117,7 +117,9 @@ TEST(OffsetPhantom, SignedPlaneErrorsEqualTheSimulatedOffsets) {
 TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
   PhantomConfig config = phantom_preset("paper");
   config.trial_duration_s = 11.0;
-  config.windows = {500, 2, 0};
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
   PhantomStudy phantom = simulate_phantom(config, 5);
   phantom.study.trials.resize(4);
   const PipelineResult base = run_phantom(phantom);
@@ -142,7 +144,9 @@ TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
 TEST(Pipeline, ResultsDoNotDependOnTheNumberOfThreads) {
   PhantomConfig config = phantom_preset("paper");
   config.trial_duration_s = 11.0;
-  config.windows = {500, 2, 0};
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
   PhantomStudy phantom = simulate_phantom(config, 6);
   phantom.study.trials.resize(3);
   const PipelineResult one = run_phantom(phantom, 1);
@@ -158,7 +162,9 @@ TEST(Pipeline, TrialTooShortForItsWindowsIsAnInputErrorNamingIt) {
   PhantomConfig config = phantom_preset("hinge");
   config.trial_duration_s = 11.0;
   PhantomStudy phantom = simulate_phantom(config, 2);
-  phantom.study.windows = {500, 4, 0};
+  phantom.study.windows.length = 500;
+  phantom.study.windows.count = 4;
+  phantom.study.windows.offset = 0;
   try {
     run_phantom(phantom);
     FAIL() << "expected InputError";

@@ -20,7 +20,9 @@ constexpr double kBadErrorDeg = 10.0;
 PhantomStudy short_study(const std::string& preset, std::uint64_t seed) {
   PhantomConfig config = phantom_preset(preset);
   config.trial_duration_s = 11.0;
-  config.windows = {500, 2, 0};
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
   PhantomStudy phantom = simulate_phantom(config, seed);
   phantom.study.models = {ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes,
                           ModelKind::two_axes_pca, ModelKind::knee_2dof};

@@ -462,7 +462,7 @@ TEST(Phantom, Knee2DofPresetAddsALargeIndependentAxialRotationToThePaperKnee) {
   EXPECT_THROW(knee_2dof_preset(kMaxKnee2DofAxialRotationDeg + 1.0), InputError);
   PhantomConfig short_paper = paper, short_knee = knee;
   short_paper.trial_duration_s = short_knee.trial_duration_s = 11.0;
-  short_paper.windows = short_knee.windows = {500, 2, 0};
+  short_paper.windows.count = short_knee.windows.count = 2;
   const PhantomStudy a = simulate_phantom(short_paper, 4);
   const PhantomStudy b = simulate_phantom(short_knee, 4);
   for (std::size_t i = 0; i < a.truth.trials.size(); ++i) {

@@ -10,6 +10,7 @@
 #include "imualign/core/text.h"
 #include "imualign/formats/registry.h"
 #include "imualign/io/study/study_reader.h"
+#include "imualign/pipeline/window_selection.h"
 
 namespace imualign::cli {
 namespace {
@@ -98,15 +99,32 @@ void print_inventory(const LoadedStudy& loaded) {
              s.specimen.tibia.landmarks.size(), s.specimen.tibia.cluster.size());
   fmt::print("  units     gyroscope {}, accelerometer {}, markers {}, specimen {} (read as rad/s, m/s^2, m)\n",
              loaded.units.gyroscope, loaded.units.accelerometer, loaded.units.markers, loaded.units.specimen);
-  fmt::print("  sampling  {} Hz; windows {} x {} samples from sample {}\n", s.sample_rate_hz, s.windows.count,
-             s.windows.length, s.windows.offset);
+  const WindowSpec& w = s.windows;
+  switch (w.placement) {
+    case WindowPlacement::consecutive:
+      fmt::print("  sampling  {} Hz; windows {} x {} samples from sample {}\n", s.sample_rate_hz, w.count, w.length,
+                 w.offset);
+      break;
+    case WindowPlacement::starts:
+      fmt::print("  sampling  {} Hz; windows of {} samples at the starts given per trial\n", s.sample_rate_hz,
+                 w.length);
+      break;
+    case WindowPlacement::active:
+      fmt::print("  sampling  {} Hz; windows of {} samples where both gyroscopes reach {} rad/s for {:g} % of the "
+                 "window, {} samples apart{}{}\n",
+                 s.sample_rate_hz, w.length, w.active_min_rate_rad_s, 100.0 * w.active_fraction, w.min_gap,
+                 w.count > 0 ? fmt::format(", at most {} per trial", w.count) : std::string(),
+                 w.offset > 0 ? fmt::format(", from sample {}", w.offset) : std::string());
+      break;
+  }
   fmt::print("  models    {}\n", models_list(s.models));
   fmt::print("  output    {} (not written by check)\n", loaded.output_dir.string());
   fmt::print("  trials    {} trials, {} samples, {:.2f} s in total\n\n", s.trials.size(), total_samples, total_s);
 
   const int max_gap = p.tracking.interpolation == GapInterpolation::none ? 0 : p.tracking.max_gap_samples;
-  fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10}  gaps per marker: samples/runs/longest\n", "trial", "plane",
-             "excitation", "rom_deg", "samples", "duration_s");
+  fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10} {:>7}  gaps per marker: samples/runs/longest\n", "trial",
+             "plane", "excitation", "rom_deg", "samples", "duration_s", "windows");
+  int total_windows = 0;
   bool long_gaps = false;
   for (std::size_t i = 0; i < s.trials.size(); ++i) {
     const TrialInfo& info = s.trials[i].info;
@@ -117,8 +135,11 @@ void print_inventory(const LoadedStudy& loaded) {
       long_gaps = long_gaps || too_long;
       gaps += fmt::format("  {} {}/{}/{}{}", g.name, g.gap_samples, g.gap_runs, g.longest_gap, too_long ? "!" : "");
     }
-    fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f}{}\n", info.id, to_string(info.plane),
-               to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, gaps);
+    // Where the windows lie, as `run` will place them (active windows depend on the recording).
+    const std::size_t windows = trial_window_starts(w, s.trials[i]).size();
+    total_windows += static_cast<int>(windows);
+    fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f} {:>7}{}\n", info.id, to_string(info.plane),
+               to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, windows, gaps);
     const bool foreign = !inv.formats.empty() && inv.formats != "csv, csv, csv";
     for (const FileInventory& f : inv.files)
       if (!foreign && f.gaps > 0 && f.role != "markers")
@@ -136,6 +157,9 @@ void print_inventory(const LoadedStudy& loaded) {
                                      : "");
     }
   }
+  if (w.placement == WindowPlacement::active)
+    fmt::print("{} active windows found in {} trials{}\n", total_windows, s.trials.size(),
+               total_windows == 0 ? " (run needs at least one: lower windows.min_rate_rad_s or the length)" : "");
   if (long_gaps)
     fmt::print("! a gap longer than tracking.max_gap_samples ({}) is not interpolated: its frames use the remaining "
                "markers, or are invalid with fewer than 3\n",

@@ -38,6 +38,31 @@ bool is_within(const fs::path& inner, const fs::path& outer) {
   return !rel.empty() && *rel.begin() != "..";
 }
 
+// The placement of the windows; windows.csv gives each window's first sample.
+nlohmann::json windows_json(const WindowSpec& w) {
+  nlohmann::json j = {{"length", w.length}};
+  switch (w.placement) {
+    case WindowPlacement::consecutive:
+      j["placement"] = "consecutive";
+      j["count"] = w.count;
+      j["offset"] = w.offset;
+      break;
+    case WindowPlacement::starts:
+      j["placement"] = "starts";
+      j["starts"] = w.starts;
+      break;
+    case WindowPlacement::active:
+      j["placement"] = "active";
+      j["min_rate_rad_s"] = w.active_min_rate_rad_s;
+      j["min_active_fraction"] = w.active_fraction;
+      j["min_gap"] = w.min_gap;
+      j["max_count"] = w.count;
+      j["offset"] = w.offset;
+      break;
+  }
+  return j;
+}
+
 nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& output_label) {
   const Study& s = loaded.study;
   nlohmann::json trials = nlohmann::json::array();
@@ -77,7 +102,7 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
           {"name", s.name},
           {"side", to_string(s.specimen.side)},
           {"sample_rate_hz", s.sample_rate_hz},
-          {"windows", {{"length", s.windows.length}, {"count", s.windows.count}, {"offset", s.windows.offset}}},
+          {"windows", windows_json(s.windows)},
           {"models", models},
           {"units",
            {{"gyroscope", loaded.units.gyroscope},

@@ -1,6 +1,7 @@
 #pragma once
 // A study in memory: specimen, protocol and synchronised recordings, in SI units
 // (metres, rad/s, m/s^2, seconds). io/ reads and writes it; simulation/ produces it; nothing here sees files.
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,11 +82,25 @@ struct Trial {
   MarkerRecording markers;
 };
 
-/// `count` consecutive windows of `length` samples starting at sample `offset` (paper: 4 x 500).
+/// Where a trial's windows lie (`windows:` of study.yaml).
+enum class WindowPlacement {
+  consecutive,  ///< `count` consecutive windows from sample `offset` (the paper's design)
+  starts,       ///< explicit first samples per trial (`windows: starts:`)
+  active,       ///< only where both bones move (`windows: select: active`, pipeline/window_selection.h)
+};
+
+/// Windows of `length` samples; by default `count` consecutive ones starting at sample `offset` (paper: 4 x 500).
 struct WindowSpec {
   int length = 500;
-  int count = 4;
-  int offset = 0;
+  int count = 4;  ///< consecutive: the number of windows; active: at most this many per trial (0: no limit)
+  int offset = 0;  ///< consecutive: first sample of the first window; active: first sample searched
+  WindowPlacement placement = WindowPlacement::consecutive;
+  std::map<std::string, std::vector<int>> starts;  ///< placement starts: first samples per trial id, increasing
+  /// placement active: a sample is active when both gyroscope rate norms reach this (rad/s), and a window is placed
+  /// where at least active_fraction of its samples are active, at least min_gap samples after the previous one.
+  double active_min_rate_rad_s = 0.3;
+  double active_fraction = 0.8;
+  int min_gap = 0;
 };
 
 struct Study {

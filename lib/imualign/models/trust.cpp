@@ -14,6 +14,7 @@ std::string to_string(Trust v) {
     case Trust::model_mismatch: return "model_mismatch";
     case Trust::ambiguous: return "ambiguous";
     case Trust::no_motion: return "no_motion";
+    case Trust::not_fitted: return "not_fitted";
   }
   return "?";
 }

@@ -22,7 +22,8 @@
 
 namespace imualign {
 
-enum class Trust { ok, weak_excitation, model_mismatch, ambiguous, no_motion };
+/// not_fitted: the pipeline did not fit the window (too few valid frames); assess_trust never returns it.
+enum class Trust { ok, weak_excitation, model_mismatch, ambiguous, no_motion, not_fitted };
 std::string to_string(Trust v);
 
 /// The thresholds of one model's axis.

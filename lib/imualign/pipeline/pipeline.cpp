@@ -9,11 +9,13 @@
 #include <thread>
 
 #include "imualign/calibration/gyro_noise.h"
+#include "imualign/core/butterworth.h"
 #include "imualign/core/error.h"
 #include "imualign/geometry/anatomical_frame.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
+#include "imualign/pipeline/window_selection.h"
 
 namespace imualign {
 
@@ -92,6 +94,42 @@ struct AlignedTrial {
   double gyro_noise_rad_s = 0.0;  ///< per-axis white-noise sd of one gyroscope (RMS of the two IMUs' estimates)
 };
 
+// The IMU signals as the models see them: the recordings themselves, or their low-pass (pipeline.models) when one
+// is asked for. A filtered copy is held only then.
+class ModelSignals {
+ public:
+  ModelSignals() = default;
+  ModelSignals(const Trial& trial, double sample_rate_hz, const ModelSignalOptions& options, bool accelerometers)
+      : trial_(&trial) {
+    if (options.lowpass_hz <= 0.0) return;
+    const LowPassOptions lp{options.lowpass_hz, options.lowpass_order};
+    // Gaps (non-finite samples) stay out of the filter's runs and are copied through.
+    const auto filtered = [&](const Series3& x) { return filtfilt_lowpass(x, sample_rate_hz, lp, finite_rows_mask(x)); };
+    gyr_femur_ = filtered(trial.imu_femur.gyr_rad_s);
+    gyr_tibia_ = filtered(trial.imu_tibia.gyr_rad_s);
+    if (accelerometers) {
+      acc_femur_ = filtered(trial.imu_femur.acc_m_s2);
+      acc_tibia_ = filtered(trial.imu_tibia.acc_m_s2);
+    }
+    filtered_ = true;
+    filtered_acc_ = accelerometers;
+  }
+  const Series3& gyr_femur() const { return filtered_ ? gyr_femur_ : trial_->imu_femur.gyr_rad_s; }
+  const Series3& gyr_tibia() const { return filtered_ ? gyr_tibia_ : trial_->imu_tibia.gyr_rad_s; }
+  const Series3& acc_femur() const { return filtered_acc_ ? acc_femur_ : trial_->imu_femur.acc_m_s2; }
+  const Series3& acc_tibia() const { return filtered_acc_ ? acc_tibia_ : trial_->imu_tibia.acc_m_s2; }
+
+ private:
+  static ValidMask finite_rows_mask(const Series3& x) {
+    ValidMask v(static_cast<std::size_t>(x.rows()));
+    for (Eigen::Index i = 0; i < x.rows(); ++i) v[static_cast<std::size_t>(i)] = x.row(i).allFinite() ? 1 : 0;
+    return v;
+  }
+  const Trial* trial_ = nullptr;
+  bool filtered_ = false, filtered_acc_ = false;
+  Series3 gyr_femur_, gyr_tibia_, acc_femur_, acc_tibia_;
+};
+
 struct GyroNoise {
   double sd_rad_s = 0.0;
   std::string source;
@@ -138,6 +176,23 @@ WindowRecord make_record(const WindowTask& task, const Trial& trial, ModelKind m
   return r;
 }
 
+// A row without an axis: the window had no motion or was not fitted. Its axis and errors are NaN (empty in
+// windows.csv), never a placeholder, and the statistics leave it out.
+void clear_axis(WindowRecord& r) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  r.axis_in_sensor = Eigen::Vector3d::Constant(nan);
+  r.error = AxisError{};
+  r.error.axis_in_anat = Eigen::Vector3d::Constant(nan);
+  r.error.err_deg = nan;
+}
+
+// Every model returns before fitting, with a termination of one of these two forms, when its window has no motion
+// or no relative rotation (models/hinge.cpp, two_axes.cpp, knee_2dof.cpp): its axes are then placeholders.
+bool model_found_no_motion(const std::string& termination) {
+  return termination.rfind("not identifiable: no motion", 0) == 0 ||
+         termination.rfind("not identifiable: no relative rotation", 0) == 0;
+}
+
 // Angular acceleration at sample k of a whole-trial gyroscope series: central difference where both neighbours are
 // finite samples, one-sided where only one is, zero where neither is (rad/s^2). The trial's series, not the window's
 // valid samples, so that a gap never joins two samples that are not neighbours in time.
@@ -149,8 +204,36 @@ Eigen::Vector3d angular_acceleration_at(const Series3& omega, int k, double samp
   return ((omega.row(hi) - omega.row(lo)) * (sample_rate_hz / (hi - lo))).transpose();
 }
 
+// The rows of a window that was not fitted: one per model and axis, without an axis.
+void not_fitted_rows(const WindowTask& task, const Study& study, int invalid, const std::string& reason,
+                     std::vector<WindowRecord>& rows) {
+  const Trial& trial = study.trials[task.trial];
+  for (ModelKind model : study.models) {
+    const bool two_axes_of = model != ModelKind::hinge_norm && model != ModelKind::hinge_rotation;
+    for (AnatomicalAxis axis : {AnatomicalAxis::femur_flexion, AnatomicalAxis::tibia_rotation}) {
+      if (axis == AnatomicalAxis::tibia_rotation && !two_axes_of) continue;
+      WindowRecord r;
+      r.trial_index = task.trial;
+      r.trial = trial.info;
+      r.window = task.window;
+      r.start = task.start;
+      r.model = model;
+      r.axis = axis;
+      clear_axis(r);
+      r.termination = "not fitted: " + reason;
+      r.samples_used = 0;
+      r.invalid_frames = invalid;
+      r.axis_sd_deg = std::numeric_limits<double>::quiet_NaN();
+      r.residual_ratio = std::numeric_limits<double>::quiet_NaN();
+      r.trust = Trust::not_fitted;
+      rows.push_back(std::move(r));
+    }
+  }
+}
+
 WindowOutput run_window(const WindowTask& task, const Study& study, const TrackedTrial& tracked,
-                        const AlignedTrial& aligned, const AnatomicalFrames& frames, const PipelineOptions& options) {
+                        const AlignedTrial& aligned, const ModelSignals& signals, const AnatomicalFrames& frames,
+                        const PipelineOptions& options) {
   WindowOutput out;
   const Trial& trial = study.trials[task.trial];
   const int length = study.windows.length;
@@ -184,6 +267,7 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
     out.flags.push_back({trial.info.id, task.window, "", "", reason});
   }
   if (static_cast<double>(samples.size()) < kMinValidFraction * length) {
+    not_fitted_rows(task, study, invalid, out.flags.back().reason, out.records);
     out.flags.back().reason += "; window not fitted";
     return out;
   }
@@ -196,8 +280,8 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
   const Eigen::Quaterniond tibia_sensor_from_ct = aligned.tibia_ct_from_sensor.conjugate();
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(samples[static_cast<std::size_t>(i)]);
-    omega_femur.row(i) = trial.imu_femur.gyr_rad_s.row(static_cast<Eigen::Index>(k)) - bias_f.transpose();
-    omega_tibia.row(i) = trial.imu_tibia.gyr_rad_s.row(static_cast<Eigen::Index>(k)) - bias_t.transpose();
+    omega_femur.row(i) = signals.gyr_femur().row(static_cast<Eigen::Index>(k)) - bias_f.transpose();
+    omega_tibia.row(i) = signals.gyr_tibia().row(static_cast<Eigen::Index>(k)) - bias_t.transpose();
     // tibia_sensor_from_femur_sensor = sensor_from_ct_T * ct_from_lab_T * lab_from_ct_F * ct_from_sensor_F
     tibia_sensor_from_femur_sensor[static_cast<std::size_t>(i)] =
         (tibia_sensor_from_ct * tracked.tibia.lab_from_ct_rotation[k].conjugate() *
@@ -213,12 +297,12 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
     acc.omega_dot_tibia_in_sensor.resize(n, 3);
     for (Eigen::Index i = 0; i < n; ++i) {
       const int k = samples[static_cast<std::size_t>(i)];
-      acc.acc_femur_in_sensor.row(i) = trial.imu_femur.acc_m_s2.row(k);
-      acc.acc_tibia_in_sensor.row(i) = trial.imu_tibia.acc_m_s2.row(k);
+      acc.acc_femur_in_sensor.row(i) = signals.acc_femur().row(k);
+      acc.acc_tibia_in_sensor.row(i) = signals.acc_tibia().row(k);
       acc.omega_dot_femur_in_sensor.row(i) =
-          angular_acceleration_at(trial.imu_femur.gyr_rad_s, k, study.sample_rate_hz).transpose();
+          angular_acceleration_at(signals.gyr_femur(), k, study.sample_rate_hz).transpose();
       acc.omega_dot_tibia_in_sensor.row(i) =
-          angular_acceleration_at(trial.imu_tibia.gyr_rad_s, k, study.sample_rate_hz).transpose();
+          angular_acceleration_at(signals.gyr_tibia(), k, study.sample_rate_hz).transpose();
     }
   }
 
@@ -250,6 +334,12 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
     r.second_minimum_angle_deg = second_minimum_angle_deg;
     e.second_minimum_angle_deg = second_minimum_angle_deg;
     r.trust = assess_trust(e, trust.thresholds(r.model, r.axis == AnatomicalAxis::femur_flexion), trust);
+    // Without motion there is nothing to estimate: the row has no axis. That is the window's verdict, or the
+    // model's own finding that it had no (relative) motion to fit.
+    if (r.trust == Trust::no_motion || model_found_no_motion(r.termination)) {
+      r.trust = Trust::no_motion;
+      clear_axis(r);
+    }
   };
   // knee_2dof finds k jointly with l, and a free l lets k settle on the hinge (l arbitrary, k = j_T fits a pure
   // hinge exactly): its tibia row is no better than its window's femur row.
@@ -382,15 +472,19 @@ void parallel_for(std::size_t count, int jobs, Fn fn) {
 
 PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
   options.validate();
+  if (options.models.lowpass_hz > 0.0)
+    LowPassOptions{options.models.lowpass_hz, options.models.lowpass_order}.validate(study.sample_rate_hz);
   require(!study.trials.empty(), "study has no trials");
-  require(study.windows.length > 0 && study.windows.count > 0 && study.windows.offset >= 0,
-          "windows need length > 0, count > 0 and offset >= 0");
-  const int needed = study.windows.offset + study.windows.count * study.windows.length;
+  const WindowSpec& windows = study.windows;
+  require(windows.length > 0 && windows.offset >= 0 &&
+              (windows.count > 0 || (windows.placement == WindowPlacement::active && windows.count == 0)),
+          "windows need length > 0, count > 0 (0 allowed for active windows: no limit) and offset >= 0");
+  const int needed = windows.offset + windows.count * windows.length;
   for (const Trial& trial : study.trials) {
     const auto n = trial.imu_femur.gyr_rad_s.rows();
-    if (n < needed)
+    if (windows.placement == WindowPlacement::consecutive && n < needed)
       throw InputError(fmt::format("trial {}: {} samples, but {} windows of {} from sample {} need {}", trial.info.id,
-                                   n, study.windows.count, study.windows.length, study.windows.offset, needed));
+                                   n, windows.count, windows.length, windows.offset, needed));
     require(trial.imu_tibia.gyr_rad_s.rows() == n && trial.markers.time_s.size() == n,
             fmt::format("trial {}: IMU and marker recordings differ in length", trial.info.id));
     // The hinge models' accelerometer term needs an accelerometer sample for every gyroscope sample.
@@ -493,13 +587,29 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
 
   t0 = Clock::now();
   std::vector<WindowTask> tasks;
-  for (std::size_t i = 0; i < study.trials.size(); ++i)
-    for (int w = 0; w < study.windows.count; ++w)
-      tasks.push_back({i, w + 1, study.windows.offset + w * study.windows.length});
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const std::vector<int> starts = trial_window_starts(windows, study.trials[i]);
+    if (starts.empty())
+      result.flagged.push_back({study.trials[i].info.id, 0, "", "",
+                                fmt::format("no active window: no {} samples with both gyroscopes at {} rad/s or more "
+                                            "for {:.0f} % of them",
+                                            windows.length, windows.active_min_rate_rad_s,
+                                            100.0 * windows.active_fraction)});
+    for (std::size_t w = 0; w < starts.size(); ++w) tasks.push_back({i, static_cast<int>(w) + 1, starts[w]});
+  }
+  if (tasks.empty())
+    throw InputError(fmt::format("no trial of the study has a window ({} active samples needed per window)",
+                                 windows.length));
+  const bool use_accelerometers = options.hinge.accelerometer_weight > 0.0;
+  std::vector<ModelSignals> signals(study.trials.size());
+  parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
+    signals[i] = ModelSignals(study.trials[i], study.sample_rate_hz, options.models, use_accelerometers);
+  });
   std::vector<WindowOutput> outputs(tasks.size());
   parallel_for(tasks.size(), run.jobs, [&](std::size_t k) {
     const WindowTask& task = tasks[k];
-    outputs[k] = run_window(task, study, tracked[task.trial], aligned[task.trial], frames, options);
+    outputs[k] = run_window(task, study, tracked[task.trial], aligned[task.trial], signals[task.trial], frames,
+                            options);
   });
   for (auto& o : outputs) {
     for (auto& r : o.records) result.windows.push_back(std::move(r));

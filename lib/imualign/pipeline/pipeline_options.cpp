@@ -1,6 +1,19 @@
 #include "imualign/pipeline/pipeline_options.h"
 
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "imualign/core/error.h"
+
 namespace imualign {
+
+void ModelSignalOptions::validate() const {
+  if (!(std::isfinite(lowpass_hz) && lowpass_hz >= 0.0))
+    throw InputError(fmt::format("pipeline.models.lowpass_hz: expected 0 (off) or a cut-off in Hz, got {}", lowpass_hz));
+  if (lowpass_order < 1 || lowpass_order > 8)
+    throw InputError(fmt::format("pipeline.models.lowpass_order: expected 1 to 8, got {}", lowpass_order));
+}
 
 void PipelineOptions::validate() const {
   tracking.validate();
@@ -9,6 +22,7 @@ void PipelineOptions::validate() const {
   two_axes.validate();
   knee_2dof.validate();
   trust.validate();
+  models.validate();
 }
 
 }  // namespace imualign

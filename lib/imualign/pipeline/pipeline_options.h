@@ -12,11 +12,23 @@ namespace imualign {
 
 enum class AlignmentMode { pooled, per_trial };
 
+/// What the models see of the IMU signals (`pipeline: models:`), separate from the alignment stage's filter.
+struct ModelSignalOptions {
+  /// Zero-phase Butterworth low-pass of the gyroscope (and, with the accelerometer term, the accelerometer) as
+  /// the models see it; Hz; 0 (default) = off, as in the paper's in-vitro design with bone pins. Skin-mounted
+  /// sensors wobble at 10-15 Hz about the limb's long axis and Eq. (2) can lock onto it: 4 Hz keeps gait's knee
+  /// motion (most of its power below 3 Hz) and removes the wobble (docs/imu-only.md).
+  double lowpass_hz = 0.0;
+  int lowpass_order = 2;  ///< Butterworth order of one pass (run forward and backward)
+  void validate() const;  ///< the range checks that need no sample rate; the cut-off below fs/2 is checked with it
+};
+
 struct PipelineOptions {
   TrackingOptions tracking{};
   AlignmentMode alignment_mode = AlignmentMode::pooled;  ///< pooled: one ct_from_sensor per bone from all trials
   AlignmentOptions alignment{};
   bool remove_bias = true;  ///< subtract the alignment stage's gyroscope bias before the models
+  ModelSignalOptions models{};
   HingeOptions hinge{};
   TwoAxesOptions two_axes{};
   Knee2DofOptions knee_2dof{};  ///< beyond the paper: used only when `models:` lists knee_2dof

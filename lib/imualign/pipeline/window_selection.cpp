@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "imualign/core/error.h"
+
 namespace imualign {
 
 void ActiveWindowOptions::validate() const {
@@ -58,6 +60,50 @@ std::vector<int> select_active_windows(const Series3& gyr_femur_rad_s, const Ser
     } else {
       ++start;
     }
+  }
+  return starts;
+}
+
+std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial) {
+  const Trial& t = trial;
+  const long n = static_cast<long>(t.imu_femur.gyr_rad_s.rows());
+  std::vector<int> starts;
+  switch (spec.placement) {
+    case WindowPlacement::consecutive:
+      for (int w = 0; w < spec.count; ++w) starts.push_back(spec.offset + w * spec.length);
+      break;
+    case WindowPlacement::starts: {
+      const auto it = spec.starts.find(t.info.id);
+      if (it == spec.starts.end())
+        throw InputError(fmt::format("trial {}: windows.starts gives no first samples for this trial", t.info.id));
+      starts = it->second;
+      break;
+    }
+    case WindowPlacement::active: {
+      if (spec.offset >= n) return starts;
+      ActiveWindowOptions o;
+      o.length = spec.length;
+      o.min_rate_rad_s = spec.active_min_rate_rad_s;
+      o.min_active_fraction = spec.active_fraction;
+      o.min_gap = spec.min_gap;
+      o.max_count = spec.count;
+      try {
+        starts = select_active_windows(t.imu_femur.gyr_rad_s.bottomRows(n - spec.offset),
+                                       t.imu_tibia.gyr_rad_s.bottomRows(n - spec.offset), o);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(fmt::format("trial {}: {}", t.info.id, e.what()));
+      }
+      for (int& s : starts) s += spec.offset;
+      break;
+    }
+  }
+  for (std::size_t w = 0; w < starts.size(); ++w) {
+    if (starts[w] < 0 || static_cast<long>(starts[w]) + spec.length > n)
+      throw InputError(fmt::format("trial {}: window {} from sample {} needs {} samples, the trial has {}", t.info.id,
+                                   w + 1, starts[w], static_cast<long>(starts[w]) + spec.length, n));
+    if (w > 0 && starts[w] <= starts[w - 1])
+      throw InputError(fmt::format("trial {}: window starts must increase ({} after {})", t.info.id, starts[w],
+                                   starts[w - 1]));
   }
   return starts;
 }

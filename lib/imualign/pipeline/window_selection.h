@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "imualign/core/series.h"
+#include "imualign/core/study.h"
 
 namespace imualign {
 
@@ -30,5 +31,9 @@ ValidMask active_samples(const Series3& gyr_femur_rad_s, const Series3& gyr_tibi
 /// after its end. Both series must have the same number of rows (std::invalid_argument otherwise).
 std::vector<int> select_active_windows(const Series3& gyr_femur_rad_s, const Series3& gyr_tibia_rad_s,
                                        const ActiveWindowOptions& options);
+
+/// The first samples of a trial's windows under the study's placement, in increasing order. Throws InputError for
+/// a trial without explicit starts, or a window that does not fit in the trial.
+std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial);
 
 }  // namespace imualign

@@ -561,17 +561,76 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       doc.get_choice(doc.required(units, "accelerometer", "units"), "units.accelerometer", {"m/s^2", "g"});
   loaded.units.markers = doc.get_choice(doc.required(units, "markers", "units"), "units.markers", {"mm", "m"});
 
+  std::optional<YAML::Node> window_starts_node;
   if (const auto windows = doc.optional(top, "windows")) {
-    doc.check_keys(*windows, {"length", "count", "offset"}, "windows");
+    doc.check_keys(*windows,
+                   {"length", "count", "offset", "starts", "select", "min_rate_rad_s", "min_active_fraction", "min_gap"},
+                   "windows");
+    WindowSpec& spec = study.windows;
+    const auto select = doc.optional(*windows, "select");
+    if (select) {
+      doc.get_choice(*select, "windows.select", {"active", "consecutive"});
+      if (select->Scalar() == "active") {
+        spec.placement = WindowPlacement::active;
+        spec.count = 0;  // no limit unless given
+      }
+    }
+    window_starts_node = doc.optional(*windows, "starts");
+    if (window_starts_node) {
+      if (spec.placement == WindowPlacement::active)
+        doc.fail(*window_starts_node, "windows.starts: give either explicit starts or select: active, not both");
+      spec.placement = WindowPlacement::starts;
+      for (const char* key : {"count", "offset"})
+        if (const auto n = doc.optional(*windows, key))
+          doc.fail(*n, fmt::format("windows.{}: not used with explicit starts (each trial's starts give its windows)",
+                                   key));
+    }
+    if (spec.placement != WindowPlacement::active)
+      for (const char* key : {"min_rate_rad_s", "min_active_fraction", "min_gap"})
+        if (const auto n = doc.optional(*windows, key))
+          doc.fail(*n, fmt::format("windows.{}: applies only to select: active", key));
     const auto get = [&](const char* key, int& value, int minimum, const char* expected) {
       if (const auto n = doc.optional(*windows, key)) {
         value = doc.get_int(*n, yaml_path("windows", key));
         if (value < minimum) doc.fail(*n, fmt::format("windows.{}: expected {}, found {}", key, expected, value));
       }
     };
-    get("length", study.windows.length, 1, "a positive number of samples");
-    get("count", study.windows.count, 1, "a positive number of windows");
-    get("offset", study.windows.offset, 0, "a number of samples >= 0");
+    get("length", spec.length, 1, "a positive number of samples");
+    get("count", spec.count, 1,
+        spec.placement == WindowPlacement::active ? "a positive maximum number of windows per trial"
+                                                  : "a positive number of windows");
+    get("offset", spec.offset, 0, "a number of samples >= 0");
+    get("min_gap", spec.min_gap, 0, "a number of samples >= 0");
+    if (const auto n = doc.optional(*windows, "min_rate_rad_s")) {
+      spec.active_min_rate_rad_s = doc.get_double(*n, "windows.min_rate_rad_s");
+      if (!(spec.active_min_rate_rad_s > 0.0))
+        doc.fail(*n, fmt::format("windows.min_rate_rad_s: expected a positive rate in rad/s, found {}", n->Scalar()));
+    }
+    if (const auto n = doc.optional(*windows, "min_active_fraction")) {
+      spec.active_fraction = doc.get_double(*n, "windows.min_active_fraction");
+      if (!(spec.active_fraction > 0.0 && spec.active_fraction <= 1.0))
+        doc.fail(*n, fmt::format("windows.min_active_fraction: expected a fraction in (0, 1], found {}", n->Scalar()));
+    }
+    if (window_starts_node) {
+      if (!window_starts_node->IsMap() || window_starts_node->size() == 0)
+        doc.fail(*window_starts_node, "windows.starts: expected a mapping of trial id to a list of first samples");
+      for (const auto& entry : *window_starts_node) {
+        const std::string id = entry.first.as<std::string>();
+        const std::string what = yaml_path("windows.starts", id);
+        const YAML::Node& list = entry.second;
+        if (!list.IsSequence() || list.size() == 0)
+          doc.fail(list, fmt::format("{}: expected a non-empty list of first samples", what));
+        std::vector<int> starts;
+        for (const YAML::Node& v : list) {
+          const int start = doc.get_int(v, what);
+          if (start < 0) doc.fail(v, fmt::format("{}: expected first samples >= 0, found {}", what, start));
+          if (!starts.empty() && start <= starts.back())
+            doc.fail(v, fmt::format("{}: first samples must increase, found {} after {}", what, start, starts.back()));
+          starts.push_back(start);
+        }
+        spec.starts[id] = std::move(starts);
+      }
+    }
   }
 
   if (const auto models = doc.optional(top, "models")) {
@@ -643,7 +702,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
   const double acc_factor = accelerometer_factor(loaded.units.accelerometer);
   const double marker_factor = length_factor(loaded.units.markers);
   const WindowSpec& w = study.windows;
-  const long samples_needed = static_cast<long>(w.offset) + static_cast<long>(w.count) * w.length;
+  const long samples_needed = w.placement == WindowPlacement::consecutive
+                                  ? static_cast<long>(w.offset) + static_cast<long>(w.count) * w.length
+                                  : 0;
 
   // Two trials' files are read ahead on other threads (none on a single core).
   constexpr std::size_t kPrefetchTrials = 2;
@@ -873,6 +934,16 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     if (static_cast<long>(femur.rows) < samples_needed)
       doc.fail(t, fmt::format("{}: {} samples, but windows need offset + count x length = {} + {} x {} = {} samples",
                               trial_what, femur.rows, w.offset, w.count, w.length, samples_needed));
+    if (w.placement == WindowPlacement::starts) {
+      const auto it = w.starts.find(info.id);
+      if (it == w.starts.end())
+        doc.fail(*window_starts_node, fmt::format("windows.starts: no first samples for trial {}", info.id));
+      const long last = static_cast<long>(it->second.back()) + w.length;
+      if (static_cast<long>(femur.rows) < last)
+        doc.fail((*window_starts_node)[info.id],
+                 fmt::format("windows.starts.{}: the window from sample {} needs {} samples, the trial has {}", info.id,
+                             it->second.back(), last, femur.rows));
+    }
 
     // Each table is freed as soon as its arrays are filled, so that at most one file is held twice.
     const std::size_t samples = femur.rows;
@@ -889,6 +960,10 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     loaded.sources.push_back(std::move(source));
     loaded.inventory.push_back(std::move(inventory));
   }
+  if (window_starts_node)
+    for (const auto& entry : *window_starts_node)
+      if (!id_lines.count(entry.first.as<std::string>()))
+        doc.fail(entry.first, fmt::format("windows.starts: no trial has the id '{}'", entry.first.as<std::string>()));
   return loaded;
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <charconv>
 #include <cstring>
 #include <fstream>
@@ -157,7 +158,9 @@ std::string sweep_csv_rows(const SweepPlan& plan, const SweepCell& cell, const S
     rows += windows_csv_row(r);
     const Eigen::Vector3d& true_axis =
         r.axis == AnatomicalAxis::femur_flexion ? truth.femur_in_sensor : truth.tibia_in_sensor;
-    rows += fmt::format(",{:.10g}\n", axis_angle_deg(r.axis_in_sensor, true_axis));
+    // A row without an axis (no motion, not fitted) has an empty error, as in windows.csv.
+    const double mechanical = axis_angle_deg(r.axis_in_sensor, true_axis);
+    rows += std::isfinite(mechanical) ? fmt::format(",{:.10g}\n", mechanical) : std::string(",\n");
   }
   return rows;
 }

@@ -105,6 +105,13 @@ nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& conf
                        {"reason", f.reason}});
   j["flagged"] = flagged;
   j["windows"] = result.windows.size();
+  // Rows without an axis (empty axis and error fields), left out of the statistics and descriptives.
+  int no_motion = 0, not_fitted = 0;
+  for (const WindowRecord& r : result.windows) {
+    no_motion += r.trust == Trust::no_motion ? 1 : 0;
+    not_fitted += r.trust == Trust::not_fitted ? 1 : 0;
+  }
+  j["rows_without_axis"] = {{"no_motion", no_motion}, {"not_fitted", not_fitted}};
   return j;
 }
 

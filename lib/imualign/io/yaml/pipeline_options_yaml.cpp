@@ -6,6 +6,8 @@
 #include <variant>
 #include <vector>
 
+#include "imualign/core/butterworth.h"
+
 namespace imualign {
 namespace {
 
@@ -96,6 +98,12 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.alignment.min_direction_ratio; }},
       {"", "remove_bias", "subtract the alignment stage's gyroscope bias before the models",
        [](O& o) -> FieldRef { return &o.remove_bias; }},
+      {"models", "lowpass_hz",
+       "zero-phase Butterworth low-pass of the gyroscope (and accelerometer) as the models see it, Hz; 0 disables; "
+       "about 4 for skin-mounted sensors (docs/imu-only.md)",
+       [](O& o) -> FieldRef { return &o.models.lowpass_hz; }},
+      {"models", "lowpass_order", "Butterworth order of one pass of the models' low-pass (run forward and backward)",
+       [](O& o) -> FieldRef { return &o.models.lowpass_order; }},
       {"hinge", "solver", "gauss_newton (analytic Jacobian) | nlopt (LBFGS on the same cost)",
        [](O& o) -> FieldRef { return &o.hinge.solver; }},
       {"hinge", "max_iterations", "cap on Gauss-Newton iterations per start",
@@ -246,7 +254,8 @@ const std::vector<Field>& fields() {
 }
 
 const std::vector<std::string>& sections() {
-  static const std::vector<std::string> names = {"tracking", "alignment_options", "hinge", "two_axes", "knee_2dof", "trust"};
+  static const std::vector<std::string> names = {"tracking", "alignment_options", "models", "hinge", "two_axes", "knee_2dof",
+                                                 "trust"};
   return names;
 }
 
@@ -338,6 +347,11 @@ PipelineOptions parse_pipeline_options(const YamlDocument& doc, const YAML::Node
   validate_at(doc, at("alignment_options"), yaml_path(what, "alignment_options"), [&] {
     options.alignment.validate();
     if (sample_rate_hz) options.alignment.low_pass.validate(*sample_rate_hz);
+  });
+  validate_at(doc, at("models"), yaml_path(what, "models"), [&] {
+    options.models.validate();
+    if (sample_rate_hz && options.models.lowpass_hz > 0.0)
+      LowPassOptions{options.models.lowpass_hz, options.models.lowpass_order}.validate(*sample_rate_hz);
   });
   validate_at(doc, at("hinge"), yaml_path(what, "hinge"), [&] { options.hinge.validate(); });
   validate_at(doc, at("two_axes"), yaml_path(what, "two_axes"), [&] { options.two_axes.validate(); });
