@@ -1,5 +1,6 @@
 // The IMU-only path on the phantom: axes against the truth's mechanical axes in the sensor frames, flexion against
-// the true knee flexion, and windows without motion carrying no axis.
+// the true knee flexion, windows without motion carrying no axis, the relative models (Eq. 3, two-axes) on the
+// IMU-only relative orientation, and the IMU-only consensus against the marker-based pipeline's on the same study.
 #include "imualign/pipeline/imu_only.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <stdexcept>
 
 #include "imualign/geometry/rotation.h"
+#include "imualign/pipeline/pipeline.h"
 #include "imualign/simulation/phantom.h"
 
 namespace imualign {
@@ -18,6 +20,18 @@ constexpr double kRateHz = 100.0;
 constexpr double kHingeAxisDeg = 0.01;
 /// The target for the IMU-only flexion angle (RMSE after removing a constant, 30 s trial).
 constexpr double kFlexionRmseDeg = 2.0;
+/// Eq. (3) and two-axes on the IMU-only relative orientation of the noise-free hinge: that orientation's heading
+/// is averaged over 10 s windows (hinge_heading.h) and the 6D filters' inclination has its own small error, so
+/// the relative models see a slightly wrong R; measured 0.00-0.3 deg, bound with margin.
+constexpr double kRelativeModelAxisDeg = 1.0;
+/// The target: the IMU-only consensus femur axis within 2 deg of the marker-based estimate of the same model.
+constexpr double kMarkerAgreementDeg = 2.0;
+
+ImuOnlyOptions consecutive() {
+  ImuOnlyOptions o;
+  o.windows = ImuOnlyWindows::consecutive;
+  return o;
+}
 
 double line_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double d = deg_from_rad(std::atan2(a.cross(b).norm(), a.dot(b)));
@@ -31,17 +45,32 @@ TEST(ImuOnly, PhantomHingeAxesAndFlexionFromTheImusAlone) {
   const PhantomSpecimenModel specimen = phantom_specimen(config, kSeed);
   for (int index : {0, 13}) {
     const Trial& trial = study.study.trials[static_cast<std::size_t>(index)];
-    const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz);
-    ASSERT_TRUE(r.femur.found && r.tibia.found) << trial.info.id;
-    EXPECT_EQ(r.windows.size(), 6u);  // 3000 samples in windows of 500
+    const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz, consecutive());
+    const ImuOnlyModel& eq2 = r.hinge_norm();
+    ASSERT_TRUE(eq2.femur.found && eq2.tibia.found) << trial.info.id;
+    EXPECT_EQ(eq2.windows.size(), 6u);  // 3000 samples in windows of 500
     const PhantomTrialMotion motion = phantom_trial_motion(config, specimen, kSeed, index);
     const PhantomState s0 = motion.evaluate(0.0);
     const Eigen::Vector3d j_f = study.truth.femur.axis_in_sensor;
     const Eigen::Vector3d j_t = s0.tibia_sensor.lab_from_body.transpose() * s0.femur_sensor.lab_from_body * j_f;
-    EXPECT_LT(line_angle_deg(r.femur.axis, j_f), kHingeAxisDeg) << trial.info.id;
-    EXPECT_LT(line_angle_deg(r.tibia.axis, j_t), kHingeAxisDeg) << trial.info.id;
+    EXPECT_LT(line_angle_deg(eq2.femur.axis, j_f), kHingeAxisDeg) << trial.info.id;
+    EXPECT_LT(line_angle_deg(eq2.tibia.axis, j_t), kHingeAxisDeg) << trial.info.id;
+    EXPECT_TRUE(eq2.femur_trusted) << trial.info.id;  // noise-free: every moving window is ok
     // The signs agree: j_T is the femur's axis seen from the tibia, not its negative; and clearly so.
-    EXPECT_GT(r.femur.axis.dot(j_f) * r.tibia.axis.dot(j_t), 0.0) << trial.info.id;
+    EXPECT_GT(eq2.femur.axis.dot(j_f) * eq2.tibia.axis.dot(j_t), 0.0) << trial.info.id;
+    // Eq. (3) and the two-axes' l on the IMU-only relative orientation find the same axis.
+    for (ModelKind model : {ModelKind::hinge_rotation, ModelKind::two_axes, ModelKind::two_axes_pca}) {
+      const ImuOnlyModel* m = r.find(model);
+      ASSERT_NE(m, nullptr) << to_string(model);
+      ASSERT_TRUE(m->femur.found) << trial.info.id << " " << to_string(model);
+      EXPECT_LT(line_angle_deg(m->femur.axis, j_f), kRelativeModelAxisDeg) << trial.info.id << " " << to_string(model);
+      EXPECT_LT(m->agreement_femur_deg, kRelativeModelAxisDeg) << trial.info.id << " " << to_string(model);
+      RecordProperty("agreement_femur_deg_" + to_string(model) + "_" + trial.info.id,
+                     std::to_string(m->agreement_femur_deg));
+    }
+    const ImuOnlyModel& eq3 = *r.find(ModelKind::hinge_rotation);
+    ASSERT_TRUE(eq3.tibia.found) << trial.info.id;
+    EXPECT_LT(line_angle_deg(eq3.tibia.axis, j_t), kRelativeModelAxisDeg) << trial.info.id;
     EXPECT_FALSE(r.sign_ambiguous) << r.sign_residual_rad_s[0] << " " << r.sign_residual_rad_s[1];
     RecordProperty("sign_residuals_" + trial.info.id,
                    std::to_string(r.sign_residual_rad_s[0]) + " " + std::to_string(r.sign_residual_rad_s[1]));
@@ -83,12 +112,58 @@ TEST(ImuOnly, AWindowWithoutMotionHasNoAxis) {
     femur.acc_m_s2.row(k) = femur.acc_m_s2.row(499);
     tibia.acc_m_s2.row(k) = tibia.acc_m_s2.row(499);
   }
-  const ImuOnlyResult r = estimate_imu_only(femur, tibia, kRateHz);
-  ASSERT_EQ(r.windows.size(), 6u);
-  EXPECT_FALSE(r.windows[1].moving);
-  EXPECT_FALSE(r.windows[1].axis_femur_in_sensor.allFinite());  // no placeholder axis
+  const ImuOnlyResult r = estimate_imu_only(femur, tibia, kRateHz, consecutive());
+  const ImuOnlyModel& eq2 = r.hinge_norm();
+  ASSERT_EQ(eq2.windows.size(), 6u);
+  EXPECT_FALSE(eq2.windows[1].moving);
+  EXPECT_FALSE(eq2.windows[1].axis_femur_in_sensor.allFinite());  // no placeholder axis
+  EXPECT_EQ(eq2.windows[1].femur_trust.trust, Trust::no_motion);
+  EXPECT_FALSE(eq2.windows[1].used_femur);
   EXPECT_EQ(r.windows_without_motion, 1);
-  EXPECT_EQ(r.femur.windows_used, 5);
+  EXPECT_EQ(eq2.femur.windows_used, 5);
+  // The relative models have no axis there either: the knee did not move.
+  for (std::size_t k = 1; k < r.models.size(); ++k) {
+    EXPECT_NE(r.models[k].windows[1].femur_trust.trust, Trust::ok) << to_string(r.models[k].model);
+    EXPECT_FALSE(r.models[k].windows[1].used_femur) << to_string(r.models[k].model);
+  }
+
+  // Active windows are placed around the still second: none of them overlaps it.
+  const ImuOnlyResult active = estimate_imu_only(femur, tibia, kRateHz);
+  ASSERT_FALSE(active.hinge_norm().windows.empty());
+  EXPECT_EQ(active.windows_without_motion, 0);
+  for (const ImuOnlyWindow& w : active.hinge_norm().windows) {
+    EXPECT_TRUE(w.start + 500 <= 500 + 0.2 * 500 || w.start >= 1000 - 0.2 * 500) << w.start;
+  }
+}
+
+// The target: on a phantom hinge study, the IMU-only consensus femur axis of Eq. (2) and of Eq. (3) within
+// 2 deg of the marker-based pipeline's estimate of the same model, combined the same way (the consensus of the
+// windows whose verdict is ok). The femur sensor frame is the same physical frame in both paths.
+TEST(ImuOnly, ConsensusFemurAxisAgreesWithTheMarkerBasedEstimate) {
+  constexpr std::uint64_t kSeed = 4;
+  PhantomStudy study = simulate_phantom(phantom_preset("hinge"), kSeed);
+  study.study.models = {ModelKind::hinge_norm, ModelKind::hinge_rotation};
+  const PipelineResult markers = run_pipeline(study.study, PipelineOptions{});
+  for (std::size_t index : {std::size_t{0}, std::size_t{5}, std::size_t{13}}) {
+    const Trial& trial = study.study.trials[index];
+    const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz, consecutive());
+    for (ModelKind model : {ModelKind::hinge_norm, ModelKind::hinge_rotation}) {
+      std::vector<Eigen::Vector3d> ok, all;
+      for (const WindowRecord& w : markers.windows) {
+        if (w.trial_index != index || w.model != model || w.axis != AnatomicalAxis::femur_flexion) continue;
+        if (w.identifiable) all.push_back(w.axis_in_sensor);
+        if (w.identifiable && w.trust == Trust::ok) ok.push_back(w.axis_in_sensor);
+      }
+      const AxisConsensusResult marker = axis_consensus(ok.empty() ? all : ok);
+      ASSERT_TRUE(marker.found) << trial.info.id << " " << to_string(model);
+      const ImuOnlyModel* m = r.find(model);
+      ASSERT_NE(m, nullptr);
+      ASSERT_TRUE(m->femur.found) << trial.info.id << " " << to_string(model);
+      const double d = line_angle_deg(m->femur.axis, marker.axis);
+      EXPECT_LT(d, kMarkerAgreementDeg) << trial.info.id << " " << to_string(model);
+      RecordProperty("imu_vs_marker_femur_deg_" + to_string(model) + "_" + trial.info.id, std::to_string(d));
+    }
+  }
 }
 
 TEST(ImuOnly, BadInputsAreRefused) {

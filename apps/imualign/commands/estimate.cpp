@@ -1,7 +1,8 @@
 // `imualign estimate FEMUR_IMU TIBIA_IMU -o OUT [--sensor-femur NAME] [--sensor-tibia NAME] [--window-length N]
-// [--lowpass-hz F]`: the IMU-only path (pipeline/imu_only.h) on one pair of IMU files of any supported format,
-// without markers or truth. Prints the consensus axes and an angle summary; writes OUT/windows.csv (one row per
-// window), OUT/angles.csv (one row per input sample) and OUT/estimate.json, all at once or not at all.
+// [--windows active|consecutive] [--lowpass-hz F] ...`: the IMU-only path (pipeline/imu_only.h) on one pair of IMU
+// files of any supported format, without markers or truth. Prints the consensus axes of each model, their agreement
+// with Eq. (2)'s and an angle summary; writes OUT/windows.csv (one row per model and window), OUT/angles.csv (one
+// row per input sample) and OUT/estimate.json, all at once or not at all.
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <tuple>
 
 #include "commands/command.h"
 #include "imualign/core/error.h"
@@ -26,6 +28,11 @@ struct EstimateOptions {
   std::string femur, tibia, out;
   std::string sensor_femur, sensor_tibia;
   int window_length = 500;
+  std::string windows = "active";
+  double active_min_rate_rad_s = ActiveWindowOptions{}.min_rate_rad_s;
+  double active_min_fraction = ActiveWindowOptions{}.min_active_fraction;
+  int active_min_gap = 0;
+  int heading_passes = 1;
   double lowpass_hz = 0.0;
   double rate_hz = 0.0;
   int flexion_sign = 0;
@@ -85,15 +92,23 @@ ImuTable read_imu(const std::string& path, const std::string& sensor, double rat
 }
 
 std::string windows_csv(const ImuOnlyResult& r) {
-  std::string s = "window,start,moving,identifiable,femur_x,femur_y,femur_z,tibia_x,tibia_y,tibia_z,"
-                  "angle_to_consensus_femur_deg,angle_to_consensus_tibia_deg,termination\n";
-  for (const ImuOnlyWindow& w : r.windows) {
-    s += fmt::format("{},{},{},{}", w.window, w.start, w.moving ? 1 : 0, w.identifiable ? 1 : 0);
-    for (const Eigen::Vector3d* a : {&w.axis_femur_in_sensor, &w.axis_tibia_in_sensor})
-      for (int k = 0; k < 3; ++k) s += "," + num((*a)(k));
-    s += fmt::format(",{},{},{}\n", num(w.angle_to_consensus_femur_deg), num(w.angle_to_consensus_tibia_deg),
-                     csv_field(w.termination));
-  }
+  std::string s = "model,window,start,moving,identifiable,femur_x,femur_y,femur_z,tibia_x,tibia_y,tibia_z,"
+                  "angle_to_consensus_femur_deg,angle_to_consensus_tibia_deg,relative_rate_rad_s,"
+                  "axis_sd_deg,residual_ratio,trust,tibia_axis_sd_deg,tibia_trust,used_femur,used_tibia,"
+                  "termination\n";
+  for (const ImuOnlyModel& m : r.models)
+    for (const ImuOnlyWindow& w : m.windows) {
+      s += fmt::format("{},{},{},{},{}", to_string(m.model), w.window, w.start, w.moving ? 1 : 0,
+                       w.identifiable ? 1 : 0);
+      for (const Eigen::Vector3d* a : {&w.axis_femur_in_sensor, &w.axis_tibia_in_sensor})
+        for (int k = 0; k < 3; ++k) s += "," + num((*a)(k));
+      s += fmt::format(",{},{},{},{},{},{},{},{},{},{},{}\n", num(w.angle_to_consensus_femur_deg),
+                       num(w.angle_to_consensus_tibia_deg), num(w.relative_rate_rad_s),
+                       num(w.femur_trust.axis_sd_deg), num(w.femur_trust.residual_ratio),
+                       to_string(w.femur_trust.trust), num(w.tibia_trust.axis_sd_deg),
+                       to_string(w.tibia_trust.trust), w.used_femur ? 1 : 0, w.used_tibia ? 1 : 0,
+                       csv_field(w.termination));
+    }
   return s;
 }
 
@@ -104,12 +119,28 @@ std::string angles_csv(const ImuOnlyResult& r, const Eigen::VectorXd& time_s) {
   return s;
 }
 
-nlohmann::json axis_json(const AxisConsensusResult& c) {
+nlohmann::json axis_json(const AxisConsensusResult& c, bool trusted, int windows_ok) {
   if (!c.found) return nullptr;
   return {{"axis_in_sensor", {c.axis.x(), c.axis.y(), c.axis.z()}},
           {"median_angle_to_consensus_deg", c.median_angle_deg},
           {"p90_angle_to_consensus_deg", c.p90_angle_deg},
-          {"windows_used", c.windows_used}};
+          {"windows_used", c.windows_used},
+          {"windows_ok", windows_ok},
+          // false: no window's verdict was ok, and the consensus is of the identifiable windows
+          {"trusted", trusted}};
+}
+
+nlohmann::json model_json(const ImuOnlyModel& m) {
+  nlohmann::json j = {{"model", to_string(m.model)},
+                      {"windows", m.windows.size()},
+                      {"femur", axis_json(m.femur, m.femur_trusted, m.windows_ok_femur)},
+                      {"tibia", axis_json(m.tibia, m.tibia_trusted, m.windows_ok_tibia)}};
+  if (m.model != ModelKind::hinge_norm) {
+    const auto or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    j["agreement_with_hinge_norm_deg"] = {{"femur", or_null(m.agreement_femur_deg)},
+                                          {"tibia", or_null(m.agreement_tibia_deg)}};
+  }
+  return j;
 }
 
 int estimate(const EstimateOptions& o, const GlobalOptions& global) {
@@ -133,6 +164,11 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   const Eigen::Index n = std::min(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows());
   ImuOnlyOptions options;
   options.window_length = o.window_length;
+  options.windows = o.windows == "consecutive" ? ImuOnlyWindows::consecutive : ImuOnlyWindows::active;
+  options.active.min_rate_rad_s = o.active_min_rate_rad_s;
+  options.active.min_active_fraction = o.active_min_fraction;
+  options.active.min_gap = o.active_min_gap;
+  options.heading_passes = o.heading_passes;
   options.lowpass_hz = o.lowpass_hz;
   options.flexion_sign = o.flexion_sign;
   options.tibia_sign = o.tibia_sign;
@@ -142,11 +178,12 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   try {
     options.validate(femur.rate_hz);
   } catch (const std::invalid_argument& e) {
-    throw InputError("--lowpass-hz", 0, e.what());
+    throw InputError("options", 0, e.what());
   }
   ImuRecording f{femur.time_s.head(n), femur.gyr_rad_s.topRows(n), femur.acc_m_s2.topRows(n)};
   ImuRecording t{tibia.time_s.head(n), tibia.gyr_rad_s.topRows(n), tibia.acc_m_s2.topRows(n)};
   const ImuOnlyResult r = estimate_imu_only(f, t, femur.rate_hz, options);
+  const ImuOnlyModel& eq2 = r.hinge_norm();
 
   nlohmann::json j = {{"format", "imualign-estimate/1"},
                       {"femur_file", o.femur},
@@ -155,17 +192,23 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                       {"samples", n},
                       {"trimmed_samples", std::max(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows()) - n},
                       {"window_length", options.window_length},
+                      {"window_selection", to_string(options.windows)},
                       {"lowpass_hz", options.lowpass_hz},
-                      {"windows", r.windows.size()},
+                      {"heading_passes", r.heading_passes},
+                      {"gyro_noise_rad_s", r.gyro_noise_rad_s},
+                      {"gyro_noise_source", r.gyro_noise_source},
+                      {"windows", eq2.windows.size()},
                       {"windows_without_motion", r.windows_without_motion},
                       {"windows_not_identifiable", r.windows_not_identifiable},
-                      {"femur", axis_json(r.femur)},
-                      {"tibia", axis_json(r.tibia)},
+                      {"femur", axis_json(eq2.femur, eq2.femur_trusted, eq2.windows_ok_femur)},
+                      {"tibia", axis_json(eq2.tibia, eq2.tibia_trusted, eq2.windows_ok_tibia)},
                       {"tibia_sign", r.consensus_sign},
                       {"tibia_sign_residuals_rad_s", {r.sign_residual_rad_s[0], r.sign_residual_rad_s[1]}},
                       {"tibia_sign_ambiguous", r.sign_ambiguous},
                       {"flexion_sign", r.flexion_sign},
                       {"model", "hinge_norm"}};
+  j["models"] = nlohmann::json::array();
+  for (const ImuOnlyModel& m : r.models) j["models"].push_back(model_json(m));
   StagedFolder staged(out);
   AtomicOutputBatch batch(staged.path());
   batch.add("windows.csv", windows_csv(r));
@@ -175,16 +218,31 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   staged.commit();
 
   if (!global.quiet) {
-    fmt::print("{} windows of {} samples: {} identifiable, {} without motion, {} not identifiable\n", r.windows.size(),
-               options.window_length, r.femur.windows_used, r.windows_without_motion, r.windows_not_identifiable);
-    for (const auto& [name, c] : {std::pair{"femur", &r.femur}, std::pair{"tibia", &r.tibia}}) {
-      if (!c->found) {
-        fmt::print("  {} axis: none (no identifiable window)\n", name);
-        continue;
+    fmt::print("{} {} windows of {} samples: {} identifiable, {} without motion, {} not identifiable\n",
+               eq2.windows.size(), to_string(options.windows), options.window_length,
+               static_cast<int>(eq2.windows.size()) - r.windows_without_motion - r.windows_not_identifiable,
+               r.windows_without_motion, r.windows_not_identifiable);
+    for (const ImuOnlyModel& m : r.models) {
+      fmt::print("{}:\n", to_string(m.model));
+      const char* tibia_name = m.model == ModelKind::two_axes || m.model == ModelKind::two_axes_pca
+                                   ? "tibia rotation"
+                                   : "tibia";
+      for (const auto& [name, c, trusted] : {std::tuple{"femur", &m.femur, m.femur_trusted},
+                                             std::tuple{tibia_name, &m.tibia, m.tibia_trusted}}) {
+        if (!c->found) {
+          fmt::print("  {} axis: none (no identifiable window)\n", name);
+          continue;
+        }
+        fmt::print("  {} axis in sensor ({:+.4f}, {:+.4f}, {:+.4f}) from {} windows{}; windows to consensus: median "
+                   "{:.2f} deg, p90 {:.2f} deg\n",
+                   name, c->axis.x(), c->axis.y(), c->axis.z(), c->windows_used,
+                   trusted ? " with trust ok" : " (! no window ok: all identifiable ones, see windows.csv trust)",
+                   c->median_angle_deg, c->p90_angle_deg);
       }
-      fmt::print("  {} axis in sensor ({:+.4f}, {:+.4f}, {:+.4f}); windows to consensus: median {:.2f} deg, p90 "
-                 "{:.2f} deg\n",
-                 name, c->axis.x(), c->axis.y(), c->axis.z(), c->median_angle_deg, c->p90_angle_deg);
+      if (std::isfinite(m.agreement_femur_deg))
+        fmt::print("  agreement with hinge_norm: femur axis {:.2f} deg{}\n", m.agreement_femur_deg,
+                   std::isfinite(m.agreement_tibia_deg) ? fmt::format(", tibia axis {:.2f} deg", m.agreement_tibia_deg)
+                                                        : std::string());
     }
     if (r.sign_ambiguous)
       fmt::print("  ! the tibia axis's sign is not determined by these data (off-axis residuals {:.3f} and {:.3f} "
@@ -206,7 +264,8 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
 
 const CommandRegistration registration{
     "estimate",
-    "IMU-only: knee axes (Eq. 2 per window, consensus) and flexion from two IMU files, without markers",
+    "IMU-only: knee axes (Eq. 2, then Eq. 3 and two-axes on the IMU relative orientation; trusted consensus) and "
+    "flexion from two IMU files, without markers",
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<EstimateOptions>();
       sub.add_option("femur", o->femur, "femur (thigh) IMU file, any supported IMU format")->required();
@@ -216,6 +275,23 @@ const CommandRegistration registration{
       sub.add_option("--sensor-tibia", o->sensor_tibia, "sensor of a multi-sensor tibia file");
       sub.add_option("--window-length", o->window_length, "samples per window (default 500)")
           ->check(integer_from_to(10, 10000000));
+      sub.add_option("--windows", o->windows,
+                     "active (default): windows only where both bones move; consecutive: back to back from the "
+                     "first sample")
+          ->check(CLI::IsMember({"active", "consecutive"}));
+      sub.add_option("--active-min-rate", o->active_min_rate_rad_s,
+                     "active windows: a sample is active when both gyroscope rate norms reach this, rad/s "
+                     "(default 0.3)")
+          ->check(CLI::Range(0.0, 1e3));
+      sub.add_option("--active-fraction", o->active_min_fraction,
+                     "active windows: the fraction of a window's samples that must be active (default 0.8)")
+          ->check(CLI::Range(0.0, 1.0));
+      sub.add_option("--active-min-gap", o->active_min_gap,
+                     "active windows: samples between one window's end and the next's start (default 0)")
+          ->check(integer_from_to(0, 10000000));
+      sub.add_option("--heading-passes", o->heading_passes,
+                     "1 (default): the relative orientation from Eq. (2)'s axes; 2: again from Eq. (3)'s")
+          ->check(CLI::IsMember({1, 2}));
       sub.add_option("--lowpass-hz", o->lowpass_hz,
                      "zero-phase low-pass of the gyroscopes for the models, Hz (default 0: off; 4 for skin-mounted "
                      "sensors, docs/imu-only.md)")

@@ -8,9 +8,18 @@
 #include <stdexcept>
 
 #include "imualign/core/butterworth.h"
+#include "imualign/models/axis_uncertainty.h"
+#include "imualign/models/block_bootstrap.h"
+#include "imualign/models/knee_2dof.h"
+#include "imualign/models/two_axes_uncertainty.h"
 
 namespace imualign {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+/// A window's relative models need the relative orientation on at least this fraction of its samples (as the
+/// marker-based path needs valid optical frames on half a window, pipeline.cpp kMinValidFraction).
+constexpr double kMinRelativeFraction = 0.5;
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
@@ -21,26 +30,158 @@ double line_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::min(angle_deg(a, b), angle_deg(-a, b));
 }
 
-/// RMS of |omega| over the finite rows: a window below min_rate_rad_s on both bones has no motion to fit.
+/// RMS of |omega| over the rows: a window below min_rate_rad_s on both bones has no motion to fit.
 double rate_rms(const Series3& w) {
-  double s = 0.0;
-  long n = 0;
-  for (Eigen::Index i = 0; i < w.rows(); ++i)
-    if (w.row(i).allFinite()) s += w.row(i).squaredNorm(), ++n;
-  return n > 0 ? std::sqrt(s / static_cast<double>(n)) : 0.0;
+  return w.rows() > 0 ? std::sqrt(w.rowwise().squaredNorm().sum() / static_cast<double>(w.rows())) : 0.0;
 }
 
-/// Rows of a series with every non-finite row dropped (the models need complete samples).
-Series3 finite_rows(const Series3& w) {
-  Series3 out(w.rows(), 3);
-  Eigen::Index m = 0;
-  for (Eigen::Index i = 0; i < w.rows(); ++i)
-    if (w.row(i).allFinite()) out.row(m++) = w.row(i);
-  out.conservativeResize(m, 3);
+Series3 rows_of(const Series3& w, const std::vector<Eigen::Index>& rows) {
+  Series3 out(static_cast<Eigen::Index>(rows.size()), 3);
+  for (std::size_t i = 0; i < rows.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = w.row(rows[i]);
   return out;
 }
 
+/// The relative orientation of the whole recording, R^{S_T S_F} per sample, from one heading estimate.
+struct RelativeOrientation {
+  RotationSeries tibia_sensor_from_femur_sensor;
+  ValidMask valid;
+};
+
+RelativeOrientation relative_of(const HingeHeadingResult& h) {
+  RelativeOrientation r;
+  r.tibia_sensor_from_femur_sensor.resize(h.femur_from_tibia.size());
+  for (std::size_t i = 0; i < h.femur_from_tibia.size(); ++i)
+    r.tibia_sensor_from_femur_sensor[i] = h.femur_from_tibia[i].conjugate();
+  r.valid = h.valid;
+  return r;
+}
+
+/// The samples of [start, start + length) that the relative models can use: both gyroscopes finite and R known.
+std::vector<Eigen::Index> relative_rows(const std::vector<Eigen::Index>& finite, const RelativeOrientation& rel) {
+  std::vector<Eigen::Index> out;
+  out.reserve(finite.size());
+  for (Eigen::Index k : finite)
+    if (rel.valid[static_cast<std::size_t>(k)]) out.push_back(k);
+  return out;
+}
+
+RotationSeries rotations_of(const RelativeOrientation& rel, const std::vector<Eigen::Index>& rows) {
+  RotationSeries out(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) out[i] = rel.tibia_sensor_from_femur_sensor[static_cast<std::size_t>(rows[i])];
+  return out;
+}
+
+/// Combines the windows' axes: of those whose verdict is ok, else (trusted = false) of the identifiable ones.
+void combine(ImuOnlyModel& m, const AxisConsensusOptions& options) {
+  for (bool femur : {true, false}) {
+    std::vector<Eigen::Vector3d> ok, identifiable;
+    for (const ImuOnlyWindow& w : m.windows) {
+      const bool id = femur ? w.identifiable : w.tibia_identifiable;
+      const Trust t = femur ? w.femur_trust.trust : w.tibia_trust.trust;
+      const Eigen::Vector3d& a = femur ? w.axis_femur_in_sensor : w.axis_tibia_in_sensor;
+      if (!id || !a.allFinite()) continue;
+      identifiable.push_back(a);
+      if (t == Trust::ok) ok.push_back(a);
+    }
+    const bool trusted = !ok.empty();
+    AxisConsensusResult c = axis_consensus(trusted ? ok : identifiable, options);
+    (femur ? m.femur : m.tibia) = c;
+    (femur ? m.femur_trusted : m.tibia_trusted) = trusted;
+    (femur ? m.windows_ok_femur : m.windows_ok_tibia) = static_cast<int>(ok.size());
+    for (ImuOnlyWindow& w : m.windows) {
+      const bool id = femur ? w.identifiable : w.tibia_identifiable;
+      const Trust t = femur ? w.femur_trust.trust : w.tibia_trust.trust;
+      const Eigen::Vector3d& a = femur ? w.axis_femur_in_sensor : w.axis_tibia_in_sensor;
+      const bool used = id && a.allFinite() && (!trusted || t == Trust::ok);
+      (femur ? w.used_femur : w.used_tibia) = used;
+      (femur ? w.angle_to_consensus_femur_deg : w.angle_to_consensus_tibia_deg) =
+          c.found && id && a.allFinite() ? line_angle_deg(a, c.axis) : kNaN;
+    }
+  }
+}
+
+/// Everything a window needs, fixed before the models run.
+struct WindowSamples {
+  long start = 0;
+  std::vector<Eigen::Index> finite;  ///< samples where both model gyroscopes are finite
+};
+
+/// One relative model (Eq. 3, two_axes, two_axes_pca) in every window, on one relative orientation.
+ImuOnlyModel run_relative_model(ModelKind model, const std::vector<WindowSamples>& windows, const Series3& w_f,
+                                const Series3& w_t, const RelativeOrientation& rel, double gyro_noise_rad_s,
+                                int window_length, const ImuOnlyOptions& options) {
+  ImuOnlyModel m;
+  m.model = model;
+  BlockBootstrapOptions bootstrap;
+  bootstrap.block_size = options.two_axes.block_size;
+  bootstrap.replicates = options.trust.bootstrap_replicates;
+  bootstrap.seed = static_cast<std::uint64_t>(options.trust.bootstrap_seed);
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    ImuOnlyWindow win;
+    win.window = static_cast<int>(i) + 1;
+    win.start = windows[i].start;
+    const std::vector<Eigen::Index> rows = relative_rows(windows[i].finite, rel);
+    win.moving = static_cast<double>(rows.size()) >= kMinRelativeFraction * window_length;
+    if (!win.moving) {
+      win.termination = "no relative orientation over half the window (heading not known): not fitted";
+      win.relative_rate_rad_s = kNaN;
+      m.windows.push_back(win);
+      continue;
+    }
+    const Series3 a = rows_of(w_f, rows), b = rows_of(w_t, rows);
+    const RotationSeries r = rotations_of(rel, rows);
+    win.relative_rate_rad_s = relative_rate_rms(a, b, r);
+    if (model == ModelKind::hinge_rotation) {
+      const HingeResult h = estimate_hinge_rotation(a, b, r, options.hinge);
+      win.identifiable = win.tibia_identifiable = h.identifiable;
+      win.termination = h.termination;
+      win.axis_femur_in_sensor = h.axis_femur_in_sensor;
+      win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;
+      const double variance = residual_variance(h.final_cost, h.residual_rows);
+      win.femur_trust = judge_axis(model, true, win.relative_rate_rad_s, h.identifiable,
+                                   axis_sd_deg(h.normal_matrix, true, variance), h.residual_rms, gyro_noise_rad_s,
+                                   h.final_cost, h.second_minimum_cost, h.second_minimum_angle_deg, options.trust);
+      win.tibia_trust = win.femur_trust;
+      win.tibia_trust.axis_sd_deg = axis_sd_deg(h.normal_matrix, false, variance);
+      if (!std::isfinite(win.tibia_trust.axis_sd_deg)) win.tibia_trust.axis_sd_deg = kMaxAxisSdDeg;
+    } else {
+      const bool batch = model == ModelKind::two_axes_pca;
+      const TwoAxesResult t = batch ? estimate_two_axes_pca(a, b, r, options.two_axes)
+                                    : estimate_two_axes(a, b, r, options.two_axes);
+      win.identifiable = t.femur_axis_identifiable;
+      win.tibia_identifiable = t.tibia_axis_identifiable;
+      win.termination = t.termination;
+      win.axis_femur_in_sensor = t.axis_femur_in_sensor;
+      win.axis_tibia_in_sensor = t.axis_tibia_in_sensor;
+      const TwoAxesSpread spread = two_axes_bootstrap_spread(a, b, r, t, batch, options.two_axes, bootstrap);
+      // The 2-DoF residual omega_r . n at the model's own l and k: its residual ratio (pipeline.cpp does the same).
+      Eigen::Matrix4d jtj;
+      Eigen::Vector4d jte;
+      const double cost = knee_2dof_normal_equations(a, b, r, t.axis_femur_in_sensor, t.axis_tibia_in_sensor, jtj,
+                                                     jte);
+      const double rms = std::sqrt(2.0 * cost / static_cast<double>(rows.size()));
+      win.femur_trust = judge_axis(model, true, win.relative_rate_rad_s, win.identifiable, spread.femur_sd_deg, rms,
+                                   gyro_noise_rad_s, 0.0, kNaN, kNaN, options.trust);
+      win.tibia_trust = judge_axis(model, false, win.relative_rate_rad_s, win.tibia_identifiable, spread.tibia_sd_deg,
+                                   rms, gyro_noise_rad_s, 0.0, kNaN, kNaN, options.trust);
+    }
+    if (!win.identifiable) win.axis_femur_in_sensor.setConstant(kNaN);
+    if (!win.tibia_identifiable) win.axis_tibia_in_sensor.setConstant(kNaN);
+    m.windows.push_back(win);
+  }
+  combine(m, options.consensus);
+  return m;
+}
+
 }  // namespace
+
+std::string to_string(ImuOnlyWindows v) { return v == ImuOnlyWindows::active ? "active" : "consecutive"; }
+
+const ImuOnlyModel* ImuOnlyResult::find(ModelKind model) const {
+  for (const ImuOnlyModel& m : models)
+    if (m.model == model) return &m;
+  return nullptr;
+}
 
 void ImuOnlyOptions::validate(double sample_rate_hz) const {
   if (window_length < 10)
@@ -55,7 +196,18 @@ void ImuOnlyOptions::validate(double sample_rate_hz) const {
     throw std::invalid_argument(fmt::format("ImuOnlyOptions: sign_margin must be in [0, 1), got {}", sign_margin));
   if (flexion_sign < -1 || flexion_sign > 1)
     throw std::invalid_argument(fmt::format("ImuOnlyOptions: flexion_sign must be -1, 0 or +1, got {}", flexion_sign));
+  if (heading_passes < 1 || heading_passes > 2)
+    throw std::invalid_argument(fmt::format("ImuOnlyOptions: heading_passes must be 1 or 2, got {}", heading_passes));
+  for (ModelKind m : relative_models)
+    if (m != ModelKind::hinge_rotation && m != ModelKind::two_axes && m != ModelKind::two_axes_pca)
+      throw std::invalid_argument(fmt::format(
+          "ImuOnlyOptions: relative_models may hold hinge_rotation, two_axes and two_axes_pca, got {}", to_string(m)));
+  ActiveWindowOptions a = active;
+  a.length = window_length;
+  a.validate();
   hinge.validate();
+  two_axes.validate();
+  trust.validate();
   consensus.validate();
   orientation.validate(sample_rate_hz);
   heading.validate(sample_rate_hz);
@@ -69,6 +221,9 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
     throw std::invalid_argument("estimate_imu_only: the two recordings must have the same samples");
   ImuOnlyResult out;
   out.samples = static_cast<int>(n);
+  out.models.reserve(1 + options.relative_models.size());  // eq2 below refers into it
+  out.models.emplace_back();
+  ImuOnlyModel& eq2 = out.models.front();
 
   // 1. The models' gyroscopes, low-passed where asked (dropped samples stay out of the filter's runs).
   const auto valid_of = [](const Series3& w) {
@@ -82,28 +237,53 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
     w_f = filtfilt_lowpass(femur.gyr_rad_s, sample_rate_hz, lp, valid_of(femur.gyr_rad_s));
     w_t = filtfilt_lowpass(tibia.gyr_rad_s, sample_rate_hz, lp, valid_of(tibia.gyr_rad_s));
   }
+  // The residual ratio's unit: the noise of what the models see (the low-pass lowers it with the residuals).
+  const GyroNoiseLevel noise_f = gyro_noise_level(w_f, sample_rate_hz, options.trust);
+  const GyroNoiseLevel noise_t = gyro_noise_level(w_t, sample_rate_hz, options.trust);
+  out.gyro_noise_rad_s = std::sqrt(0.5 * (noise_f.sd_rad_s * noise_f.sd_rad_s + noise_t.sd_rad_s * noise_t.sd_rad_s));
+  out.gyro_noise_source = noise_f.source == noise_t.source ? noise_f.source : noise_f.source + "+" + noise_t.source;
 
-  // 2. Eq. (2) per window, on the samples both gyroscopes have.
-  std::vector<Eigen::Vector3d> femur_axes, tibia_axes;
-  for (Eigen::Index start = 0; start + options.window_length <= n; start += options.window_length) {
+  // 2. The windows.
+  std::vector<int> starts;
+  if (options.windows == ImuOnlyWindows::active) {
+    ActiveWindowOptions a = options.active;
+    a.length = options.window_length;
+    starts = select_active_windows(w_f, w_t, a);
+  } else {
+    for (Eigen::Index s = 0; s + options.window_length <= n; s += options.window_length)
+      starts.push_back(static_cast<int>(s));
+  }
+  std::vector<WindowSamples> windows;
+  for (int s : starts) {
+    WindowSamples ws;
+    ws.start = s;
+    for (Eigen::Index k = s; k < s + options.window_length; ++k)
+      if (w_f.row(k).allFinite() && w_t.row(k).allFinite()) ws.finite.push_back(k);
+    windows.push_back(std::move(ws));
+  }
+
+  // 3. Eq. (2) per window; the verdicts wait for the relative rate, which needs the relative orientation.
+  struct Eq2Fit {
+    HingeResult h;
+    double variance = kNaN;
+  };
+  std::vector<Eq2Fit> fits(windows.size());
+  for (std::size_t i = 0; i < windows.size(); ++i) {
     ImuOnlyWindow win;
-    win.window = static_cast<int>(out.windows.size()) + 1;
-    win.start = static_cast<long>(start);
-    Series3 a = w_f.middleRows(start, options.window_length), b = w_t.middleRows(start, options.window_length);
-    for (Eigen::Index i = 0; i < a.rows(); ++i)
-      if (!a.row(i).allFinite() || !b.row(i).allFinite()) a.row(i).setConstant(NAN), b.row(i).setConstant(NAN);
-    a = finite_rows(a);
-    b = finite_rows(b);
-    win.moving = a.rows() >= 10 && std::max(rate_rms(a), rate_rms(b)) >= options.hinge.min_rate_rad_s;
+    win.window = static_cast<int>(i) + 1;
+    win.start = windows[i].start;
+    const Series3 a = rows_of(w_f, windows[i].finite), b = rows_of(w_t, windows[i].finite);
+    win.relative_rate_rad_s = std::max(rate_rms(a), rate_rms(b));  // until the relative orientation is known
+    win.moving = a.rows() >= 10 && win.relative_rate_rad_s >= options.hinge.min_rate_rad_s;
     if (win.moving) {
-      const HingeResult h = estimate_hinge_norm(a, b, options.hinge);
-      win.identifiable = h.identifiable;
+      fits[i].h = estimate_hinge_norm(a, b, options.hinge);
+      const HingeResult& h = fits[i].h;
+      fits[i].variance = residual_variance(h.final_cost, h.residual_rows);
+      win.identifiable = win.tibia_identifiable = h.identifiable;
       win.termination = h.termination;
       if (h.identifiable) {
         win.axis_femur_in_sensor = h.axis_femur_in_sensor;
         win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;
-        femur_axes.push_back(h.axis_femur_in_sensor);
-        tibia_axes.push_back(h.axis_tibia_in_sensor);
       } else {
         ++out.windows_not_identifiable;
       }
@@ -111,13 +291,25 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
       win.termination = "no motion: no axis (both gyroscopes below min_rate_rad_s RMS)";
       ++out.windows_without_motion;
     }
-    out.windows.push_back(win);
+    eq2.windows.push_back(win);
   }
-
-  // 3. Consensus per bone.
-  out.femur = axis_consensus(femur_axes, options.consensus);
-  out.tibia = axis_consensus(tibia_axes, options.consensus);
-  if (!out.femur.found || !out.tibia.found) return out;
+  const auto judge_eq2 = [&] {
+    for (std::size_t i = 0; i < windows.size(); ++i) {
+      ImuOnlyWindow& win = eq2.windows[i];
+      const HingeResult& h = fits[i].h;
+      win.femur_trust = judge_axis(ModelKind::hinge_norm, true, win.relative_rate_rad_s, win.identifiable,
+                                   win.moving ? axis_sd_deg(h.normal_matrix, true, fits[i].variance) : kNaN,
+                                   win.moving ? h.residual_rms : kNaN, out.gyro_noise_rad_s, h.final_cost,
+                                   h.second_minimum_cost, h.second_minimum_angle_deg, options.trust);
+      win.tibia_trust = win.femur_trust;
+      const double sd_t = win.moving ? axis_sd_deg(h.normal_matrix, false, fits[i].variance) : kNaN;
+      win.tibia_trust.axis_sd_deg = std::isfinite(sd_t) ? sd_t : kMaxAxisSdDeg;
+    }
+    combine(eq2, options.consensus);
+  };
+  // A first consensus with the bone rate in place of the relative rate: the axes the heading starts from.
+  judge_eq2();
+  if (!eq2.femur.found || !eq2.tibia.found) return out;
 
   // 4. Orientation and relative heading from the raw signals (the filters need the full bandwidth). Eq. (2) gives
   // each axis up to its sign, and the hinge constraint holds for (j_F, -j_T) too, with the heading turned by pi;
@@ -127,20 +319,22 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
                                                            options.orientation);
   const VqfBasicResult qt = estimate_orientation_vqf_basic(tibia.gyr_rad_s, tibia.acc_m_s2, sample_rate_hz,
                                                            options.orientation);
+  const auto heading_of = [&](const Eigen::Vector3d& j_f, const Eigen::Vector3d& j_t) {
+    return estimate_hinge_heading(qf.earth_from_sensor, qf.valid, qt.earth_from_sensor, qt.valid, j_f, j_t,
+                                  sample_rate_hz, options.heading);
+  };
   HingeHeadingResult heading;
   double best = std::numeric_limits<double>::infinity();
   for (int sign : {1, -1}) {
     if (options.tibia_sign != 0 && sign != options.tibia_sign) continue;
-    HingeHeadingResult h = estimate_hinge_heading(qf.earth_from_sensor, qf.valid, qt.earth_from_sensor, qt.valid,
-                                                  out.femur.axis, sign * out.tibia.axis, sample_rate_hz,
-                                                  options.heading);
+    HingeHeadingResult h = heading_of(eq2.femur.axis, sign * eq2.tibia.axis);
     double sum = 0.0;
     long used = 0;
     for (Eigen::Index i = 0; i < n; ++i) {
       if (!h.valid[static_cast<std::size_t>(i)] || !w_f.row(i).allFinite() || !w_t.row(i).allFinite()) continue;
       const Eigen::Vector3d rel =
           w_f.row(i).transpose() - h.femur_from_tibia[static_cast<std::size_t>(i)] * w_t.row(i).transpose();
-      sum += rel.cross(out.femur.axis).norm();
+      sum += rel.cross(eq2.femur.axis).norm();
       ++used;
     }
     const double residual = used > 0 ? sum / static_cast<double>(used) : std::numeric_limits<double>::infinity();
@@ -151,22 +345,68 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
       heading = std::move(h);
     }
   }
-  out.tibia.axis *= out.consensus_sign;
   const double larger = std::max(out.sign_residual_rad_s[0], out.sign_residual_rad_s[1]);
   out.sign_ambiguous = options.tibia_sign == 0 &&
                        std::abs(out.sign_residual_rad_s[0] - out.sign_residual_rad_s[1]) < options.sign_margin * larger;
-  for (ImuOnlyWindow& win : out.windows) {
-    if (!win.identifiable) continue;
-    win.angle_to_consensus_femur_deg = line_angle_deg(win.axis_femur_in_sensor, out.femur.axis);
-    win.angle_to_consensus_tibia_deg = line_angle_deg(win.axis_tibia_in_sensor, out.tibia.axis);
+  // The tibia axes of every window take the consensus sign, so that each window's pair is one hinge axis.
+  const auto apply_sign = [&] {
+    eq2.tibia.axis *= out.consensus_sign;
+    for (ImuOnlyWindow& w : eq2.windows) w.axis_tibia_in_sensor *= out.consensus_sign;
+  };
+
+  // 5. The verdicts with the relative rate of that relative orientation, and the consensus of the ok windows; the
+  // heading again if the trusted axes moved (the same sign).
+  RelativeOrientation rel = relative_of(heading);
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const std::vector<Eigen::Index> rows = relative_rows(windows[i].finite, rel);
+    if (static_cast<double>(rows.size()) >= kMinRelativeFraction * options.window_length)
+      eq2.windows[i].relative_rate_rad_s = relative_rate_rms(rows_of(w_f, rows), rows_of(w_t, rows), rotations_of(rel, rows));
+  }
+  const Eigen::Vector3d first_femur = eq2.femur.axis, first_tibia = eq2.tibia.axis;
+  judge_eq2();
+  if (!eq2.femur.found || !eq2.tibia.found) return out;
+  // combine() keeps the first usable window's sign; align with the axes the sign was chosen for.
+  if (eq2.femur.axis.dot(first_femur) < 0.0) eq2.femur.axis = -eq2.femur.axis;
+  if (eq2.tibia.axis.dot(first_tibia) < 0.0) eq2.tibia.axis = -eq2.tibia.axis;
+  apply_sign();
+  if (line_angle_deg(eq2.femur.axis, first_femur) > 0.0 || line_angle_deg(eq2.tibia.axis, first_tibia) > 0.0) {
+    heading = heading_of(eq2.femur.axis, eq2.tibia.axis);
+    rel = relative_of(heading);
   }
 
-  out.flexion_deg.assign(static_cast<std::size_t>(n), std::numeric_limits<double>::quiet_NaN());
+  // 6. The relative models on the IMU-only relative orientation.
+  const auto run_relative = [&](const RelativeOrientation& r) {
+    out.models.resize(1);
+    for (ModelKind m : options.relative_models)
+      out.models.push_back(run_relative_model(m, windows, w_f, w_t, r, out.gyro_noise_rad_s, options.window_length,
+                                              options));
+    out.heading_passes += 1;
+  };
+  run_relative(rel);
+  if (options.heading_passes == 2) {
+    const ImuOnlyModel* eq3 = out.find(ModelKind::hinge_rotation);
+    if (eq3 != nullptr && eq3->femur.found && eq3->tibia.found) {
+      // Eq. (3)'s axes come with the sign pairing of R: j_T = R j_F, so they go into the heading as they are.
+      Eigen::Vector3d j_f = eq3->femur.axis, j_t = eq3->tibia.axis;
+      if (j_f.dot(eq2.femur.axis) < 0.0) j_f = -j_f, j_t = -j_t;
+      rel = relative_of(heading_of(j_f, j_t));
+      run_relative(rel);
+    }
+  }
+  for (std::size_t k = 1; k < out.models.size(); ++k) {
+    ImuOnlyModel& m = out.models[k];
+    if (m.femur.found) m.agreement_femur_deg = line_angle_deg(m.femur.axis, eq2.femur.axis);
+    if (m.model == ModelKind::hinge_rotation && m.tibia.found)
+      m.agreement_tibia_deg = line_angle_deg(m.tibia.axis, eq2.tibia.axis);
+  }
+
+  // 7. Flexion about Eq. (2)'s consensus axes.
+  out.flexion_deg.assign(static_cast<std::size_t>(n), kNaN);
   bool any = false;
   for (std::uint8_t v : heading.valid) any = any || v;
   if (!any) return out;
-  const HingeAngleResult angle = hinge_flexion_angle(heading.femur_from_tibia, heading.valid, out.femur.axis,
-                                                     out.tibia.axis);
+  const HingeAngleResult angle = hinge_flexion_angle(heading.femur_from_tibia, heading.valid, eq2.femur.axis,
+                                                     eq2.tibia.axis);
   // Which way is flexion: a knee spends most of its time near extension, which is a hard stop, and bends away
   // from it, so the angle's longer tail is flexion (p95 - p50 against p50 - p5).
   std::vector<double> sorted;

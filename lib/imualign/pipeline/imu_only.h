@@ -2,27 +2,55 @@
 // The IMU-only path for one femur/tibia IMU pair, without markers or truth (`imualign estimate`):
 //   1. optionally a zero-phase low-pass of both gyroscopes, for the models only (skin-mounted sensors wobble at
 //      10-15 Hz about the limb's long axis, which Eq. (2) can lock onto);
-//   2. Eq. (2) (hinge_norm) in consecutive windows; a window without motion has no axis (NaN), never a placeholder;
-//   3. the consensus of the identifiable windows' axes per bone (models/axis_consensus.h), with its spread;
-//   4. basic VQF on each IMU, the relative heading from the hinge constraint (which also decides the tibia axis's
-//      sign, see consensus_sign) and the flexion angle per sample (orientation/*).
+//   2. the windows: consecutive, or placed only where both bones move (pipeline/window_selection.h);
+//   3. Eq. (2) (hinge_norm) per window, with its trust verdict (models/trust.h, pipeline/window_trust.h); a
+//      window without motion has no axis (NaN), never a placeholder;
+//   4. basic VQF on each IMU and the relative heading from the hinge constraint with Eq. (2)'s axes (which also
+//      decides the tibia axis's sign, see consensus_sign): the relative orientation R^{S_T S_F} per sample;
+//   5. the consensus per bone of the windows whose verdict is ok (models/axis_consensus.h), with its spread; when
+//      no window is ok, of the identifiable ones, and said so (trusted == false);
+//   6. Eq. (3) (hinge_rotation) and the two-axes models per window on that relative orientation, with their
+//      verdicts and consensus, and the angle between their femur axis and Eq. (2)'s;
+//   7. the flexion angle per sample about Eq. (2)'s consensus axes (orientation/hinge_angle.h).
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "imualign/core/study.h"
 #include "imualign/models/axis_consensus.h"
 #include "imualign/models/hinge.h"
+#include "imualign/models/trust.h"
+#include "imualign/models/two_axes.h"
 #include "imualign/orientation/hinge_angle.h"
 #include "imualign/orientation/hinge_heading.h"
 #include "imualign/orientation/vqf_basic.h"
+#include "imualign/pipeline/window_selection.h"
+#include "imualign/pipeline/window_trust.h"
 
 namespace imualign {
 
+/// Where the windows lie: back to back from the first sample, or only where both bones move.
+enum class ImuOnlyWindows { consecutive, active };
+std::string to_string(ImuOnlyWindows v);
+
 struct ImuOnlyOptions {
   int window_length = 500;      ///< samples per window; default 500 (the paper's)
+  /// active (default): windows only where both bones move (ActiveWindowOptions; a recording with standing or
+  /// pauses has no usable axis there); consecutive: back to back from the first sample, as the paper's trials.
+  ImuOnlyWindows windows = ImuOnlyWindows::active;
+  /// Thresholds of the active selection; its `length` is replaced by window_length.
+  ActiveWindowOptions active;
   double lowpass_hz = 0.0;      ///< models' gyroscope low-pass cut-off, Hz; 0 (default) = off
   int lowpass_order = 2;        ///< Butterworth order of one pass (run forward and backward)
-  HingeOptions hinge;           ///< Eq. (2) per window
+  HingeOptions hinge;           ///< Eq. (2) and Eq. (3) per window
+  TwoAxesOptions two_axes;      ///< two_axes and two_axes_pca per window
+  /// The models run on the IMU-only relative orientation after Eq. (2); default hinge_rotation, two_axes,
+  /// two_axes_pca (knee_2dof is not among them: its tibia axis needs the 2-DoF motion gait hardly has).
+  std::vector<ModelKind> relative_models = {ModelKind::hinge_rotation, ModelKind::two_axes, ModelKind::two_axes_pca};
+  /// 1 (default): the relative orientation comes from Eq. (2)'s consensus axes; 2: it is computed again from
+  /// Eq. (3)'s consensus axes, and the relative models run again on it (measured in docs/imu-only.md).
+  int heading_passes = 1;
+  TrustOptions trust = default_trust_options();  ///< the verdicts' thresholds (docs/models.md)
   AxisConsensusOptions consensus;
   VqfBasicOptions orientation;  ///< tau_acc
   HingeHeadingOptions heading;
@@ -34,22 +62,49 @@ struct ImuOnlyOptions {
   void validate(double sample_rate_hz) const;  ///< throws std::invalid_argument
 };
 
+/// One model's estimate in one window.
 struct ImuOnlyWindow {
   int window = 0;  ///< 1-based
   long start = 0;  ///< first sample
-  bool moving = false;  ///< the hinge model saw enough relative rotation to fit
-  bool identifiable = false;
+  bool moving = false;  ///< enough motion to fit (Eq. 2: a bone's rate RMS; relative models: a relative orientation)
+  bool identifiable = false;        ///< the femur axis (the model's own verdict)
+  bool tibia_identifiable = false;  ///< the tibia axis
   Eigen::Vector3d axis_femur_in_sensor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d axis_tibia_in_sensor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   double angle_to_consensus_femur_deg = std::numeric_limits<double>::quiet_NaN();
   double angle_to_consensus_tibia_deg = std::numeric_limits<double>::quiet_NaN();
+  /// RMS of omega_T - R omega_F over the window with the IMU-only relative orientation R; where that is not known
+  /// over half the window, the larger bone rate RMS (what `moving` tests).
+  double relative_rate_rad_s = std::numeric_limits<double>::quiet_NaN();
+  /// The verdicts (models/trust.h). The hinge models estimate one joint axis: their tibia row takes the femur
+  /// row's verdict. The two-axes models' tibia axis is the rotation axis k, judged on its own.
+  AxisTrust femur_trust, tibia_trust;
+  bool used_femur = false, used_tibia = false;  ///< entered the consensus
   std::string termination;
 };
 
-struct ImuOnlyResult {
+/// One model's windows and consensus.
+struct ImuOnlyModel {
+  ModelKind model = ModelKind::hinge_norm;
   std::vector<ImuOnlyWindow> windows;
-  AxisConsensusResult femur;  ///< consensus j_F over the identifiable windows
-  AxisConsensusResult tibia;  ///< consensus j_T, its sign agreeing with j_F
+  AxisConsensusResult femur;  ///< consensus j_F (two-axes: l)
+  AxisConsensusResult tibia;  ///< consensus j_T, its sign agreeing with j_F (two-axes: the rotation axis k)
+  /// The consensus is of the windows whose verdict is ok; false: no window was ok, and it is of the identifiable
+  /// ones (a fallback, to be read with care).
+  bool femur_trusted = false, tibia_trusted = false;
+  int windows_ok_femur = 0, windows_ok_tibia = 0;
+  /// The sign-free angle between this model's consensus femur axis and Eq. (2)'s, deg (NaN for Eq. (2) itself);
+  /// the tibia one for hinge_rotation only (the two-axes' k is another axis).
+  double agreement_femur_deg = std::numeric_limits<double>::quiet_NaN();
+  double agreement_tibia_deg = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct ImuOnlyResult {
+  /// models[0] is Eq. (2) (hinge_norm); then ImuOnlyOptions::relative_models in their order, when a relative
+  /// orientation was found.
+  std::vector<ImuOnlyModel> models;
+  const ImuOnlyModel& hinge_norm() const { return models.front(); }
+  const ImuOnlyModel* find(ModelKind model) const;  ///< nullptr when not run
   /// +1 or -1: the sign given to the tibia consensus so that it and j_F are the one hinge axis. Of the two, the
   /// one whose relative orientation (orientation/hinge_heading.h) leaves the smaller mean
   /// |(omega_F - R omega_T) x j_F|, the part of the relative angular velocity off the hinge axis.
@@ -64,8 +119,13 @@ struct ImuOnlyResult {
   /// (a knee that rests near extension, a hard stop, bends away from it). A heuristic: a movement that swings evenly
   /// between extension and flexion (the in-vitro excitations) has no longer tail; give the sign there.
   int flexion_sign = 1;
-  int windows_without_motion = 0;
+  int windows_without_motion = 0;    ///< Eq. (2) windows
   int windows_not_identifiable = 0;  ///< moving, but not identifiable
+  /// Per-axis gyroscope noise sd of what the models see (after the low-pass), RMS of the two IMUs': the residual
+  /// ratio's unit. Estimated from each recording's still periods, else the stated density (window_trust.h).
+  double gyro_noise_rad_s = 0.0;
+  std::string gyro_noise_source;  ///< "still", "stated", or "still+stated"
+  int heading_passes = 0;         ///< relative orientations computed for the relative models
   int samples = 0;
 };
 

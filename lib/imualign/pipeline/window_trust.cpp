@@ -1,0 +1,57 @@
+#include "imualign/pipeline/window_trust.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "imualign/calibration/gyro_noise.h"
+#include "imualign/models/axis_uncertainty.h"
+
+namespace imualign {
+
+GyroNoiseLevel gyro_noise_level(const Series3& gyr_rad_s, double rate_hz, const TrustOptions& options) {
+  GyroNoiseLevel n;
+  if (const auto still = gyro_noise_from_still_periods(gyr_rad_s, rate_hz)) {
+    n.sd_rad_s = still->sd_rad_s;
+    n.source = "still";
+  } else {
+    n.sd_rad_s = options.gyro_noise_density_rad_s_sqrt_hz * std::sqrt(rate_hz);
+    n.source = "stated";
+  }
+  n.sd_rad_s = std::max(n.sd_rad_s, options.min_gyro_noise_rad_s);
+  return n;
+}
+
+double relative_rate_rms(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                         const RotationSeries& tibia_sensor_from_femur_sensor) {
+  const Eigen::Index n = omega_femur_in_sensor.rows();
+  if (omega_tibia_in_sensor.rows() != n || static_cast<Eigen::Index>(tibia_sensor_from_femur_sensor.size()) != n)
+    throw std::invalid_argument("relative_rate_rms: the series must have the same rows");
+  if (n == 0) return 0.0;
+  double sq = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    sq += (omega_tibia_in_sensor.row(i).transpose() -
+           tibia_sensor_from_femur_sensor[static_cast<std::size_t>(i)] * omega_femur_in_sensor.row(i).transpose())
+              .squaredNorm();
+  return std::sqrt(sq / static_cast<double>(n));
+}
+
+AxisTrust judge_axis(ModelKind model, bool femur, double relative_rate_rad_s, bool identifiable, double sd_deg,
+                     double residual_rms, double gyro_noise_rad_s, double cost, double second_minimum_cost,
+                     double second_minimum_angle_deg, const TrustOptions& options) {
+  AxisTrust t;
+  t.axis_sd_deg = std::isfinite(sd_deg) ? sd_deg : kMaxAxisSdDeg;  // a window without motion has no variance
+  t.residual_ratio = residual_rms / (residual_noise_gain(model) * gyro_noise_rad_s);
+  t.second_minimum_ratio = cost > 0.0 ? second_minimum_cost / cost - 1.0 : std::nan("");
+  TrustEvidence e;
+  e.relative_rate_rad_s = relative_rate_rad_s;
+  e.identifiable = identifiable;
+  e.axis_sd_deg = t.axis_sd_deg;
+  e.residual_ratio = t.residual_ratio;
+  e.second_minimum_cost_ratio = t.second_minimum_ratio;
+  e.second_minimum_angle_deg = second_minimum_angle_deg;
+  t.trust = assess_trust(e, options.thresholds(model, femur), options);
+  return t;
+}
+
+}  // namespace imualign
