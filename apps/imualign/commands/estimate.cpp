@@ -222,6 +222,10 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                eq2.windows.size(), to_string(options.windows), options.window_length,
                static_cast<int>(eq2.windows.size()) - r.windows_without_motion - r.windows_not_identifiable,
                r.windows_without_motion, r.windows_not_identifiable);
+    if (eq2.windows.empty())
+      fmt::print("  ! no window of {} samples has both bones moving for {:.0f} % of it: give a shorter "
+                 "--window-length, a lower --active-min-rate or --active-fraction, or --windows consecutive\n",
+                 options.window_length, 100.0 * options.active.min_active_fraction);
     for (const ImuOnlyModel& m : r.models) {
       fmt::print("{}:\n", to_string(m.model));
       const char* tibia_name = m.model == ModelKind::two_axes || m.model == ModelKind::two_axes_pca
