@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "imualign/geometry/rotation.h"
 #include "imualign/pipeline/pipeline.h"
@@ -139,15 +140,25 @@ TEST(ImuOnly, AWindowWithoutMotionHasNoAxis) {
 // The target: on a phantom hinge study, the IMU-only consensus femur axis of Eq. (2) and of Eq. (3) within
 // 2 deg of the marker-based pipeline's estimate of the same model, combined the same way (the consensus of the
 // windows whose verdict is ok). The femur sensor frame is the same physical frame in both paths.
-TEST(ImuOnly, ConsensusFemurAxisAgreesWithTheMarkerBasedEstimate) {
+struct MarkerCase {
+  const char* preset;
+  std::vector<ModelKind> models;
+};
+/// hinge: a pure hinge, both hinge models. paper: the in-vitro design with ab/adduction; Eq. (3) only, because
+/// Eq. (2)'s IMU-only consensus is 2.2-15.7 deg from the marker path's there (T06, T01, T14; the causes are not
+/// separated: the marker path subtracts a gyroscope bias the IMU-only path keeps, and the two paths' verdicts can
+/// pass different windows), which docs/imu-only.md reports as not met.
+class ImuOnlyAgainstMarkers : public ::testing::TestWithParam<MarkerCase> {};
+
+TEST_P(ImuOnlyAgainstMarkers, ConsensusFemurAxisAgreesWithTheMarkerBasedEstimate) {
   constexpr std::uint64_t kSeed = 4;
-  PhantomStudy study = simulate_phantom(phantom_preset("hinge"), kSeed);
+  PhantomStudy study = simulate_phantom(phantom_preset(GetParam().preset), kSeed);
   study.study.models = {ModelKind::hinge_norm, ModelKind::hinge_rotation};
   const PipelineResult markers = run_pipeline(study.study, PipelineOptions{});
   for (std::size_t index : {std::size_t{0}, std::size_t{5}, std::size_t{13}}) {
     const Trial& trial = study.study.trials[index];
     const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz, consecutive());
-    for (ModelKind model : {ModelKind::hinge_norm, ModelKind::hinge_rotation}) {
+    for (ModelKind model : GetParam().models) {
       std::vector<Eigen::Vector3d> ok, all;
       for (const WindowRecord& w : markers.windows) {
         if (w.trial_index != index || w.model != model || w.axis != AnatomicalAxis::femur_flexion) continue;
@@ -165,6 +176,9 @@ TEST(ImuOnly, ConsensusFemurAxisAgreesWithTheMarkerBasedEstimate) {
     }
   }
 }
+INSTANTIATE_TEST_SUITE_P(Presets, ImuOnlyAgainstMarkers,
+                         ::testing::Values(MarkerCase{"hinge", {ModelKind::hinge_norm, ModelKind::hinge_rotation}},
+                                           MarkerCase{"paper", {ModelKind::hinge_rotation}}));
 
 TEST(ImuOnly, BadInputsAreRefused) {
   const PhantomStudy study = simulate_phantom(phantom_preset("hinge"), 4);
