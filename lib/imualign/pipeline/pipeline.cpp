@@ -8,7 +8,6 @@
 #include <cmath>
 #include <thread>
 
-#include "imualign/calibration/gyro_noise.h"
 #include "imualign/core/butterworth.h"
 #include "imualign/core/error.h"
 #include "imualign/geometry/anatomical_frame.h"
@@ -16,6 +15,7 @@
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/pipeline/window_selection.h"
+#include "imualign/pipeline/window_trust.h"
 
 namespace imualign {
 
@@ -129,25 +129,6 @@ class ModelSignals {
   bool filtered_ = false, filtered_acc_ = false;
   Series3 gyr_femur_, gyr_tibia_, acc_femur_, acc_tibia_;
 };
-
-struct GyroNoise {
-  double sd_rad_s = 0.0;
-  std::string source;
-};
-
-// The trial's gyroscope noise from its still periods, else the stated density; floored (TrustOptions).
-GyroNoise trial_gyro_noise(const Series3& gyr, double rate_hz, const TrustOptions& options) {
-  GyroNoise n;
-  if (const auto still = gyro_noise_from_still_periods(gyr, rate_hz)) {
-    n.sd_rad_s = still->sd_rad_s;
-    n.source = "still";
-  } else {
-    n.sd_rad_s = options.gyro_noise_density_rad_s_sqrt_hz * std::sqrt(rate_hz);
-    n.source = "stated";
-  }
-  n.sd_rad_s = std::max(n.sd_rad_s, options.min_gyro_noise_rad_s);
-  return n;
-}
 
 struct WindowTask {
   std::size_t trial = 0;
@@ -312,28 +293,18 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
       frames.tibia_anat_from_ct.rotation() * aligned.tibia_ct_from_sensor.toRotationMatrix();
 
   // The window's relative rate omega_T - R omega_F (tibia sensor frame): no_motion below the trust threshold.
-  double relative_sq = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i)
-    relative_sq += (omega_tibia.row(i).transpose() -
-                    tibia_sensor_from_femur_sensor[static_cast<std::size_t>(i)] * omega_femur.row(i).transpose())
-                       .squaredNorm();
-  const double relative_rate = std::sqrt(relative_sq / static_cast<double>(n));
+  const double relative_rate = relative_rate_rms(omega_femur, omega_tibia, tibia_sensor_from_femur_sensor);
   const TrustOptions& trust = options.trust;
   auto judge = [&](WindowRecord& r, double sd_deg, double residual_rms, double second_minimum_cost,
                    double second_minimum_angle_deg) {
-    if (!std::isfinite(sd_deg)) sd_deg = kMaxAxisSdDeg;  // a window without motion has no residual variance
-    r.axis_sd_deg = sd_deg;
-    r.residual_ratio = residual_rms / (residual_noise_gain(r.model) * aligned.gyro_noise_rad_s);
-    TrustEvidence e;
-    e.relative_rate_rad_s = relative_rate;
-    e.identifiable = r.identifiable;
-    e.axis_sd_deg = sd_deg;
-    e.residual_ratio = r.residual_ratio;
-    e.second_minimum_cost_ratio = r.cost > 0.0 ? second_minimum_cost / r.cost - 1.0 : std::nan("");
-    r.second_minimum_ratio = e.second_minimum_cost_ratio;
+    const AxisTrust t = judge_axis(r.model, r.axis == AnatomicalAxis::femur_flexion, relative_rate, r.identifiable,
+                                   sd_deg, residual_rms, aligned.gyro_noise_rad_s, r.cost, second_minimum_cost,
+                                   second_minimum_angle_deg, trust);
+    r.axis_sd_deg = t.axis_sd_deg;
+    r.residual_ratio = t.residual_ratio;
+    r.second_minimum_ratio = t.second_minimum_ratio;
     r.second_minimum_angle_deg = second_minimum_angle_deg;
-    e.second_minimum_angle_deg = second_minimum_angle_deg;
-    r.trust = assess_trust(e, trust.thresholds(r.model, r.axis == AnatomicalAxis::femur_flexion), trust);
+    r.trust = t.trust;
     // Without motion there is nothing to estimate: the row has no axis. That is the window's verdict, or the
     // model's own finding that it had no (relative) motion to fit.
     if (r.trust == Trust::no_motion || model_found_no_motion(r.termination)) {
@@ -568,8 +539,10 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
         pooled ? femur_alignment.pooled.bias_in_sensor[i] : femur_alignment.per_trial[i].bias_in_sensor.front();
     aligned[i].tibia_bias =
         pooled ? tibia_alignment.pooled.bias_in_sensor[i] : tibia_alignment.per_trial[i].bias_in_sensor.front();
-    const GyroNoise femur_noise = trial_gyro_noise(study.trials[i].imu_femur.gyr_rad_s, study.sample_rate_hz, options.trust);
-    const GyroNoise tibia_noise = trial_gyro_noise(study.trials[i].imu_tibia.gyr_rad_s, study.sample_rate_hz, options.trust);
+    const GyroNoiseLevel femur_noise =
+        gyro_noise_level(study.trials[i].imu_femur.gyr_rad_s, study.sample_rate_hz, options.trust);
+    const GyroNoiseLevel tibia_noise =
+        gyro_noise_level(study.trials[i].imu_tibia.gyr_rad_s, study.sample_rate_hz, options.trust);
     aligned[i].gyro_noise_rad_s =
         std::sqrt(0.5 * (femur_noise.sd_rad_s * femur_noise.sd_rad_s + tibia_noise.sd_rad_s * tibia_noise.sd_rad_s));
     result.tracking[i].gyro_noise_femur_rad_s = femur_noise.sd_rad_s;

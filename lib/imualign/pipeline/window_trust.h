@@ -2,8 +2,7 @@
 // The trust evidence of one window's axis estimate (docs/models.md, "Uncertainty and trust"), shared by the
 // marker-based path (pipeline/pipeline.cpp, run_window's `judge`) and the IMU-only path (pipeline/imu_only.h):
 // the axis' 1-sigma uncertainty, the residual RMS over what gyroscope noise alone gives, the second minimum's cost
-// ratio, and the verdict of models/trust.h. The same rule as pipeline.cpp's, copied here so that both could use one
-// helper (pipeline.cpp still has its own copy).
+// ratio, and the verdict of models/trust.h.
 #include <string>
 
 #include "imualign/core/series.h"
@@ -32,7 +31,7 @@ struct AxisTrust {
   Trust trust = Trust::no_motion;
 };
 
-/// The verdict of one axis (femur or tibia row of `model`) from its evidence, as pipeline.cpp's `judge`:
+/// The verdict of one axis (femur or tibia row of `model`) from its evidence:
 /// `sd_deg` not finite counts as kMaxAxisSdDeg; `cost` the estimate's (for the second minimum's ratio).
 AxisTrust judge_axis(ModelKind model, bool femur, double relative_rate_rad_s, bool identifiable, double sd_deg,
                      double residual_rms, double gyro_noise_rad_s, double cost, double second_minimum_cost,
