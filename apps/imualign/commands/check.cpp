@@ -94,11 +94,17 @@ void print_inventory(const LoadedStudy& loaded) {
   for (const TrialInventory& inv : loaded.inventory) total_samples += inv.samples, total_s += inv.duration_s;
 
   fmt::print("study {} ({}): valid, format {}\n", s.name, loaded.study_file.string(), kStudyFormat);
-  fmt::print("  specimen  {} leg; femur {} landmarks, {} cluster markers; tibia {} landmarks, {} cluster markers\n",
-             to_string(s.specimen.side), s.specimen.femur.landmarks.size(), s.specimen.femur.cluster.size(),
-             s.specimen.tibia.landmarks.size(), s.specimen.tibia.cluster.size());
-  fmt::print("  units     gyroscope {}, accelerometer {}, markers {}, specimen {} (read as rad/s, m/s^2, m)\n",
-             loaded.units.gyroscope, loaded.units.accelerometer, loaded.units.markers, loaded.units.specimen);
+  if (s.optical) {
+    fmt::print("  specimen  {} leg; femur {} landmarks, {} cluster markers; tibia {} landmarks, {} cluster markers\n",
+               to_string(s.specimen.side), s.specimen.femur.landmarks.size(), s.specimen.femur.cluster.size(),
+               s.specimen.tibia.landmarks.size(), s.specimen.tibia.cluster.size());
+    fmt::print("  units     gyroscope {}, accelerometer {}, markers {}, specimen {} (read as rad/s, m/s^2, m)\n",
+               loaded.units.gyroscope, loaded.units.accelerometer, loaded.units.markers, loaded.units.specimen);
+  } else {
+    fmt::print("  specimen  none: a marker-free study (IMUs only; axes in sensor frames, no truth, no errors)\n");
+    fmt::print("  units     gyroscope {}, accelerometer {} (read as rad/s, m/s^2)\n", loaded.units.gyroscope,
+               loaded.units.accelerometer);
+  }
   const WindowSpec& w = s.windows;
   switch (w.placement) {
     case WindowPlacement::consecutive:

@@ -100,7 +100,8 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
   return {{"study", loaded.study_file.filename().string()},
           {"output", output_label},
           {"name", s.name},
-          {"side", to_string(s.specimen.side)},
+          {"side", s.optical ? nlohmann::json(to_string(s.specimen.side)) : nlohmann::json(nullptr)},
+          {"optical", s.optical},
           {"sample_rate_hz", s.sample_rate_hz},
           {"windows", windows_json(s.windows)},
           {"models", models},
@@ -141,6 +142,7 @@ RunOutputs::RunOutputs(const LoadedStudy& loaded, const RunOutputOptions& option
 }
 
 void RunOutputs::write(const PipelineResult& result) {
+  if (!result.truth) return write_marker_free(result);
   fault_point("tables");
   const std::string windows_text = windows_csv(result);
   // The statistics read the table exactly as written, so `imualign stats results/windows.csv` gives the same.
@@ -160,6 +162,35 @@ void RunOutputs::write(const PipelineResult& result) {
   batch.add("stats.csv", stats_to_csv(analysis));
   batch.add("descriptives.csv", descriptives_to_csv(analysis));
   batch.add("stats.json", stats_to_json(analysis, plan_, "windows.csv").dump(2) + "\n");
+  batch.commit();
+  if (options_.write_report) {
+    fault_point("report");
+    report::ReportOptions report_options;
+    report_options.paper_values = options_.paper_values;
+    report_options.results_label = output_label_;
+    report::write_report(staged_->path(), report_options);
+  }
+  staged_->commit();
+  if (options_.verbose) std::fprintf(stderr, "imualign: wrote %s\n", loaded_.output_dir.c_str());
+}
+
+// A marker-free study has no truth: windows.csv carries the axes without errors, consensus.csv the trials'
+// consensus axes, and the statistics on errors are skipped with the reason in stats.json (no stats.csv or
+// descriptives.csv, so nothing downstream reads tables of placeholders).
+void RunOutputs::write_marker_free(const PipelineResult& result) {
+  fault_point("tables");
+  AtomicOutputBatch batch(staged_->path());
+  batch.add("windows.csv", windows_csv(result));
+  batch.add("consensus.csv", consensus_csv(result));
+  batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
+  const nlohmann::json stats = {
+      {"skipped", true},
+      {"reason",
+       "no truth available: the study has no markers or CT landmarks, so the axes have no errors and the tests of "
+       "the analysis plan (which compare errors) are not computed"},
+      {"windows_file", "windows.csv"}};
+  fault_point("statistics");
+  batch.add("stats.json", stats.dump(2) + "\n");
   batch.commit();
   if (options_.write_report) {
     fault_point("report");

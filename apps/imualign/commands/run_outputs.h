@@ -29,13 +29,15 @@ class RunOutputs {
   RunOutputs(const LoadedStudy& loaded, const RunOutputOptions& options);
 
   /// Writes windows.csv, alignment.csv, run.json, the statistics and (unless disabled) the report, then
-  /// replaces the results folder with them in one rename.
+  /// replaces the results folder with them in one rename. A marker-free study (no truth) gets windows.csv,
+  /// consensus.csv, run.json, a stats.json that says why there are no statistics, and its report.
   void write(const PipelineResult& result);
 
   /// The results folder as named in run.json and the report: relative to the study folder when inside it.
   const std::string& output_label() const { return output_label_; }
 
  private:
+  void write_marker_free(const PipelineResult& result);
   const LoadedStudy& loaded_;
   RunOutputOptions options_;
   stats::AnalysisPlan plan_;

@@ -79,7 +79,7 @@ struct Trial {
   TrialInfo info;
   ImuRecording imu_femur;
   ImuRecording imu_tibia;
-  MarkerRecording markers;
+  MarkerRecording markers;  ///< empty in a marker-free study
 };
 
 /// Where a trial's windows lie (`windows:` of study.yaml).
@@ -105,6 +105,9 @@ struct WindowSpec {
 
 struct Study {
   std::string name;
+  /// false: a marker-free study (no specimen, no marker recordings): the models run on the IMUs alone and there is
+  /// no truth to compare with (pipeline/imu_only.h).
+  bool optical = true;
   double sample_rate_hz = 100.0;
   WindowSpec windows;
   std::vector<ModelKind> models{ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes};

@@ -135,6 +135,10 @@ ImuOnlyModel run_relative_model(ModelKind model, const std::vector<WindowSamples
       const HingeResult h = estimate_hinge_rotation(a, b, r, options.hinge);
       win.identifiable = win.tibia_identifiable = h.identifiable;
       win.termination = h.termination;
+      win.cost = h.final_cost;
+      win.iterations = h.iterations;
+      win.converged = h.converged;
+      win.samples_used = h.samples_used;
       win.axis_femur_in_sensor = h.axis_femur_in_sensor;
       win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;
       const double variance = residual_variance(h.final_cost, h.residual_rows);
@@ -151,6 +155,10 @@ ImuOnlyModel run_relative_model(ModelKind model, const std::vector<WindowSamples
       win.identifiable = t.femur_axis_identifiable;
       win.tibia_identifiable = t.tibia_axis_identifiable;
       win.termination = t.termination;
+      win.cost = t.final_cost;
+      win.iterations = t.iterations;
+      win.converged = batch ? t.femur_axis_identifiable : t.converged;  // the batch estimate is closed-form
+      win.samples_used = t.samples_used;
       win.axis_femur_in_sensor = t.axis_femur_in_sensor;
       win.axis_tibia_in_sensor = t.axis_tibia_in_sensor;
       const TwoAxesSpread spread = two_axes_bootstrap_spread(a, b, r, t, batch, options.two_axes, bootstrap);
@@ -175,7 +183,14 @@ ImuOnlyModel run_relative_model(ModelKind model, const std::vector<WindowSamples
 
 }  // namespace
 
-std::string to_string(ImuOnlyWindows v) { return v == ImuOnlyWindows::active ? "active" : "consecutive"; }
+std::string to_string(ImuOnlyWindows v) {
+  switch (v) {
+    case ImuOnlyWindows::consecutive: return "consecutive";
+    case ImuOnlyWindows::active: return "active";
+    case ImuOnlyWindows::given: return "given";
+  }
+  return "?";
+}
 
 const ImuOnlyModel* ImuOnlyResult::find(ModelKind model) const {
   for (const ImuOnlyModel& m : models)
@@ -249,6 +264,14 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
     ActiveWindowOptions a = options.active;
     a.length = options.window_length;
     starts = select_active_windows(w_f, w_t, a);
+  } else if (options.windows == ImuOnlyWindows::given) {
+    for (std::size_t i = 0; i < options.starts.size(); ++i)
+      if (options.starts[i] < 0 || options.starts[i] + static_cast<Eigen::Index>(options.window_length) > n ||
+          (i > 0 && options.starts[i] <= options.starts[i - 1]))
+        throw std::invalid_argument(fmt::format(
+            "estimate_imu_only: window {} from sample {} does not fit in {} samples after the previous one", i + 1,
+            options.starts[i], n));
+    starts = options.starts;
   } else {
     for (Eigen::Index s = 0; s + options.window_length <= n; s += options.window_length)
       starts.push_back(static_cast<int>(s));
@@ -281,6 +304,10 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
       fits[i].variance = residual_variance(h.final_cost, h.residual_rows);
       win.identifiable = win.tibia_identifiable = h.identifiable;
       win.termination = h.termination;
+      win.cost = h.final_cost;
+      win.iterations = h.iterations;
+      win.converged = h.converged;
+      win.samples_used = h.samples_used;
       if (h.identifiable) {
         win.axis_femur_in_sensor = h.axis_femur_in_sensor;
         win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;

@@ -29,8 +29,9 @@
 
 namespace imualign {
 
-/// Where the windows lie: back to back from the first sample, or only where both bones move.
-enum class ImuOnlyWindows { consecutive, active };
+/// Where the windows lie: back to back from the first sample, only where both bones move, or at given first samples
+/// (a study's `windows:`, pipeline/window_selection.h).
+enum class ImuOnlyWindows { consecutive, active, given };
 std::string to_string(ImuOnlyWindows v);
 
 struct ImuOnlyOptions {
@@ -40,6 +41,7 @@ struct ImuOnlyOptions {
   ImuOnlyWindows windows = ImuOnlyWindows::active;
   /// Thresholds of the active selection; its `length` is replaced by window_length.
   ActiveWindowOptions active;
+  std::vector<int> starts;  ///< given: the windows' first samples, increasing, each window inside the recording
   double lowpass_hz = 0.0;      ///< models' gyroscope low-pass cut-off, Hz; 0 (default) = off
   int lowpass_order = 2;        ///< Butterworth order of one pass (run forward and backward)
   HingeOptions hinge;           ///< Eq. (2) and Eq. (3) per window
@@ -81,6 +83,11 @@ struct ImuOnlyWindow {
   AxisTrust femur_trust, tibia_trust;
   bool used_femur = false, used_tibia = false;  ///< entered the consensus
   std::string termination;
+  /// The model's own diagnostics (models/hinge.h, two_axes.h); zero / false where it did not run.
+  double cost = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  int samples_used = 0;
 };
 
 /// One model's windows and consensus.

@@ -14,6 +14,7 @@
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
+#include "imualign/pipeline/imu_only.h"
 #include "imualign/pipeline/window_selection.h"
 #include "imualign/pipeline/window_trust.h"
 
@@ -439,12 +440,166 @@ void parallel_for(std::size_t count, int jobs, Fn fn) {
   if (error) std::rethrow_exception(error);
 }
 
+// A marker-free study (Study::optical false): per trial, the IMU-only path (pipeline/imu_only.h) at the study's
+// windows, with its models, low-pass, model and trust options. Eq. (2) always runs: the relative orientation the
+// other models need is built from its axes. There is no truth: the rows carry axes in sensor frames, no errors.
+PipelineResult run_marker_free(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
+  PipelineResult result;
+  result.truth = false;
+  std::vector<ModelKind> relative;
+  for (ModelKind m : study.models) {
+    if (m == ModelKind::knee_2dof)
+      throw InputError(
+          "models: knee_2dof is not available in a marker-free study: the IMU-only relative orientation comes from "
+          "the hinge constraint (orientation/hinge_heading.h), which a 2-DoF fit on it would only repeat");
+    if (m != ModelKind::hinge_norm) relative.push_back(m);
+  }
+  if (options.hinge.accelerometer_weight > 0.0)
+    throw InputError("pipeline.hinge.accelerometer_weight: the accelerometer term is not used by the marker-free "
+                     "path; set it to 0");
+  const auto t0 = Clock::now();
+  std::vector<std::vector<int>> starts(study.trials.size());
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const Trial& trial = study.trials[i];
+    require(trial.imu_tibia.gyr_rad_s.rows() == trial.imu_femur.gyr_rad_s.rows() &&
+                trial.imu_femur.acc_m_s2.rows() == trial.imu_femur.gyr_rad_s.rows() &&
+                trial.imu_tibia.acc_m_s2.rows() == trial.imu_femur.gyr_rad_s.rows(),
+            fmt::format("trial {}: the two IMU recordings differ in length (the orientation filter needs both "
+                        "gyroscope and accelerometer at every sample)",
+                        trial.info.id));
+    starts[i] = trial_window_starts(study.windows, trial);
+  }
+  std::vector<ImuOnlyResult> per_trial(study.trials.size());
+  parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
+    const Trial& trial = study.trials[i];
+    ImuOnlyOptions o;
+    o.window_length = study.windows.length;
+    o.windows = ImuOnlyWindows::given;
+    o.starts = starts[i];
+    o.lowpass_hz = options.models.lowpass_hz;
+    o.lowpass_order = options.models.lowpass_order;
+    o.hinge = options.hinge;
+    o.two_axes = options.two_axes;
+    o.relative_models = relative;
+    o.trust = options.trust;
+    try {
+      per_trial[i] = estimate_imu_only(trial.imu_femur, trial.imu_tibia, study.sample_rate_hz, o);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(fmt::format("trial {}: {}", trial.info.id, e.what()));
+    }
+  });
+
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const Trial& trial = study.trials[i];
+    ImuOnlyResult& r = per_trial[i];
+    if (starts[i].empty())
+      result.flagged.push_back({trial.info.id, 0, "", "",
+                                fmt::format("no active window: no {} samples with both gyroscopes at {} rad/s or more "
+                                            "for {:.0f} % of them",
+                                            study.windows.length, study.windows.active_min_rate_rad_s,
+                                            100.0 * study.windows.active_fraction)});
+    TrialTracking tt;
+    tt.trial = trial.info.id;
+    tt.samples = static_cast<int>(trial.imu_femur.gyr_rad_s.rows());
+    tt.gyro_noise_femur_rad_s = tt.gyro_noise_tibia_rad_s = r.gyro_noise_rad_s;
+    tt.gyro_noise_source_femur = tt.gyro_noise_source_tibia = r.gyro_noise_source;
+    result.tracking.push_back(tt);
+
+    for (const ImuOnlyModel& m : r.models) {
+      const bool two_axes_of = m.model == ModelKind::two_axes || m.model == ModelKind::two_axes_pca;
+      for (const ImuOnlyWindow& w : m.windows) {
+        for (AnatomicalAxis axis : {AnatomicalAxis::femur_flexion, AnatomicalAxis::tibia_rotation}) {
+          if (axis == AnatomicalAxis::tibia_rotation && !two_axes_of) continue;  // as in the marker-based rows
+          const bool femur = axis == AnatomicalAxis::femur_flexion;
+          WindowRecord rec;
+          rec.trial_index = i;
+          rec.trial = trial.info;
+          rec.window = w.window;
+          rec.start = static_cast<int>(w.start);
+          rec.model = m.model;
+          rec.axis = axis;
+          clear_axis(rec);  // no truth: no errors
+          rec.axis_in_sensor = femur ? w.axis_femur_in_sensor : w.axis_tibia_in_sensor;
+          rec.cost = w.cost;
+          rec.iterations = w.iterations;
+          rec.converged = w.converged;
+          rec.identifiable = femur ? w.identifiable : w.tibia_identifiable;
+          rec.termination = w.termination;
+          rec.samples_used = w.samples_used;
+          const AxisTrust& t = femur ? w.femur_trust : w.tibia_trust;
+          rec.axis_sd_deg = t.axis_sd_deg;
+          rec.residual_ratio = t.residual_ratio;
+          rec.second_minimum_ratio = t.second_minimum_ratio;
+          // Eq. (2) without motion; a relative model where the heading was not known: not fitted.
+          rec.trust = w.moving ? t.trust : (m.model == ModelKind::hinge_norm ? Trust::no_motion : Trust::not_fitted);
+          if (rec.trust == Trust::no_motion || rec.trust == Trust::not_fitted)
+            rec.axis_in_sensor.setConstant(std::numeric_limits<double>::quiet_NaN());
+          if (w.moving && (!rec.converged || !rec.identifiable))
+            result.flagged.push_back({trial.info.id, w.window, to_string(m.model), to_string(axis),
+                                      fmt::format("{}{}", rec.converged ? "" : "not converged; ", w.termination)});
+          result.windows.push_back(std::move(rec));
+        }
+      }
+      for (AnatomicalAxis axis : {AnatomicalAxis::femur_flexion, AnatomicalAxis::tibia_rotation}) {
+        const bool femur = axis == AnatomicalAxis::femur_flexion;
+        const AxisConsensusResult& c = femur ? m.femur : m.tibia;
+        ConsensusRecord cr;
+        cr.trial = trial.info.id;
+        cr.model = m.model;
+        cr.axis = axis;
+        cr.axis_in_sensor = c.axis;
+        cr.windows_used = c.windows_used;
+        cr.windows_ok = femur ? m.windows_ok_femur : m.windows_ok_tibia;
+        cr.trusted = femur ? m.femur_trusted : m.tibia_trusted;
+        cr.spread_median_deg = c.median_angle_deg;
+        cr.spread_p90_deg = c.p90_angle_deg;
+        cr.agreement_deg = femur ? m.agreement_femur_deg : m.agreement_tibia_deg;
+        if (!c.found)
+          result.flagged.push_back({trial.info.id, 0, to_string(m.model), to_string(axis),
+                                    "no consensus axis: no window gave an axis"});
+        result.consensus.push_back(cr);
+      }
+    }
+    TrialImuOnly s;
+    s.trial = trial.info.id;
+    s.tibia_sign = r.consensus_sign;
+    s.sign_ambiguous = r.sign_ambiguous;
+    s.sign_residual_plus_rad_s = r.sign_residual_rad_s[0];
+    s.sign_residual_minus_rad_s = r.sign_residual_rad_s[1];
+    s.flexion_sign = r.flexion_sign;
+    s.windows_without_motion = r.windows_without_motion;
+    s.gyro_noise_rad_s = r.gyro_noise_rad_s;
+    s.gyro_noise_source = r.gyro_noise_source;
+    for (double v : r.flexion_deg)
+      if (std::isfinite(v)) {
+        s.flexion_min_deg = std::isfinite(s.flexion_min_deg) ? std::min(s.flexion_min_deg, v) : v;
+        s.flexion_max_deg = std::isfinite(s.flexion_max_deg) ? std::max(s.flexion_max_deg, v) : v;
+      }
+    if (s.sign_ambiguous)
+      result.flagged.push_back({trial.info.id, 0, "", "",
+                                fmt::format("tibia axis sign ambiguous (off-axis residuals {:.3g} and {:.3g} rad/s): the "
+                                            "relative heading and the flexion angle may be mirrored",
+                                            s.sign_residual_plus_rad_s, s.sign_residual_minus_rad_s)});
+    s.flexion_deg = std::move(r.flexion_deg);
+    result.imu_only.push_back(std::move(s));
+  }
+  if (result.windows.empty())
+    throw InputError(fmt::format("no trial of the study has a window ({} active samples needed per window)",
+                                 study.windows.length));
+  result.timings.push_back({"imu_only", seconds_since(t0)});
+  return result;
+}
+
 }  // namespace
 
 PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
   options.validate();
   if (options.models.lowpass_hz > 0.0)
     LowPassOptions{options.models.lowpass_hz, options.models.lowpass_order}.validate(study.sample_rate_hz);
+  if (!study.optical) {
+    require(!study.trials.empty(), "study has no trials");
+    return run_marker_free(study, options, run);
+  }
   require(!study.trials.empty(), "study has no trials");
   const WindowSpec& windows = study.windows;
   require(windows.length > 0 && windows.offset >= 0 &&

@@ -79,17 +79,51 @@ struct TrialTracking {
   std::string gyro_noise_source_tibia;
 };
 
+/// A marker-free study: one model's consensus axis of one bone in one trial (pipeline/imu_only.h), the robust
+/// combination of its trusted windows' axes.
+struct ConsensusRecord {
+  std::string trial;
+  ModelKind model = ModelKind::hinge_norm;
+  AnatomicalAxis axis = AnatomicalAxis::femur_flexion;  ///< femur_flexion: j_F (two-axes: l); tibia_rotation: j_T / k
+  Eigen::Vector3d axis_in_sensor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  int windows_used = 0;
+  int windows_ok = 0;
+  bool trusted = false;  ///< of the ok windows; false: no window was ok and it is of the identifiable ones
+  double spread_median_deg = std::numeric_limits<double>::quiet_NaN();  ///< median angle of the windows to it
+  double spread_p90_deg = std::numeric_limits<double>::quiet_NaN();
+  double agreement_deg = std::numeric_limits<double>::quiet_NaN();  ///< angle to Eq. (2)'s consensus (NaN for it)
+};
+
+/// A marker-free study: the IMU-only decisions of one trial.
+struct TrialImuOnly {
+  std::string trial;
+  int tibia_sign = 1;  ///< sign given to the tibia axis against j_F (pipeline/imu_only.h)
+  bool sign_ambiguous = false;
+  double sign_residual_plus_rad_s = 0.0, sign_residual_minus_rad_s = 0.0;
+  int flexion_sign = 1;
+  double flexion_min_deg = std::numeric_limits<double>::quiet_NaN(), flexion_max_deg = std::numeric_limits<double>::quiet_NaN();
+  int windows_without_motion = 0;
+  double gyro_noise_rad_s = 0.0;
+  std::string gyro_noise_source;
+  std::vector<double> flexion_deg;  ///< per sample, IMU-only (relative to the first valid sample); NaN where unknown
+};
+
 struct StageTiming {
   std::string stage;
   double seconds = 0.0;
 };
 
 struct PipelineResult {
+  /// false for a marker-free study: no anatomical truth, so the rows carry no errors and there are no alignments;
+  /// `consensus` and `imu_only` hold what the IMUs alone give.
+  bool truth = true;
   std::vector<AlignmentRecord> alignments;  ///< pooled rows first, then per trial, femur before tibia
   std::vector<WindowRecord> windows;        ///< trial, window, model, axis order
   std::vector<FlaggedWindow> flagged;
   std::vector<TrialTracking> tracking;
   std::vector<StageTiming> timings;
+  std::vector<ConsensusRecord> consensus;  ///< marker-free studies: trial, model, axis order
+  std::vector<TrialImuOnly> imu_only;      ///< marker-free studies: one per trial
 };
 
 std::string to_string(AnatomicalAxis axis);

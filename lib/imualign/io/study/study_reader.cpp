@@ -559,7 +559,11 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       doc.get_choice(doc.required(units, "gyroscope", "units"), "units.gyroscope", {"rad/s", "deg/s"});
   loaded.units.accelerometer =
       doc.get_choice(doc.required(units, "accelerometer", "units"), "units.accelerometer", {"m/s^2", "g"});
-  loaded.units.markers = doc.get_choice(doc.required(units, "markers", "units"), "units.markers", {"mm", "m"});
+  // A marker-free study (no specimen) needs no marker unit.
+  const bool optical = doc.optional(top, "specimen").has_value();
+  study.optical = optical;
+  if (const auto marker_units = doc.optional(units, "markers"); marker_units || optical)
+    loaded.units.markers = doc.get_choice(doc.required(units, "markers", "units"), "units.markers", {"mm", "m"});
 
   std::optional<YAML::Node> window_starts_node;
   if (const auto windows = doc.optional(top, "windows")) {
@@ -679,17 +683,20 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     loaded.analysis_plan = read_analysis_plan_file(loaded.analysis_plan_file, plan_display);
   }
 
-  const YAML::Node specimen_node = doc.required(top, "specimen", "");
-  const fs::path specimen_relative = doc.get_string(specimen_node, "specimen");
-  loaded.specimen_file = root / specimen_relative;
-  const std::string specimen_display = display_path(root, specimen_relative);
-  require_study_file(doc, specimen_node, loaded.specimen_file, specimen_display,
-                     fmt::format("specimen: file not found: {}", specimen_display));
-  std::string specimen_units;
+  std::string specimen_display;
   std::map<std::string, std::string> file_labels;
-  study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display), &specimen_units,
-                                          loaded.limits.specimen_m, &file_labels);
-  loaded.units.specimen = specimen_units;
+  if (optical) {
+    const YAML::Node specimen_node = doc.required(top, "specimen", "");
+    const fs::path specimen_relative = doc.get_string(specimen_node, "specimen");
+    loaded.specimen_file = root / specimen_relative;
+    specimen_display = display_path(root, specimen_relative);
+    require_study_file(doc, specimen_node, loaded.specimen_file, specimen_display,
+                       fmt::format("specimen: file not found: {}", specimen_display));
+    std::string specimen_units;
+    study.specimen = read_specimen_document(YamlDocument::load(loaded.specimen_file, specimen_display),
+                                            &specimen_units, loaded.limits.specimen_m, &file_labels);
+    loaded.units.specimen = specimen_units;
+  }
 
   std::vector<std::string> marker_names;
   for (const auto* bone : {&study.specimen.femur, &study.specimen.tibia})
@@ -715,6 +722,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     const YAML::Node t = trials[k];
     if (!t.IsMap()) return;
     for (const char* role : {"imu_femur", "imu_tibia", "markers"}) {
+      if (!optical && std::string_view(role) == "markers") continue;
       const std::optional<std::string> relative = prefetchable_csv(t[role]);
       if (!relative) continue;
       const fs::path path = root / *relative;
@@ -789,12 +797,25 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     FileSpec femur_spec, tibia_spec, markers_spec;
     file("imu_femur", source.imu_femur, femur_spec);
     file("imu_tibia", source.imu_tibia, tibia_spec);
-    file("markers", source.markers, markers_spec);
+    if (optical) {
+      file("markers", source.markers, markers_spec);
+    } else {
+      if (const auto m = doc.optional(t, "markers"))
+        doc.fail(*m, fmt::format("{}: markers: a study without a specimen has no use for markers (the CT landmarks "
+                                 "and pin markers of specimen.yaml define the anatomical frames); give `specimen`, or "
+                                 "leave the markers out for a marker-free study",
+                                 trial_what));
+      if (const auto sy = doc.optional(t, "sync"))
+        doc.fail(*sy, fmt::format("{}: sync: synchronises markers with the IMUs; a marker-free study has none",
+                                  trial_what));
+    }
     const std::string& femur_display = femur_spec.display;
     const std::string& markers_display = markers_spec.display;
     SyncSpec sync =
         doc.optional(t, "sync") ? parse_sync(doc, t["sync"], trial_what + ": sync") : study_sync;
-    if (sync.mode != SyncMode::hardware && markers_spec.format == "csv")
+    if (!optical && sync.mode != SyncMode::hardware)
+      doc.fail(top["sync"], "sync: synchronises markers with the IMUs; a marker-free study has none");
+    if (optical && sync.mode != SyncMode::hardware && markers_spec.format == "csv")
       doc.fail(t, fmt::format("{}: sync: {} needs a marker recording with its own time base (C3D or TRC); a "
                               "study CSV is synchronised by its rows",
                               trial_what, sync.mode == SyncMode::offset ? "offset_s" : "estimate"));
@@ -830,7 +851,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     CsvTable tibia = read_imu(source.imu_tibia, tibia_spec, "imu_tibia");
     MarkerColumns columns;
     CsvTable markers;
-    if (markers_spec.format == "csv") {
+    if (!optical) {
+      // no markers: the trial is its IMU recordings
+    } else if (markers_spec.format == "csv") {
       if (std::optional<CsvPrefetch::Markers> read = prefetch.take_markers(source.markers, markers_display)) {
         markers = std::move(read->table);
         columns = std::move(read->columns);
@@ -891,11 +914,15 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       }
     }
     // Files of other formats need not end together (an Xsens export per sensor): the trial is their common span.
-    const bool foreign = femur_spec.format != "csv" || tibia_spec.format != "csv" || markers_spec.format != "csv";
+    const bool foreign =
+        femur_spec.format != "csv" || tibia_spec.format != "csv" || (optical && markers_spec.format != "csv");
     if (foreign) {
-      const std::size_t common = std::min({femur.rows, tibia.rows, markers.rows});
-      inventory.trimmed_samples = static_cast<int>(std::max({femur.rows, tibia.rows, markers.rows}) - common);
+      const std::size_t common = optical ? std::min({femur.rows, tibia.rows, markers.rows}) : std::min(femur.rows, tibia.rows);
+      inventory.trimmed_samples =
+          static_cast<int>((optical ? std::max({femur.rows, tibia.rows, markers.rows}) : std::max(femur.rows, tibia.rows)) -
+                           common);
       for (CsvTable* table : {&femur, &tibia, &markers}) {
+        if (table == &markers && !optical) continue;
         table->rows = common;
         table->values.resize(common * table->stored);
       }
@@ -914,9 +941,11 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
           check_range(*imu, {{4, 5, 6}}, a, lim.accelerometer_m_s2, lim, "acceleration", "m/s^2", "accelerometer_g",
                       lim.accelerometer_m_s2 / kStandardGravity_m_s2, "g");
     }
-    inventory.implausible_marker_samples = check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
-                                                       "marker coordinate", "m", "markers_m", lim.marker_m, "m");
-    inventory.formats = femur_spec.format + ", " + tibia_spec.format + ", " + markers_spec.format;
+    if (optical)
+      inventory.implausible_marker_samples = check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
+                                                         "marker coordinate", "m", "markers_m", lim.marker_m, "m");
+    inventory.formats =
+        femur_spec.format + ", " + tibia_spec.format + ", " + (optical ? markers_spec.format : std::string("none"));
     inventory.sync_mode = sync.mode == SyncMode::hardware ? "hardware"
                           : sync.mode == SyncMode::offset ? "offset"
                                                           : "estimate";
@@ -930,7 +959,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                                        inventory.sync_second_peak_correlation);
     if (femur.rows == 0) throw InputError(femur_display, 2, trial_what + ": no data rows after the header");
     check_synchronised(femur, tibia, study.sample_rate_hz, info.id);
-    check_synchronised(femur, markers, study.sample_rate_hz, info.id);
+    if (optical) check_synchronised(femur, markers, study.sample_rate_hz, info.id);
     if (static_cast<long>(femur.rows) < samples_needed)
       doc.fail(t, fmt::format("{}: {} samples, but windows need offset + count x length = {} + {} x {} = {} samples",
                               trial_what, femur.rows, w.offset, w.count, w.length, samples_needed));
@@ -951,7 +980,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     femur = {};
     trial.imu_tibia = to_imu(tibia, tibia_gyr, tibia_acc);
     tibia = {};
-    trial.markers = to_markers(markers, columns, markers_to_m, inventory.markers);
+    if (optical) trial.markers = to_markers(markers, columns, markers_to_m, inventory.markers);
     markers = {};
     inventory.samples = static_cast<int>(samples);
     inventory.duration_s = static_cast<double>(samples) / study.sample_rate_hz;

@@ -73,9 +73,42 @@ std::string alignment_csv(const PipelineResult& result, const std::vector<TrialS
   return out;
 }
 
+const char* const kConsensusCsvHeader =
+    "trial,model,axis,sensor_x,sensor_y,sensor_z,windows_used,windows_ok,trusted,spread_median_deg,spread_p90_deg,"
+    "agreement_with_hinge_norm_deg";
+
+std::string consensus_csv(const PipelineResult& result) {
+  std::string out = std::string(kConsensusCsvHeader) + "\n";
+  for (const ConsensusRecord& c : result.consensus)
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(c.trial), to_string(c.model),
+                       to_string(c.axis), num(c.axis_in_sensor.x()), num(c.axis_in_sensor.y()),
+                       num(c.axis_in_sensor.z()), c.windows_used, c.windows_ok, c.trusted ? 1 : 0,
+                       num(c.spread_median_deg), num(c.spread_p90_deg), num(c.agreement_deg));
+  return out;
+}
+
 nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration) {
   nlohmann::json j;
   j["configuration"] = configuration;
+  // false: a marker-free study, without anatomical truth (no errors, no statistics on them).
+  j["truth"] = result.truth;
+  if (!result.truth) {
+    nlohmann::json imu_only = nlohmann::json::array();
+    const auto finite_or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    for (const TrialImuOnly& t : result.imu_only)
+      imu_only.push_back({{"trial", t.trial},
+                          {"tibia_sign", t.tibia_sign},
+                          {"tibia_sign_ambiguous", t.sign_ambiguous},
+                          {"sign_residual_plus_rad_s", finite_or_null(t.sign_residual_plus_rad_s)},
+                          {"sign_residual_minus_rad_s", finite_or_null(t.sign_residual_minus_rad_s)},
+                          {"flexion_sign", t.flexion_sign},
+                          {"flexion_min_deg", finite_or_null(t.flexion_min_deg)},
+                          {"flexion_max_deg", finite_or_null(t.flexion_max_deg)},
+                          {"windows_without_motion", t.windows_without_motion},
+                          {"gyro_noise_rad_s", t.gyro_noise_rad_s},
+                          {"gyro_noise_source", t.gyro_noise_source}});
+    j["imu_only"] = imu_only;
+  }
   j["versions"] = {{"imualign", "0.1.0"},
                    {"eigen", fmt::format("{}.{}.{}", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION)},
                    {"fmt", FMT_VERSION},

@@ -1,5 +1,6 @@
 #pragma once
-// Text of the pipeline's result tables: results/windows.csv, results/alignment.csv, results/run.json.
+// Text of the pipeline's result tables: results/windows.csv, results/alignment.csv, results/consensus.csv (marker-free
+// studies), results/run.json.
 #include <string>
 #include <vector>
 
@@ -27,6 +28,10 @@ struct TrialSyncRecord {
 /// alignment.csv; a per-trial row carries its trial's sync columns (sync, sync_offset_s, sync_peak) when `sync`
 /// names the trial, the pooled rows leave them empty.
 std::string alignment_csv(const PipelineResult& result, const std::vector<TrialSyncRecord>& sync = {});
+
+/// Marker-free studies: results/consensus.csv, one row per trial, model and axis (pipeline_result.h ConsensusRecord).
+extern const char* const kConsensusCsvHeader;
+std::string consensus_csv(const PipelineResult& result);
 
 /// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows.
 nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration);
