@@ -84,3 +84,5 @@ pipeline:
     knee_2dof_tibia_max_axis_sd_deg: 1.5 # knee_2dof_tibia: axis_sd_deg above which a row is weak_excitation, deg (default 1.5)
     knee_2dof_tibia_max_residual_ratio: 8 # knee_2dof_tibia: residual_ratio above which a row is model_mismatch (default 8)
     knee_2dof_tibia_ambiguity_cost_margin: 0.1 # knee_2dof_tibia: a second minimum costing less than (1 + this) times the estimate makes a row ambiguous (default 0.1)
+  angles:
+    enabled: true                       # knee angles per sample (angles.csv): optical Grood & Suntay and IMU-only flexion, compared per trial; sweeps never compute them (default true)

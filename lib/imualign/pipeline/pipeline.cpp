@@ -506,6 +506,21 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
     for (auto& f : o.flags) result.flagged.push_back(std::move(f));
   }
   result.timings.push_back({"models_and_evaluation", seconds_since(t0)});
+
+  // Knee angles per sample: optical Grood & Suntay from the tracked rotations, and the IMU-only path on the raw IMUs.
+  if (options.angles.enabled) {
+    t0 = Clock::now();
+    KneeAngleOptions angle_options;
+    angle_options.window_length = study.windows.length;  // lowpass_hz: off, until pipeline.models.lowpass_hz exists
+    result.knee_angles.resize(study.trials.size());
+    parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
+      const TrackedTrial& t = tracked[i];
+      result.knee_angles[i] = trial_knee_angles(study.trials[i], t.femur.lab_from_ct_rotation, t.femur.valid,
+                                                t.tibia.lab_from_ct_rotation, t.tibia.valid, frames,
+                                                study.specimen.side, study.sample_rate_hz, angle_options);
+    });
+    result.timings.push_back({"knee_angles", seconds_since(t0)});
+  }
   return result;
 }
 

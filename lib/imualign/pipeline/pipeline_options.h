@@ -12,6 +12,12 @@ namespace imualign {
 
 enum class AlignmentMode { pooled, per_trial };
 
+/// The knee-angle stage (pipeline/knee_angles.h): optical Grood & Suntay and IMU-only angles per sample of every
+/// trial, and their comparison. Sweeps switch it off (they need only the axes).
+struct AnglesOptions {
+  bool enabled = true;  ///< compute results/angles.csv and the comparison; default true
+};
+
 struct PipelineOptions {
   TrackingOptions tracking{};
   AlignmentMode alignment_mode = AlignmentMode::pooled;  ///< pooled: one ct_from_sensor per bone from all trials
@@ -21,6 +27,7 @@ struct PipelineOptions {
   TwoAxesOptions two_axes{};
   Knee2DofOptions knee_2dof{};  ///< beyond the paper: used only when `models:` lists knee_2dof
   TrustOptions trust = default_trust_options();  ///< axis_sd_deg, residual_ratio and trust of every row
+  AnglesOptions angles{};  ///< the knee-angle stage, after the models
   void validate() const;
 };
 

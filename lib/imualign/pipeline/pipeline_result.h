@@ -8,6 +8,7 @@
 #include "imualign/core/study.h"
 #include "imualign/evaluation/axis_error.h"
 #include "imualign/models/trust.h"
+#include "imualign/pipeline/knee_angles.h"
 
 namespace imualign {
 
@@ -90,6 +91,8 @@ struct PipelineResult {
   std::vector<FlaggedWindow> flagged;
   std::vector<TrialTracking> tracking;
   std::vector<StageTiming> timings;
+  /// Per trial, in study order, when pipeline.angles.enabled: optical and IMU-only knee angles and their comparison.
+  std::vector<TrialKneeAngles> knee_angles;
 };
 
 std::string to_string(AnatomicalAxis axis);

@@ -25,7 +25,10 @@ SweepUnitOutput run_sweep_unit(const SweepUnitSetup& setup, const SweepUnit& uni
   const Study study = sweep_unit_study(setup, unit, &out.truth);
   out.unit = unit;
   out.trials = static_cast<int>(study.trials.size());
-  out.result = run_pipeline(study, setup.pipeline, PipelineRunOptions{1});
+  // A sweep reads only the axes: the knee-angle stage would cost a VQF and heading pass per trial per unit.
+  PipelineOptions pipeline = setup.pipeline;
+  pipeline.angles.enabled = false;
+  out.result = run_pipeline(study, pipeline, PipelineRunOptions{1});
   return out;
 }
 

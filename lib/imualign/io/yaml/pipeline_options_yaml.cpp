@@ -241,12 +241,16 @@ const std::vector<Field>& fields() {
       {"trust", "knee_2dof_tibia_ambiguity_cost_margin",
        "knee_2dof_tibia: a second minimum costing less than (1 + this) times the estimate makes a row ambiguous",
        [](O& o) -> FieldRef { return &o.trust.knee_2dof_tibia.ambiguity_cost_margin; }},
+      {"angles", "enabled",
+       "knee angles per sample (angles.csv): optical Grood & Suntay and IMU-only flexion, compared per trial; sweeps "
+       "never compute them",
+       [](O& o) -> FieldRef { return &o.angles.enabled; }},
   };
   return table;
 }
 
 const std::vector<std::string>& sections() {
-  static const std::vector<std::string> names = {"tracking", "alignment_options", "hinge", "two_axes", "knee_2dof", "trust"};
+  static const std::vector<std::string> names = {"tracking", "alignment_options", "hinge", "two_axes", "knee_2dof", "trust", "angles"};
   return names;
 }
 
