@@ -17,6 +17,9 @@ const char* const kWindowsCsvHeader =
 const char* const kAlignmentCsvHeader =
     "trial,bone,qw,qx,qy,qz,bias_x,bias_y,bias_z,rms_rad_s,angle_to_pooled_deg,samples_used,converged,identifiable,"
     "sync,sync_offset_s,sync_peak";
+const char* const kAnglesCsvHeader =
+    "trial,sample,time_s,flexion_deg,rotation_deg,adduction_deg,optical_flexion_deg,optical_rotation_deg,"
+    "optical_adduction_deg";
 
 namespace {
 
@@ -73,6 +76,34 @@ std::string alignment_csv(const PipelineResult& result, const std::vector<TrialS
   return out;
 }
 
+std::string angles_csv(const PipelineResult& result) {
+  std::string out = std::string(kAnglesCsvHeader) + "\n";
+  for (const TrialKneeAngles& t : result.knee_angles) {
+    const std::string trial = csv_field(t.trial);
+    for (std::size_t k = 0; k < t.time_s.size(); ++k) {
+      // rotation_deg and adduction_deg of the IMU-only path stay empty: the hinge model has neither.
+      fmt::format_to(std::back_inserter(out), "{},{},{},{},,,{},{},{}\n", trial, k, num(t.time_s[k]),
+                     num(t.imu_flexion_deg[k]), num(t.optical.flexion_deg[k]), num(t.optical.internal_rotation_deg[k]),
+                     num(t.optical.adduction_deg[k]));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// NaN is not JSON: an undefined metric is null.
+nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json comparison_json(const AngleComparison& c) {
+  return {{"samples", c.samples},
+          {"offset_deg", json_number(c.offset_deg)},
+          {"rmse_deg", json_number(c.rmse_deg)},
+          {"correlation", json_number(c.correlation)}};
+}
+
+}  // namespace
+
 nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration) {
   nlohmann::json j;
   j["configuration"] = configuration;
@@ -105,6 +136,23 @@ nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& conf
                        {"reason", f.reason}});
   j["flagged"] = flagged;
   j["windows"] = result.windows.size();
+  if (!result.knee_angles.empty()) {
+    nlohmann::json angles = nlohmann::json::array();
+    for (const TrialKneeAngles& t : result.knee_angles) {
+      nlohmann::json row = {{"trial", t.trial},
+                            {"samples", t.time_s.size()},
+                            {"imu_flexion_sign", t.imu_flexion_sign},
+                            {"imu_tibia_sign_ambiguous", t.imu_tibia_sign_ambiguous},
+                            {"imu_windows_used", t.imu_windows_used},
+                            {"sign_agrees", t.sign_agrees},
+                            {"as_produced", comparison_json(t.as_produced)},
+                            {"sign_corrected", comparison_json(t.sign_corrected)}};
+      row["sign_corrected"]["sign"] = t.sign_corrected_sign;
+      if (!t.imu_note.empty()) row["note"] = t.imu_note;
+      angles.push_back(std::move(row));
+    }
+    j["knee_angles"] = angles;
+  }
   return j;
 }
 

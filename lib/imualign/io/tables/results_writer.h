@@ -12,6 +12,9 @@ namespace imualign {
 /// The windows.csv column order (issue 3); more columns follow these.
 extern const char* const kWindowsCsvHeader;
 extern const char* const kAlignmentCsvHeader;
+/// The angles.csv columns (issue 12): IMU-only flexion, rotation, adduction (a hinge gives no rotation or adduction:
+/// always empty), then the optical Grood & Suntay angles (internal rotation, adduction = varus positive).
+extern const char* const kAnglesCsvHeader;
 
 std::string windows_csv(const PipelineResult& result);
 /// One windows.csv data row (kWindowsCsvHeader columns), without the line end: reused by sweep.csv.
@@ -28,7 +31,11 @@ struct TrialSyncRecord {
 /// names the trial, the pooled rows leave them empty.
 std::string alignment_csv(const PipelineResult& result, const std::vector<TrialSyncRecord>& sync = {});
 
-/// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows.
+/// angles.csv: one row per trial and sample of result.knee_angles; empty cells where an angle is unknown.
+std::string angles_csv(const PipelineResult& result);
+
+/// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows, and
+/// `knee_angles` (one comparison row per trial) when the knee-angle stage ran.
 nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& configuration);
 
 }  // namespace imualign
