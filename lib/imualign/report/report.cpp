@@ -11,6 +11,7 @@
 #include "imualign/report/descriptives.h"
 #include "imualign/report/paper_values.h"
 #include "imualign/report/report_table.h"
+#include "imualign/report/angles_figure.h"
 #include "imualign/report/trust_figure.h"
 #include "imualign/report/results_tables.h"
 
@@ -372,6 +373,44 @@ Table flagged_table(const ResultsFolder& r) {
   return t;
 }
 
+// The IMU-only flexion against the optical Grood & Suntay flexion per trial (run.json `knee_angles`); empty
+// without that key (knee-angle stage off, or a results folder from before it).
+Table knee_angles_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "knee-angles";
+  t.title = "Knee angles: IMU-only against optical flexion";
+  t.intro =
+      "Per trial, the flexion of the IMU-only path (the two IMUs alone: Eq. (2) consensus axes, 6D orientations, "
+      "heading from the hinge constraint) against the Grood & Suntay flexion of the optical frames, over the samples "
+      "both have (angles.csv). Offset: mean of IMU-only minus optical; RMSE after removing it; Pearson r. \"As "
+      "produced\" is the angle with the sign the IMU-only rule chose (the longer tail is flexion), which has nothing "
+      "to go by on excitations that swing evenly; \"sign agrees\" says whether it chose the optical sign. \"Sign "
+      "corrected\" takes the sign from the optical angle, which only a study with markers can.";
+  t.header = {"Trial", "n", "sign agrees", "offset, as produced (°)", "RMSE, as produced (°)", "r, as produced",
+              "offset, sign corrected (°)", "RMSE, sign corrected (°)", "r, sign corrected", "note"};
+  if (!r.run || !r.run->contains("knee_angles") || !(*r.run)["knee_angles"].is_array()) return t;
+  auto number = [](const nlohmann::json& j, const char* key, int decimals) -> std::string {
+    return j.contains(key) && j[key].is_number() ? fmt::format("{:.{}f}", j[key].get<double>(), decimals) : "—";
+  };
+  for (const auto& row : (*r.run)["knee_angles"]) {
+    if (!row.is_object() || !row.contains("as_produced") || !row.contains("sign_corrected")) continue;
+    const std::string trial = row.value("trial", std::string("?"));
+    const auto& a = row["as_produced"];
+    const auto& c = row["sign_corrected"];
+    t.rows.push_back({{trial, "", "", ""},
+                      {a.contains("samples") ? a["samples"].dump() : "—", "angles-n:" + trial, "", ""},
+                      {row.value("sign_agrees", false) ? "yes" : "no", "angles-sign:" + trial, "", ""},
+                      {number(a, "offset_deg", 2), "", "", ""},
+                      {number(a, "rmse_deg", 2), "angles-rmse:" + trial, "", ""},
+                      {number(a, "correlation", 4), "angles-r:" + trial, "", ""},
+                      {number(c, "offset_deg", 2), "", "", ""},
+                      {number(c, "rmse_deg", 2), "angles-rmse-corrected:" + trial, "", ""},
+                      {number(c, "correlation", 4), "angles-r-corrected:" + trial, "", ""},
+                      {row.value("note", std::string()), "", "", ""}});
+  }
+  return t;
+}
+
 Table timing_table(const ResultsFolder& r) {
   Table t;
   t.id = "timing";
@@ -466,11 +505,14 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   tables.push_back(post_hoc_table(r, options.findings));
   tables.push_back(alignment_table(r));
   tables.push_back(flagged_table(r));
+  if (Table angles = knee_angles_table(r); !angles.rows.empty()) tables.push_back(std::move(angles));
   tables.push_back(timing_table(r));
 
   std::vector<Figure> figures = axis_figures(r.windows, options.figures);
   for (Figure& f : factor_figures(r.windows, stats, options.figures)) figures.push_back(std::move(f));
   if (std::optional<Figure> f = trust_figure(r.windows)) figures.push_back(std::move(*f));
+  if (r.angles)
+    if (std::optional<Figure> f = knee_angles_figure(*r.angles)) figures.push_back(std::move(*f));
 
   std::vector<std::string> notes = descriptives_check(r);
   if (!r.stats) notes.push_back("No stats.csv in the results folder: p-values and findings are not evaluated.");

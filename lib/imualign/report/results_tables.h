@@ -70,6 +70,7 @@ struct ResultsFolder {
   std::optional<TextTable> descriptives;      ///< descriptives.csv
   std::optional<TextTable> alignment;         ///< alignment.csv
   std::optional<nlohmann::json> run;          ///< run.json
+  std::optional<TextTable> angles;            ///< angles.csv (the knee-angle stage)
 };
 
 /// Spelling of a RoM level shared by windows.csv and stats.csv ("60", "110"; "60.0" -> "60").
