@@ -140,6 +140,25 @@ TEST(KneeAngles, MarkerGapsLeaveTheOpticalAnglesEmpty) {
   EXPECT_LE(r.as_produced.samples, static_cast<int>(r.time_s.size()) - kGapLength);
 }
 
+TEST(KneeAngles, WindowsTooShortForTheImuOnlyPathLeaveOnlyTheOpticalAngles) {
+  const PhantomStudy phantom = simulate_phantom(phantom_preset("hinge"), 4, [](const TrialInfo& t) {
+    return t.id == "T01";
+  });
+  const Trial& trial = phantom.study.trials.front();
+  const Tracked t = track(phantom.study, trial);
+  KneeAngleOptions options;
+  options.window_length = 5;  // a study may have such windows; the IMU-only path needs 10 samples
+  const TrialKneeAngles r =
+      trial_knee_angles(trial, t.femur.lab_from_ct_rotation, t.femur.valid, t.tibia.lab_from_ct_rotation,
+                        t.tibia.valid, anatomical_frames(phantom.study.specimen), phantom.study.specimen.side,
+                        phantom.study.sample_rate_hz, options);
+  EXPECT_FALSE(r.imu_note.empty());
+  EXPECT_FALSE(std::isfinite(r.imu_flexion_deg[100]));
+  EXPECT_TRUE(std::isfinite(r.optical.flexion_deg[100]));
+  EXPECT_EQ(r.as_produced.samples, 0);
+  EXPECT_FALSE(r.sign_agrees);
+}
+
 TEST(KneeAngles, CompareAnglesRemovesTheOffset) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::vector<double> reference = {0.0, 10.0, 20.0, 30.0, nan, 40.0};

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -10,9 +11,15 @@
 
 namespace imualign {
 
+namespace {
+constexpr int kMinImuOnlyWindow = 10;  // ImuOnlyOptions::validate's smallest window
+}  // namespace
+
 void KneeAngleOptions::validate(double sample_rate_hz) const {
+  if (window_length < 1)
+    throw std::invalid_argument(fmt::format("KneeAngleOptions: window_length must be positive, got {}", window_length));
   ImuOnlyOptions o;
-  o.window_length = window_length;
+  o.window_length = std::max(window_length, kMinImuOnlyWindow);
   o.lowpass_hz = lowpass_hz;
   o.validate(sample_rate_hz);
 }
@@ -99,6 +106,11 @@ TrialKneeAngles trial_knee_angles(const Trial& trial, const RotationSeries& lab_
   if (trial.imu_femur.acc_m_s2.rows() != n || trial.imu_tibia.acc_m_s2.rows() != n) {
     out.imu_note = "no IMU-only flexion: the orientation filter needs an accelerometer sample for every gyroscope "
                    "sample";
+    return out;
+  }
+  if (options.window_length < kMinImuOnlyWindow) {
+    out.imu_note = fmt::format("no IMU-only flexion: windows of {} samples are shorter than the IMU-only path's {}",
+                               options.window_length, kMinImuOnlyWindow);
     return out;
   }
   ImuOnlyOptions imu;

@@ -73,7 +73,8 @@ OpticalKneeAngles optical_knee_angles(const RotationSeries& lab_from_femur_ct, c
 AngleComparison compare_angles(const std::vector<double>& estimate_deg, const std::vector<double>& reference_deg);
 
 /// Both angle sets of one trial and their comparison. A trial without accelerometer samples for every gyroscope
-/// sample has no IMU-only flexion (imu_note says so; the comparison fields stay NaN). Throws std::invalid_argument
+/// sample, or windows shorter than the IMU-only path's 10 samples, has no IMU-only flexion (imu_note says so; the
+/// comparison fields stay NaN). Throws std::invalid_argument
 /// on differing lengths or invalid options.
 TrialKneeAngles trial_knee_angles(const Trial& trial, const RotationSeries& lab_from_femur_ct,
                                   const ValidMask& femur_valid, const RotationSeries& lab_from_tibia_ct,
