@@ -8,6 +8,8 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -182,11 +184,16 @@ TEST_P(ReportTest, WritesEveryFileAndFigure) {
   EXPECT_TRUE(fs::is_regular_file(dir_ / "summary.md"));
   EXPECT_TRUE(fs::is_regular_file(dir_ / "report.html"));
   // Both sources: hinge_norm, hinge_rotation (femur), two_axes (femur, tibia): 4 model x axis, 2 planes each -> 8 axis
-  // figures, and 4 factor figures; a windows.csv with the trust columns adds the error-vs-uncertainty figure.
+  // figures, and 4 factor figures; a windows.csv with the trust columns adds the error-vs-uncertainty figure, and
+  // an angles.csv (written by run's knee-angle stage) the knee-angle figure.
   const bool has_trust = read_csv_plain(dir_ / "windows.csv").col("trust") >= 0;
-  ASSERT_EQ(files_->figures.size(), has_trust ? 13u : 12u);
+  const bool has_angles = fs::is_regular_file(dir_ / "angles.csv");
+  ASSERT_EQ(files_->figures.size(), 12u + (has_trust ? 1u : 0u) + (has_angles ? 1u : 0u));
   if (has_trust) {
     EXPECT_TRUE(fs::is_regular_file(dir_ / "figures" / "trust_error_vs_uncertainty.svg"));
+  }
+  if (has_angles) {
+    EXPECT_TRUE(fs::is_regular_file(dir_ / "figures" / "knee_angles.svg"));
   }
   for (const fs::path& f : files_->figures) EXPECT_TRUE(fs::is_regular_file(f)) << f;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "figures" / "axis_hinge_rotation_femur_flexion_transverse.svg"));
@@ -333,6 +340,25 @@ TEST_P(ReportTest, EveryNumberInTheHtmlEqualsItsSource) {
         expect_median(sd);
       } else {
         EXPECT_EQ(e->text, std::to_string(words[what]));
+      }
+    } else if (kind.rfind("angles-", 0) == 0) {
+      // The knee-angle table: run.json `knee_angles`, as produced and sign corrected.
+      const nlohmann::json run = nlohmann::json::parse(slurp(dir_ / "run.json"));
+      const nlohmann::json* row = nullptr;
+      for (const auto& r : run.at("knee_angles"))
+        if (r.at("trial") == parts[1]) row = &r;
+      ASSERT_NE(row, nullptr);
+      const std::string what = kind.substr(7);
+      if (what == "n") {
+        EXPECT_EQ(e->text, (*row)["as_produced"]["samples"].dump());
+      } else if (what == "sign") {
+        EXPECT_EQ(e->text, (*row)["sign_agrees"].get<bool>() ? "yes" : "no");
+      } else {
+        const bool corrected = what.size() > 10 && what.substr(what.size() - 10) == "-corrected";
+        const std::string metric = corrected ? what.substr(0, what.size() - 10) : what;
+        const nlohmann::json& c = (*row)[corrected ? "sign_corrected" : "as_produced"];
+        const double value = c[metric == "rmse" ? "rmse_deg" : "correlation"].get<double>();
+        EXPECT_NEAR(std::atof(e->text.c_str()), value, metric == "rmse" ? kTwoDecimals : kThreeDecimals);
       }
     } else if (kind == "finding" || kind == "median") {
       // findings: checked by PaperFindings below; medians: by the library's unit test of summarize().

@@ -21,7 +21,7 @@ using plot::SvgPage;
 constexpr int kColumns = 3;          // panels per row
 constexpr int kPanelWidth = 300;     // SVG user units per panel
 constexpr int kPanelHeight = 190;
-constexpr int kMaxPointsPerLine = 600;  // samples drawn per curve: 30 s at 20 Hz, finer than the 0.1-1 Hz motion
+constexpr int kMaxPointsPerLine = kPanelWidth;  // samples drawn per curve: one per SVG unit of the panel width
 constexpr int kImuColour = plot::kFirstSeries;  // blue
 
 double cell_number(const std::string& s) {
