@@ -1,6 +1,8 @@
 // End-to-end pipeline on the 18-trial paper phantom, in memory, and one sweep unit (simulate + pipeline).
 #include <benchmark/benchmark.h>
 
+#include "imualign/geometry/cluster_tracking.h"
+#include "imualign/pipeline/knee_angles.h"
 #include "imualign/pipeline/pipeline.h"
 #include "imualign/simulation/phantom.h"
 #include "imualign/sweep/sweep_parameters.h"
@@ -30,6 +32,42 @@ void BM_PipelinePaperStudy(benchmark::State& state) {
   state.SetLabel("items = trials");
 }
 BENCHMARK(BM_PipelinePaperStudy)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same without the knee-angle stage (pipeline.angles.enabled: false), as sweeps run it.
+void BM_PipelinePaperStudyNoAngles(benchmark::State& state) {
+  const Study& study = paper_study();
+  PipelineOptions options;
+  options.angles.enabled = false;
+  const PipelineRunOptions run{static_cast<int>(state.range(0))};
+  for (auto _ : state) {
+    const PipelineResult result = run_pipeline(study, options, run);
+    benchmark::DoNotOptimize(result.windows.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(study.trials.size()));
+  state.SetLabel("items = trials");
+}
+BENCHMARK(BM_PipelinePaperStudyNoAngles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The knee-angle stage of one 30 s trial (optical Grood & Suntay angles + the IMU-only path + comparison), given the
+// tracked clusters.
+void BM_KneeAnglesOneTrial(benchmark::State& state) {
+  const Study& study = paper_study();
+  const Trial& trial = study.trials.front();
+  const ClusterTrack femur = track_cluster(trial.markers, study.specimen.femur.cluster);
+  const ClusterTrack tibia = track_cluster(trial.markers, study.specimen.tibia.cluster);
+  const AnatomicalFrames frames = anatomical_frames(study.specimen);
+  KneeAngleOptions options;
+  options.window_length = study.windows.length;
+  for (auto _ : state) {
+    const TrialKneeAngles a = trial_knee_angles(trial, femur.lab_from_ct_rotation, femur.valid,
+                                                tibia.lab_from_ct_rotation, tibia.valid, frames, study.specimen.side,
+                                                study.sample_rate_hz, options);
+    benchmark::DoNotOptimize(a.imu_flexion_deg.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel("items = trials");
+}
+BENCHMARK(BM_KneeAnglesOneTrial)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One sweep unit of the default plan: simulate the paper phantom (18 trials, 30 s) and run the pipeline
 // single-threaded with all four models, as `imualign sweep` does on each worker.
