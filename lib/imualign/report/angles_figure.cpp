@@ -20,7 +20,7 @@ using plot::SvgPage;
 
 constexpr int kColumns = 3;          // panels per row
 constexpr int kPanelWidth = 300;     // SVG user units per panel
-constexpr int kPanelHeight = 190;
+constexpr int kPanelHeight = 230;
 constexpr int kMaxPointsPerLine = kPanelWidth;  // samples drawn per curve: one per SVG unit of the panel width
 constexpr int kImuColour = plot::kFirstSeries;  // blue
 
@@ -118,8 +118,10 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
     const double pad = 0.08 * (hi - lo);
     const int c = static_cast<int>(p) % kColumns, r = static_cast<int>(p) / kColumns;
     const double cell_w = 1.0 / columns, cell_h = (1.0 - title_band) / rows;
-    const double x0 = c * cell_w + 0.16 * cell_w, x1 = (c + 1) * cell_w - 0.04 * cell_w;
-    const double y1 = 1.0 - title_band - r * cell_h - 0.2 * cell_h, y0 = 1.0 - title_band - (r + 1) * cell_h + 0.2 * cell_h;
+    // Room above each panel for its two title lines and below for the time axis' numbers and label.
+    const double x0 = c * cell_w + 0.2 * cell_w, x1 = (c + 1) * cell_w - 0.05 * cell_w;
+    const double y1 = 1.0 - title_band - r * cell_h - 0.22 * cell_h;
+    const double y0 = 1.0 - title_band - (r + 1) * cell_h + 0.27 * cell_h;
     plschr(0, 0.65);
     plvpor(x0, x1, y0, y1);
     plwind(t0, t1, lo - pad, hi + pad);
