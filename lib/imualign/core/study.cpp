@@ -54,6 +54,10 @@ std::optional<ModelKind> parse_model(const std::string& s) {
     if (to_string(v) == s) return v;
   return std::nullopt;
 }
+std::vector<ModelKind> paper_models() {
+  return {ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes};
+}
+
 bool is_paper_model(ModelKind v) { return v != ModelKind::knee_2dof; }
 
 const Eigen::Vector3d& BoneSpecimen::landmark(const std::string& name) const {

@@ -17,6 +17,8 @@ enum class Bone { femur, tibia };
 /// The alignment models of the paper (Sections 2.4, 2.5) plus the batch optimum of the two-axes criterion, and
 /// knee_2dof (beyond the paper: flexion + axial rotation, models/knee_2dof.h; opt-in through `models:`).
 enum class ModelKind { hinge_norm, hinge_rotation, two_axes, two_axes_pca, knee_2dof };
+/// The models a study runs when it lists none: the paper's three (Eq. (2), Eq. (3), two-axes).
+std::vector<ModelKind> paper_models();
 /// True for the models of Weygers et al. 2021 and the batch two-axes optimum; false for the models beyond it.
 bool is_paper_model(ModelKind v);
 
@@ -110,7 +112,7 @@ struct Study {
   bool optical = true;
   double sample_rate_hz = 100.0;
   WindowSpec windows;
-  std::vector<ModelKind> models{ModelKind::hinge_norm, ModelKind::hinge_rotation, ModelKind::two_axes};
+  std::vector<ModelKind> models = paper_models();
   Specimen specimen;
   std::vector<Trial> trials;
 };

@@ -580,6 +580,20 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
                                 fmt::format("tibia axis sign ambiguous (off-axis residuals {:.3g} and {:.3g} rad/s): the "
                                             "relative heading and the flexion angle may be mirrored",
                                             s.sign_residual_plus_rad_s, s.sign_residual_minus_rad_s)});
+    if (options.angles.enabled) {
+      // angles.csv of a marker-free study: the IMU-only flexion; no optical angles, no comparison.
+      TrialKneeAngles a;
+      a.trial = trial.info.id;
+      a.time_s.assign(trial.imu_femur.time_s.data(), trial.imu_femur.time_s.data() + trial.imu_femur.time_s.size());
+      a.imu_flexion_deg = r.flexion_deg;
+      const std::vector<double> none(r.flexion_deg.size(), std::numeric_limits<double>::quiet_NaN());
+      a.optical = {none, none, none};
+      a.imu_flexion_sign = r.flexion_sign;
+      a.imu_tibia_sign_ambiguous = r.sign_ambiguous;
+      a.imu_windows_used = r.hinge_norm().femur.windows_used;
+      a.imu_note = "no markers: no optical angles to compare with";
+      result.knee_angles.push_back(std::move(a));
+    }
     s.flexion_deg = std::move(r.flexion_deg);
     result.imu_only.push_back(std::move(s));
   }
@@ -744,6 +758,25 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
     for (auto& f : o.flags) result.flagged.push_back(std::move(f));
   }
   result.timings.push_back({"models_and_evaluation", seconds_since(t0)});
+
+  // Knee angles per sample: optical Grood & Suntay from the tracked rotations, and the IMU-only path on the raw IMUs.
+  if (options.angles.enabled) {
+    t0 = Clock::now();
+    result.knee_angles.resize(study.trials.size());
+    parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
+      // The IMU-only path in the study's windows, with the models' low-pass: what a marker-free study would do.
+      KneeAngleOptions angle_options;
+      angle_options.window_length = study.windows.length;
+      angle_options.lowpass_hz = options.models.lowpass_hz;
+      angle_options.lowpass_order = options.models.lowpass_order;
+      angle_options.window_starts = trial_window_starts(study.windows, study.trials[i]);
+      const TrackedTrial& t = tracked[i];
+      result.knee_angles[i] = trial_knee_angles(study.trials[i], t.femur.lab_from_ct_rotation, t.femur.valid,
+                                                t.tibia.lab_from_ct_rotation, t.tibia.valid, frames,
+                                                study.specimen.side, study.sample_rate_hz, angle_options);
+    });
+    result.timings.push_back({"knee_angles", seconds_since(t0)});
+  }
   return result;
 }
 

@@ -8,6 +8,7 @@
 #include "imualign/core/study.h"
 #include "imualign/evaluation/axis_error.h"
 #include "imualign/models/trust.h"
+#include "imualign/pipeline/knee_angles.h"
 
 namespace imualign {
 
@@ -124,6 +125,8 @@ struct PipelineResult {
   std::vector<StageTiming> timings;
   std::vector<ConsensusRecord> consensus;  ///< marker-free studies: trial, model, axis order
   std::vector<TrialImuOnly> imu_only;      ///< marker-free studies: one per trial
+  /// Per trial, in study order, when pipeline.angles.enabled: optical and IMU-only knee angles and their comparison.
+  std::vector<TrialKneeAngles> knee_angles;
 };
 
 std::string to_string(AnatomicalAxis axis);

@@ -24,7 +24,7 @@ struct SweepUnitSetup {
   PipelineOptions pipeline;
   std::vector<MovementPlane> planes{MovementPlane::vertical, MovementPlane::horizontal, MovementPlane::mixed};
   std::vector<Excitation> excitations{Excitation::slow, Excitation::fast, Excitation::mixed};
-  std::vector<ModelKind> models = Study{}.models;
+  std::vector<ModelKind> models = paper_models();
 };
 
 struct SweepParameterSpec {

@@ -176,7 +176,7 @@ nlohmann::json sweep_json(const SweepPlan& plan, const SweepShard& shard, const 
   j["replicates"] = plan.replicates;
   j["seeding"] = plan.seeding == SweepSeeding::common ? "common" : "per_unit";
   nlohmann::json models = nlohmann::json::array();
-  for (ModelKind m : plan.models.empty() ? Study{}.models : plan.models) models.push_back(to_string(m));
+  for (ModelKind m : plan.models.empty() ? paper_models() : plan.models) models.push_back(to_string(m));
   j["models"] = models;
   nlohmann::json grid = nlohmann::json::array();
   for (const GridAxis& a : plan.grid) {
