@@ -59,12 +59,19 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
     double sign, offset, rmse, r;
   };
   std::vector<Panel> panels;
+  bool any_optical = false;
   for (const TrialCurves& t : trials) {
     double se = 0, so = 0;
     int n = 0;
     for (std::size_t k = 0; k < t.time_s.size(); ++k)
       if (std::isfinite(t.imu_deg[k]) && std::isfinite(t.optical_deg[k])) se += t.imu_deg[k], so += t.optical_deg[k], ++n;
-    if (n < 2) continue;
+    if (n < 2) {
+      // No optical angle (a marker-free study, or a trial without valid poses): the IMU-only flexion alone.
+      if (std::any_of(t.imu_deg.begin(), t.imu_deg.end(), [](double v) { return std::isfinite(v); }))
+        panels.push_back({&t, 1.0, 0.0, std::nan(""), std::nan("")});
+      continue;
+    }
+    any_optical = true;
     const double me = se / n, mo = so / n;
     double see = 0, soo = 0, seo = 0;
     for (std::size_t k = 0; k < t.time_s.size(); ++k)
@@ -87,12 +94,13 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
   Figure f;
   f.id = "fig-knee-angles";
   f.file_name = "knee_angles.svg";
-  f.title = "IMU-only against optical knee flexion";
+  f.title = any_optical ? "IMU-only against optical knee flexion" : "IMU-only knee flexion";
   f.caption =
       "Per trial, the optical Grood & Suntay flexion (black) and the IMU-only flexion (blue) over time, from "
       "angles.csv. The IMU-only angle is drawn less its mean difference to the optical one and with the sign of "
       "their correlation; a panel marked \"sign flipped\" is one where the IMU-only sign rule chose the other sign. "
-      "Each panel gives the RMSE after removing the offset and |r| (the table \"Knee angles\").";
+      "Each panel gives the RMSE after removing the offset and |r| (the table \"Knee angles\"). A panel without "
+      "optical angles shows the IMU-only flexion as written to angles.csv (relative to the trial's first sample).";
   const int columns = std::min<int>(kColumns, static_cast<int>(panels.size()));
   const int rows = (static_cast<int>(panels.size()) + kColumns - 1) / kColumns;
   SvgPage page(kPanelWidth * columns, kPanelHeight * rows + 40);
@@ -146,7 +154,9 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
     plcol0(kBlack);
     plbox("bcnst", 0, 0, "bcnstv", 0, 0);
     plmtex("t", 1.8, 0.5, 0.5, fmt::format("{}{}", t.trial, panel.sign < 0 ? " (sign flipped)" : "").c_str());
-    plmtex("t", 0.6, 0.5, 0.5, fmt::format("RMSE {:.2f}°, |r| {:.4f}", panel.rmse, panel.r).c_str());
+    plmtex("t", 0.6, 0.5, 0.5,
+           std::isfinite(panel.rmse) ? fmt::format("RMSE {:.2f}°, |r| {:.4f}", panel.rmse, panel.r).c_str()
+                                     : "IMU only (no optical angle)");
     plmtex("b", 2.6, 0.5, 0.5, "time (s)");
     if (c == 0) plmtex("l", 3.2, 0.5, 0.5, "flexion (°)");
   }

@@ -436,6 +436,89 @@ Table timing_table(const ResultsFolder& r) {
 }
 
 // Differences between descriptives.csv (from the stats stage) and the report's own numbers from windows.csv.
+// Marker-free studies: each trial's consensus axis per model and bone (consensus.csv), with its spread over the
+// windows and its agreement with Eq. (2)'s.
+Table consensus_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "consensus";
+  t.title = "Consensus axes per trial (IMU only)";
+  t.intro =
+      "From consensus.csv: the robust combination (sign-free geometric median) of the windows' axes, in the sensor "
+      "frame of its bone; of the windows whose verdict is ok, else of the identifiable ones (trusted = no). Spread: "
+      "median and 90th-percentile angle of the windows to it (degrees); agreement: angle to Eq. (2)'s consensus "
+      "(degrees). Without markers there is no truth to give errors against.";
+  if (!r.consensus) {
+    t.intro += " No consensus.csv in the results folder.";
+    return t;
+  }
+  const TextTable& c = *r.consensus;
+  t.header = {"Trial", "Model", "Axis", "axis in sensor frame", "windows (ok)", "trusted", "spread median (°)",
+              "spread p90 (°)", "agreement with Eq. (2) (°)"};
+  const auto cell = [&](const std::vector<std::string>& row, const char* name) -> std::string {
+    const int k = c.column(name);
+    return k >= 0 ? row[static_cast<std::size_t>(k)] : std::string();
+  };
+  const auto number = [](const std::string& v) {
+    if (v.empty()) return std::string("—");
+    char* end = nullptr;
+    const double d = std::strtod(v.c_str(), &end);
+    return end && *end == '\0' ? fmt::format("{:.2f}", d) : v;
+  };
+  for (const auto& row : c.rows) {
+    const std::string key = cell(row, "trial") + "/" + cell(row, "model") + "/" + cell(row, "axis");
+    const std::string x = cell(row, "sensor_x"), y = cell(row, "sensor_y"), z = cell(row, "sensor_z");
+    const std::string axis = x.empty() ? "—" : fmt::format("({}, {}, {})", number(x), number(y), number(z));
+    t.rows.push_back({{cell(row, "trial"), "", "", ""},
+                      {model_label(cell(row, "model")), "", "", ""},
+                      {axis_label(cell(row, "axis")), "", "", ""},
+                      {axis, "consensus-axis:" + key, "", ""},
+                      {cell(row, "windows_used") + " (" + cell(row, "windows_ok") + ")", "", "", ""},
+                      {cell(row, "trusted") == "1" ? "yes" : "no", "consensus-trusted:" + key, "", ""},
+                      {number(cell(row, "spread_median_deg")), "consensus-spread:" + key, "", ""},
+                      {number(cell(row, "spread_p90_deg")), "", "", ""},
+                      {number(cell(row, "agreement_with_hinge_norm_deg")), "consensus-agreement:" + key, "", ""}});
+  }
+  return t;
+}
+
+// Marker-free studies: the IMU-only path's decisions per trial (run.json `imu_only`).
+Table imu_only_table(const ResultsFolder& r) {
+  Table t;
+  t.id = "imu-only";
+  t.title = "IMU-only decisions per trial";
+  t.intro =
+      "The tibia axis's sign against the femur's is the one whose relative orientation leaves the smaller off-axis "
+      "relative rate; within 10 % of each other the sign is ambiguous (a knee turning about one horizontal axis, as "
+      "in straight gait, leaves it so), and with it the relative heading and the flexion angle may be mirrored. The "
+      "flexion sign makes the angle's longer tail positive. Flexion range from angles.csv's IMU-only flexion "
+      "(relative to the first sample, degrees).";
+  if (!r.run || !r.run->contains("imu_only") || !(*r.run)["imu_only"].is_array()) return t;
+  t.header = {"Trial", "tibia sign", "ambiguous", "off-axis residual +/− (rad/s)", "flexion sign",
+              "flexion range (°)", "windows without motion", "gyroscope noise (rad/s)"};
+  const auto number = [](const nlohmann::json& v, const char* format) {
+    return v.is_number() ? fmt::format(fmt::runtime(format), v.get<double>()) : std::string("—");
+  };
+  for (const auto& row : (*r.run)["imu_only"]) {
+    const std::string trial = row.value("trial", "");
+    t.rows.push_back(
+        {{trial, "", "", ""},
+         {row.contains("tibia_sign") ? row["tibia_sign"].dump() : "—", "imu-only-sign:" + trial, "", ""},
+         {row.value("tibia_sign_ambiguous", false) ? "yes" : "no", "imu-only-ambiguous:" + trial, "", ""},
+         {number(row.value("sign_residual_plus_rad_s", nlohmann::json()), "{:.3g}") + " / " +
+              number(row.value("sign_residual_minus_rad_s", nlohmann::json()), "{:.3g}"),
+          "", "", ""},
+         {row.contains("flexion_sign") ? row["flexion_sign"].dump() : "—", "", "", ""},
+         {number(row.value("flexion_min_deg", nlohmann::json()), "{:.1f}") + " to " +
+              number(row.value("flexion_max_deg", nlohmann::json()), "{:.1f}"),
+          "imu-only-flexion:" + trial, "", ""},
+         {row.contains("windows_without_motion") ? row["windows_without_motion"].dump() : "—", "", "", ""},
+         {number(row.value("gyro_noise_rad_s", nlohmann::json()), "{:.3g}") + " (" +
+              row.value("gyro_noise_source", std::string()) + ")",
+          "", "", ""}});
+  }
+  return t;
+}
+
 std::vector<std::string> descriptives_check(const ResultsFolder& r) {
   std::vector<std::string> notes;
   if (!r.descriptives) return notes;
@@ -499,35 +582,63 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
   const std::vector<StatRow> no_stats;
   const std::vector<StatRow>& stats = r.stats ? *r.stats : no_stats;
 
-  const std::vector<FindingResult> findings = evaluate_findings(r.windows, stats, paper, options.findings);
-  std::vector<Table> tables{findings_table(findings, options.findings), headline_table(r, paper)};
+  // A marker-free study has no truth: no errors, findings, paper comparisons or tests on them; its report shows what
+  // the IMUs alone give (consensus axes, verdicts, flexion).
+  const bool truth = !r.no_truth();
+  const std::vector<FindingResult> findings =
+      truth ? evaluate_findings(r.windows, stats, paper, options.findings) : std::vector<FindingResult>{};
+  std::vector<Table> tables;
+  if (truth) {
+    tables = {findings_table(findings, options.findings), headline_table(r, paper)};
   if (Table beyond = beyond_paper_table(r); !beyond.rows.empty()) tables.push_back(std::move(beyond));
   if (Table trust = trust_table(r); !trust.rows.empty()) tables.push_back(std::move(trust));
   for (Table& t : breakdown_tables(r, paper)) tables.push_back(std::move(t));
   tables.push_back(kruskal_table(r));
   tables.push_back(post_hoc_table(r, options.findings));
   tables.push_back(alignment_table(r));
+  } else {
+    tables.push_back(consensus_table(r));
+    if (Table imu = imu_only_table(r); !imu.rows.empty()) tables.push_back(std::move(imu));
+    if (Table trust = trust_table(r); !trust.rows.empty()) tables.push_back(std::move(trust));
+  }
   tables.push_back(flagged_table(r));
-  if (Table angles = knee_angles_table(r); !angles.rows.empty()) tables.push_back(std::move(angles));
+  if (Table angles = knee_angles_table(r); truth && !angles.rows.empty()) tables.push_back(std::move(angles));
   tables.push_back(timing_table(r));
 
-  std::vector<Figure> figures = axis_figures(r.windows, options.figures);
-  for (Figure& f : factor_figures(r.windows, stats, options.figures)) figures.push_back(std::move(f));
-  if (std::optional<Figure> f = trust_figure(r.windows)) figures.push_back(std::move(*f));
+  std::vector<Figure> figures;
+  if (truth) {
+    figures = axis_figures(r.windows, options.figures);
+    for (Figure& f : factor_figures(r.windows, stats, options.figures)) figures.push_back(std::move(f));
+    if (std::optional<Figure> f = trust_figure(r.windows)) figures.push_back(std::move(*f));
+  }
   if (r.angles)
     if (std::optional<Figure> f = knee_angles_figure(*r.angles)) figures.push_back(std::move(*f));
 
-  std::vector<std::string> notes = descriptives_check(r);
-  if (!r.stats) notes.push_back("No stats.csv in the results folder: p-values and findings are not evaluated.");
+  std::vector<std::string> notes = truth ? descriptives_check(r) : std::vector<std::string>{};
+  if (!truth)
+    notes.push_back(
+        "No truth available: the study has no markers or CT landmarks (a marker-free study), so the axes have no "
+        "errors, and the paper's comparisons and the statistics of the analysis plan are not computed (stats.json "
+        "says so). The axes are in the sensor frames of their bones.");
+  else if (!r.stats)
+    notes.push_back("No stats.csv in the results folder: p-values and findings are not evaluated.");
   std::size_t unconverged = 0;
   for (const WindowRow& w : r.windows) unconverged += w.converged ? 0 : 1;
   std::set<std::string> trials;
   for (const WindowRow& w : r.windows) trials.insert(w.trial);
-  const std::string overview = fmt::format(
-      "{} rows of windows.csv from {} trials; non-converged rows: {}. Errors are angles between the estimated "
-      "and the true anatomical axis (paper Eq. (5)); plane components are the signed angles of the axis projected "
-      "on the anatomical planes, summarised here as absolute values.",
-      r.windows.size(), trials.size(), unconverged);
+  std::size_t without_axis = 0;
+  for (const WindowRow& w : r.windows) without_axis += (w.trust == "no_motion" || w.trust == "not_fitted") ? 1 : 0;
+  const std::string overview =
+      truth ? fmt::format(
+                  "{} rows of windows.csv from {} trials; non-converged rows: {}; rows without an axis (no motion or "
+                  "not fitted, left out of the statistics): {}. Errors are angles between the estimated and the true "
+                  "anatomical axis (paper Eq. (5)); plane components are the signed angles of the axis projected on "
+                  "the anatomical planes, summarised here as absolute values.",
+                  r.windows.size(), trials.size(), unconverged, without_axis)
+            : fmt::format(
+                  "{} rows of windows.csv from {} trials of a marker-free study; non-converged rows: {}; rows without "
+                  "an axis (no motion or not fitted): {}.",
+                  r.windows.size(), trials.size(), unconverged, without_axis);
   std::string figure_only = "Values the paper gives only in figures (left out, not guessed): ";
   for (std::size_t i = 0; i < paper.figure_only.size(); ++i) figure_only += (i ? "; " : "") + paper.figure_only[i];
   figure_only += ".";
@@ -542,14 +653,14 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
           "</code>. Paper: " + escape_xml(paper.citation) + " (published values from <code>" +
           escape_xml(paper.source) + "</code>).</p>\n";
   html += "<p>" + escape_xml(overview) + "</p>\n";
-  html += "<p class=\"note\">" + escape_xml(figure_only) + "</p>\n";
+  if (truth) html += "<p class=\"note\">" + escape_xml(figure_only) + "</p>\n";
   for (const std::string& n : notes) html += "<p class=\"note\">" + escape_xml(n) + "</p>\n";
   html += "<nav><ul>";
   for (const Table& t : tables)
     html += fmt::format("<li><a href=\"#{}\">{}</a></li>", escape_xml(t.id), escape_xml(t.title));
   html += "<li><a href=\"#figures\">Figures</a></li><li><a href=\"#configuration\">Configuration</a></li></ul></nav>\n";
   std::string md = "# " + options.title + "\n\nResults folder: `" + results_label +
-                   "`. Paper: " + paper.citation + ".\n\n" + overview + "\n\n" + figure_only + "\n\n";
+                   "`. Paper: " + paper.citation + ".\n\n" + overview + "\n\n" + (truth ? figure_only + "\n\n" : "");
   for (const std::string& n : notes) md += n + "\n\n";
 
   for (const Table& t : tables) {

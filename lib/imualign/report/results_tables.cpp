@@ -215,6 +215,8 @@ ResultsFolder read_results_folder(const std::filesystem::path& dir) {
     folder.alignment = read_text_csv(p, p.string());
   if (const auto p = dir / "angles.csv"; std::filesystem::is_regular_file(p))
     folder.angles = read_text_csv(p, p.string());
+  if (const auto p = dir / "consensus.csv"; std::filesystem::is_regular_file(p))
+    folder.consensus = read_text_csv(p, p.string());
   if (const auto p = dir / "run.json"; std::filesystem::is_regular_file(p)) {
     try {
       folder.run = nlohmann::json::parse(read_text_file(p, p.string()));

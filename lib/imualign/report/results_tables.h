@@ -70,6 +70,9 @@ struct ResultsFolder {
   std::optional<TextTable> descriptives;      ///< descriptives.csv
   std::optional<TextTable> alignment;         ///< alignment.csv
   std::optional<nlohmann::json> run;          ///< run.json
+  std::optional<TextTable> consensus;         ///< consensus.csv (marker-free studies)
+  /// run.json says `truth: false`: a marker-free study, whose rows have axes but no errors.
+  bool no_truth() const { return run && run->contains("truth") && (*run)["truth"].is_boolean() && !(*run)["truth"].get<bool>(); }
   std::optional<TextTable> angles;            ///< angles.csv (the knee-angle stage)
 };
 
