@@ -23,12 +23,12 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::run_imualign;
 
-/// The bound on a consensus axis's spread over gait windows (median angle of the windows to it) with the
-/// models' 4 Hz low-pass. On this 25 s recording the study path (active windows of 200 samples, selected on the
-/// recorded rates) measured 5.8 deg (Eq. 3) and 9.3 deg (Eq. 2) for the femur: Eq. (2) does not meet the target
-/// here (docs/imu-only.md), so the bounds are those achieved, with about 1.5 deg of margin.
-constexpr double kEq3FemurSpreadDeg = 7.5;
-constexpr double kEq2FemurSpreadDeg = 11.0;
+/// The target for a consensus axis's spread over gait windows (median angle of the windows to it) with the
+/// models' 4 Hz low-pass: <= 5 deg. On this 25 s recording (4 active windows of 200 samples, selected on the
+/// low-passed rates) Eq. (3) on the IMU-only relative orientation meets it (measured femur 4.26 deg), asserted as
+/// the target itself; Eq. (2) does not (measured 7.47 deg, docs/imu-only.md): the bound achieved, 1.5 deg of margin.
+constexpr double kEq3FemurSpreadDeg = 5.0;
+constexpr double kEq2FemurSpreadDeg = 9.0;
 
 // The sample study without its specimen and markers: a marker-free study of the same IMU recordings.
 void make_marker_free(const fs::path& dir) {

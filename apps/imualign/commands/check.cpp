@@ -142,7 +142,8 @@ void print_inventory(const LoadedStudy& loaded) {
       gaps += fmt::format("  {} {}/{}/{}{}", g.name, g.gap_samples, g.gap_runs, g.longest_gap, too_long ? "!" : "");
     }
     // Where the windows lie, as `run` will place them (active windows depend on the recording).
-    const std::size_t windows = trial_window_starts(w, s.trials[i]).size();
+    const std::size_t windows =
+        model_window_starts(w, s.trials[i], s.sample_rate_hz, p.models.lowpass_hz, p.models.lowpass_order).size();
     total_windows += static_cast<int>(windows);
     fmt::print("{:<10} {:<10} {:<10} {:>7} {:>8} {:>10.2f} {:>7}{}\n", info.id, to_string(info.plane),
                to_string(info.excitation), info.rom_deg, inv.samples, inv.duration_s, windows, gaps);

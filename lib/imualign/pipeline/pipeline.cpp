@@ -467,7 +467,8 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
             fmt::format("trial {}: the two IMU recordings differ in length (the orientation filter needs both "
                         "gyroscope and accelerometer at every sample)",
                         trial.info.id));
-    starts[i] = trial_window_starts(study.windows, trial);
+    starts[i] = model_window_starts(study.windows, trial, study.sample_rate_hz, options.models.lowpass_hz,
+                                    options.models.lowpass_order);
   }
   std::vector<ImuOnlyResult> per_trial(study.trials.size());
   parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
@@ -729,8 +730,11 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
 
   t0 = Clock::now();
   std::vector<WindowTask> tasks;
+  std::vector<std::vector<int>> trial_starts(study.trials.size());
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
-    const std::vector<int> starts = trial_window_starts(windows, study.trials[i]);
+    trial_starts[i] = model_window_starts(windows, study.trials[i], study.sample_rate_hz, options.models.lowpass_hz,
+                                          options.models.lowpass_order);
+    const std::vector<int>& starts = trial_starts[i];
     if (starts.empty())
       result.flagged.push_back({study.trials[i].info.id, 0, "", "",
                                 fmt::format("no active window: no {} samples with both gyroscopes at {} rad/s or more "
@@ -769,7 +773,7 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
       angle_options.window_length = study.windows.length;
       angle_options.lowpass_hz = options.models.lowpass_hz;
       angle_options.lowpass_order = options.models.lowpass_order;
-      angle_options.window_starts = trial_window_starts(study.windows, study.trials[i]);
+      angle_options.window_starts = trial_starts[i];
       const TrackedTrial& t = tracked[i];
       result.knee_angles[i] = trial_knee_angles(study.trials[i], t.femur.lab_from_ct_rotation, t.femur.valid,
                                                 t.tibia.lab_from_ct_rotation, t.tibia.valid, frames,

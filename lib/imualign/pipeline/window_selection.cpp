@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "imualign/core/butterworth.h"
 #include "imualign/core/error.h"
 
 namespace imualign {
@@ -65,6 +66,23 @@ std::vector<int> select_active_windows(const Series3& gyr_femur_rad_s, const Ser
 }
 
 std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial) {
+  return trial_window_starts(spec, trial, trial.imu_femur.gyr_rad_s, trial.imu_tibia.gyr_rad_s);
+}
+
+std::vector<int> model_window_starts(const WindowSpec& spec, const Trial& trial, double sample_rate_hz,
+                                     double lowpass_hz, int lowpass_order) {
+  if (spec.placement != WindowPlacement::active || lowpass_hz <= 0.0) return trial_window_starts(spec, trial);
+  const LowPassOptions lp{lowpass_hz, lowpass_order};
+  const auto filtered = [&](const Series3& x) {
+    ValidMask v(static_cast<std::size_t>(x.rows()));
+    for (Eigen::Index i = 0; i < x.rows(); ++i) v[static_cast<std::size_t>(i)] = x.row(i).allFinite() ? 1 : 0;
+    return filtfilt_lowpass(x, sample_rate_hz, lp, v);
+  };
+  return trial_window_starts(spec, trial, filtered(trial.imu_femur.gyr_rad_s), filtered(trial.imu_tibia.gyr_rad_s));
+}
+
+std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial, const Series3& gyr_femur_rad_s,
+                                     const Series3& gyr_tibia_rad_s) {
   const Trial& t = trial;
   const long n = static_cast<long>(t.imu_femur.gyr_rad_s.rows());
   std::vector<int> starts;
@@ -88,8 +106,11 @@ std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial)
       o.min_gap = spec.min_gap;
       o.max_count = spec.count;
       try {
-        starts = select_active_windows(t.imu_femur.gyr_rad_s.bottomRows(n - spec.offset),
-                                       t.imu_tibia.gyr_rad_s.bottomRows(n - spec.offset), o);
+        if (gyr_femur_rad_s.rows() != n || gyr_tibia_rad_s.rows() != n)
+          throw std::invalid_argument(fmt::format("{} femur and {} tibia gyroscope samples for {}",
+                                                  gyr_femur_rad_s.rows(), gyr_tibia_rad_s.rows(), n));
+        starts = select_active_windows(gyr_femur_rad_s.bottomRows(n - spec.offset),
+                                       gyr_tibia_rad_s.bottomRows(n - spec.offset), o);
       } catch (const std::invalid_argument& e) {
         throw InputError(fmt::format("trial {}: {}", t.info.id, e.what()));
       }

@@ -32,8 +32,19 @@ ValidMask active_samples(const Series3& gyr_femur_rad_s, const Series3& gyr_tibi
 std::vector<int> select_active_windows(const Series3& gyr_femur_rad_s, const Series3& gyr_tibia_rad_s,
                                        const ActiveWindowOptions& options);
 
-/// The first samples of a trial's windows under the study's placement, in increasing order. Throws InputError for
-/// a trial without explicit starts, or a window that does not fit in the trial.
+/// The first samples of a trial's windows under the study's placement, in increasing order, the active selection on
+/// the recorded rates. Throws InputError for a trial without explicit starts, or a window that does not fit in the
+/// trial.
 std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial);
+
+/// The same with the active selection on the given rates (the trial's, as the models see them).
+std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial, const Series3& gyr_femur_rad_s,
+                                     const Series3& gyr_tibia_rad_s);
+
+/// The windows `run` uses for a trial: the active selection on the rates the models see, low-passed when
+/// `lowpass_hz` > 0 (pipeline.models; a skin-mounted sensor's wobble would otherwise make a standing period look
+/// active), so `check`, the marker-based and the marker-free paths place the same windows.
+std::vector<int> model_window_starts(const WindowSpec& spec, const Trial& trial, double sample_rate_hz,
+                                     double lowpass_hz, int lowpass_order);
 
 }  // namespace imualign
