@@ -8,7 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 #include "support/command.h"
 #include "support/real_data.h"
@@ -30,9 +32,18 @@ constexpr double kGaitSpreadTargetDeg = 5.0;
 /// Eq. (2) alone does not meet it on this recording (measured femur 7.5 deg, tibia 4.6 deg over the same 4 active
 /// windows; 11.0 and 14.9 deg over consecutive ones): the bound achieved, with about 1.5 deg of margin.
 constexpr double kEq2GaitSpreadDeg = 9.0;
-/// Eq. (2)'s and Eq. (3)'s consensus femur axes: measured 6.0 deg apart (the knee in gait is not a pure hinge, and
-/// the two residuals weigh its off-axis motion differently); bound with 2 deg of margin.
-constexpr double kEq2Eq3AgreementDeg = 8.0;
+/// Eq. (2)'s and the two-axes model's consensus femur axes on the IMU-only relative orientation: measured 2.0 deg
+/// apart; bound with 2 deg of margin.
+constexpr double kEq2TwoAxesAgreementDeg = 4.0;
+/// Eq. (3)'s femur axis is further from Eq. (2)'s (measured 17.7 deg; its tibia axis 3.5 deg): the knee in gait is no
+/// pure hinge and the two residuals weigh its off-axis motion differently. The bound achieved, with 2.3 deg margin.
+constexpr double kEq2Eq3FemurAgreementDeg = 20.0;
+/// Walking from standing: the flexion relative to the standing first sample stays above about -5 deg (measured
+/// p1 -4.1 deg) and its swing peaks reach 60-75 deg (measured p99 68.4 deg); bounds a walking knee keeps.
+constexpr double kMinWalkingFlexionDeg = -10.0;
+constexpr double kSwingPeakMinDeg = 50.0, kSwingPeakMaxDeg = 90.0;
+/// Swing peaks (flexion above 40 deg) come once per stride: 1.3-1.5 s apart here, one 2.9 s gap around a turn.
+constexpr double kSwingLevelDeg = 40.0, kMinStrideS = 0.8, kMaxStrideGapS = 3.5;
 
 const nlohmann::json& model_of(const nlohmann::json& estimate, const std::string& name) {
   for (const auto& m : estimate["models"])
@@ -80,8 +91,10 @@ TEST(Estimate, RealWalkingRecordingsOfThighAndShank) {
   // median angle to the consensus); the target of <= 5 deg is not reached on this recording.
   EXPECT_LT(low["femur"]["median_angle_to_consensus_deg"].get<double>(),
             0.75 * raw["femur"]["median_angle_to_consensus_deg"].get<double>());
-  // Straight gait turns the knee about a horizontal axis only: the tibia axis's sign is not determined, and said.
-  EXPECT_TRUE(low["tibia_sign_ambiguous"].get<bool>());
+  // Straight gait turns the knee about a horizontal axis only: the off-axis residuals cannot tell the tibia axis's
+  // sign (within 10 %), the knee's one-sided range can.
+  EXPECT_FALSE(low["tibia_sign_ambiguous"].get<bool>());
+  EXPECT_EQ(low["tibia_sign_rule"], "one-sided range");
   const auto angles = testing::split_csv_rows(testing::read_text(dir.path() / "low" / "angles.csv"));
   EXPECT_EQ(angles.size(), 1u + 2503u);
 
@@ -100,7 +113,41 @@ TEST(Estimate, RealWalkingRecordingsOfThighAndShank) {
   EXPECT_LT(eq2["tibia"]["median_angle_to_consensus_deg"].get<double>(), kEq2GaitSpreadDeg);
   EXPECT_LT(eq3["femur"]["median_angle_to_consensus_deg"].get<double>(), kGaitSpreadTargetDeg);
   EXPECT_LT(eq3["tibia"]["median_angle_to_consensus_deg"].get<double>(), kGaitSpreadTargetDeg);
-  EXPECT_LT(eq3["agreement_with_hinge_norm_deg"]["femur"].get<double>(), kEq2Eq3AgreementDeg);
+  EXPECT_LT(eq3["agreement_with_hinge_norm_deg"]["femur"].get<double>(), kEq2Eq3FemurAgreementDeg);
+  EXPECT_LT(model_of(active, "two_axes")["agreement_with_hinge_norm_deg"]["femur"].get<double>(),
+            kEq2TwoAxesAgreementDeg);
+  // The flexion of a walking knee: one-sided from standing, a swing peak per stride.
+  const auto flexion_rows = testing::split_csv_rows(testing::read_text(dir.path() / "active" / "angles.csv"));
+  ASSERT_EQ(flexion_rows[0][1], "time_s");
+  ASSERT_EQ(flexion_rows[0][2], "flexion_deg");
+  std::vector<double> time_s, flexion;
+  for (std::size_t r = 1; r < flexion_rows.size(); ++r) {
+    if (flexion_rows[r][2].empty()) continue;
+    time_s.push_back(std::stod(flexion_rows[r][1]));
+    flexion.push_back(std::stod(flexion_rows[r][2]));
+  }
+  std::vector<double> sorted = flexion;
+  std::sort(sorted.begin(), sorted.end());
+  ASSERT_GT(sorted.size(), 2000u);
+  EXPECT_GT(sorted[sorted.size() / 100], kMinWalkingFlexionDeg);
+  EXPECT_GT(sorted[sorted.size() * 99 / 100], kSwingPeakMinDeg);
+  EXPECT_LT(sorted.back(), kSwingPeakMaxDeg);
+  std::vector<double> peak_times;
+  for (std::size_t i = 0; i < flexion.size();) {
+    if (flexion[i] <= kSwingLevelDeg) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i, top = i;
+    for (; j < flexion.size() && flexion[j] > kSwingLevelDeg; ++j) top = flexion[j] > flexion[top] ? j : top;
+    peak_times.push_back(time_s[top]);
+    i = j;
+  }
+  ASSERT_GE(peak_times.size(), 4u);
+  for (std::size_t k = 1; k < peak_times.size(); ++k) {
+    EXPECT_GT(peak_times[k] - peak_times[k - 1], kMinStrideS);
+    EXPECT_LT(peak_times[k] - peak_times[k - 1], kMaxStrideGapS);
+  }
   // The trust thresholds, calibrated on the phantom, call every gait window model_mismatch (residual 100-400
   // times what the low-passed gyroscope noise alone gives: the knee in gait is no pure hinge, and the skin moves):
   // the consensus falls back to the identifiable windows, and says so.

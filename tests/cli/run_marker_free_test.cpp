@@ -25,7 +25,7 @@ using testing::run_imualign;
 
 /// The target for a consensus axis's spread over gait windows (median angle of the windows to it) with the
 /// models' 4 Hz low-pass: <= 5 deg. On this 25 s recording (4 active windows of 200 samples, selected on the
-/// low-passed rates) Eq. (3) on the IMU-only relative orientation meets it (measured femur 4.26 deg), asserted as
+/// low-passed rates) Eq. (3) on the IMU-only relative orientation meets it (measured femur 2.37 deg), asserted as
 /// the target itself; Eq. (2) does not (measured 7.47 deg, docs/imu-only.md): the bound achieved, 1.5 deg of margin.
 constexpr double kEq3FemurSpreadDeg = 5.0;
 constexpr double kEq2FemurSpreadDeg = 9.0;

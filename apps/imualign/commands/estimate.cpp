@@ -22,6 +22,9 @@
 namespace imualign::cli {
 namespace {
 
+// NaN is not JSON: an unknown number is null.
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
 namespace fs = std::filesystem;
 
 struct EstimateOptions {
@@ -205,6 +208,9 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                       {"tibia_sign", r.consensus_sign},
                       {"tibia_sign_residuals_rad_s", {r.sign_residual_rad_s[0], r.sign_residual_rad_s[1]}},
                       {"tibia_sign_ambiguous", r.sign_ambiguous},
+                      {"tibia_sign_rule", r.sign_rule},
+                      {"tibia_sign_minor_excursion_deg",
+                       {finite_or_null(r.sign_minor_excursion_deg[0]), finite_or_null(r.sign_minor_excursion_deg[1])}},
                       {"flexion_sign", r.flexion_sign},
                       {"model", "hinge_norm"}};
   j["models"] = nlohmann::json::array();
@@ -248,6 +254,13 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                    std::isfinite(m.agreement_tibia_deg) ? fmt::format(", tibia axis {:.2f} deg", m.agreement_tibia_deg)
                                                         : std::string());
     }
+    if (r.sign_rule == "one-sided range")
+      fmt::print("  tibia axis sign {:+d} from the knee's one-sided range (the off-axis residuals {:.3f} and {:.3f} "
+                 "rad/s are too close to tell; the other sign's flexion goes {:.0f} deg the wrong way, this one's "
+                 "{:.0f} deg)\n",
+                 r.consensus_sign, r.sign_residual_rad_s[0], r.sign_residual_rad_s[1],
+                 r.sign_minor_excursion_deg[r.consensus_sign > 0 ? 1 : 0],
+                 r.sign_minor_excursion_deg[r.consensus_sign > 0 ? 0 : 1]);
     if (r.sign_ambiguous)
       fmt::print("  ! the tibia axis's sign is not determined by these data (off-axis residuals {:.3f} and {:.3f} "
                  "rad/s): the relative heading and the flexion angle may be those of the mirrored knee; give "

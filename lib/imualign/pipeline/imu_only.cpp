@@ -100,6 +100,30 @@ void combine(ImuOnlyModel& m, const AxisConsensusOptions& options) {
   }
 }
 
+/// How far a flexion series (rad, relative to its reference sample) goes each way from it: the 99th percentile
+/// above and the 1st percentile below (robust to a few spikes), both >= 0; NaN when there is no finite sample.
+struct Excursions {
+  double up_rad = kNaN, down_rad = kNaN;
+  double minor() const { return std::min(up_rad, down_rad); }
+};
+Excursions excursions_of(const std::vector<double>& angle_rad) {
+  std::vector<double> v;
+  for (double a : angle_rad)
+    if (std::isfinite(a)) v.push_back(a);
+  Excursions e;
+  if (v.empty()) return e;
+  std::sort(v.begin(), v.end());
+  e.up_rad = std::max(0.0, v[(v.size() - 1) * 99 / 100]);
+  e.down_rad = std::max(0.0, -v[(v.size() - 1) / 100]);
+  return e;
+}
+
+/// A knee bends one way from extension. With the wrong tibia sign the relative orientation is mirrored (the heading
+/// turned by pi) and the angle about j_F swings both ways by similar amounts: on the real walking recording of
+/// docs/imu-only.md, -59 to +76 deg against -1 to +69 deg for the other sign. The sign whose smaller excursion is
+/// below this fraction of the other's is taken when the residual rule cannot tell.
+constexpr double kOneSidedRatio = 0.5;
+
 /// Everything a window needs, fixed before the models run.
 struct WindowSamples {
   long start = 0;
@@ -351,10 +375,16 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
                                   sample_rate_hz, options.heading);
   };
   HingeHeadingResult heading;
+  HingeHeadingResult candidates[2];  // +1, -1
+  Excursions candidate_excursions[2];
   double best = std::numeric_limits<double>::infinity();
   for (int sign : {1, -1}) {
     if (options.tibia_sign != 0 && sign != options.tibia_sign) continue;
     HingeHeadingResult h = heading_of(eq2.femur.axis, sign * eq2.tibia.axis);
+    if (std::any_of(h.valid.begin(), h.valid.end(), [](std::uint8_t v) { return v != 0; }))
+      candidate_excursions[sign > 0 ? 0 : 1] =
+          excursions_of(hinge_flexion_angle(h.femur_from_tibia, h.valid, eq2.femur.axis, sign * eq2.tibia.axis)
+                            .flexion_rad);
     double sum = 0.0;
     long used = 0;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -369,12 +399,28 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
     if (residual < best) {
       best = residual;
       out.consensus_sign = sign;
-      heading = std::move(h);
     }
+    candidates[sign > 0 ? 0 : 1] = std::move(h);
   }
   const double larger = std::max(out.sign_residual_rad_s[0], out.sign_residual_rad_s[1]);
-  out.sign_ambiguous = options.tibia_sign == 0 &&
-                       std::abs(out.sign_residual_rad_s[0] - out.sign_residual_rad_s[1]) < options.sign_margin * larger;
+  const bool residual_ambiguous =
+      options.tibia_sign == 0 &&
+      std::abs(out.sign_residual_rad_s[0] - out.sign_residual_rad_s[1]) < options.sign_margin * larger;
+  for (int k = 0; k < 2; ++k) out.sign_minor_excursion_deg[k] = candidate_excursions[k].minor() * 180.0 / M_PI;
+  out.sign_rule = options.tibia_sign != 0 ? "given" : "residual";
+  out.sign_ambiguous = residual_ambiguous;
+  if (residual_ambiguous) {
+    // The residuals cannot tell the knee from its mirror image: the one-sided range of a knee can.
+    const double plus = candidate_excursions[0].minor(), minus = candidate_excursions[1].minor();
+    if (std::isfinite(plus) && std::isfinite(minus) && std::min(plus, minus) < kOneSidedRatio * std::max(plus, minus)) {
+      out.consensus_sign = plus <= minus ? 1 : -1;
+      out.sign_rule = "one-sided range";
+      out.sign_ambiguous = false;
+    } else {
+      out.sign_rule = "ambiguous";
+    }
+  }
+  heading = std::move(candidates[out.consensus_sign > 0 ? 0 : 1]);
   // The tibia axes of every window take the consensus sign, so that each window's pair is one hinge axis.
   const auto apply_sign = [&] {
     eq2.tibia.axis *= out.consensus_sign;
@@ -434,14 +480,10 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   if (!any) return out;
   const HingeAngleResult angle = hinge_flexion_angle(heading.femur_from_tibia, heading.valid, eq2.femur.axis,
                                                      eq2.tibia.axis);
-  // Which way is flexion: a knee spends most of its time near extension, which is a hard stop, and bends away
-  // from it, so the angle's longer tail is flexion (p95 - p50 against p50 - p5).
-  std::vector<double> sorted;
-  for (double v : angle.flexion_rad)
-    if (std::isfinite(v)) sorted.push_back(v);
-  std::sort(sorted.begin(), sorted.end());
-  const double p5 = sorted[sorted.size() / 20], p50 = sorted[sorted.size() / 2], p95 = sorted[sorted.size() * 19 / 20];
-  out.flexion_sign = options.flexion_sign != 0 ? options.flexion_sign : (p95 - p50 >= p50 - p5 ? 1 : -1);
+  // Which way is flexion: the recording starts near extension (standing, or the in-vitro rest at extension), a
+  // hard stop the knee bends away from, so the larger excursion from the first sample is flexion.
+  const Excursions e = excursions_of(angle.flexion_rad);
+  out.flexion_sign = options.flexion_sign != 0 ? options.flexion_sign : (e.up_rad >= e.down_rad ? 1 : -1);
   for (std::size_t i = 0; i < angle.flexion_rad.size(); ++i)
     out.flexion_deg[i] = out.flexion_sign * angle.flexion_rad[i] * 180.0 / M_PI;
   return out;

@@ -114,17 +114,26 @@ struct ImuOnlyResult {
   const ImuOnlyModel* find(ModelKind model) const;  ///< nullptr when not run
   /// +1 or -1: the sign given to the tibia consensus so that it and j_F are the one hinge axis. Of the two, the
   /// one whose relative orientation (orientation/hinge_heading.h) leaves the smaller mean
-  /// |(omega_F - R omega_T) x j_F|, the part of the relative angular velocity off the hinge axis.
+  /// |(omega_F - R omega_T) x j_F|, the part of the relative angular velocity off the hinge axis; when those are
+  /// too close to tell, the one whose flexion stays on one side of the first sample (sign_rule).
   int consensus_sign = 1;
   double sign_residual_rad_s[2] = {0.0, 0.0};  ///< that mean for +1 and for -1: their ratio says how clear it is
-  /// The two residuals differ by less than ImuOnlyOptions::sign_margin of the larger: the sign (and with it the
-  /// relative heading, which differs by pi, and the flexion angle) is not determined by the data. A movement about
-  /// a horizontal axis only, as in straight gait, leaves it so; give tibia_sign then.
+  /// Neither rule decides the sign (sign_rule "ambiguous"): it, and with it the relative heading (which differs by
+  /// pi) and the flexion angle, is not determined by the data; give tibia_sign then. The residuals alone cannot
+  /// tell for a movement about a horizontal axis only, as in straight gait.
   bool sign_ambiguous = false;
+  /// What decided the tibia sign: "given" (ImuOnlyOptions::tibia_sign), "residual" (the off-axis residuals differ
+  /// by more than sign_margin), "one-sided range" (they do not, and the flexion of one sign goes both ways from the
+  /// first sample while the other's stays on one side: a knee bends one way from extension), or "ambiguous"
+  /// (neither tells; the residual's choice is kept).
+  std::string sign_rule;
+  /// Per sign (+1, -1): the flexion's smaller excursion from its first sample, deg (NaN where not computed).
+  double sign_minor_excursion_deg[2] = {std::numeric_limits<double>::quiet_NaN(),
+                                        std::numeric_limits<double>::quiet_NaN()};
   std::vector<double> flexion_deg;  ///< per input sample, relative to its first valid sample; NaN where unknown
-  /// +1 or -1: the sign that makes flexion positive. Given, or chosen so that the angle's longer tail is positive
-  /// (a knee that rests near extension, a hard stop, bends away from it). A heuristic: a movement that swings evenly
-  /// between extension and flexion (the in-vitro excitations) has no longer tail; give the sign there.
+  /// +1 or -1: the sign that makes flexion positive. Given, or chosen so that the larger excursion from the first
+  /// sample is positive: the recording is assumed to start near extension (standing, or the in-vitro rest), a hard
+  /// stop the knee bends away from. A recording that starts flexed needs the sign given.
   int flexion_sign = 1;
   int windows_without_motion = 0;    ///< Eq. (2) windows
   int windows_not_identifiable = 0;  ///< moving, but not identifiable

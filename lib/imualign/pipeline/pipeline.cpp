@@ -565,6 +565,7 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
     s.trial = trial.info.id;
     s.tibia_sign = r.consensus_sign;
     s.sign_ambiguous = r.sign_ambiguous;
+    s.sign_rule = r.sign_rule;
     s.sign_residual_plus_rad_s = r.sign_residual_rad_s[0];
     s.sign_residual_minus_rad_s = r.sign_residual_rad_s[1];
     s.flexion_sign = r.flexion_sign;

@@ -100,6 +100,7 @@ struct TrialImuOnly {
   std::string trial;
   int tibia_sign = 1;  ///< sign given to the tibia axis against j_F (pipeline/imu_only.h)
   bool sign_ambiguous = false;
+  std::string sign_rule;  ///< what decided the tibia sign (ImuOnlyResult::sign_rule)
   double sign_residual_plus_rad_s = 0.0, sign_residual_minus_rad_s = 0.0;
   int flexion_sign = 1;
   double flexion_min_deg = std::numeric_limits<double>::quiet_NaN(), flexion_max_deg = std::numeric_limits<double>::quiet_NaN();

@@ -488,12 +488,14 @@ Table imu_only_table(const ResultsFolder& r) {
   t.title = "IMU-only decisions per trial";
   t.intro =
       "The tibia axis's sign against the femur's is the one whose relative orientation leaves the smaller off-axis "
-      "relative rate; within 10 % of each other the sign is ambiguous (a knee turning about one horizontal axis, as "
-      "in straight gait, leaves it so), and with it the relative heading and the flexion angle may be mirrored. The "
-      "flexion sign makes the angle's longer tail positive. Flexion range from angles.csv's IMU-only flexion "
+      "relative rate (\"residual\"); within 10 % of each other (a knee turning about one horizontal axis, as in "
+      "straight gait, leaves them so) the one whose flexion stays on one side of the first sample (\"one-sided "
+      "range\": a knee bends one way from extension); when neither tells, the sign is ambiguous and the relative "
+      "heading and the flexion angle may be mirrored. The flexion sign makes the larger excursion from the first "
+      "sample positive (the recording starts near extension). Flexion range from angles.csv's IMU-only flexion "
       "(relative to the first sample, degrees).";
   if (!r.run || !r.run->contains("imu_only") || !(*r.run)["imu_only"].is_array()) return t;
-  t.header = {"Trial", "tibia sign", "ambiguous", "off-axis residual +/− (rad/s)", "flexion sign",
+  t.header = {"Trial", "tibia sign", "ambiguous", "decided by", "off-axis residual +/− (rad/s)", "flexion sign",
               "flexion range (°)", "windows without motion", "gyroscope noise (rad/s)"};
   const auto number = [](const nlohmann::json& v, const char* format) {
     return v.is_number() ? fmt::format(fmt::runtime(format), v.get<double>()) : std::string("—");
@@ -504,6 +506,7 @@ Table imu_only_table(const ResultsFolder& r) {
         {{trial, "", "", ""},
          {row.contains("tibia_sign") ? row["tibia_sign"].dump() : "—", "imu-only-sign:" + trial, "", ""},
          {row.value("tibia_sign_ambiguous", false) ? "yes" : "no", "imu-only-ambiguous:" + trial, "", ""},
+         {row.value("tibia_sign_rule", std::string("—")), "imu-only-sign-rule:" + trial, "", ""},
          {number(row.value("sign_residual_plus_rad_s", nlohmann::json()), "{:.3g}") + " / " +
               number(row.value("sign_residual_minus_rad_s", nlohmann::json()), "{:.3g}"),
           "", "", ""},

@@ -130,6 +130,7 @@ nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& conf
       imu_only.push_back({{"trial", t.trial},
                           {"tibia_sign", t.tibia_sign},
                           {"tibia_sign_ambiguous", t.sign_ambiguous},
+                          {"tibia_sign_rule", t.sign_rule},
                           {"sign_residual_plus_rad_s", finite_or_null(t.sign_residual_plus_rad_s)},
                           {"sign_residual_minus_rad_s", finite_or_null(t.sign_residual_minus_rad_s)},
                           {"flexion_sign", t.flexion_sign},
