@@ -164,6 +164,11 @@ void RunOutputs::write(const PipelineResult& result) {
   batch.add("descriptives.csv", descriptives_to_csv(analysis));
   batch.add("stats.json", stats_to_json(analysis, plan_, "windows.csv").dump(2) + "\n");
   batch.commit();
+  finish();
+}
+
+// The report (unless disabled) from the tables in the staging folder, then the one rename.
+void RunOutputs::finish() {
   if (options_.write_report) {
     fault_point("report");
     report::ReportOptions report_options;
@@ -194,15 +199,7 @@ void RunOutputs::write_marker_free(const PipelineResult& result) {
   fault_point("statistics");
   batch.add("stats.json", stats.dump(2) + "\n");
   batch.commit();
-  if (options_.write_report) {
-    fault_point("report");
-    report::ReportOptions report_options;
-    report_options.paper_values = options_.paper_values;
-    report_options.results_label = output_label_;
-    report::write_report(staged_->path(), report_options);
-  }
-  staged_->commit();
-  if (options_.verbose) std::fprintf(stderr, "imualign: wrote %s\n", loaded_.output_dir.c_str());
+  finish();
 }
 
 }  // namespace imualign::cli

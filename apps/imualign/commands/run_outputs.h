@@ -38,6 +38,7 @@ class RunOutputs {
 
  private:
   void write_marker_free(const PipelineResult& result);
+  void finish();
   const LoadedStudy& loaded_;
   RunOutputOptions options_;
   stats::AnalysisPlan plan_;

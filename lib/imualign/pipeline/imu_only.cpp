@@ -124,6 +124,16 @@ Excursions excursions_of(const std::vector<double>& angle_rad) {
 /// below this fraction of the other's is taken when the residual rule cannot tell.
 constexpr double kOneSidedRatio = 0.5;
 
+/// A hinge model's own diagnostics into its window row.
+void take_hinge_fit(ImuOnlyWindow& win, const HingeResult& h) {
+  win.identifiable = win.tibia_identifiable = h.identifiable;
+  win.termination = h.termination;
+  win.cost = h.final_cost;
+  win.iterations = h.iterations;
+  win.converged = h.converged;
+  win.samples_used = h.samples_used;
+}
+
 /// Everything a window needs, fixed before the models run.
 struct WindowSamples {
   long start = 0;
@@ -157,12 +167,7 @@ ImuOnlyModel run_relative_model(ModelKind model, const std::vector<WindowSamples
     win.relative_rate_rad_s = relative_rate_rms(a, b, r);
     if (model == ModelKind::hinge_rotation) {
       const HingeResult h = estimate_hinge_rotation(a, b, r, options.hinge);
-      win.identifiable = win.tibia_identifiable = h.identifiable;
-      win.termination = h.termination;
-      win.cost = h.final_cost;
-      win.iterations = h.iterations;
-      win.converged = h.converged;
-      win.samples_used = h.samples_used;
+      take_hinge_fit(win, h);
       win.axis_femur_in_sensor = h.axis_femur_in_sensor;
       win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;
       const double variance = residual_variance(h.final_cost, h.residual_rows);
@@ -326,12 +331,7 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
       fits[i].h = estimate_hinge_norm(a, b, options.hinge);
       const HingeResult& h = fits[i].h;
       fits[i].variance = residual_variance(h.final_cost, h.residual_rows);
-      win.identifiable = win.tibia_identifiable = h.identifiable;
-      win.termination = h.termination;
-      win.cost = h.final_cost;
-      win.iterations = h.iterations;
-      win.converged = h.converged;
-      win.samples_used = h.samples_used;
+      take_hinge_fit(win, h);
       if (h.identifiable) {
         win.axis_femur_in_sensor = h.axis_femur_in_sensor;
         win.axis_tibia_in_sensor = h.axis_tibia_in_sensor;

@@ -142,15 +142,22 @@ struct WindowOutput {
   std::vector<FlaggedWindow> flags;
 };
 
-WindowRecord make_record(const WindowTask& task, const Trial& trial, ModelKind model, AnatomicalAxis axis,
-                         const Eigen::Vector3d& axis_in_sensor, const Eigen::Matrix3d& anat_from_sensor) {
+// A row's identity: which trial, window, model and axis.
+WindowRecord record_of(std::size_t trial_index, const Trial& trial, int window, int start, ModelKind model,
+                       AnatomicalAxis axis) {
   WindowRecord r;
-  r.trial_index = task.trial;
+  r.trial_index = trial_index;
   r.trial = trial.info;
-  r.window = task.window;
-  r.start = task.start;
+  r.window = window;
+  r.start = start;
   r.model = model;
   r.axis = axis;
+  return r;
+}
+
+WindowRecord make_record(const WindowTask& task, const Trial& trial, ModelKind model, AnatomicalAxis axis,
+                         const Eigen::Vector3d& axis_in_sensor, const Eigen::Matrix3d& anat_from_sensor) {
+  WindowRecord r = record_of(task.trial, trial, task.window, task.start, model, axis);
   const Eigen::Vector3d raw_in_anat = anat_from_sensor * axis_in_sensor.normalized();
   r.error = axis_error(axis, raw_in_anat);
   const double sign = raw_in_anat.dot(truth_axis_in_anat(axis)) < 0.0 ? -1.0 : 1.0;
@@ -194,13 +201,7 @@ void not_fitted_rows(const WindowTask& task, const Study& study, int invalid, co
     const bool two_axes_of = model != ModelKind::hinge_norm && model != ModelKind::hinge_rotation;
     for (AnatomicalAxis axis : {AnatomicalAxis::femur_flexion, AnatomicalAxis::tibia_rotation}) {
       if (axis == AnatomicalAxis::tibia_rotation && !two_axes_of) continue;
-      WindowRecord r;
-      r.trial_index = task.trial;
-      r.trial = trial.info;
-      r.window = task.window;
-      r.start = task.start;
-      r.model = model;
-      r.axis = axis;
+      WindowRecord r = record_of(task.trial, trial, task.window, task.start, model, axis);
       clear_axis(r);
       r.termination = "not fitted: " + reason;
       r.samples_used = 0;
@@ -512,13 +513,7 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
         for (AnatomicalAxis axis : {AnatomicalAxis::femur_flexion, AnatomicalAxis::tibia_rotation}) {
           if (axis == AnatomicalAxis::tibia_rotation && !two_axes_of) continue;  // as in the marker-based rows
           const bool femur = axis == AnatomicalAxis::femur_flexion;
-          WindowRecord rec;
-          rec.trial_index = i;
-          rec.trial = trial.info;
-          rec.window = w.window;
-          rec.start = static_cast<int>(w.start);
-          rec.model = m.model;
-          rec.axis = axis;
+          WindowRecord rec = record_of(i, trial, w.window, static_cast<int>(w.start), m.model, axis);
           clear_axis(rec);  // no truth: no errors
           rec.axis_in_sensor = femur ? w.axis_femur_in_sensor : w.axis_tibia_in_sensor;
           rec.cost = w.cost;

@@ -51,6 +51,13 @@ std::string SvgPage::finish(const std::string& id_prefix) {
   return svg;
 }
 
+void page_title(const std::string& title, double title_band) {
+  plvpor(0, 1, 0, 1);
+  plwind(0, 1, 0, 1);
+  plschr(0, 1.0);
+  plptex(0.5, 1.0 - 0.5 * title_band, 1, 0, 0.5, title.c_str());
+}
+
 void line(double x0, double y0, double x1, double y1) {
   const PLFLT x[2] = {x0, x1}, y[2] = {y0, y1};
   plline(2, x, y);

@@ -44,6 +44,10 @@ class SvgPage {
   bool open_ = true;
 };
 
+/// The title of a page of panels, centred in the band of `title_band` (a fraction of the page height) at its top,
+/// in page coordinates (the viewport and window are reset to the whole page).
+void page_title(const std::string& title, double title_band);
+
 /// A straight line segment in world coordinates.
 void line(double x0, double y0, double x1, double y1);
 

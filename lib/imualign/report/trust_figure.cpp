@@ -79,10 +79,7 @@ std::optional<Figure> trust_figure(const std::vector<WindowRow>& windows) {
     plmtex("b", 2.6, 0.5, 0.5, "axis_sd_deg (°)");
     if (c == 0) plmtex("l", 3.2, 0.5, 0.5, "|error| (°)");
   }
-  plvpor(0, 1, 0, 1);
-  plwind(0, 1, 0, 1);
-  plschr(0, 1.0);
-  plptex(0.5, 1.0 - 0.5 * title_band, 1, 0, 0.5, f.title.c_str());
+  plot::page_title(f.title, title_band);
   f.svg = page.finish(f.id);
   return f;
 }
