@@ -619,7 +619,9 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       if (!window_starts_node->IsMap() || window_starts_node->size() == 0)
         doc.fail(*window_starts_node, "windows.starts: expected a mapping of trial id to a list of first samples");
       for (const auto& entry : *window_starts_node) {
-        const std::string id = entry.first.as<std::string>();
+        if (!entry.first.IsScalar())
+          doc.fail(entry.first, "windows.starts: expected trial ids as keys, found a list or mapping");
+        const std::string id = entry.first.Scalar();
         const std::string what = yaml_path("windows.starts", id);
         const YAML::Node& list = entry.second;
         if (!list.IsSequence() || list.size() == 0)
@@ -991,8 +993,8 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
   }
   if (window_starts_node)
     for (const auto& entry : *window_starts_node)
-      if (!id_lines.count(entry.first.as<std::string>()))
-        doc.fail(entry.first, fmt::format("windows.starts: no trial has the id '{}'", entry.first.as<std::string>()));
+      if (!id_lines.count(entry.first.Scalar()))
+        doc.fail(entry.first, fmt::format("windows.starts: no trial has the id '{}'", entry.first.Scalar()));
   return loaded;
 }
 
