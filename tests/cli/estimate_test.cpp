@@ -95,6 +95,13 @@ TEST(Estimate, RealWalkingRecordingsOfThighAndShank) {
   // sign (within 10 %), the knee's one-sided range can.
   EXPECT_FALSE(low["tibia_sign_ambiguous"].get<bool>());
   EXPECT_EQ(low["tibia_sign_rule"], "one-sided range");
+  EXPECT_EQ(low["tibia_sign"], 1);
+  // Windows of 400 put the residuals 10.8 % apart, past the 10 % margin, for the mirrored knee: residuals so close
+  // are no evidence against the one-sided range, which keeps the sign.
+  const auto long_windows =
+      run_estimate(thigh, shank, dir.path() / "long", "--windows consecutive --window-length 400 --lowpass-hz 4");
+  EXPECT_EQ(long_windows["tibia_sign"], 1);
+  EXPECT_EQ(long_windows["tibia_sign_rule"], "one-sided range");
   const auto angles = testing::split_csv_rows(testing::read_text(dir.path() / "low" / "angles.csv"));
   EXPECT_EQ(angles.size(), 1u + 2503u);
 

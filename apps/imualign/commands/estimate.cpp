@@ -256,16 +256,17 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
     }
     if (r.sign_rule == "one-sided range")
       fmt::print("  tibia axis sign {:+d} from the knee's one-sided range (the off-axis residuals {:.3f} and {:.3f} "
-                 "rad/s are too close to tell; the other sign's flexion goes {:.0f} deg the wrong way, this one's "
-                 "{:.0f} deg)\n",
+                 "rad/s, less than a factor 2 apart, do not decide it; the other sign's flexion goes {:.0f} deg the "
+                 "wrong way, this one's {:.0f} deg)\n",
                  r.consensus_sign, r.sign_residual_rad_s[0], r.sign_residual_rad_s[1],
                  r.sign_minor_excursion_deg[r.consensus_sign > 0 ? 1 : 0],
                  r.sign_minor_excursion_deg[r.consensus_sign > 0 ? 0 : 1]);
     if (r.sign_ambiguous)
-      fmt::print("  ! the tibia axis's sign is not determined by these data (off-axis residuals {:.3f} and {:.3f} "
-                 "rad/s): the relative heading and the flexion angle may be those of the mirrored knee; give "
-                 "--tibia-sign\n",
-                 r.sign_residual_rad_s[0], r.sign_residual_rad_s[1]);
+      fmt::print("  ! the tibia axis's sign is not determined by these data ({}: off-axis residuals {:.3f} and {:.3f} "
+                 "rad/s, the flexion's wrong-way excursions {:.0f} and {:.0f} deg): the relative heading and the "
+                 "flexion angle may be those of the mirrored knee; give --tibia-sign\n",
+                 r.sign_rule, r.sign_residual_rad_s[0], r.sign_residual_rad_s[1], r.sign_minor_excursion_deg[0],
+                 r.sign_minor_excursion_deg[1]);
     std::vector<double> flex;
     for (double v : r.flexion_deg)
       if (std::isfinite(v)) flex.push_back(v);

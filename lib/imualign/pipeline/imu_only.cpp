@@ -120,9 +120,13 @@ Excursions excursions_of(const std::vector<double>& angle_rad) {
 
 /// A knee bends one way from extension. With the wrong tibia sign the relative orientation is mirrored (the heading
 /// turned by pi) and the angle about j_F swings both ways by similar amounts: on the real walking recording of
-/// docs/imu-only.md, -59 to +76 deg against -1 to +69 deg for the other sign. The sign whose smaller excursion is
+/// docs/imu-only.md, -59 to +76 deg against -4 to +69 deg for the other sign. The sign whose smaller excursion is
 /// below this fraction of the other's is taken when the residual rule cannot tell.
 constexpr double kOneSidedRatio = 0.5;
+/// Off-axis residuals this factor apart decide the sign even against the one-sided range: the mirrored relative
+/// orientation is then plainly inconsistent with a hinge (on the phantom hinge the factor is about 200; on real
+/// gait the two are within 3-11 % of each other).
+constexpr double kDecisiveResidualRatio = 2.0;
 
 /// A hinge model's own diagnostics into its window row.
 void take_hinge_fit(ImuOnlyWindow& win, const HingeResult& h) {
@@ -402,23 +406,34 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
     }
     candidates[sign > 0 ? 0 : 1] = std::move(h);
   }
+  // The two rules (the residual's ratio, the one-sided range's choice) and how they combine: the one-sided range
+  // decides unless the residuals are decisive (a factor kDecisiveResidualRatio apart) and disagree, which is said.
   const double larger = std::max(out.sign_residual_rad_s[0], out.sign_residual_rad_s[1]);
-  const bool residual_ambiguous =
-      options.tibia_sign == 0 &&
-      std::abs(out.sign_residual_rad_s[0] - out.sign_residual_rad_s[1]) < options.sign_margin * larger;
+  const double smaller = std::min(out.sign_residual_rad_s[0], out.sign_residual_rad_s[1]);
+  const bool residual_clear = larger - smaller >= options.sign_margin * larger;
+  const bool residual_decisive = larger >= kDecisiveResidualRatio * smaller;
   for (int k = 0; k < 2; ++k) out.sign_minor_excursion_deg[k] = candidate_excursions[k].minor() * 180.0 / M_PI;
-  out.sign_rule = options.tibia_sign != 0 ? "given" : "residual";
-  out.sign_ambiguous = residual_ambiguous;
-  if (residual_ambiguous) {
-    // The residuals cannot tell the knee from its mirror image: the one-sided range of a knee can.
-    const double plus = candidate_excursions[0].minor(), minus = candidate_excursions[1].minor();
-    if (std::isfinite(plus) && std::isfinite(minus) && std::min(plus, minus) < kOneSidedRatio * std::max(plus, minus)) {
-      out.consensus_sign = plus <= minus ? 1 : -1;
-      out.sign_rule = "one-sided range";
-      out.sign_ambiguous = false;
-    } else {
-      out.sign_rule = "ambiguous";
-    }
+  const double plus = candidate_excursions[0].minor(), minus = candidate_excursions[1].minor();
+  const bool one_sided = std::isfinite(plus) && std::isfinite(minus) &&
+                         std::min(plus, minus) < kOneSidedRatio * std::max(plus, minus);
+  const int one_sided_sign = plus <= minus ? 1 : -1;
+  out.sign_ambiguous = false;
+  if (options.tibia_sign != 0) {
+    out.sign_rule = "given";
+  } else if (one_sided && one_sided_sign == out.consensus_sign) {
+    out.sign_rule = residual_clear ? "residual and one-sided range" : "one-sided range";
+  } else if (one_sided && !residual_decisive) {
+    // Residuals a few per cent apart are no evidence against the knee's one-sided range.
+    out.consensus_sign = one_sided_sign;
+    out.sign_rule = "one-sided range";
+  } else if (one_sided) {
+    out.sign_rule = "conflict";  // the residual's choice is kept, and the sign is not to be trusted
+    out.sign_ambiguous = true;
+  } else if (residual_clear) {
+    out.sign_rule = "residual";
+  } else {
+    out.sign_rule = "ambiguous";
+    out.sign_ambiguous = true;
   }
   heading = std::move(candidates[out.consensus_sign > 0 ? 0 : 1]);
   // The tibia axes of every window take the consensus sign, so that each window's pair is one hinge axis.

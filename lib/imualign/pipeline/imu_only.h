@@ -122,10 +122,12 @@ struct ImuOnlyResult {
   /// pi) and the flexion angle, is not determined by the data; give tibia_sign then. The residuals alone cannot
   /// tell for a movement about a horizontal axis only, as in straight gait.
   bool sign_ambiguous = false;
-  /// What decided the tibia sign: "given" (ImuOnlyOptions::tibia_sign), "residual" (the off-axis residuals differ
-  /// by more than sign_margin), "one-sided range" (they do not, and the flexion of one sign goes both ways from the
-  /// first sample while the other's stays on one side: a knee bends one way from extension), or "ambiguous"
-  /// (neither tells; the residual's choice is kept).
+  /// What decided the tibia sign: "given" (ImuOnlyOptions::tibia_sign); "residual and one-sided range" (both
+  /// rules agree); "one-sided range" (the flexion of one sign stays on one side of the first sample while the
+  /// other's goes both ways, a knee bending one way from extension, and the off-axis residuals do not differ by a
+  /// factor of 2 against it); "residual" (the residuals differ by more than sign_margin, the range tells nothing);
+  /// "conflict" (the residuals differ by a factor of 2 or more against the range: the residual's choice is kept,
+  /// sign_ambiguous); "ambiguous" (neither tells).
   std::string sign_rule;
   /// Per sign (+1, -1): the flexion's smaller excursion from its first sample, deg (NaN where not computed).
   double sign_minor_excursion_deg[2] = {std::numeric_limits<double>::quiet_NaN(),

@@ -488,10 +488,11 @@ Table imu_only_table(const ResultsFolder& r) {
   t.title = "IMU-only decisions per trial";
   t.intro =
       "The tibia axis's sign against the femur's is the one whose relative orientation leaves the smaller off-axis "
-      "relative rate (\"residual\"); within 10 % of each other (a knee turning about one horizontal axis, as in "
-      "straight gait, leaves them so) the one whose flexion stays on one side of the first sample (\"one-sided "
-      "range\": a knee bends one way from extension); when neither tells, the sign is ambiguous and the relative "
-      "heading and the flexion angle may be mirrored. The flexion sign makes the larger excursion from the first "
+      "relative rate (\"residual\"), or the one whose flexion stays on one side of the first sample (\"one-sided "
+      "range\": a knee bends one way from extension), which decides unless the residuals are a factor 2 apart "
+      "against it (\"conflict\"); a knee turning about one horizontal axis, as in straight gait, leaves the "
+      "residuals within a few per cent. When neither tells, the sign is ambiguous and the relative heading and the "
+      "flexion angle may be mirrored. The flexion sign makes the larger excursion from the first "
       "sample positive (the recording starts near extension). Flexion range from angles.csv's IMU-only flexion "
       "(relative to the first sample, degrees).";
   if (!r.run || !r.run->contains("imu_only") || !(*r.run)["imu_only"].is_array()) return t;
