@@ -76,16 +76,16 @@ TEST(ImuOnly, PhantomHingeAxesAndFlexionFromTheImusAlone) {
     RecordProperty("sign_residuals_" + trial.info.id,
                    std::to_string(r.sign_residual_rad_s[0]) + " " + std::to_string(r.sign_residual_rad_s[1]));
 
-    // The in-vitro excitation swings evenly between extension and flexion, so the longer-tail sign rule has
-    // nothing to go by: the sign is compared separately (real gait, tests/cli/estimate_test.cpp) and taken from
-    // the truth here.
+    // The trial starts at rest in extension, so the flexion sign (the larger excursion from the first sample is
+    // flexion) must agree with the truth's; the RMSE below is of the angle as produced.
     double dot = 0.0;
     for (std::size_t k = 600; k < r.flexion_deg.size(); k += 10)
       if (std::isfinite(r.flexion_deg[k]))
         dot += (r.flexion_deg[k] - r.flexion_deg[600]) *
                (motion.evaluate(static_cast<double>(k) / kRateHz).knee.flexion.v -
                 motion.evaluate(6.0).knee.flexion.v);
-    const double sign = dot >= 0.0 ? 1.0 : -1.0;
+    EXPECT_GT(dot, 0.0) << trial.info.id << ": the flexion sign rule chose extension";
+    const double sign = 1.0;
     double offset = 0.0;
     int n = 0;
     std::vector<double> truth(r.flexion_deg.size());
