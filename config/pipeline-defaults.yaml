@@ -89,3 +89,5 @@ pipeline:
     knee_2dof_tibia_ambiguity_cost_margin: 0.1 # knee_2dof_tibia: a second minimum costing less than (1 + this) times the estimate makes a row ambiguous (default 0.1)
   angles:
     enabled: true                       # knee angles per sample (angles.csv): optical Grood & Suntay and IMU-only flexion, compared per trial; sweeps never compute them (default true)
+    tibia_sign: 0                       # IMU-only path: +1 or -1 forces the tibia axis's sign against the femur's; 0: from the data (docs/imu-only.md) (default 0)
+    flexion_sign: 0                     # IMU-only path: +1 or -1 forces which turn about the femur axis is flexion; 0: from the data (the larger excursion from the first sample) (default 0)

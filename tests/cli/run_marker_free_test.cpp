@@ -124,6 +124,17 @@ TEST(RunMarkerFree, RealWalkingRecordingsAsAStudy) {
   EXPECT_LT(eq3, kEq3FemurSpreadDeg);
   // One row per input sample in angles.csv (2503 samples of the common span).
   EXPECT_EQ(csv_of(dir.path() / "results/angles.csv").size(), 1u + 2503u);
+  auto run = nlohmann::json::parse(testing::read_text(dir.path() / "results/run.json"));
+  EXPECT_EQ(run["imu_only"][0]["tibia_sign"], 1);
+  EXPECT_EQ(run["imu_only"][0]["tibia_sign_rule"], "one-sided range");
+  // The signs can be given for recordings the rules cannot decide.
+  testing::replace_text(dir.path(), "study.yaml", "pipeline: {models: {lowpass_hz: 4}}",
+                        "pipeline: {models: {lowpass_hz: 4}, angles: {tibia_sign: -1, flexion_sign: 1}}");
+  ASSERT_EQ(run_imualign(fmt::format("-q run '{}'", (dir.path() / "study.yaml").string())).exit_code, 0);
+  run = nlohmann::json::parse(testing::read_text(dir.path() / "results/run.json"));
+  EXPECT_EQ(run["imu_only"][0]["tibia_sign"], -1);
+  EXPECT_EQ(run["imu_only"][0]["tibia_sign_rule"], "given");
+  EXPECT_EQ(run["imu_only"][0]["flexion_sign"], 1);
 }
 
 }  // namespace

@@ -117,6 +117,8 @@ TrialKneeAngles trial_knee_angles(const Trial& trial, const RotationSeries& lab_
   imu.window_length = options.window_length;
   imu.lowpass_hz = options.lowpass_hz;
   imu.lowpass_order = options.lowpass_order;
+  imu.tibia_sign = options.tibia_sign;
+  imu.flexion_sign = options.flexion_sign;
   imu.relative_models.clear();  // the flexion needs Eq. (2)'s axes and the heading only
   if (!options.window_starts.empty()) {
     imu.windows = ImuOnlyWindows::given;

@@ -22,6 +22,8 @@ struct KneeAngleOptions {
   int window_length = 500;  ///< samples per IMU-only axis window; the study's window length (default 500)
   double lowpass_hz = 0.0;  ///< models' gyroscope low-pass cut-off of the IMU-only path, Hz; 0 (default) = off
   int lowpass_order = 2;
+  int tibia_sign = 0;    ///< ImuOnlyOptions::tibia_sign
+  int flexion_sign = 0;  ///< ImuOnlyOptions::flexion_sign
   /// The IMU-only path's windows: these first samples (the study's windows of the trial) when given, else its
   /// default placement (ImuOnlyOptions::windows).
   std::vector<int> window_starts;

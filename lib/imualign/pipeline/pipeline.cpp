@@ -484,6 +484,8 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
     o.two_axes = options.two_axes;
     o.relative_models = relative;
     o.trust = options.trust;
+    o.tibia_sign = options.angles.tibia_sign;
+    o.flexion_sign = options.angles.flexion_sign;
     try {
       per_trial[i] = estimate_imu_only(trial.imu_femur, trial.imu_tibia, study.sample_rate_hz, o);
     } catch (const std::invalid_argument& e) {
@@ -769,6 +771,8 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
       angle_options.window_length = study.windows.length;
       angle_options.lowpass_hz = options.models.lowpass_hz;
       angle_options.lowpass_order = options.models.lowpass_order;
+      angle_options.tibia_sign = options.angles.tibia_sign;
+      angle_options.flexion_sign = options.angles.flexion_sign;
       angle_options.window_starts = trial_starts[i];
       const TrackedTrial& t = tracked[i];
       result.knee_angles[i] = trial_knee_angles(study.trials[i], t.femur.lab_from_ct_rotation, t.femur.valid,

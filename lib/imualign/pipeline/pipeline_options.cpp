@@ -8,6 +8,14 @@
 
 namespace imualign {
 
+void AnglesOptions::validate() const {
+  if (tibia_sign < -1 || tibia_sign > 1)
+    throw InputError(fmt::format("pipeline.angles.tibia_sign: expected -1, 0 (from the data) or +1, got {}", tibia_sign));
+  if (flexion_sign < -1 || flexion_sign > 1)
+    throw InputError(
+        fmt::format("pipeline.angles.flexion_sign: expected -1, 0 (from the data) or +1, got {}", flexion_sign));
+}
+
 void ModelSignalOptions::validate() const {
   if (!(std::isfinite(lowpass_hz) && lowpass_hz >= 0.0))
     throw InputError(fmt::format("pipeline.models.lowpass_hz: expected 0 (off) or a cut-off in Hz, got {}", lowpass_hz));
@@ -23,6 +31,7 @@ void PipelineOptions::validate() const {
   knee_2dof.validate();
   trust.validate();
   models.validate();
+  angles.validate();
 }
 
 }  // namespace imualign

@@ -27,6 +27,12 @@ struct ModelSignalOptions {
 /// trial, and their comparison. Sweeps switch it off (they need only the axes).
 struct AnglesOptions {
   bool enabled = true;  ///< compute results/angles.csv and the comparison; default true
+  /// The IMU-only path's sign decisions (pipeline/imu_only.h), for recordings its rules cannot decide (one that
+  /// starts flexed): +1 or -1 forces the tibia axis's sign against the femur's / the flexion sign; 0 (default):
+  /// from the data.
+  int tibia_sign = 0;
+  int flexion_sign = 0;
+  void validate() const;
 };
 
 struct PipelineOptions {

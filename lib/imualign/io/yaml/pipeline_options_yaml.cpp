@@ -253,6 +253,13 @@ const std::vector<Field>& fields() {
        "knee angles per sample (angles.csv): optical Grood & Suntay and IMU-only flexion, compared per trial; sweeps "
        "never compute them",
        [](O& o) -> FieldRef { return &o.angles.enabled; }},
+      {"angles", "tibia_sign",
+       "IMU-only path: +1 or -1 forces the tibia axis's sign against the femur's; 0: from the data (docs/imu-only.md)",
+       [](O& o) -> FieldRef { return &o.angles.tibia_sign; }},
+      {"angles", "flexion_sign",
+       "IMU-only path: +1 or -1 forces which turn about the femur axis is flexion; 0: from the data (the larger "
+       "excursion from the first sample)",
+       [](O& o) -> FieldRef { return &o.angles.flexion_sign; }},
   };
   return table;
 }
