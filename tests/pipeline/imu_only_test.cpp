@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -189,6 +191,45 @@ TEST(ImuOnly, BadInputsAreRefused) {
   ImuOnlyOptions bad;
   bad.lowpass_hz = 60.0;  // above fs / 2
   EXPECT_THROW(estimate_imu_only(femur, femur, kRateHz, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace imualign
+
+namespace imualign {
+namespace {
+
+/// The gyroscope-accelerometer cross-check (orientation/hinge_angle_fusion.h) against the 6D-orientation flexion
+/// on the pure hinge with the paper's noise and biases: both follow the truth within 2 deg (the target),
+/// so they agree within their sum.
+constexpr double kFusionAgreementDeg = 2.0 * 2.0;
+constexpr double kFusionCorrelationMin = 0.99;  // a flexion range over 40 deg against errors of a few deg
+
+TEST(ImuOnly, GyroscopeAccelerometerFlexionCrossCheck) {
+  PhantomConfig config = phantom_preset("hinge");
+  config.noise = PhantomNoise{};
+  const PhantomStudy study = simulate_phantom(config, 4, [](const TrialInfo& t) { return t.id == "T01" || t.id == "T14"; });
+  for (const Trial& trial : study.study.trials) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz, consecutive());
+    const auto t1 = std::chrono::steady_clock::now();
+    ImuOnlyOptions off = consecutive();
+    off.flexion_fusion = false;
+    const ImuOnlyResult r_off = estimate_imu_only(trial.imu_femur, trial.imu_tibia, kRateHz, off);
+    const auto t2 = std::chrono::steady_clock::now();
+    ASSERT_EQ(r.flexion_fusion_deg.size(), r.flexion_deg.size()) << trial.info.id << " " << r.fusion_note;
+    EXPECT_TRUE(r.fusion_note.empty()) << r.fusion_note;
+    EXPECT_GT(r.fusion_windows, 0) << trial.info.id;
+    EXPECT_LT(r.flexion_fusion_rmse_deg, kFusionAgreementDeg) << trial.info.id;
+    EXPECT_GT(r.flexion_fusion_correlation, kFusionCorrelationMin) << trial.info.id;
+    EXPECT_TRUE(r_off.flexion_fusion_deg.empty());
+    EXPECT_EQ(r_off.flexion_deg, r.flexion_deg);  // the cross-check leaves the flexion alone
+    std::printf("%s: fusion vs flexion_deg RMSE %.3f deg, r %.4f, %d windows, acc %d samples; estimate_imu_only "
+                "%.0f ms with, %.0f ms without\n",
+                trial.info.id.c_str(), r.flexion_fusion_rmse_deg, r.flexion_fusion_correlation, r.fusion_windows,
+                r.fusion_acc_samples, std::chrono::duration<double, std::milli>(t1 - t0).count(),
+                std::chrono::duration<double, std::milli>(t2 - t1).count());
+  }
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "imualign/core/butterworth.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/block_bootstrap.h"
+#include "imualign/models/hinge_accelerometer.h"
 #include "imualign/models/knee_2dof.h"
 #include "imualign/models/two_axes_uncertainty.h"
 
@@ -246,6 +247,10 @@ void ImuOnlyOptions::validate(double sample_rate_hz) const {
     if (m != ModelKind::hinge_rotation && m != ModelKind::two_axes && m != ModelKind::two_axes_pca)
       throw std::invalid_argument(fmt::format(
           "ImuOnlyOptions: relative_models may hold hinge_rotation, two_axes and two_axes_pca, got {}", to_string(m)));
+  if (!(fusion_accelerometer_weight > 0.0) || !std::isfinite(fusion_accelerometer_weight))
+    throw std::invalid_argument(fmt::format("ImuOnlyOptions: fusion_accelerometer_weight must be positive, got {}",
+                                            fusion_accelerometer_weight));
+  fusion.validate();
   ActiveWindowOptions a = active;
   a.length = window_length;
   a.validate();
@@ -477,7 +482,10 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   out.flexion_deg.assign(static_cast<std::size_t>(n), kNaN);
   bool any = false;
   for (std::uint8_t v : heading.valid) any = any || v;
-  if (!any) return out;
+  if (!any) {
+    out.fusion_note = "not computed: no relative orientation, so no flexion_deg to cross-check";
+    return out;
+  }
   const HingeAngleResult angle = hinge_flexion_angle(heading.femur_from_tibia, heading.valid, eq2.femur.axis,
                                                      eq2.tibia.axis);
   // Which way is flexion: the recording starts near extension (standing, or the in-vitro rest at extension), a
@@ -486,6 +494,79 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   out.flexion_sign = options.flexion_sign != 0 ? options.flexion_sign : (e.up_rad >= e.down_rad ? 1 : -1);
   for (std::size_t i = 0; i < angle.flexion_rad.size(); ++i)
     out.flexion_deg[i] = out.flexion_sign * angle.flexion_rad[i] * 180.0 / M_PI;
+
+  // 8. The cross-check from gyroscopes and accelerometers alone, about the same axes.
+  if (!options.flexion_fusion) {
+    out.fusion_note = "off (flexion_fusion: false)";
+    return out;
+  }
+  if (!femur.acc_m_s2.allFinite() || !tibia.acc_m_s2.allFinite()) {
+    out.fusion_note = "not computed: an accelerometer series has non-finite samples";
+    return out;
+  }
+  const Series3 dot_f = angular_acceleration(femur.gyr_rad_s, sample_rate_hz);
+  const Series3 dot_t = angular_acceleration(tibia.gyr_rad_s, sample_rate_hz);
+  HingeOptions joint_options = options.hinge;
+  joint_options.accelerometer_weight = options.fusion_accelerometer_weight;
+  std::vector<Eigen::Vector3d> joints_f, joints_t;
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    if (!fits[i].h.identifiable) continue;
+    const std::vector<Eigen::Index>& rows = windows[i].finite;
+    const HingeAccelerometers acc{rows_of(femur.acc_m_s2, rows), rows_of(tibia.acc_m_s2, rows), rows_of(dot_f, rows),
+                                  rows_of(dot_t, rows)};
+    const HingeResult h = estimate_hinge_norm(rows_of(w_f, rows), rows_of(w_t, rows), acc, joint_options);
+    if (!h.joint_femur_in_sensor || !h.joint_tibia_in_sensor || !h.joint_femur_in_sensor->allFinite() ||
+        !h.joint_tibia_in_sensor->allFinite())
+      continue;
+    joints_f.push_back(*h.joint_femur_in_sensor);
+    joints_t.push_back(*h.joint_tibia_in_sensor);
+  }
+  if (joints_f.empty()) {
+    out.fusion_note = "not computed: no identifiable window gave joint positions";
+    return out;
+  }
+  const auto median = [](std::vector<Eigen::Vector3d> v) {
+    Eigen::Vector3d m;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> x;
+      for (const Eigen::Vector3d& p : v) x.push_back(p[c]);
+      std::sort(x.begin(), x.end());
+      const std::size_t h = x.size() / 2;
+      m[c] = x.size() % 2 ? x[h] : 0.5 * (x[h - 1] + x[h]);
+    }
+    return m;
+  };
+  out.fusion_windows = static_cast<int>(joints_f.size());
+  out.fusion_joint_femur_in_sensor = median(joints_f);
+  out.fusion_joint_tibia_in_sensor = median(joints_t);
+  HingeAngleFusionOptions fusion = options.fusion;
+  fusion.bend_sign = out.flexion_sign;
+  const HingeAngleFusionResult fused = hinge_flexion_angle_fusion(
+      femur.gyr_rad_s, tibia.gyr_rad_s, femur.acc_m_s2, tibia.acc_m_s2, sample_rate_hz, eq2.femur.axis,
+      eq2.tibia.axis, out.fusion_joint_femur_in_sensor, out.fusion_joint_tibia_in_sensor, fusion);
+  out.fusion_acc_samples = fused.acc_samples_used;
+  out.flexion_fusion_deg.resize(fused.flexion_rad.size());
+  for (std::size_t i = 0; i < fused.flexion_rad.size(); ++i) out.flexion_fusion_deg[i] = fused.flexion_rad[i] * 180.0 / M_PI;
+  // Agreement after removing the mean difference (the two zeros differ: heading's first valid sample, the first one).
+  std::vector<double> a, b;
+  for (std::size_t i = 0; i < out.flexion_deg.size(); ++i)
+    if (std::isfinite(out.flexion_deg[i]) && std::isfinite(out.flexion_fusion_deg[i])) {
+      a.push_back(out.flexion_deg[i]);
+      b.push_back(out.flexion_fusion_deg[i]);
+    }
+  if (a.size() >= 2) {
+    double ma = 0.0, mb = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
+    ma /= static_cast<double>(a.size());
+    mb /= static_cast<double>(a.size());
+    double see = 0.0, saa = 0.0, sbb = 0.0, sab = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double da = a[i] - ma, db = b[i] - mb;
+      see += (db - da) * (db - da), saa += da * da, sbb += db * db, sab += da * db;
+    }
+    out.flexion_fusion_rmse_deg = std::sqrt(see / static_cast<double>(a.size()));
+    out.flexion_fusion_correlation = saa > 0.0 && sbb > 0.0 ? sab / std::sqrt(saa * sbb) : kNaN;
+  }
   return out;
 }
 

@@ -11,7 +11,10 @@
 //      no window is ok, of the identifiable ones, and said so (trusted == false);
 //   6. Eq. (3) (hinge_rotation) and the two-axes models per window on that relative orientation, with their
 //      verdicts and consensus, and the angle between their femur axis and Eq. (2)'s;
-//   7. the flexion angle per sample about Eq. (2)'s consensus axes (orientation/hinge_angle.h).
+//   7. the flexion angle per sample about Eq. (2)'s consensus axes (orientation/hinge_angle.h);
+//   8. a cross-check of it from the gyroscopes and accelerometers alone, without the 6D orientations and heading
+//      (orientation/hinge_angle_fusion.h, Seel et al. 2014), about the same axes, with the joint positions from
+//      Eq. (2) plus the accelerometer term on the identifiable windows (models/hinge_accelerometer.h).
 #include <limits>
 #include <string>
 #include <vector>
@@ -22,6 +25,7 @@
 #include "imualign/models/trust.h"
 #include "imualign/models/two_axes.h"
 #include "imualign/orientation/hinge_angle.h"
+#include "imualign/orientation/hinge_angle_fusion.h"
 #include "imualign/orientation/hinge_heading.h"
 #include "imualign/orientation/vqf_basic.h"
 #include "imualign/pipeline/window_selection.h"
@@ -61,6 +65,12 @@ struct ImuOnlyOptions {
   int flexion_sign = 0;
   int tibia_sign = 0;        ///< +1 or -1 forces the tibia axis's sign against j_F; 0 (default): chosen by the data
   double sign_margin = 0.1;  ///< relative difference of the two sign residuals below which the sign is ambiguous
+  /// Step 8, the gyroscope-accelerometer flexion: computed when true (default) and both accelerometers are finite.
+  bool flexion_fusion = true;
+  /// w of the joint-position fit of step 8 (HingeOptions::accelerometer_weight), s/m; default 0.3 (docs/models.md,
+  /// measured good on the paper preset).
+  double fusion_accelerometer_weight = 0.3;
+  HingeAngleFusionOptions fusion;  ///< step 8's filter (lambda, threshold); its bend_sign is replaced by flexion_sign
   void validate(double sample_rate_hz) const;  ///< throws std::invalid_argument
 };
 
@@ -135,6 +145,19 @@ struct ImuOnlyResult {
   /// sample is positive: the recording is assumed to start near extension (standing, or the in-vitro rest), a hard
   /// stop the knee bends away from. A recording that starts flexed needs the sign given.
   int flexion_sign = 1;
+  /// Step 8: the flexion from gyroscopes and accelerometers alone, per input sample, deg, the sign of flexion_deg, 0
+  /// at the first sample; empty when not computed (fusion_note says why).
+  std::vector<double> flexion_fusion_deg;
+  /// Its agreement with flexion_deg over the samples where both are known: RMSE after removing the mean difference,
+  /// deg, and the Pearson correlation; NaN when not computed.
+  double flexion_fusion_rmse_deg = std::numeric_limits<double>::quiet_NaN();
+  double flexion_fusion_correlation = std::numeric_limits<double>::quiet_NaN();
+  int fusion_windows = 0;          ///< identifiable Eq. (2) windows whose joint positions entered the median
+  int fusion_acc_samples = 0;      ///< samples where the accelerometer angle entered the filter
+  /// The joint positions used (component-wise median over those windows), m; NaN when not computed.
+  Eigen::Vector3d fusion_joint_femur_in_sensor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d fusion_joint_tibia_in_sensor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::string fusion_note;  ///< "" when computed; else why not
   int windows_without_motion = 0;    ///< Eq. (2) windows
   int windows_not_identifiable = 0;  ///< moving, but not identifiable
   /// Per-axis gyroscope noise sd of what the models see (after the low-pass), RMS of the two IMUs': the residual

@@ -118,6 +118,7 @@ TrialKneeAngles trial_knee_angles(const Trial& trial, const RotationSeries& lab_
   imu.lowpass_hz = options.lowpass_hz;
   imu.lowpass_order = options.lowpass_order;
   imu.relative_models.clear();  // the flexion needs Eq. (2)'s axes and the heading only
+  imu.flexion_fusion = false;   // and not the gyroscope-accelerometer cross-check
   if (!options.window_starts.empty()) {
     imu.windows = ImuOnlyWindows::given;
     imu.starts = options.window_starts;

@@ -484,6 +484,7 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
     o.two_axes = options.two_axes;
     o.relative_models = relative;
     o.trust = options.trust;
+    o.flexion_fusion = false;  // the cross-check is estimate's (results/angles.csv has a fixed header)
     try {
       per_trial[i] = estimate_imu_only(trial.imu_femur, trial.imu_tibia, study.sample_rate_hz, o);
     } catch (const std::invalid_argument& e) {
