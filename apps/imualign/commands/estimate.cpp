@@ -116,9 +116,12 @@ std::string windows_csv(const ImuOnlyResult& r) {
 }
 
 std::string angles_csv(const ImuOnlyResult& r, const Eigen::VectorXd& time_s) {
-  std::string s = "sample,time_s,flexion_deg\n";
+  // flexion_fusion_deg: the gyroscope-accelerometer cross-check (orientation/hinge_angle_fusion.h), empty cells
+  // where it was not computed.
+  std::string s = "sample,time_s,flexion_deg,flexion_fusion_deg\n";
+  const auto fused = [&](std::size_t i) { return i < r.flexion_fusion_deg.size() ? num(r.flexion_fusion_deg[i]) : ""; };
   for (std::size_t i = 0; i < r.flexion_deg.size(); ++i)
-    s += fmt::format("{},{},{}\n", i, num(time_s[static_cast<Eigen::Index>(i)]), num(r.flexion_deg[i]));
+    s += fmt::format("{},{},{},{}\n", i, num(time_s[static_cast<Eigen::Index>(i)]), num(r.flexion_deg[i]), fused(i));
   return s;
 }
 
@@ -213,6 +216,23 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                        {finite_or_null(r.sign_minor_excursion_deg[0]), finite_or_null(r.sign_minor_excursion_deg[1])}},
                       {"flexion_sign", r.flexion_sign},
                       {"model", "hinge_norm"}};
+  // The gyroscope-accelerometer flexion against flexion_deg, after removing a constant.
+  j["flexion_fusion"] = {{"computed", !r.flexion_fusion_deg.empty()},
+                         {"note", r.fusion_note},
+                         {"rmse_deg", finite_or_null(r.flexion_fusion_rmse_deg)},
+                         {"correlation", finite_or_null(r.flexion_fusion_correlation)},
+                         {"windows", r.fusion_windows},
+                         {"acc_samples", r.fusion_acc_samples},
+                         {"acc_weight", options.fusion.acc_weight},
+                         {"min_projected_acc_m_s2", options.fusion.min_projected_acc_m_s2},
+                         {"joint_femur_in_sensor_m",
+                          {finite_or_null(r.fusion_joint_femur_in_sensor.x()),
+                           finite_or_null(r.fusion_joint_femur_in_sensor.y()),
+                           finite_or_null(r.fusion_joint_femur_in_sensor.z())}},
+                         {"joint_tibia_in_sensor_m",
+                          {finite_or_null(r.fusion_joint_tibia_in_sensor.x()),
+                           finite_or_null(r.fusion_joint_tibia_in_sensor.y()),
+                           finite_or_null(r.fusion_joint_tibia_in_sensor.z())}}};
   j["models"] = nlohmann::json::array();
   for (const ImuOnlyModel& m : r.models) j["models"].push_back(model_json(m));
   StagedFolder staged(out);
@@ -274,6 +294,12 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
       fmt::print("  flexion (relative to the first sample): 5th-95th percentile {:.1f} to {:.1f} deg over {} samples\n",
                  flex[flex.size() / 20], flex[flex.size() * 19 / 20], flex.size());
     }
+    if (!r.flexion_fusion_deg.empty())
+      fmt::print("  gyroscope-accelerometer flexion (cross-check): RMSE {:.2f} deg after removing a constant, "
+                 "correlation {:.3f}\n",
+                 r.flexion_fusion_rmse_deg, r.flexion_fusion_correlation);
+    else
+      fmt::print("  gyroscope-accelerometer flexion: {}\n", r.fusion_note);
     fmt::print("results in {}\n", o.out);
   }
   return kSuccess;
