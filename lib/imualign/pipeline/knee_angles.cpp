@@ -120,6 +120,7 @@ TrialKneeAngles trial_knee_angles(const Trial& trial, const RotationSeries& lab_
   imu.tibia_sign = options.tibia_sign;
   imu.flexion_sign = options.flexion_sign;
   imu.relative_models.clear();  // the flexion needs Eq. (2)'s axes and the heading only
+  imu.flexion_fusion = false;   // and not the gyroscope-accelerometer cross-check
   if (!options.window_starts.empty()) {
     imu.windows = ImuOnlyWindows::given;
     imu.starts = options.window_starts;

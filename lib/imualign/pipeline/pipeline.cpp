@@ -486,6 +486,7 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
     o.trust = options.trust;
     o.tibia_sign = options.angles.tibia_sign;
     o.flexion_sign = options.angles.flexion_sign;
+    o.flexion_fusion = false;  // the cross-check is estimate's (results/angles.csv has a fixed header)
     try {
       per_trial[i] = estimate_imu_only(trial.imu_femur, trial.imu_tibia, study.sample_rate_hz, o);
     } catch (const std::invalid_argument& e) {
