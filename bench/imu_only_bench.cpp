@@ -1,6 +1,7 @@
 // The IMU-only path (`imualign estimate`, pipeline/imu_only.h) on one 30 s, 100 Hz phantom trial pair (3000
 // samples): the target is <= 50 ms. Variants: Eq. (2) alone and with the relative models (Eq. 3, two_axes,
-// two_axes_pca with their bootstrap uncertainty), consecutive and active windows, one or two heading passes.
+// two_axes_pca with their bootstrap uncertainty), consecutive and active windows, one or two heading passes, with and
+// without the gyroscope-accelerometer cross-check.
 #include <benchmark/benchmark.h>
 
 #include "imualign/pipeline/imu_only.h"
@@ -14,13 +15,15 @@ const Trial& paper_trial() {
   return study.study.trials.front();
 }
 
-// Arguments: relative models (0: Eq. 2 only, 1: all three), windows (0: consecutive, 1: active), heading passes.
+// Arguments: relative models (0: Eq. 2 only, 1: all three), windows (0: consecutive, 1: active), heading passes,
+// the gyroscope-accelerometer flexion cross-check (0: off, 1: on, the default).
 void BM_EstimateImuOnlyTrial(benchmark::State& state) {
   const Trial& trial = paper_trial();
   ImuOnlyOptions options;
   if (state.range(0) == 0) options.relative_models.clear();
   options.windows = state.range(1) == 0 ? ImuOnlyWindows::consecutive : ImuOnlyWindows::active;
   options.heading_passes = static_cast<int>(state.range(2));
+  options.flexion_fusion = state.range(3) != 0;
   std::size_t windows = 0;
   for (auto _ : state) {
     const ImuOnlyResult r = estimate_imu_only(trial.imu_femur, trial.imu_tibia, 100.0, options);
@@ -32,11 +35,13 @@ void BM_EstimateImuOnlyTrial(benchmark::State& state) {
   state.SetLabel("items = samples");
 }
 BENCHMARK(BM_EstimateImuOnlyTrial)
-    ->ArgNames({"relative", "active", "passes"})
-    ->Args({0, 0, 1})
-    ->Args({1, 0, 1})
-    ->Args({1, 1, 1})
-    ->Args({1, 1, 2})
+    ->ArgNames({"relative", "active", "passes", "fusion"})
+    ->Args({0, 0, 1, 0})
+    ->Args({1, 0, 1, 0})
+    ->Args({1, 1, 1, 0})
+    ->Args({1, 1, 2, 0})
+    ->Args({1, 1, 1, 1})
+    ->Args({1, 0, 1, 1})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
