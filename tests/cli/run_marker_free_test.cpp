@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
-#include <regex>
 
 #include "support/command.h"
 #include "support/real_data.h"
@@ -30,12 +29,19 @@ using testing::run_imualign;
 constexpr double kEq3FemurSpreadDeg = 5.0;
 constexpr double kEq2FemurSpreadDeg = 9.0;
 
+// Every occurrence of `from` in `s` replaced by `to`.
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
+}
+
 // The sample study without its specimen and markers: a marker-free study of the same IMU recordings.
 void make_marker_free(const fs::path& dir) {
   testing::edit_file(dir, "study.yaml", [](std::string& s) {
-    s = std::regex_replace(s, std::regex("specimen: specimen.yaml\n"), "");
-    s = std::regex_replace(s, std::regex(", markers: mm\\}"), "}");
-    s = std::regex_replace(s, std::regex("    markers: trials/T[0-9]+/markers.csv\n"), "");
+    replace_all(s, "specimen: specimen.yaml\n", "");
+    replace_all(s, ", markers: mm}", "}");
+    for (int trial = 1; trial <= 18; ++trial)
+      replace_all(s, fmt::format("    markers: trials/T{:02d}/markers.csv\n", trial), "");
   });
 }
 
