@@ -27,6 +27,10 @@ PhantomStudy resting_start_study() {
   return phantom;
 }
 
+// Eq. (2) on the hinge preset's moving windows: the phantom's bone-pin noise leaves it within hundredths of a degree
+// of the true axis (tests/pipeline/pipeline_phantom_test.cpp); 1 deg says "the right axis", not a precision claim.
+constexpr double kHingeAxisDeg = 1.0;
+
 double mechanical_error_deg(const WindowRecord& r, const PhantomTruth& truth) {
   return axis_angle_deg(r.axis_in_sensor, r.axis == AnatomicalAxis::femur_flexion ? truth.femur.axis_in_sensor
                                                                                    : truth.tibia.axis_in_sensor);
@@ -66,7 +70,7 @@ TEST(PipelineWindows, ActiveWindowsSkipTheRest) {
     EXPECT_NE(r.trust, Trust::no_motion) << r.trial.id << " w" << r.window;
     EXPECT_TRUE(r.axis_in_sensor.allFinite());
     if (r.model == ModelKind::hinge_norm) {
-      EXPECT_LT(mechanical_error_deg(r, phantom.truth), 1.0) << r.trial.id << " w" << r.window;
+      EXPECT_LT(mechanical_error_deg(r, phantom.truth), kHingeAxisDeg) << r.trial.id << " w" << r.window;
     }
   }
 }
@@ -119,7 +123,8 @@ TEST(PipelineWindows, ModelLowPassRemovesSkinWobble) {
   constexpr double kWobbleDamageDeg = 10.0;      // the wobble is a gross error without the filter
   constexpr double kFilterCostDeg = 2.0;         // the low-pass's own cost on the hinge preset's fast trials
   constexpr double kWobbleLeftoverDeg = 0.6;     // 1 % of the wobble passes the filter
-  EXPECT_LT(clean_raw, 0.01);
+  constexpr double kCleanRawDeg = 0.01;          // measured 0.001 deg: Eq. (2) on the clean hinge, unfiltered
+  EXPECT_LT(clean_raw, kCleanRawDeg);
   EXPECT_GT(wobbly_raw, kWobbleDamageDeg);
   EXPECT_LT(clean_filtered, kFilterCostDeg);
   EXPECT_LT(wobbly_filtered, clean_filtered + kWobbleLeftoverDeg);
