@@ -27,8 +27,8 @@ PhantomStudy resting_start_study() {
   return phantom;
 }
 
-// Eq. (2) on the hinge preset's moving windows: the phantom's bone-pin noise leaves it within hundredths of a degree
-// of the true axis (tests/pipeline/pipeline_phantom_test.cpp); 1 deg says "the right axis", not a precision claim.
+// Eq. (2) on the hinge preset's moving windows: the clean hinge leaves it about 0.001 deg from the true axis
+// (ModelLowPassRemovesSkinWobble below); 1 deg says "the right axis, not a window of rest", not a precision claim.
 constexpr double kHingeAxisDeg = 1.0;
 
 double mechanical_error_deg(const WindowRecord& r, const PhantomTruth& truth) {
