@@ -13,6 +13,7 @@
 #include "imualign/models/hinge_accelerometer.h"
 #include "imualign/models/knee_2dof.h"
 #include "imualign/models/two_axes_uncertainty.h"
+#include "imualign/pipeline/model_lowpass.h"
 
 namespace imualign {
 namespace {
@@ -279,16 +280,11 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   ImuOnlyModel& eq2 = out.models.front();
 
   // 1. The models' gyroscopes, low-passed where asked (dropped samples stay out of the filter's runs).
-  const auto valid_of = [](const Series3& w) {
-    ValidMask v(static_cast<std::size_t>(w.rows()));
-    for (Eigen::Index i = 0; i < w.rows(); ++i) v[static_cast<std::size_t>(i)] = w.row(i).allFinite() ? 1 : 0;
-    return v;
-  };
   Series3 w_f = femur.gyr_rad_s, w_t = tibia.gyr_rad_s;
   if (options.lowpass_hz > 0.0) {
     const LowPassOptions lp{options.lowpass_hz, options.lowpass_order};
-    w_f = filtfilt_lowpass(femur.gyr_rad_s, sample_rate_hz, lp, valid_of(femur.gyr_rad_s));
-    w_t = filtfilt_lowpass(tibia.gyr_rad_s, sample_rate_hz, lp, valid_of(tibia.gyr_rad_s));
+    w_f = lowpass_finite_runs(femur.gyr_rad_s, sample_rate_hz, lp);
+    w_t = lowpass_finite_runs(tibia.gyr_rad_s, sample_rate_hz, lp);
   }
   // The residual ratio's unit: the noise of what the models see (the low-pass lowers it with the residuals).
   const GyroNoiseLevel noise_f = gyro_noise_level(w_f, sample_rate_hz, options.trust);

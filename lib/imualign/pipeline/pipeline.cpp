@@ -15,6 +15,7 @@
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/pipeline/imu_only.h"
+#include "imualign/pipeline/model_lowpass.h"
 #include "imualign/pipeline/window_selection.h"
 #include "imualign/pipeline/window_trust.h"
 
@@ -104,8 +105,7 @@ class ModelSignals {
       : trial_(&trial) {
     if (options.lowpass_hz <= 0.0) return;
     const LowPassOptions lp{options.lowpass_hz, options.lowpass_order};
-    // Gaps (non-finite samples) stay out of the filter's runs and are copied through.
-    const auto filtered = [&](const Series3& x) { return filtfilt_lowpass(x, sample_rate_hz, lp, finite_rows_mask(x)); };
+    const auto filtered = [&](const Series3& x) { return lowpass_finite_runs(x, sample_rate_hz, lp); };
     gyr_femur_ = filtered(trial.imu_femur.gyr_rad_s);
     gyr_tibia_ = filtered(trial.imu_tibia.gyr_rad_s);
     if (accelerometers) {
@@ -121,11 +121,6 @@ class ModelSignals {
   const Series3& acc_tibia() const { return filtered_acc_ ? acc_tibia_ : trial_->imu_tibia.acc_m_s2; }
 
  private:
-  static ValidMask finite_rows_mask(const Series3& x) {
-    ValidMask v(static_cast<std::size_t>(x.rows()));
-    for (Eigen::Index i = 0; i < x.rows(); ++i) v[static_cast<std::size_t>(i)] = x.row(i).allFinite() ? 1 : 0;
-    return v;
-  }
   const Trial* trial_ = nullptr;
   bool filtered_ = false, filtered_acc_ = false;
   Series3 gyr_femur_, gyr_tibia_, acc_femur_, acc_tibia_;

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "imualign/core/butterworth.h"
 #include "imualign/core/error.h"
+#include "imualign/pipeline/model_lowpass.h"
 
 namespace imualign {
 
@@ -73,12 +73,8 @@ std::vector<int> model_window_starts(const WindowSpec& spec, const Trial& trial,
                                      double lowpass_hz, int lowpass_order) {
   if (spec.placement != WindowPlacement::active || lowpass_hz <= 0.0) return trial_window_starts(spec, trial);
   const LowPassOptions lp{lowpass_hz, lowpass_order};
-  const auto filtered = [&](const Series3& x) {
-    ValidMask v(static_cast<std::size_t>(x.rows()));
-    for (Eigen::Index i = 0; i < x.rows(); ++i) v[static_cast<std::size_t>(i)] = x.row(i).allFinite() ? 1 : 0;
-    return filtfilt_lowpass(x, sample_rate_hz, lp, v);
-  };
-  return trial_window_starts(spec, trial, filtered(trial.imu_femur.gyr_rad_s), filtered(trial.imu_tibia.gyr_rad_s));
+  return trial_window_starts(spec, trial, lowpass_finite_runs(trial.imu_femur.gyr_rad_s, sample_rate_hz, lp),
+                             lowpass_finite_runs(trial.imu_tibia.gyr_rad_s, sample_rate_hz, lp));
 }
 
 std::vector<int> trial_window_starts(const WindowSpec& spec, const Trial& trial, const Series3& gyr_femur_rad_s,
