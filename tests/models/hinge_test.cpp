@@ -30,6 +30,9 @@ constexpr double kJacobianRelTol = 1e-6;
 // agree to ~1e-5 deg and the costs to ~1e-10 relative; the required bounds are those of the brief.
 constexpr double kSolverAgreementDeg = 0.01;
 constexpr double kSolverAgreementCostRel = 1e-8;
+// On exact data both loops stop at the rounding floor of a cost evaluation, 1e-14 of the signal energy
+// (1/2 sum |w|^2, a few hundred (rad/s)^2 for these windows): costs of 1e-19 to 1e-12 are all "zero".
+constexpr double kExactDataCostFloor = 1e-11;
 // Re-expressed sensor frames give the same minimum up to the solvers' stopping precision (~1e-7 deg observed).
 constexpr double kInvarianceTolDeg = 1e-4;
 // The runner-up minimum is refined with the screening tolerance (relative decrease 1e-6), so its cost is known to
@@ -191,6 +194,54 @@ TEST(Hinge, GaussNewtonAndNloptReachTheSameMinimum) {
   }
 }
 
+TEST(HingeRotation, ExactHessianReachesTheGaussNewtonMinima) {
+  // The exact-Hessian steps near a minimum change how fast a start converges, not where: over windows of hinge and
+  // of 2-DoF knees (model mismatch: large residuals), noise-free and noisy, planar and 3D femur motion, both loops
+  // find the same minima. Where the data identify the axes: the same best minimum (or, where two minima tie in
+  // cost to the solvers' precision, which a planar femur can make exact, the other one of them) and the same number
+  // of distinct minima; everywhere: a cost no higher than plain Gauss-Newton's.
+  HingeOptions plain;
+  plain.exact_hessian = false;
+  int windows = 0, identifiable = 0, faster = 0;
+  for (std::uint64_t seed = 300; seed < 340; ++seed) {
+    for (const double secondary : {0.0, 0.2}) {
+      for (const int femur_rotations : {1, 3}) {
+        SeededRng rng(seed);
+        KneeMotionSpec spec;
+        spec.noise_rad_s = seed % 2 == 0 ? kNoiseRadS : 0.0;
+        spec.secondary_amplitude_rad = secondary;
+        spec.femur_rotations = femur_rotations;
+        const KneeMotion m = testing::make_knee_motion(rng, spec);
+        SCOPED_TRACE(::testing::Message() << "seed " << seed << ", secondary " << secondary << ", femur rotations "
+                                          << femur_rotations);
+        const HingeResult newton = rotation_fit(m);
+        const HingeResult gn = rotation_fit(m, plain);
+        ++windows;
+        EXPECT_LE(newton.final_cost, gn.final_cost * (1.0 + kSolverAgreementCostRel) + kExactDataCostFloor);
+        if (!gn.identifiable) continue;  // a flat valley: neither loop need converge along it
+        ++identifiable;
+        EXPECT_TRUE(newton.converged) << newton.termination;
+        EXPECT_TRUE(newton.identifiable);
+        EXPECT_EQ(newton.distinct_minima, gn.distinct_minima);
+        EXPECT_NEAR(newton.final_cost, gn.final_cost, kSolverAgreementCostRel * gn.final_cost + kExactDataCostFloor);
+        const bool tie = gn.distinct_minima >= 2 &&
+                         gn.second_minimum_cost - gn.final_cost <= kSolverAgreementCostRel * gn.final_cost;
+        const double femur_deg = axis_angle_deg(newton.axis_femur_in_sensor, gn.axis_femur_in_sensor);
+        if (tie && femur_deg > kSolverAgreementDeg) {
+          EXPECT_NEAR(femur_deg, gn.second_minimum_angle_deg, kSolverAgreementDeg);
+        } else {
+          EXPECT_LE(femur_deg, kSolverAgreementDeg);
+          EXPECT_THAT(newton.axis_tibia_in_sensor, AxisNearDeg(gn.axis_tibia_in_sensor, kSolverAgreementDeg));
+        }
+        if (newton.iterations < gn.iterations) ++faster;
+      }
+    }
+  }
+  EXPECT_EQ(windows, 160);
+  EXPECT_GE(identifiable, 150);
+  EXPECT_GT(faster, 0);  // the exact Hessian is in use
+}
+
 TEST(HingeRotation, SignFlipEscapesTheFlippedTibiaMinimum) {
   // Eq. (3) is not invariant to flipping one axis. With weak femur excitation (two femur rotations of 0.2 rad) it
   // has a local minimum with j_F ~80 deg off and j_T flipped; about half of random single starts end there.
@@ -321,6 +372,9 @@ TEST(Hinge, StoppingRuleDoesNotScaleWithTheNumberOfSamples) {
   }
   HingeOptions single;  // one start: multi-start screening thins by a stride that depends on N
   single.multi_starts = 0;
+  // No sign-flip run either: Eq. (3)'s flip run from this start returns to the same minimum, and which of two runs
+  // at one minimum ranks first is decided by rounding, not by the stopping rule.
+  single.sign_flip = false;
   single.data_driven_start = false;
   single.initial_axis_femur = Eigen::Vector3d(1.0, 2.0, 3.0);
   single.initial_axis_tibia = Eigen::Vector3d(-1.0, 0.5, 2.0);

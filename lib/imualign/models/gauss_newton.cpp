@@ -29,10 +29,12 @@ GaussNewtonSettings screening_settings(const GaussNewtonSettings& settings) {
 }
 
 Eigen::Vector4d gauss_newton_step(const Eigen::Matrix4d& jtj, const Eigen::Vector4d& jte, double relative_cutoff) {
-  const Eigen::LDLT<Eigen::Matrix4d> ldlt(jtj);
-  const Eigen::Vector4d d = ldlt.vectorD();
-  if (ldlt.info() == Eigen::Success && d.minCoeff() > 1e3 * relative_cutoff * d.maxCoeff()) {
-    return ldlt.solve(-jte);
+  // Cholesky without pivoting (J^T J is symmetric positive semi-definite; Eigen's fixed-size LLT is several times
+  // cheaper than its pivoting LDLT, and this solve runs once per Gauss-Newton iteration). Its pivots are L_ii^2.
+  const Eigen::LLT<Eigen::Matrix4d> llt(jtj);
+  if (llt.info() == Eigen::Success) {
+    const Eigen::Vector4d d = llt.matrixLLT().diagonal().cwiseAbs2();
+    if (d.minCoeff() > 1e3 * relative_cutoff * d.maxCoeff()) return llt.solve(-jte);
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(jtj);
   const Eigen::Vector4d lambda = eig.eigenvalues();
@@ -55,9 +57,19 @@ AxisPairRun gauss_newton(const AxisPairProblem& problem, const AxisPair& start, 
   const double floor = kRoundingFloor * energy;
   for (int it = 1; it <= settings.max_iterations; ++it) {
     run.iterations = it;
-    const Eigen::Vector4d step = gauss_newton_step(jtj, jte, settings.pseudo_inverse_cutoff);
+    Eigen::Vector4d step = gauss_newton_step(jtj, jte, settings.pseudo_inverse_cutoff);
+    if (settings.exact_hessian && step.cwiseAbs().maxCoeff() < settings.newton_radius_rad) {
+      Eigen::Matrix4d hessian;
+      if (problem.hessian_at(cf, ct, hessian)) {
+        const Eigen::LLT<Eigen::Matrix4d> llt(hessian);
+        if (llt.info() == Eigen::Success) {
+          const Eigen::Vector4d d = llt.matrixLLT().diagonal().cwiseAbs2();
+          if (d.minCoeff() > 1e3 * settings.pseudo_inverse_cutoff * d.maxCoeff()) step = llt.solve(-jte);
+        }
+      }
+    }
     const double slope = jte.dot(step);     // directional derivative of the cost along the step (<= 0)
-    const double predicted = -0.5 * slope;  // decrease predicted by the Gauss-Newton model
+    const double predicted = -0.5 * slope;  // decrease predicted by the quadratic model (Gauss-Newton or Newton)
     if (predicted <= settings.relative_tolerance * cost + floor) {
       run.converged = true;
       run.termination = "converged: predicted decrease below the relative tolerance";

@@ -33,6 +33,11 @@ class AxisPairProblem {
   /// Returns the cost at the chart centres; fills J^T J and J^T e, J the Jacobian w.r.t. (a_F, b_F, a_T, b_T).
   virtual double linearize_at(const SphereChart& femur, const SphereChart& tibia, Eigen::Matrix4d& jtj,
                               Eigen::Vector4d& jte) const = 0;
+  /// The exact Hessian of the cost in the charts centred at the axes, where the model has it in closed form
+  /// (Eq. 3: sphere_quadratic.h); false (the default) when it does not, and the loop stays Gauss-Newton.
+  virtual bool hessian_at(const SphereChart& /*femur*/, const SphereChart& /*tibia*/, Eigen::Matrix4d& /*hessian*/) const {
+    return false;
+  }
   double linearize(const AxisPair& axes, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const {
     return linearize_at(chart_at(axes.femur), chart_at(axes.tibia), jtj, jte);
   }
@@ -48,6 +53,11 @@ struct GaussNewtonSettings {
   /// pseudo-inverse): 1e-12 only guards rank loss; a model may raise it to its identifiability ratio so that no step
   /// is taken along directions the data do not constrain (where it would only follow the noise).
   double pseudo_inverse_cutoff = 1e-12;
+  /// Near a minimum (a Gauss-Newton step below newton_radius_rad in every tangent angle), step with the problem's
+  /// exact Hessian when it has one and it is positive definite there: quadratic instead of linear convergence at
+  /// large-residual minima. Far from a minimum the step stays Gauss-Newton's, so a start falls into the same basin.
+  bool exact_hessian = true;
+  double newton_radius_rad = 0.1;
 };
 
 /// Screening runs only need to find the basin: a loose relative tolerance and a short iteration cap.
@@ -65,7 +75,7 @@ struct AxisPairRun {
   int iterations = 0;
 };
 
-/// Solves J^T J step = -J^T e: Cholesky (LDLT) when J^T J is well conditioned (pivots above 1e3 cutoff times the
+/// Solves J^T J step = -J^T e: Cholesky (LLT) when J^T J is well conditioned (pivots above 1e3 cutoff times the
 /// largest), else the pseudo-inverse from the eigen-decomposition (eigenvalues below cutoff lambda_max dropped), so
 /// rank loss gives a finite step.
 Eigen::Vector4d gauss_newton_step(const Eigen::Matrix4d& jtj, const Eigen::Vector4d& jte, double cutoff = 1e-12);

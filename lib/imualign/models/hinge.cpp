@@ -16,6 +16,7 @@
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/gauss_newton.h"
 #include "imualign/models/sphere_chart.h"
+#include "imualign/models/sphere_quadratic.h"
 
 namespace imualign {
 
@@ -53,7 +54,13 @@ void HingeOptions::validate() const {
 namespace {
 
 GaussNewtonSettings gauss_newton_settings(const HingeOptions& o) {
-  return {o.max_iterations, o.relative_tolerance, o.armijo_c1, o.max_backtracks};
+  GaussNewtonSettings s;
+  s.max_iterations = o.max_iterations;
+  s.relative_tolerance = o.relative_tolerance;
+  s.armijo_c1 = o.armijo_c1;
+  s.max_backtracks = o.max_backtracks;
+  s.exact_hessian = o.exact_hessian;
+  return s;
 }
 
 // NLopt: re-centre the chart and restart while the solution lies farther than this (rad) from the chart centre,
@@ -201,19 +208,37 @@ class NormProblem final : public HingeProblem {
 // exactly from M (J^T J = T^T M T, J^T e = T^T M z with T the chart tangents), at O(1) cost per iteration.
 class RotationProblem final : public HingeProblem {
  public:
+  // One pass over the window: R_t as matrices (for cost()), M, and the relative rate's scatter matrices and RMS
+  // (the no-motion check and the data-driven start).
   RotationProblem(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries& tibia_from_femur)
       : omega_femur_(omega_femur), omega_tibia_(omega_tibia), tibia_from_femur_(tibia_from_femur) {
     // A_t = [-R S_F, S_T] with S = [w]_x. Blocks of A^T A: S_F^T S_F = |w_F|^2 I - w_F w_F^T (R drops out),
     // S_T^T S_T likewise, and the cross block -S_F^T R^T S_T = [w_F]_x [v]_x R^T = (v w_F^T - (w_F.v) I) R^T
-    // with v = R^T w_T.
-    const Eigen::Matrix3d scatter_f = omega_femur.transpose() * omega_femur;
-    const Eigen::Matrix3d scatter_t = omega_tibia.transpose() * omega_tibia;
+    // with v = R^T w_T, i.e. v (R w_F)^T - (w_F.v) R^T. All sums in fixed-size products (a dynamic-size w^T w
+    // product goes through Eigen's general matrix product, whose set-up costs more than these 3x3 sums).
+    const Eigen::Index n = omega_femur.rows();
+    rotations_.resize(static_cast<std::size_t>(n));
+    Eigen::Matrix3d scatter_f = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d scatter_t = Eigen::Matrix3d::Zero();
     Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
-    for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
-      const Eigen::Matrix3d rt = tibia_from_femur[static_cast<std::size_t>(t)].toRotationMatrix().transpose();
+    relative_scatter_tibia_.setZero();
+    relative_scatter_femur_.setZero();
+    for (Eigen::Index t = 0; t < n; ++t) {
+      const Eigen::Matrix3d r = tibia_from_femur[static_cast<std::size_t>(t)].toRotationMatrix();
+      rotations_[static_cast<std::size_t>(t)] = r;
       const Eigen::Vector3d wf = omega_femur.row(t).transpose();
-      const Eigen::Vector3d v = rt * omega_tibia.row(t).transpose();
-      cross.noalias() += (v * wf.transpose() - wf.dot(v) * Eigen::Matrix3d::Identity()) * rt;
+      const Eigen::Vector3d wt = omega_tibia.row(t).transpose();
+      scatter_f.noalias() += wf * wf.transpose();
+      scatter_t.noalias() += wt * wt.transpose();
+      const Eigen::Vector3d v = r.transpose() * wt;
+      const Eigen::Vector3d rwf = r * wf;
+      cross.noalias() += v * rwf.transpose();
+      cross.noalias() -= wf.dot(v) * r.transpose();
+      // The relative rate w_T - R w_F in the tibia frame, and R^T of it (= v - w_F) in the femur frame.
+      const Eigen::Vector3d rel_t = wt - rwf;
+      const Eigen::Vector3d rel_f = v - wf;
+      relative_scatter_tibia_.noalias() += rel_t * rel_t.transpose();
+      relative_scatter_femur_.noalias() += rel_f * rel_f.transpose();
     }
     m_.setZero();
     m_.topLeftCorner<3, 3>() = scatter_f.trace() * Eigen::Matrix3d::Identity() - scatter_f;
@@ -222,14 +247,21 @@ class RotationProblem final : public HingeProblem {
     m_.bottomLeftCorner<3, 3>() = cross.transpose();
   }
 
+  /// RMS of the relative rate w_T - R w_F (rad/s).
+  double relative_rate_rms() const {
+    return std::sqrt(relative_scatter_tibia_.trace() / static_cast<double>(omega_femur_.rows()));
+  }
+  /// sum v v^T of the relative rate in the tibia and in the femur sensor frame.
+  const Eigen::Matrix3d& relative_scatter_tibia() const { return relative_scatter_tibia_; }
+  const Eigen::Matrix3d& relative_scatter_femur() const { return relative_scatter_femur_; }
+
   double cost(const AxisPair& axes) const override {
     // Summed from the residuals rather than the quadratic form, which cancels to rounding near a zero minimum.
     double sum = 0.0;
     for (Eigen::Index t = 0; t < omega_femur_.rows(); ++t) {
       const Eigen::Vector3d wf = omega_femur_.row(t).transpose();
       const Eigen::Vector3d wt = omega_tibia_.row(t).transpose();
-      sum +=
-          (wt.cross(axes.tibia) - tibia_from_femur_[static_cast<std::size_t>(t)] * wf.cross(axes.femur)).squaredNorm();
+      sum += (wt.cross(axes.tibia) - rotations_[static_cast<std::size_t>(t)] * wf.cross(axes.femur)).squaredNorm();
     }
     return 0.5 * sum;
   }
@@ -242,17 +274,14 @@ class RotationProblem final : public HingeProblem {
   }
 
   double linearize_at(const SphereChart& cf, const SphereChart& ct, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte) const override {
-    Eigen::Matrix<double, 6, 4> tangents = Eigen::Matrix<double, 6, 4>::Zero();
-    tangents.block<3, 1>(0, 0) = cf.t1;
-    tangents.block<3, 1>(0, 1) = cf.t2;
-    tangents.block<3, 1>(3, 2) = ct.t1;
-    tangents.block<3, 1>(3, 3) = ct.t2;
-    Eigen::Matrix<double, 6, 1> z;
-    z << cf.j, ct.j;
-    const Eigen::Matrix<double, 6, 1> mz = m_ * z;
-    jtj = tangents.transpose() * m_ * tangents;
-    jte = tangents.transpose() * mz;
-    return std::max(0.0, 0.5 * z.dot(mz));
+    return sphere_pair_quadratic(m_, cf, ct, jtj, jte);
+  }
+
+  bool hessian_at(const SphereChart& cf, const SphereChart& ct, Eigen::Matrix4d& hessian) const override {
+    Eigen::Matrix4d jtj;
+    Eigen::Vector4d jte;
+    sphere_pair_quadratic(m_, cf, ct, jtj, jte, &hessian);
+    return true;
   }
 
   bool flip_changes_cost() const override { return true; }
@@ -280,7 +309,9 @@ class RotationProblem final : public HingeProblem {
   const Series3& omega_femur_;
   const Series3& omega_tibia_;
   const RotationSeries& tibia_from_femur_;
-  Eigen::Matrix<double, 6, 6> m_;
+  std::vector<Eigen::Matrix3d> rotations_;  // R_t
+  Matrix6d m_;
+  Eigen::Matrix3d relative_scatter_tibia_, relative_scatter_femur_;
 };
 
 // NLopt LBFGS on the same cost, evaluated through the public residual functions in a chart centred at the current
@@ -343,7 +374,8 @@ void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const 
             fmt::format("hinge model: {} relative orientations for {} samples", tibia_from_femur->size(),
                         omega_femur.rows()));
     for (const auto& q : *tibia_from_femur) {
-      if (!q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 2e-6) {
+      // A non-finite coefficient makes the squared norm NaN or infinite, which fails the comparison too.
+      if (!(std::abs(q.squaredNorm() - 1.0) <= 2e-6)) {
         throw InputError("hinge model: relative orientation is not a unit quaternion");
       }
     }
@@ -515,15 +547,8 @@ HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const 
                                     const RotationSeries& tibia_sensor_from_femur_sensor, const HingeOptions& options) {
   options.validate();
   check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
-  // Relative rate w_T - R w_F in the tibia sensor frame; its scatter also gives the data-driven start.
-  Series3 relative_in_tibia(omega_femur_in_sensor.rows(), 3);
-  for (Eigen::Index t = 0; t < omega_femur_in_sensor.rows(); ++t) {
-    relative_in_tibia.row(t) =
-        (omega_tibia_in_sensor.row(t).transpose() -
-         tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)] * omega_femur_in_sensor.row(t).transpose())
-            .transpose();
-  }
-  const double relative_rate = rms_rate(relative_in_tibia);
+  const RotationProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  const double relative_rate = problem.relative_rate_rms();
   if (relative_rate < options.min_rate_rad_s) {
     const bool still =
         std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) < options.min_rate_rad_s;
@@ -535,19 +560,12 @@ HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const 
   if (options.initial_axis_femur) starts.push_back({*options.initial_axis_femur, *options.initial_axis_tibia});
   if (options.data_driven_start) {
     // For a hinge, the relative rate is along j_T in the tibia frame and along R^T j_T in the femur frame.
-    const Eigen::Vector3d jt = principal_direction(relative_in_tibia.transpose() * relative_in_tibia);
-    Eigen::Matrix3d scatter_f = Eigen::Matrix3d::Zero();
-    for (Eigen::Index t = 0; t < relative_in_tibia.rows(); ++t) {
-      const Eigen::Vector3d v = tibia_sensor_from_femur_sensor[static_cast<std::size_t>(t)].conjugate() *
-                                relative_in_tibia.row(t).transpose();
-      scatter_f.noalias() += v * v.transpose();
-    }
-    Eigen::Vector3d jf = principal_direction(scatter_f);
+    const Eigen::Vector3d jt = principal_direction(problem.relative_scatter_tibia());
+    Eigen::Vector3d jf = principal_direction(problem.relative_scatter_femur());
     if ((tibia_sensor_from_femur_sensor.front() * jf).dot(jt) < 0.0) jf = -jf;
     starts.push_back({jf, jt});
   }
   for (const AxisPair& s : quasi_random_starts(options.multi_starts)) starts.push_back(s);
-  const RotationProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   return solve(problem, omega_femur_in_sensor, omega_tibia_in_sensor, starts, options);
 }
 

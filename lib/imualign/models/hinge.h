@@ -37,6 +37,9 @@ struct HingeOptions {
   int screening_samples = 100;
   bool sign_flip = true;          ///< Eq. (3): re-run every start's minimum from (j_F, -j_T); Eq. (2) is flip-invariant
   bool data_driven_start = true;  ///< Eq. (3): first start from the principal relative-rate directions
+  /// Eq. (3), Gauss-Newton: near a minimum, step with the cost's exact Hessian (sphere_quadratic.h), which converges
+  /// quadratically also at the large-residual flipped-tibia minimum; false: plain Gauss-Newton throughout.
+  bool exact_hessian = true;
   std::optional<Eigen::Vector3d> initial_axis_femur;  ///< extra first start (both initial axes must be given)
   std::optional<Eigen::Vector3d> initial_axis_tibia;
   /// w: weight of the accelerometer residuals (hinge_accelerometer.h) against the gyroscope ones; s/m (a ratio of

@@ -367,8 +367,12 @@ Knee2DofResult estimate_knee_2dof(const Series3& omega_femur_in_sensor, const Se
   }
   // No steps along directions below the identifiability ratio: a free axis (pure flexion leaves k free) would
   // otherwise follow the noise towards l || R_t k, where n_t can fit the noise.
-  const GaussNewtonSettings settings{options.max_iterations, options.relative_tolerance, options.armijo_c1,
-                                     options.max_backtracks, std::max(options.min_condition_ratio, 1e-12)};
+  GaussNewtonSettings settings;
+  settings.max_iterations = options.max_iterations;
+  settings.relative_tolerance = options.relative_tolerance;
+  settings.armijo_c1 = options.armijo_c1;
+  settings.max_backtracks = options.max_backtracks;
+  settings.pseudo_inverse_cutoff = std::max(options.min_condition_ratio, 1e-12);
   // Screening with the same truncated steps: plain steps let a free axis drift into l || R_t k already there.
   const GaussNewtonSettings loose = screening_settings(settings);
 
