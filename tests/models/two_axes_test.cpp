@@ -3,6 +3,7 @@
 #include <limits>
 
 #include "imualign/core/error.h"
+#include "imualign/models/block_bootstrap.h"
 #include "knee_motion.h"
 #include "support/matchers.h"
 
@@ -190,6 +191,45 @@ TEST(TwoAxes, IsotropicRelativeRotationHasNoDominantAxis) {
     EXPECT_FALSE(res.femur_axis_identifiable);
     EXPECT_THAT(res.termination, HasSubstr("no dominant"));
   }
+}
+
+TEST(TwoAxes, ResampledRatesGiveTheResultOfTheResampledInputsBitForBit) {
+  // The bootstrap re-indexes the rates of the window instead of estimating resampled inputs from scratch: every
+  // number of the result must be the same, to the bit.
+  KneeMotionSpec spec;
+  spec.noise_rad_s = kNoiseRadS;
+  spec.secondary_amplitude_rad = 0.2;
+  const KneeMotion m = motion(77, spec);
+  const TwoAxesRates rates =
+      two_axes_rates(m.omega_femur_in_sensor, m.omega_tibia_in_sensor, m.tibia_sensor_from_femur_sensor);
+  BlockBootstrapOptions bootstrap;
+  bootstrap.replicates = 10;
+  const Eigen::Index n = m.omega_femur_in_sensor.rows();
+  for (const std::vector<Eigen::Index>& idx : moving_block_indices(n, bootstrap)) {
+    Series3 wf(n, 3), wt(n, 3);
+    RotationSeries rel(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index k = idx[static_cast<std::size_t>(i)];
+      wf.row(i) = m.omega_femur_in_sensor.row(k);
+      wt.row(i) = m.omega_tibia_in_sensor.row(k);
+      rel[static_cast<std::size_t>(i)] = m.tibia_sensor_from_femur_sensor[static_cast<std::size_t>(k)];
+    }
+    const TwoAxesRates replicate = resample(rates, idx);
+    for (const bool batch : {false, true}) {
+      const TwoAxesResult a = batch ? estimate_two_axes_pca(wf, wt, rel) : estimate_two_axes(wf, wt, rel);
+      const TwoAxesResult b = batch ? estimate_two_axes_pca(replicate) : estimate_two_axes(replicate);
+      EXPECT_EQ(a.axis_femur_in_sensor, b.axis_femur_in_sensor);
+      EXPECT_EQ(a.axis_tibia_in_sensor, b.axis_tibia_in_sensor);
+      EXPECT_EQ(a.femur_axis_identifiable, b.femur_axis_identifiable);
+      EXPECT_EQ(a.tibia_axis_identifiable, b.tibia_axis_identifiable);
+      EXPECT_EQ(a.final_cost, b.final_cost);
+      EXPECT_EQ(a.eigenvalue_ratio, b.eigenvalue_ratio);
+      EXPECT_EQ(a.remainder_eigenvalue_ratio, b.remainder_eigenvalue_ratio);
+      EXPECT_EQ(a.iterations, b.iterations);
+      EXPECT_EQ(a.samples_used, b.samples_used);
+    }
+  }
+  EXPECT_THROW(resample(rates, {0, n}), InputError);
 }
 
 TEST(TwoAxes, BrokenInputsThrow) {

@@ -16,4 +16,8 @@ void require(bool condition, const std::string& message) {
   if (!condition) throw InputError(message);
 }
 
+void require(bool condition, const char* message) {
+  if (!condition) throw InputError(message);
+}
+
 }  // namespace imualign

@@ -31,5 +31,8 @@ class RuntimeFailure : public std::runtime_error {
 
 /// Throws InputError(message) when condition is false: for argument preconditions of library functions.
 void require(bool condition, const std::string& message);
+/// The same for a literal message: no std::string is built unless the condition fails (a check inside a per-sample
+/// loop would otherwise allocate on every call).
+void require(bool condition, const char* message);
 
 }  // namespace imualign

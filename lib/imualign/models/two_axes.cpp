@@ -24,36 +24,6 @@ void TwoAxesOptions::validate() const {
 
 namespace {
 
-// Per-sample quantities of Eq. (4) shared by both estimators.
-struct RelativeRates {
-  Series3 in_femur;                               // omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T
-  std::vector<Eigen::Matrix3d> tibia_from_femur;  // R_t^{S_T S_F}
-};
-
-RelativeRates relative_rates(const Series3& omega_femur, const Series3& omega_tibia,
-                             const RotationSeries& tibia_from_femur) {
-  require(omega_femur.rows() > 0, "two-axes model: empty window");
-  require(omega_femur.rows() == omega_tibia.rows(),
-          fmt::format("two-axes model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
-  require(tibia_from_femur.size() == static_cast<std::size_t>(omega_femur.rows()),
-          fmt::format("two-axes model: {} relative orientations for {} samples", tibia_from_femur.size(),
-                      omega_femur.rows()));
-  require(omega_femur.allFinite() && omega_tibia.allFinite(), "two-axes model: non-finite angular velocity");
-  RelativeRates r;
-  r.in_femur.resize(omega_femur.rows(), 3);
-  r.tibia_from_femur.resize(tibia_from_femur.size());
-  for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
-    const Eigen::Quaterniond& q = tibia_from_femur[static_cast<std::size_t>(t)];
-    if (!q.coeffs().allFinite() || std::abs(q.squaredNorm() - 1.0) > 2e-6) {
-      throw InputError("two-axes model: relative orientation is not a unit quaternion");
-    }
-    const Eigen::Matrix3d rt = q.toRotationMatrix();
-    r.tibia_from_femur[static_cast<std::size_t>(t)] = rt;
-    r.in_femur.row(t) = (rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose()).transpose();
-  }
-  return r;
-}
-
 double rms(const Series3& s) {
   return std::sqrt(s.squaredNorm() / static_cast<double>(s.rows()));
 }
@@ -80,17 +50,17 @@ double canonical_sign(const Eigen::Vector3d& v) {
 }
 
 // Remainder of omega_r after removing the l component, in the tibia sensor frame.
-Eigen::Vector3d remainder_in_tibia(const RelativeRates& r, Eigen::Index t, const Eigen::Vector3d& l) {
-  const Eigen::Vector3d w = r.in_femur.row(t).transpose();
+Eigen::Vector3d remainder_in_tibia(const TwoAxesRates& r, Eigen::Index t, const Eigen::Vector3d& l) {
+  const Eigen::Vector3d w = r.relative_in_femur.row(t).transpose();
   return r.tibia_from_femur[static_cast<std::size_t>(t)] * (w - l.dot(w) * l);
 }
 
 // Mean squared relative rate not explained by l over the samples that pass the rate threshold.
-double unexplained(const RelativeRates& r, const Eigen::Vector3d& l, double min_rate, int* used) {
+double unexplained(const TwoAxesRates& r, const Eigen::Vector3d& l, double min_rate, int* used) {
   double sum = 0.0;
   int n = 0;
-  for (Eigen::Index t = 0; t < r.in_femur.rows(); ++t) {
-    const Eigen::Vector3d w = r.in_femur.row(t).transpose();
+  for (Eigen::Index t = 0; t < r.relative_in_femur.rows(); ++t) {
+    const Eigen::Vector3d w = r.relative_in_femur.row(t).transpose();
     if (w.norm() < min_rate) continue;
     sum += (w - l.dot(w) * l).squaredNorm();
     ++n;
@@ -100,7 +70,7 @@ double unexplained(const RelativeRates& r, const Eigen::Vector3d& l, double min_
 }
 
 // Identifiability verdict and termination text shared by both estimators.
-void finish(TwoAxesResult& result, const Series3& omega_femur, const Series3& omega_tibia, int l_blocks, int k_blocks,
+void finish(TwoAxesResult& result, const TwoAxesRates& rates, int l_blocks, int k_blocks,
             const TwoAxesOptions& options) {
   result.femur_axis_identifiable =
       l_blocks >= options.min_blocks && result.eigenvalue_ratio <= options.max_eigenvalue_ratio;
@@ -109,7 +79,7 @@ void finish(TwoAxesResult& result, const Series3& omega_femur, const Series3& om
   result.identifiable = result.femur_axis_identifiable && result.tibia_axis_identifiable;
   result.converged = l_blocks >= options.min_blocks && k_blocks >= options.min_blocks;
   if (l_blocks == 0) {
-    const bool still = std::max(rms(omega_femur), rms(omega_tibia)) < options.min_rate_rad_s;
+    const bool still = std::max(rates.femur_rate_rms, rates.tibia_rate_rms) < options.min_rate_rad_s;
     result.termination = fmt::format("not identifiable: {} (no block with relative rate >= {:.3g} rad/s)",
                                      still ? "no motion" : "no relative rotation", options.min_rate_rad_s);
   } else if (l_blocks < options.min_blocks) {
@@ -164,12 +134,68 @@ class BlockAxis {
 
 }  // namespace
 
+TwoAxesRates two_axes_rates(const Series3& omega_femur, const Series3& omega_tibia,
+                            const RotationSeries& tibia_from_femur) {
+  require(omega_femur.rows() > 0, "two-axes model: empty window");
+  require(omega_femur.rows() == omega_tibia.rows(),
+          fmt::format("two-axes model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
+  require(tibia_from_femur.size() == static_cast<std::size_t>(omega_femur.rows()),
+          fmt::format("two-axes model: {} relative orientations for {} samples", tibia_from_femur.size(),
+                      omega_femur.rows()));
+  require(omega_femur.allFinite() && omega_tibia.allFinite(), "two-axes model: non-finite angular velocity");
+  TwoAxesRates r;
+  r.relative_in_femur.resize(omega_femur.rows(), 3);
+  r.tibia_from_femur.resize(tibia_from_femur.size());
+  for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
+    const Eigen::Quaterniond& q = tibia_from_femur[static_cast<std::size_t>(t)];
+    // A non-finite coefficient makes the squared norm NaN or infinite, which fails the comparison too.
+    if (!(std::abs(q.squaredNorm() - 1.0) <= 2e-6)) {
+      throw InputError("two-axes model: relative orientation is not a unit quaternion");
+    }
+    const Eigen::Matrix3d rt = q.toRotationMatrix();
+    r.tibia_from_femur[static_cast<std::size_t>(t)] = rt;
+    r.relative_in_femur.row(t) =
+        (rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose()).transpose();
+  }
+  r.femur_rate_rms = rms(omega_femur);
+  r.tibia_rate_rms = rms(omega_tibia);
+  return r;
+}
+
+TwoAxesRates resample(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx) {
+  TwoAxesRates r;
+  const Eigen::Index n = static_cast<Eigen::Index>(idx.size());
+  r.relative_in_femur.resize(n, 3);
+  r.tibia_from_femur.resize(idx.size());
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index k = idx[static_cast<std::size_t>(i)];
+    require(k >= 0 && k < rates.relative_in_femur.rows(), "two-axes resample: index outside the window");
+    r.relative_in_femur.row(i) = rates.relative_in_femur.row(k);
+    r.tibia_from_femur[static_cast<std::size_t>(i)] = rates.tibia_from_femur[static_cast<std::size_t>(k)];
+  }
+  r.femur_rate_rms = rates.femur_rate_rms;
+  r.tibia_rate_rms = rates.tibia_rate_rms;
+  return r;
+}
+
 TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const RotationSeries& tibia_sensor_from_femur_sensor, const TwoAxesOptions& options) {
   options.validate();
-  const RelativeRates rates =
-      relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
-  const Eigen::Index n = rates.in_femur.rows();
+  return estimate_two_axes(two_axes_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor),
+                           options);
+}
+
+TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                                    const RotationSeries& tibia_sensor_from_femur_sensor,
+                                    const TwoAxesOptions& options) {
+  options.validate();
+  return estimate_two_axes_pca(
+      two_axes_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor), options);
+}
+
+TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions& options) {
+  options.validate();
+  const Eigen::Index n = rates.relative_in_femur.rows();
   // A block (the last one may be shorter) is used when at least half of block_size samples pass the threshold.
   const std::size_t needed = static_cast<std::size_t>((options.block_size + 1) / 2);
   BlockAxis l(options.low_pass_gain);
@@ -185,7 +211,7 @@ TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Seri
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + options.block_size);
     units.clear();
     for (Eigen::Index t = begin; t < end; ++t) {
-      const Eigen::Vector3d w = rates.in_femur.row(t).transpose();
+      const Eigen::Vector3d w = rates.relative_in_femur.row(t).transpose();
       const double rate = w.norm();
       if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(w / rate);
     }
@@ -226,21 +252,17 @@ TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Seri
   } else {
     result.remainder_eigenvalue_ratio = 1.0;
   }
-  finish(result, omega_femur_in_sensor, omega_tibia_in_sensor, l_blocks, k_blocks, options);
+  finish(result, rates, l_blocks, k_blocks, options);
   return result;
 }
 
-TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
-                                    const RotationSeries& tibia_sensor_from_femur_sensor,
-                                    const TwoAxesOptions& options) {
+TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOptions& options) {
   options.validate();
-  const RelativeRates rates =
-      relative_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
-  const Eigen::Index n = rates.in_femur.rows();
+  const Eigen::Index n = rates.relative_in_femur.rows();
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   int used = 0;
   for (Eigen::Index t = 0; t < n; ++t) {
-    const Eigen::Vector3d w = rates.in_femur.row(t).transpose();
+    const Eigen::Vector3d w = rates.relative_in_femur.row(t).transpose();
     if (w.norm() < options.min_rate_rad_s || w.norm() == 0.0) continue;
     scatter.noalias() += w * w.transpose();
     ++used;
@@ -274,7 +296,7 @@ TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const 
     result.residual_rms = std::sqrt(result.final_cost);
   }
   result.iterations = 1;
-  finish(result, omega_femur_in_sensor, omega_tibia_in_sensor, l_blocks, k_blocks, options);
+  finish(result, rates, l_blocks, k_blocks, options);
   result.converged = result.converged && result.identifiable;  // PCA: counts suffice and eigenvalues separate
   return result;
 }

@@ -3,7 +3,9 @@
 //   omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T = alpha l^{S_F} + beta J^{S_F} + gamma R^{S_F S_T} k^{S_T}.
 // l (femur flexion axis) is the dominant direction of omega_r in the femur sensor frame; k (tibia rotation
 // axis) the dominant direction, in the tibia sensor frame, of what remains after removing the l component.
+#include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "imualign/core/series.h"
 
@@ -40,6 +42,22 @@ struct TwoAxesResult {
   int remainder_samples_used = 0;           ///< samples above min_remainder_rate_rad_s used for k
 };
 
+/// The per-sample quantities both estimators work on, computed (and the inputs checked) once per window: a
+/// resampled window (two_axes_uncertainty.h's bootstrap) re-indexes them instead of recomputing them, with
+/// bit-identical results.
+struct TwoAxesRates {
+  Series3 relative_in_femur;                      ///< omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T, rad/s
+  std::vector<Eigen::Matrix3d> tibia_from_femur;  ///< R_t^{S_T S_F}
+  double femur_rate_rms = 0.0;                    ///< RMS of omega_F over the window (the "no motion" message)
+  double tibia_rate_rms = 0.0;                    ///< RMS of omega_T
+};
+
+/// Checks the inputs (sizes, finite rates, unit quaternions) and computes the rates.
+TwoAxesRates two_axes_rates(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
+                            const RotationSeries& tibia_sensor_from_femur_sensor);
+/// Samples idx[i] of `rates`, in that order (the RMS fields are the window's, which only word a message).
+TwoAxesRates resample(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx);
+
 /// Iterative, block-wise estimate (Norden et al. 2018).
 TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const RotationSeries& tibia_sensor_from_femur_sensor,
@@ -50,5 +68,9 @@ TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Seri
 TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                     const RotationSeries& tibia_sensor_from_femur_sensor,
                                     const TwoAxesOptions& options = {});
+
+/// The same two estimators on rates computed once (two_axes_rates).
+TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions& options = {});
+TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOptions& options = {});
 
 }  // namespace imualign
