@@ -158,7 +158,8 @@ void RunOutputs::write(const PipelineResult& result) {
     sync.push_back({loaded_.study.trials[i].info.id, inv.sync_mode, inv.sync_offset_s, inv.sync_peak_correlation});
   }
   batch.add("alignment.csv", alignment_csv(result, sync));
-  if (!result.knee_angles.empty()) batch.add("angles.csv", angles_csv(result));
+  if (!result.knee_angles.empty())
+    batch.add("angles.csv", [&](std::ostream& out) { write_angles_csv(out, result); });
   batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   batch.add("stats.csv", stats_to_csv(analysis));
   batch.add("descriptives.csv", descriptives_to_csv(analysis));
@@ -188,7 +189,8 @@ void RunOutputs::write_marker_free(const PipelineResult& result) {
   AtomicOutputBatch batch(staged_->path());
   batch.add("windows.csv", windows_csv(result));
   batch.add("consensus.csv", consensus_csv(result));
-  if (!result.knee_angles.empty()) batch.add("angles.csv", angles_csv(result));
+  if (!result.knee_angles.empty())
+    batch.add("angles.csv", [&](std::ostream& out) { write_angles_csv(out, result); });
   batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   const nlohmann::json stats = {
       {"skipped", true},

@@ -60,8 +60,8 @@ double unexplained(const TwoAxesRates& r, const Eigen::Vector3d& l, double min_r
   double sum = 0.0;
   int n = 0;
   for (Eigen::Index t = 0; t < r.relative_in_femur.rows(); ++t) {
+    if (r.relative_rate(t) < min_rate) continue;
     const Eigen::Vector3d w = r.relative_in_femur.row(t).transpose();
-    if (w.norm() < min_rate) continue;
     sum += (w - l.dot(w) * l).squaredNorm();
     ++n;
   }
@@ -145,6 +145,8 @@ TwoAxesRates two_axes_rates(const Series3& omega_femur, const Series3& omega_tib
   require(omega_femur.allFinite() && omega_tibia.allFinite(), "two-axes model: non-finite angular velocity");
   TwoAxesRates r;
   r.relative_in_femur.resize(omega_femur.rows(), 3);
+  r.relative_rate.resize(omega_femur.rows());
+  r.relative_unit.resize(omega_femur.rows(), 3);
   r.tibia_from_femur.resize(tibia_from_femur.size());
   for (Eigen::Index t = 0; t < omega_femur.rows(); ++t) {
     const Eigen::Quaterniond& q = tibia_from_femur[static_cast<std::size_t>(t)];
@@ -154,8 +156,12 @@ TwoAxesRates two_axes_rates(const Series3& omega_femur, const Series3& omega_tib
     }
     const Eigen::Matrix3d rt = q.toRotationMatrix();
     r.tibia_from_femur[static_cast<std::size_t>(t)] = rt;
-    r.relative_in_femur.row(t) =
-        (rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose()).transpose();
+    const Eigen::Vector3d w = rt.transpose() * omega_tibia.row(t).transpose() - omega_femur.row(t).transpose();
+    r.relative_in_femur.row(t) = w.transpose();
+    const double rate = w.norm();
+    r.relative_rate(t) = rate;
+    const Eigen::Vector3d unit = rate > 0.0 ? Eigen::Vector3d(w / rate) : Eigen::Vector3d::Zero();
+    r.relative_unit.row(t) = unit.transpose();
   }
   r.femur_rate_rms = rms(omega_femur);
   r.tibia_rate_rms = rms(omega_tibia);
@@ -166,11 +172,15 @@ TwoAxesRates resample(const TwoAxesRates& rates, const std::vector<Eigen::Index>
   TwoAxesRates r;
   const Eigen::Index n = static_cast<Eigen::Index>(idx.size());
   r.relative_in_femur.resize(n, 3);
+  r.relative_rate.resize(n);
+  r.relative_unit.resize(n, 3);
   r.tibia_from_femur.resize(idx.size());
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index k = idx[static_cast<std::size_t>(i)];
     require(k >= 0 && k < rates.relative_in_femur.rows(), "two-axes resample: index outside the window");
     r.relative_in_femur.row(i) = rates.relative_in_femur.row(k);
+    r.relative_rate(i) = rates.relative_rate(k);
+    r.relative_unit.row(i) = rates.relative_unit.row(k);
     r.tibia_from_femur[static_cast<std::size_t>(i)] = rates.tibia_from_femur[static_cast<std::size_t>(k)];
   }
   r.femur_rate_rms = rates.femur_rate_rms;
@@ -211,9 +221,8 @@ TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions&
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + options.block_size);
     units.clear();
     for (Eigen::Index t = begin; t < end; ++t) {
-      const Eigen::Vector3d w = rates.relative_in_femur.row(t).transpose();
-      const double rate = w.norm();
-      if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(w / rate);
+      const double rate = rates.relative_rate(t);
+      if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(rates.relative_unit.row(t).transpose());
     }
     if (units.size() >= needed && l.update(units)) {
       ++l_blocks;
@@ -262,8 +271,9 @@ TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOpti
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   int used = 0;
   for (Eigen::Index t = 0; t < n; ++t) {
+    const double rate = rates.relative_rate(t);
+    if (rate < options.min_rate_rad_s || rate == 0.0) continue;
     const Eigen::Vector3d w = rates.relative_in_femur.row(t).transpose();
-    if (w.norm() < options.min_rate_rad_s || w.norm() == 0.0) continue;
     scatter.noalias() += w * w.transpose();
     ++used;
   }

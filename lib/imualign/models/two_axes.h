@@ -47,6 +47,8 @@ struct TwoAxesResult {
 /// bit-identical results.
 struct TwoAxesRates {
   Series3 relative_in_femur;                      ///< omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T, rad/s
+  Eigen::VectorXd relative_rate;                  ///< |omega_r|, rad/s
+  Series3 relative_unit;                          ///< omega_r / |omega_r| (zero where |omega_r| = 0)
   std::vector<Eigen::Matrix3d> tibia_from_femur;  ///< R_t^{S_T S_F}
   double femur_rate_rms = 0.0;                    ///< RMS of omega_F over the window (the "no motion" message)
   double tibia_rate_rms = 0.0;                    ///< RMS of omega_T

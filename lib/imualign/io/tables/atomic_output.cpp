@@ -24,6 +24,10 @@ AtomicOutputBatch::~AtomicOutputBatch() {
 }
 
 void AtomicOutputBatch::add(const std::string& relative_name, const std::string& content) {
+  add(relative_name, [&](std::ostream& out) { out.write(content.data(), static_cast<std::streamsize>(content.size())); });
+}
+
+void AtomicOutputBatch::add(const std::string& relative_name, const std::function<void(std::ostream&)>& write) {
   const std::filesystem::path final_path = folder_ / relative_name;
   std::error_code ec;
   std::filesystem::create_directories(final_path.parent_path(), ec);
@@ -33,7 +37,7 @@ void AtomicOutputBatch::add(const std::string& relative_name, const std::string&
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw RuntimeFailure(fmt::format("{}: cannot open for writing", tmp.string()));
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
+    write(out);
     out.flush();
     if (!out) throw RuntimeFailure(fmt::format("{}: write failed", tmp.string()));
   }

@@ -2,6 +2,8 @@
 // Outputs that appear whole or not at all: every file is written under a temporary name in its final folder
 // and renamed into place only after all files of the batch were written.
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,8 @@ class AtomicOutputBatch {
 
   /// Writes `content` to a temporary beside folder/relative_name; throws RuntimeFailure on an I/O error.
   void add(const std::string& relative_name, const std::string& content);
+  /// The same, the content written by `write` piece by piece (a large table need not be held whole in memory).
+  void add(const std::string& relative_name, const std::function<void(std::ostream&)>& write);
   /// Renames every temporary to its final name (creating the folder first).
   void commit();
 

@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <iterator>
+#include <sstream>
 
 #include "imualign/io/tables/csv.h"
 
@@ -90,18 +92,44 @@ std::string consensus_csv(const PipelineResult& result) {
   return out;
 }
 
-std::string angles_csv(const PipelineResult& result) {
-  std::string out = std::string(kAnglesCsvHeader) + "\n";
+namespace {
+
+// num() appended in place: the same characters without a std::string per number (angles.csv has ~10^6 numbers in
+// a large study).
+void append_num(std::string& out, double v) {
+  if (std::isfinite(v)) fmt::format_to(std::back_inserter(out), "{:.10g}", v);
+}
+
+}  // namespace
+
+void write_angles_csv(std::ostream& out, const PipelineResult& result) {
+  out << kAnglesCsvHeader << '\n';
+  std::string rows;  // one trial at a time: the table is never held whole
   for (const TrialKneeAngles& t : result.knee_angles) {
     const std::string trial = csv_field(t.trial);
+    rows.clear();
     for (std::size_t k = 0; k < t.time_s.size(); ++k) {
       // rotation_deg and adduction_deg of the IMU-only path stay empty: the hinge model has neither.
-      fmt::format_to(std::back_inserter(out), "{},{},{},{},,,{},{},{}\n", trial, k, num(t.time_s[k]),
-                     num(t.imu_flexion_deg[k]), num(t.optical.flexion_deg[k]), num(t.optical.internal_rotation_deg[k]),
-                     num(t.optical.adduction_deg[k]));
+      fmt::format_to(std::back_inserter(rows), "{},{},", trial, k);
+      append_num(rows, t.time_s[k]);
+      rows += ',';
+      append_num(rows, t.imu_flexion_deg[k]);
+      rows += ",,,";
+      append_num(rows, t.optical.flexion_deg[k]);
+      rows += ',';
+      append_num(rows, t.optical.internal_rotation_deg[k]);
+      rows += ',';
+      append_num(rows, t.optical.adduction_deg[k]);
+      rows += '\n';
     }
+    out.write(rows.data(), static_cast<std::streamsize>(rows.size()));
   }
-  return out;
+}
+
+std::string angles_csv(const PipelineResult& result) {
+  std::ostringstream out;
+  write_angles_csv(out, result);
+  return std::move(out).str();
 }
 
 namespace {

@@ -1,6 +1,7 @@
 #pragma once
 // Text of the pipeline's result tables: results/windows.csv, results/alignment.csv, results/consensus.csv (marker-free
 // studies), results/run.json.
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,8 @@ std::string consensus_csv(const PipelineResult& result);
 
 /// angles.csv: one row per trial and sample of result.knee_angles; empty cells where an angle is unknown.
 std::string angles_csv(const PipelineResult& result);
+/// The same table written to `out` one trial at a time (what `run` does: a large study's table is tens of MB).
+void write_angles_csv(std::ostream& out, const PipelineResult& result);
 
 /// run.json: `configuration` (given by the caller), versions, timing per stage, tracking summary, flagged windows, and
 /// `knee_angles` (one comparison row per trial) when the knee-angle stage ran.
