@@ -158,6 +158,42 @@ TEST(Pipeline, ResultsDoNotDependOnTheNumberOfThreads) {
   }
 }
 
+TEST(Pipeline, ReleasingTheMarkersGivesTheSameResult) {
+  // run_pipeline_releasing_markers frees each trial's markers once it is tracked; nothing later may read them, so
+  // every table is bit-identical to run_pipeline's, and the study keeps everything but the markers.
+  PhantomConfig config = phantom_preset("paper");
+  config.trial_duration_s = 11.0;
+  config.windows.length = 500;
+  config.windows.count = 2;
+  config.windows.offset = 0;
+  PhantomStudy phantom = simulate_phantom(config, 8);
+  phantom.study.trials.resize(3);
+  const PipelineResult kept = run_pipeline(phantom.study, PipelineOptions{}, {2});
+  Study study = phantom.study;
+  const PipelineResult released = run_pipeline_releasing_markers(study, PipelineOptions{}, {2});
+  ASSERT_EQ(kept.windows.size(), released.windows.size());
+  for (std::size_t i = 0; i < kept.windows.size(); ++i) {
+    EXPECT_EQ(kept.windows[i].error.err_deg, released.windows[i].error.err_deg);
+    EXPECT_EQ(kept.windows[i].axis_in_sensor, released.windows[i].axis_in_sensor);
+    EXPECT_EQ(kept.windows[i].cost, released.windows[i].cost);
+    EXPECT_EQ(kept.windows[i].trust, released.windows[i].trust);
+  }
+  ASSERT_EQ(kept.alignments.size(), released.alignments.size());
+  for (std::size_t i = 0; i < kept.alignments.size(); ++i) {
+    EXPECT_EQ(kept.alignments[i].ct_from_sensor.coeffs(), released.alignments[i].ct_from_sensor.coeffs());
+  }
+  ASSERT_EQ(kept.knee_angles.size(), released.knee_angles.size());
+  for (std::size_t i = 0; i < kept.knee_angles.size(); ++i) {
+    EXPECT_EQ(kept.knee_angles[i].optical.flexion_deg, released.knee_angles[i].optical.flexion_deg);
+    EXPECT_EQ(kept.knee_angles[i].imu_flexion_deg.size(), released.knee_angles[i].imu_flexion_deg.size());
+  }
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    EXPECT_EQ(study.trials[i].markers.time_s.size(), 0);
+    EXPECT_TRUE(study.trials[i].markers.positions_in_lab.empty());
+    EXPECT_EQ(study.trials[i].imu_femur.gyr_rad_s, phantom.study.trials[i].imu_femur.gyr_rad_s);
+  }
+}
+
 TEST(Pipeline, TrialTooShortForItsWindowsIsAnInputErrorNamingIt) {
   PhantomConfig config = phantom_preset("hinge");
   config.trial_duration_s = 11.0;

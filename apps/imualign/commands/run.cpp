@@ -1,6 +1,8 @@
 // `imualign run STUDY.yaml`: the whole validation pipeline, then the statistics and the report.
 #include <fmt/format.h>
 
+#include <malloc.h>
+
 #include <chrono>
 #include <cstdio>
 #include <thread>
@@ -24,6 +26,12 @@ struct RunOptions {
 };
 
 int run(const RunOptions& o, const GlobalOptions& global) {
+  // One malloc arena for the whole process (set before any thread starts): the study's stages run on short-lived
+  // threads, and with an arena per thread the memory one stage frees (the read buffers, the markers once tracked)
+  // is not reused by the next stage's threads, so the resident peak is the sum of all stages. Measured on 180
+  // trials: 231 -> 164 MB peak, the same time (BENCHMARKS.md). A sweep keeps glibc's arenas per thread: its two
+  // workers allocate all the time, and one shared arena costs it ~4 %.
+  mallopt(M_ARENA_MAX, 1);
   const auto t0 = std::chrono::steady_clock::now();
   LoadedStudy loaded = read_study(o.study);
   if (!o.output.empty()) loaded.output_dir = o.output;
@@ -38,7 +46,9 @@ int run(const RunOptions& o, const GlobalOptions& global) {
   PipelineRunOptions run_options;
   run_options.jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   fault_point("pipeline");
-  const PipelineResult result = run_pipeline(loaded.study, loaded.pipeline, run_options);
+  // Nothing after the pipeline reads the markers (the outputs use the trials' ids and factors): release them as
+  // soon as each trial is tracked, for the memory of a large study.
+  const PipelineResult result = run_pipeline_releasing_markers(loaded.study, loaded.pipeline, run_options);
   if (global.verbose)
     for (const auto& t : result.timings) std::fprintf(stderr, "imualign: %-24s %.3f s\n", t.stage.c_str(), t.seconds);
 

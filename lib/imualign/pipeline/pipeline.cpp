@@ -34,13 +34,37 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // A window whose valid frames are fewer than this fraction of its length is not fitted at all.
 constexpr double kMinValidFraction = 0.5;
 
+// Runs fn(i) for i in [0, count) on `jobs` threads; each i writes only its own slot, so the outcome does not
+// depend on the number of threads. The first exception is rethrown after all workers stop.
+template <typename Fn>
+void parallel_for(std::size_t count, int jobs, Fn fn) {
+  const auto workers = static_cast<std::size_t>(std::max(1, jobs));
+  if (workers == 1 || count < 2) {
+    for (std::size_t i = 0; i < count; ++i) fn(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::atomic<bool> failed{false};
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < std::min(workers, count); ++w) {
+    pool.emplace_back([&] {
+      for (std::size_t i = next++; i < count && !failed; i = next++) {
+        try {
+          fn(i);
+        } catch (...) {
+          if (!failed.exchange(true)) error = std::current_exception();
+        }
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
 struct TrackedTrial {
   ClusterTrack femur;
   ClusterTrack tibia;
-  Series3 omega_femur_in_ct;
-  Series3 omega_tibia_in_ct;
-  ValidMask rate_valid_femur;
-  ValidMask rate_valid_tibia;
 };
 
 double median_mm(const Eigen::VectorXd& rms_m) {
@@ -56,15 +80,10 @@ int count_invalid(const ValidMask& m) {
   return static_cast<int>(std::count(m.begin(), m.end(), std::uint8_t{0}));
 }
 
-TrackedTrial track_trial(const Trial& trial, const Specimen& specimen, const PipelineOptions& options,
-                         double sample_rate_hz) {
+TrackedTrial track_trial(const Trial& trial, const Specimen& specimen, const PipelineOptions& options) {
   TrackedTrial t;
   t.femur = track_cluster(trial.markers, specimen.femur.cluster, options.tracking);
   t.tibia = track_cluster(trial.markers, specimen.tibia.cluster, options.tracking);
-  t.omega_femur_in_ct =
-      body_rate_from_orientations(t.femur.lab_from_ct_rotation, t.femur.valid, sample_rate_hz, &t.rate_valid_femur);
-  t.omega_tibia_in_ct =
-      body_rate_from_orientations(t.tibia.lab_from_ct_rotation, t.tibia.valid, sample_rate_hz, &t.rate_valid_tibia);
   return t;
 }
 
@@ -73,15 +92,23 @@ struct BoneAlignment {
   std::vector<AlignmentResult> per_trial;
 };
 
+// One bone's alignment over all trials. The optical body rates (from the tracked rotations) are computed here, for
+// this bone only, and freed on return: one bone's rates and filtered copies are alive at a time (memory per trial).
 BoneAlignment align_bone(const Study& study, const std::vector<TrackedTrial>& tracked, Bone bone,
-                         const PipelineOptions& options) {
+                         const PipelineOptions& options, int jobs) {
   const bool femur = bone == Bone::femur;
+  std::vector<Series3> omega_in_ct(study.trials.size());
+  std::vector<ValidMask> rate_valid(study.trials.size());
+  parallel_for(study.trials.size(), jobs, [&](std::size_t i) {
+    const ClusterTrack& track = femur ? tracked[i].femur : tracked[i].tibia;
+    omega_in_ct[i] =
+        body_rate_from_orientations(track.lab_from_ct_rotation, track.valid, study.sample_rate_hz, &rate_valid[i]);
+  });
   std::vector<AlignmentSegmentRef> segments;
   segments.reserve(study.trials.size());
   for (std::size_t i = 0; i < study.trials.size(); ++i)
     segments.push_back({femur ? study.trials[i].imu_femur.gyr_rad_s : study.trials[i].imu_tibia.gyr_rad_s,
-                        femur ? tracked[i].omega_femur_in_ct : tracked[i].omega_tibia_in_ct,
-                        femur ? tracked[i].rate_valid_femur : tracked[i].rate_valid_tibia});
+                        omega_in_ct[i], rate_valid[i]});
   PooledAndEachAlignment fits =
       estimate_sensor_alignment_pooled_and_each(segments, study.sample_rate_hz, options.alignment);
   return {std::move(fits.pooled), std::move(fits.each)};
@@ -408,33 +435,6 @@ WindowOutput run_window(const WindowTask& task, const Study& study, const Tracke
   return out;
 }
 
-// Runs fn(i) for i in [0, count) on `jobs` threads; each i writes only its own slot, so the outcome does not
-// depend on the number of threads. The first exception is rethrown after all workers stop.
-template <typename Fn>
-void parallel_for(std::size_t count, int jobs, Fn fn) {
-  const auto workers = static_cast<std::size_t>(std::max(1, jobs));
-  if (workers == 1 || count < 2) {
-    for (std::size_t i = 0; i < count; ++i) fn(i);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::atomic<bool> failed{false};
-  std::vector<std::thread> pool;
-  for (std::size_t w = 0; w < std::min(workers, count); ++w) {
-    pool.emplace_back([&] {
-      for (std::size_t i = next++; i < count && !failed; i = next++) {
-        try {
-          fn(i);
-        } catch (...) {
-          if (!failed.exchange(true)) error = std::current_exception();
-        }
-      }
-    });
-  }
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
 
 // A marker-free study (Study::optical false): per trial, the IMU-only path (pipeline/imu_only.h) at the study's
 // windows, with its models, low-pass, model and trust options. Eq. (2) always runs: the relative orientation the
@@ -599,9 +599,10 @@ PipelineResult run_marker_free(const Study& study, const PipelineOptions& option
   return result;
 }
 
-}  // namespace
-
-PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
+// run_pipeline's body; `release` (the same object as `study`, or null) has each trial's markers emptied once the
+// trial is tracked. Nothing after the tracking reads study.trials[i].markers.
+PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run,
+                                 Study* release) {
   options.validate();
   if (options.models.lowpass_hz > 0.0)
     LowPassOptions{options.models.lowpass_hz, options.models.lowpass_order}.validate(study.sample_rate_hz);
@@ -638,7 +639,8 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
   t0 = Clock::now();
   std::vector<TrackedTrial> tracked(study.trials.size());
   parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
-    tracked[i] = track_trial(study.trials[i], study.specimen, options, study.sample_rate_hz);
+    tracked[i] = track_trial(study.trials[i], study.specimen, options);
+    if (release) release->trials[i].markers = MarkerRecording();  // move-assigned: the old arrays are freed
   });
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
     TrialTracking tt;
@@ -660,13 +662,9 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
   result.timings.push_back({"cluster_tracking", seconds_since(t0)});
 
   t0 = Clock::now();
-  BoneAlignment femur_alignment, tibia_alignment;
-  parallel_for(2, run.jobs, [&](std::size_t b) {
-    if (b == 0)
-      femur_alignment = align_bone(study, tracked, Bone::femur, options);
-    else
-      tibia_alignment = align_bone(study, tracked, Bone::tibia, options);
-  });
+  // One bone after the other (not in parallel): half the memory at the alignment's peak.
+  const BoneAlignment femur_alignment = align_bone(study, tracked, Bone::femur, options, run.jobs);
+  const BoneAlignment tibia_alignment = align_bone(study, tracked, Bone::tibia, options, run.jobs);
   for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
     const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
     const AlignmentResult& p = bone_alignment->pooled;
@@ -713,12 +711,6 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
     result.tracking[i].gyro_noise_tibia_rad_s = tibia_noise.sd_rad_s;
     result.tracking[i].gyro_noise_source_femur = femur_noise.source;
     result.tracking[i].gyro_noise_source_tibia = tibia_noise.source;
-  }
-  for (TrackedTrial& t : tracked) {  // the body rates served only the alignment
-    Series3().swap(t.omega_femur_in_ct);
-    Series3().swap(t.omega_tibia_in_ct);
-    ValidMask().swap(t.rate_valid_femur);
-    ValidMask().swap(t.rate_valid_tibia);
   }
   result.timings.push_back({"sensor_alignment", seconds_since(t0)});
 
@@ -778,6 +770,17 @@ PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, 
     result.timings.push_back({"knee_angles", seconds_since(t0)});
   }
   return result;
+}
+
+}  // namespace
+
+PipelineResult run_pipeline(const Study& study, const PipelineOptions& options, const PipelineRunOptions& run) {
+  return run_pipeline_impl(study, options, run, nullptr);
+}
+
+PipelineResult run_pipeline_releasing_markers(Study& study, const PipelineOptions& options,
+                                              const PipelineRunOptions& run) {
+  return run_pipeline_impl(study, options, run, &study);
 }
 
 }  // namespace imualign

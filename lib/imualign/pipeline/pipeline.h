@@ -17,4 +17,11 @@ struct PipelineRunOptions {
 PipelineResult run_pipeline(const Study& study, const PipelineOptions& options,
                             const PipelineRunOptions& run_options = {});
 
+/// The same, releasing each trial's marker trajectories (study.trials[i].markers, emptied) as soon as both its
+/// clusters are tracked: no later stage reads them, and in a large study they are the largest input (19 doubles
+/// per sample for six markers). The result is the one run_pipeline gives; the rest of the study is untouched.
+/// For a caller that needs nothing of the markers afterwards (`imualign run`, a sweep unit).
+PipelineResult run_pipeline_releasing_markers(Study& study, const PipelineOptions& options,
+                                              const PipelineRunOptions& run_options = {});
+
 }  // namespace imualign

@@ -22,13 +22,13 @@ Study sweep_unit_study(const SweepUnitSetup& setup, const SweepUnit& unit, TrueA
 
 SweepUnitOutput run_sweep_unit(const SweepUnitSetup& setup, const SweepUnit& unit) {
   SweepUnitOutput out;
-  const Study study = sweep_unit_study(setup, unit, &out.truth);
+  Study study = sweep_unit_study(setup, unit, &out.truth);
   out.unit = unit;
   out.trials = static_cast<int>(study.trials.size());
   // A sweep reads only the axes: the knee-angle stage would cost a VQF and heading pass per trial per unit.
   PipelineOptions pipeline = setup.pipeline;
   pipeline.angles.enabled = false;
-  out.result = run_pipeline(study, pipeline, PipelineRunOptions{1});
+  out.result = run_pipeline_releasing_markers(study, pipeline, PipelineRunOptions{1});
   return out;
 }
 
