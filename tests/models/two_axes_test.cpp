@@ -227,9 +227,23 @@ TEST(TwoAxes, ResampledRatesGiveTheResultOfTheResampledInputsBitForBit) {
       EXPECT_EQ(a.remainder_eigenvalue_ratio, b.remainder_eigenvalue_ratio);
       EXPECT_EQ(a.iterations, b.iterations);
       EXPECT_EQ(a.samples_used, b.samples_used);
+      // Indexing without the copy (the bootstrap's path): the same axes, counts, ratios and flags.
+      const TwoAxesResult c = estimate_two_axes_resampled(rates, idx, batch);
+      EXPECT_EQ(a.axis_femur_in_sensor, c.axis_femur_in_sensor);
+      EXPECT_EQ(a.axis_tibia_in_sensor, c.axis_tibia_in_sensor);
+      EXPECT_EQ(a.femur_axis_identifiable, c.femur_axis_identifiable);
+      EXPECT_EQ(a.tibia_axis_identifiable, c.tibia_axis_identifiable);
+      EXPECT_EQ(a.identifiable, c.identifiable);
+      EXPECT_EQ(a.converged, c.converged);
+      EXPECT_EQ(a.eigenvalue_ratio, c.eigenvalue_ratio);
+      EXPECT_EQ(a.remainder_eigenvalue_ratio, c.remainder_eigenvalue_ratio);
+      EXPECT_EQ(a.iterations, c.iterations);
+      EXPECT_EQ(a.tibia_iterations, c.tibia_iterations);
+      EXPECT_EQ(a.remainder_samples_used, c.remainder_samples_used);
     }
   }
   EXPECT_THROW(resample(rates, {0, n}), InputError);
+  EXPECT_THROW(estimate_two_axes_resampled(rates, {0, -1}, false), InputError);
 }
 
 TEST(TwoAxes, BrokenInputsThrow) {

@@ -70,14 +70,18 @@ double unexplained(const TwoAxesRates& r, const Eigen::Vector3d& l, double min_r
 }
 
 // Identifiability verdict and termination text shared by both estimators.
-void finish(TwoAxesResult& result, const TwoAxesRates& rates, int l_blocks, int k_blocks,
-            const TwoAxesOptions& options) {
+void set_flags(TwoAxesResult& result, int l_blocks, int k_blocks, const TwoAxesOptions& options) {
   result.femur_axis_identifiable =
       l_blocks >= options.min_blocks && result.eigenvalue_ratio <= options.max_eigenvalue_ratio;
   result.tibia_axis_identifiable = result.femur_axis_identifiable && k_blocks >= options.min_blocks &&
                                    result.remainder_eigenvalue_ratio <= options.max_eigenvalue_ratio;
   result.identifiable = result.femur_axis_identifiable && result.tibia_axis_identifiable;
   result.converged = l_blocks >= options.min_blocks && k_blocks >= options.min_blocks;
+}
+
+void finish(TwoAxesResult& result, const TwoAxesRates& rates, int l_blocks, int k_blocks,
+            const TwoAxesOptions& options) {
+  set_flags(result, l_blocks, k_blocks, options);
   if (l_blocks == 0) {
     const bool still = std::max(rates.femur_rate_rms, rates.tibia_rate_rms) < options.min_rate_rad_s;
     result.termination = fmt::format("not identifiable: {} (no block with relative rate >= {:.3g} rad/s)",
@@ -203,9 +207,14 @@ TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const 
       two_axes_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor), options);
 }
 
-TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions& options) {
-  options.validate();
-  const Eigen::Index n = rates.relative_in_femur.rows();
+namespace {
+
+// The estimators on the samples at(0), at(1), ..., at(n - 1) of `rates` (the window itself, or a bootstrap
+// replicate's indices). full: also the unexplained-rate cost and the termination text, which a replicate does not
+// need; the axes, counts and flags are the same either way.
+template <typename At>
+TwoAxesResult iterative_estimate(const TwoAxesRates& rates, Eigen::Index n, At at, const TwoAxesOptions& options,
+                                 bool full) {
   // A block (the last one may be shorter) is used when at least half of block_size samples pass the threshold.
   const std::size_t needed = static_cast<std::size_t>((options.block_size + 1) / 2);
   BlockAxis l(options.low_pass_gain);
@@ -221,8 +230,9 @@ TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions&
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + options.block_size);
     units.clear();
     for (Eigen::Index t = begin; t < end; ++t) {
-      const double rate = rates.relative_rate(t);
-      if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(rates.relative_unit.row(t).transpose());
+      const Eigen::Index s = at(t);
+      const double rate = rates.relative_rate(s);
+      if (rate >= options.min_rate_rad_s && rate > 0.0) units.push_back(rates.relative_unit.row(s).transpose());
     }
     if (units.size() >= needed && l.update(units)) {
       ++l_blocks;
@@ -233,7 +243,7 @@ TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions&
     // own rate threshold, as secondary rotations are slower than flexion.
     remainder_units.clear();
     for (Eigen::Index t = begin; t < end; ++t) {
-      const Eigen::Vector3d r = remainder_in_tibia(rates, t, l.axis());
+      const Eigen::Vector3d r = remainder_in_tibia(rates, at(t), l.axis());
       const double rate = r.norm();
       if (rate >= options.min_remainder_rate_rad_s && rate > 0.0) remainder_units.push_back(r / rate);
     }
@@ -250,8 +260,10 @@ TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions&
   if (l.initialised()) {
     result.axis_femur_in_sensor = canonical_sign(l.axis()) * l.axis();
     result.eigenvalue_ratio = principal(unit_scatter).ratio;
-    result.final_cost = unexplained(rates, l.axis(), options.min_rate_rad_s, &result.samples_used);
-    result.residual_rms = std::sqrt(result.final_cost);
+    if (full) {
+      result.final_cost = unexplained(rates, l.axis(), options.min_rate_rad_s, &result.samples_used);
+      result.residual_rms = std::sqrt(result.final_cost);
+    }
   } else {
     result.eigenvalue_ratio = 1.0;
   }
@@ -261,19 +273,23 @@ TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions&
   } else {
     result.remainder_eigenvalue_ratio = 1.0;
   }
-  finish(result, rates, l_blocks, k_blocks, options);
+  if (full)
+    finish(result, rates, l_blocks, k_blocks, options);
+  else
+    set_flags(result, l_blocks, k_blocks, options);
   return result;
 }
 
-TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOptions& options) {
-  options.validate();
-  const Eigen::Index n = rates.relative_in_femur.rows();
+template <typename At>
+TwoAxesResult batch_estimate(const TwoAxesRates& rates, Eigen::Index n, At at, const TwoAxesOptions& options,
+                             bool full) {
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   int used = 0;
   for (Eigen::Index t = 0; t < n; ++t) {
-    const double rate = rates.relative_rate(t);
+    const Eigen::Index s = at(t);
+    const double rate = rates.relative_rate(s);
     if (rate < options.min_rate_rad_s || rate == 0.0) continue;
-    const Eigen::Vector3d w = rates.relative_in_femur.row(t).transpose();
+    const Eigen::Vector3d w = rates.relative_in_femur.row(s).transpose();
     scatter.noalias() += w * w.transpose();
     ++used;
   }
@@ -290,7 +306,7 @@ TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOpti
     const Eigen::Vector3d l = pl.direction;
     Eigen::Matrix3d remainder_scatter = Eigen::Matrix3d::Zero();
     for (Eigen::Index t = 0; t < n; ++t) {
-      const Eigen::Vector3d r = remainder_in_tibia(rates, t, l);
+      const Eigen::Vector3d r = remainder_in_tibia(rates, at(t), l);
       if (r.norm() < options.min_remainder_rate_rad_s || r.norm() == 0.0) continue;
       remainder_scatter.noalias() += r * r.transpose();
       ++result.remainder_samples_used;
@@ -302,13 +318,43 @@ TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOpti
       result.remainder_eigenvalue_ratio = pk.ratio;
       result.axis_tibia_in_sensor = canonical_sign(pk.direction) * pk.direction;
     }
-    result.final_cost = unexplained(rates, l, options.min_rate_rad_s, &result.samples_used);
-    result.residual_rms = std::sqrt(result.final_cost);
+    if (full) {
+      result.final_cost = unexplained(rates, l, options.min_rate_rad_s, &result.samples_used);
+      result.residual_rms = std::sqrt(result.final_cost);
+    }
   }
   result.iterations = 1;
-  finish(result, rates, l_blocks, k_blocks, options);
+  if (full)
+    finish(result, rates, l_blocks, k_blocks, options);
+  else
+    set_flags(result, l_blocks, k_blocks, options);
   result.converged = result.converged && result.identifiable;  // PCA: counts suffice and eigenvalues separate
   return result;
 }
+
+}  // namespace
+
+TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions& options) {
+  options.validate();
+  return iterative_estimate(rates, rates.relative_in_femur.rows(), [](Eigen::Index t) { return t; }, options, true);
+}
+
+TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOptions& options) {
+  options.validate();
+  return batch_estimate(rates, rates.relative_in_femur.rows(), [](Eigen::Index t) { return t; }, options, true);
+}
+
+TwoAxesResult estimate_two_axes_resampled(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx, bool batch,
+                                          const TwoAxesOptions& options) {
+  options.validate();
+  const Eigen::Index m = rates.relative_in_femur.rows();
+  for (const Eigen::Index k : idx) {
+    if (k < 0 || k >= m) throw InputError("two-axes resample: index outside the window");
+  }
+  const auto at = [&idx](Eigen::Index t) { return idx[static_cast<std::size_t>(t)]; };
+  const auto n = static_cast<Eigen::Index>(idx.size());
+  return batch ? batch_estimate(rates, n, at, options, false) : iterative_estimate(rates, n, at, options, false);
+}
+
 
 }  // namespace imualign

@@ -75,4 +75,11 @@ TwoAxesResult estimate_two_axes_pca(const Series3& omega_femur_in_sensor, const 
 TwoAxesResult estimate_two_axes(const TwoAxesRates& rates, const TwoAxesOptions& options = {});
 TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOptions& options = {});
 
+/// A bootstrap replicate: estimate_two_axes (batch false) or estimate_two_axes_pca (batch true) on the samples
+/// idx[0], idx[1], ... of `rates`, without copying them. The axes, block counts, eigenvalue ratios and flags are
+/// those of the estimator on resample(rates, idx), to the bit; final_cost, residual_rms, samples_used and
+/// termination are not computed (left at their defaults).
+TwoAxesResult estimate_two_axes_resampled(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx, bool batch,
+                                          const TwoAxesOptions& options = {});
+
 }  // namespace imualign

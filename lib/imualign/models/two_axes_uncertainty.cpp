@@ -17,14 +17,13 @@ TwoAxesSpread two_axes_bootstrap_spread(const Series3& omega_femur_in_sensor, co
     spread.femur_sd_deg = spread.tibia_sd_deg = kMaxAxisSdDeg;
     return spread;
   }
-  // The rates once for the window; each replicate re-indexes them (two_axes.h: bit-identical to estimating the
-  // resampled inputs, without recomputing R_t and omega_r per replicate).
+  // The rates once for the window; each replicate indexes into them (two_axes.h: bit-identical axes and flags to
+  // estimating the resampled inputs, without recomputing R_t and omega_r or copying them per replicate).
   const TwoAxesRates rates =
       two_axes_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   double sum_f = 0.0, sum_t = 0.0;
   for (const std::vector<Eigen::Index>& idx : moving_block_indices(n, bootstrap)) {
-    const TwoAxesRates replicate = resample(rates, idx);
-    const TwoAxesResult r = batch ? estimate_two_axes_pca(replicate, options) : estimate_two_axes(replicate, options);
+    const TwoAxesResult r = estimate_two_axes_resampled(rates, idx, batch, options);
     const double af = r.femur_axis_identifiable
                           ? axis_angle_deg(r.axis_femur_in_sensor, estimate.axis_femur_in_sensor)
                           : kMaxAxisSdDeg;
