@@ -161,7 +161,12 @@ TEST_P(ImuOnlyAgainstMarkers, ConsensusFemurAxisAgreesWithTheMarkerBasedEstimate
   constexpr std::uint64_t kSeed = 4;
   PhantomStudy study = simulate_phantom(phantom_preset(GetParam().preset), kSeed);
   study.study.models = {ModelKind::hinge_norm, ModelKind::hinge_rotation};
-  const PipelineResult markers = run_pipeline(study.study, PipelineOptions{});
+  // The per-window verdicts on both sides: the IMU-only path has no study-level consensus check, so the marker
+  // path runs without it too, and both consensus axes come from windows judged by the same rule.
+  PipelineOptions per_window;
+  for (TrustThresholds* t : {&per_window.trust.hinge_norm, &per_window.trust.hinge_rotation})
+    t->max_consensus_angle_deg = 1e9;
+  const PipelineResult markers = run_pipeline(study.study, per_window);
   for (std::size_t index : {std::size_t{0}, std::size_t{5}, std::size_t{13}}) {
     const Trial& trial = study.study.trials[index];
     ImuOnlyOptions same_windows = consecutive();

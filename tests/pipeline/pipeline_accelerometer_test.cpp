@@ -46,8 +46,10 @@ TEST_F(AccelerometerPipeline, DefaultOptionsEstimateNoJointPositions) {
   for (const WindowRecord& r : result.windows) {
     EXPECT_FALSE(r.joint_femur_in_sensor.has_value());
     EXPECT_FALSE(r.joint_tibia_in_sensor.has_value());
+    // Six empty joint cells, then consensus_angle_deg, the last column.
     const std::string row = windows_csv_row(r);
-    EXPECT_EQ(row.substr(row.size() - 6), ",,,,,,") << row;  // six empty joint cells, last
+    const std::string before_last = row.substr(0, row.rfind(','));
+    EXPECT_EQ(before_last.substr(before_last.size() - 6), ",,,,,,") << row;
   }
 }
 

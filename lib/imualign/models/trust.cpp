@@ -13,6 +13,7 @@ std::string to_string(Trust v) {
     case Trust::weak_excitation: return "weak_excitation";
     case Trust::model_mismatch: return "model_mismatch";
     case Trust::ambiguous: return "ambiguous";
+    case Trust::inconsistent: return "inconsistent";
     case Trust::no_motion: return "no_motion";
     case Trust::not_fitted: return "not_fitted";
   }
@@ -38,6 +39,7 @@ void TrustOptions::validate() const {
   require(min_gyro_noise_rad_s > 0.0, "TrustOptions.min_gyro_noise_rad_s must be > 0");
   require(bootstrap_replicates >= 2, "TrustOptions.bootstrap_replicates must be >= 2");
   require(bootstrap_seed >= 0, "TrustOptions.bootstrap_seed must be >= 0");
+  require(min_consensus_rows >= 2, "TrustOptions.min_consensus_rows must be >= 2");
   const std::pair<const char*, const TrustThresholds*> all[] = {
       {"hinge_norm", &hinge_norm},           {"hinge_rotation", &hinge_rotation},
       {"two_axes_femur", &two_axes_femur},   {"two_axes_tibia", &two_axes_tibia},
@@ -48,6 +50,9 @@ void TrustOptions::validate() const {
     require(t->max_axis_sd_deg > 0.0, "TrustOptions." + n + "_max_axis_sd_deg must be > 0");
     require(t->max_residual_ratio > 0.0, "TrustOptions." + n + "_max_residual_ratio must be > 0");
     require(t->ambiguity_cost_margin >= 0.0, "TrustOptions." + n + "_ambiguity_cost_margin must be >= 0");
+    require(t->max_consensus_angle_deg > 0.0, "TrustOptions." + n + "_max_consensus_angle_deg must be > 0");
+    require(t->consensus_max_axis_sd_deg > 0.0, "TrustOptions." + n + "_consensus_max_axis_sd_deg must be > 0");
+    require(t->consensus_max_residual_ratio > 0.0, "TrustOptions." + n + "_consensus_max_residual_ratio must be > 0");
   }
 }
 
@@ -55,15 +60,20 @@ TrustOptions default_trust_options() {
   // The calibration of docs/models.md ("Uncertainty and trust"): 200 phantom studies (sweeps/trust-calibration,
   // presets paper, hinge, offset, knee_2dof), each model axis' thresholds chosen on a grid as those that give the
   // most `ok` among rows with error <= 5 deg while at least 95 % of the rows with error > 10 deg are not `ok`.
+  // Columns: max_axis_sd_deg, max_residual_ratio, ambiguity_cost_margin (the per-window verdict, calibrated
+  // alone), then max_consensus_angle_deg, consensus_max_axis_sd_deg, consensus_max_residual_ratio (the verdict of
+  // a marker study's rows where the study gives a consensus: the same grid with the consensus angle added, chosen
+  // with >= 96.5 % of the rows beyond 10 deg not ok on the calibration sweeps where 95 % was met only narrowly).
+  // knee_2dof met both targets without the consensus, so its rows keep the per-window verdict.
   TrustOptions o;
-  o.hinge_norm = {0.7, 50.0, 0.1};
-  o.hinge_rotation = {0.4, 80.0, 0.01};
-  o.two_axes_femur = {1.5, 80.0, 0.0};
-  o.two_axes_tibia = {30.0, 40.0, 0.0};
-  o.two_axes_pca_femur = {0.3, 30.0, 0.0};
-  o.two_axes_pca_tibia = {4.0, 25.0, 0.0};
-  o.knee_2dof_femur = {0.7, 80.0, 0.01};
-  o.knee_2dof_tibia = {1.5, 8.0, 0.1};
+  o.hinge_norm = {0.7, 50.0, 0.1, 8.0, 3.0, 120.0};
+  o.hinge_rotation = {0.4, 80.0, 0.01, 8.0, 3.0, 400.0};
+  o.two_axes_femur = {1.5, 80.0, 0.0, 7.0, 90.0, 120.0};
+  o.two_axes_tibia = {30.0, 40.0, 0.0, 8.0, 90.0, 400.0};
+  o.two_axes_pca_femur = {0.3, 30.0, 0.0, 6.0, 90.0, 50.0};
+  o.two_axes_pca_tibia = {4.0, 25.0, 0.0, 6.0, 30.0, 30.0};
+  o.knee_2dof_femur = {0.7, 80.0, 0.01, 1e9, 90.0, 1e9};
+  o.knee_2dof_tibia = {1.5, 8.0, 0.1, 1e9, 90.0, 1e9};
   return o;
 }
 

@@ -11,6 +11,11 @@
 //   model_mismatch   residual_ratio above max_residual_ratio: the data are not what the model describes;
 //   weak_excitation  axis_sd_deg above max_axis_sd_deg;
 //   ok               otherwise;
+// then, over a marker study (pipeline/window_trust.h, apply_consensus_check), where the study's identifiable rows
+// of a model and axis give a consensus axis (the sensors stay mounted, so every window estimates the same
+// sensor-frame axis), each row is judged again with the looser consensus_max_* bounds, and one that is then ok
+// becomes
+//   inconsistent     its axis lies more than max_consensus_angle_deg from that consensus;
 // and a knee_2dof tibia-axis row that would be ok takes its window's femur-axis verdict when that is not ok: k is
 // found jointly with l, and a free l lets k settle on the hinge axis (pipeline/pipeline.cpp).
 // Thresholds are per model and axis (the uncertainties are a white-residual bound for the least-squares models and a
@@ -23,7 +28,7 @@
 namespace imualign {
 
 /// not_fitted: the pipeline did not fit the window (too few valid frames); assess_trust never returns it.
-enum class Trust { ok, weak_excitation, model_mismatch, ambiguous, no_motion, not_fitted };
+enum class Trust { ok, weak_excitation, model_mismatch, ambiguous, inconsistent, no_motion, not_fitted };
 std::string to_string(Trust v);
 
 /// The thresholds of one model's axis.
@@ -31,6 +36,14 @@ struct TrustThresholds {
   double max_axis_sd_deg = 2.0;        ///< above: weak_excitation; deg
   double max_residual_ratio = 1e9;     ///< above: model_mismatch
   double ambiguity_cost_margin = 0.1;  ///< second minimum's cost / best cost - 1 below this: ambiguous
+  /// Where the study gives a consensus axis of the model and bone (pipeline/window_trust.h,
+  /// apply_consensus_check), the row is judged again with the two looser bounds below in place of max_axis_sd_deg
+  /// and max_residual_ratio, and an ok row farther than max_consensus_angle_deg from the consensus is
+  /// inconsistent: agreement with the other windows of the same mounting is evidence the per-window bounds lack.
+  /// deg; 1e9: no check (the per-window verdict stands).
+  double max_consensus_angle_deg = 1e9;
+  double consensus_max_axis_sd_deg = 90.0;      ///< with a consensus: axis_sd_deg above this, weak_excitation; deg
+  double consensus_max_residual_ratio = 1e9;    ///< with a consensus: residual_ratio above this, model_mismatch
 };
 
 struct TrustOptions {
@@ -46,6 +59,8 @@ struct TrustOptions {
   double min_gyro_noise_rad_s = 1e-4;
   int bootstrap_replicates = 50;  ///< two-axes models: moving-block bootstrap replicates; 50
   int bootstrap_seed = 2021;      ///< two-axes models: the bootstrap's seed; 2021
+  /// The consistency check needs at least this many identifiable rows of a model and axis in the study; 3
+  int min_consensus_rows = 3;
   TrustThresholds hinge_norm{};          ///< its femur axis (the hinge models estimate no tibia row)
   TrustThresholds hinge_rotation{};
   TrustThresholds two_axes_femur{};

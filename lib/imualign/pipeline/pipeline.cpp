@@ -747,6 +747,9 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
     for (auto& r : o.records) result.windows.push_back(std::move(r));
     for (auto& f : o.flags) result.flagged.push_back(std::move(f));
   }
+  // The study-level consistency of each model's axes (the sensors stay mounted for the whole study). A marker-free
+  // study has its per-trial consensus instead (pipeline/imu_only.h), built from the windows' own verdicts.
+  apply_consensus_check(result.windows, options.trust);
   result.timings.push_back({"models_and_evaluation", seconds_since(t0)});
 
   // Knee angles per sample: optical Grood & Suntay from the tracked rotations, and the IMU-only path on the raw IMUs.

@@ -49,6 +49,9 @@ struct WindowRecord {
   /// Angle between this row's axis and the same axis of that second minimum (sign-free; NaN when there is none)
   double second_minimum_angle_deg = std::numeric_limits<double>::quiet_NaN();
   Trust trust = Trust::ok;  ///< the verdict (models/trust.h)
+  /// Angle between this row's axis and the study's consensus axis of its model and bone (window_trust.h,
+  /// apply_consensus_check), deg; NaN without an axis or a consensus.
+  double consensus_angle_deg = std::numeric_limits<double>::quiet_NaN();
   /// Hinge models with the accelerometer term: the joint position r_F, r_T (point of the axis closest to both
   /// sensor origins) in the femur / tibia sensor frame, m; empty otherwise.
   std::optional<Eigen::Vector3d> joint_femur_in_sensor;

@@ -2,10 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <map>
+#include <utility>
 #include <stdexcept>
 
 #include "imualign/calibration/gyro_noise.h"
+#include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
+#include "imualign/models/sphere_chart.h"
 
 namespace imualign {
 
@@ -52,6 +57,47 @@ AxisTrust judge_axis(ModelKind model, bool femur, double relative_rate_rad_s, bo
   e.second_minimum_angle_deg = second_minimum_angle_deg;
   t.trust = assess_trust(e, options.thresholds(model, femur), options);
   return t;
+}
+
+void apply_consensus_check(std::vector<WindowRecord>& rows, const TrustOptions& options) {
+  const auto has_axis = [](const WindowRecord& r) {
+    return r.trust != Trust::no_motion && r.trust != Trust::not_fitted && r.axis_in_sensor.allFinite();
+  };
+  std::map<std::pair<ModelKind, AnatomicalAxis>, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (has_axis(rows[i])) groups[{rows[i].model, rows[i].axis}].push_back(i);
+  for (const auto& [key, members] : groups) {
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    int used = 0;
+    for (std::size_t i : members) {
+      if (!rows[i].identifiable) continue;
+      const Eigen::Vector3d a = rows[i].axis_in_sensor.normalized();
+      scatter.noalias() += a * a.transpose();
+      ++used;
+    }
+    if (used < options.min_consensus_rows) continue;
+    const Eigen::Vector3d consensus = principal_direction(scatter);
+    const TrustThresholds& t = options.thresholds(key.first, key.second == AnatomicalAxis::femur_flexion);
+    // The verdict with a consensus: the per-window rule with the looser bounds, then the angle.
+    TrustThresholds looser = t;
+    looser.max_axis_sd_deg = t.consensus_max_axis_sd_deg;
+    looser.max_residual_ratio = t.consensus_max_residual_ratio;
+    const bool check = t.max_consensus_angle_deg < 1e9;
+    for (std::size_t i : members) {
+      WindowRecord& r = rows[i];
+      r.consensus_angle_deg = axis_angle_deg(r.axis_in_sensor, consensus);
+      if (!check) continue;
+      TrustEvidence e;
+      e.relative_rate_rad_s = std::numeric_limits<double>::infinity();  // rows with an axis moved (not no_motion)
+      e.identifiable = r.identifiable;
+      e.axis_sd_deg = r.axis_sd_deg;
+      e.residual_ratio = r.residual_ratio;
+      e.second_minimum_cost_ratio = r.second_minimum_ratio;
+      e.second_minimum_angle_deg = r.second_minimum_angle_deg;
+      r.trust = assess_trust(e, looser, options);
+      if (r.trust == Trust::ok && r.consensus_angle_deg > t.max_consensus_angle_deg) r.trust = Trust::inconsistent;
+    }
+  }
 }
 
 }  // namespace imualign

@@ -4,10 +4,12 @@
 // the axis' 1-sigma uncertainty, the residual RMS over what gyroscope noise alone gives, the second minimum's cost
 // ratio, and the verdict of models/trust.h.
 #include <string>
+#include <vector>
 
 #include "imualign/core/series.h"
 #include "imualign/core/study.h"
 #include "imualign/models/trust.h"
+#include "imualign/pipeline/pipeline_result.h"
 
 namespace imualign {
 
@@ -36,5 +38,13 @@ struct AxisTrust {
 AxisTrust judge_axis(ModelKind model, bool femur, double relative_rate_rad_s, bool identifiable, double sd_deg,
                      double residual_rms, double gyro_noise_rad_s, double cost, double second_minimum_cost,
                      double second_minimum_angle_deg, const TrustOptions& options);
+
+/// The study-level consistency check: with the sensors mounted for the whole study, every window of a model
+/// estimates the same sensor-frame axis of a bone. Per model and axis, the consensus is the principal direction of
+/// sum a a^T over the study's identifiable rows (axis_in_sensor a; at least options.min_consensus_rows of them);
+/// every row with an axis gets consensus_angle_deg (sign-free angle to it), and a row whose trust is ok and whose
+/// angle exceeds its thresholds' max_consensus_angle_deg becomes inconsistent. Rows without an axis (no_motion,
+/// not_fitted) are left as they are.
+void apply_consensus_check(std::vector<WindowRecord>& rows, const TrustOptions& options);
 
 }  // namespace imualign

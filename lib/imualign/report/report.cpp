@@ -152,13 +152,15 @@ Table trust_table(const ResultsFolder& r) {
   t.title = "Trust: which estimates the data support";
   t.intro =
       "Each row of windows.csv carries a verdict from its uncertainty (axis_sd_deg), its residual against gyroscope "
-      "noise (residual_ratio) and any second minimum: ok, weak_excitation, model_mismatch, ambiguous or no_motion; "
-      "a window the pipeline could not fit (too few valid frames) is not_fitted. Rows without motion or not fitted "
+      "noise (residual_ratio) and any second minimum: ok, weak_excitation, model_mismatch, ambiguous or no_motion, "
+      "and inconsistent for an axis far from the study's consensus of the same model and bone "
+      "(consensus_angle_deg); a window the pipeline could not fit (too few valid frames) is not_fitted. Rows without "
+      "motion or not fitted "
       "have no axis and no error (rules and calibration on 200 phantom studies in docs/models.md). Median absolute "
       "error (degrees) of the ok rows and of the rest; a verdict the data bear out puts the large errors in the "
       "second group.";
-  const std::vector<std::string> words = {"ok",        "weak_excitation", "model_mismatch",
-                                          "ambiguous", "no_motion",       "not_fitted"};
+  const std::vector<std::string> words = {"ok",           "weak_excitation", "model_mismatch", "ambiguous",
+                                          "inconsistent", "no_motion",       "not_fitted"};
   t.header = {"Model", "Axis", "n"};
   for (const std::string& w : words) t.header.push_back(w);
   t.header.push_back("median error, ok (°)");

@@ -15,7 +15,7 @@ const char* const kWindowsCsvHeader =
     "trial,plane,excitation,rom_deg,window,start,model,axis,x,y,z,err_deg,err_transverse_deg,err_frontal_deg,"
     "err_sagittal_deg,sensor_x,sensor_y,sensor_z,cost,iterations,converged,identifiable,samples_used,"
     "invalid_frames,termination,axis_sd_deg,residual_ratio,second_minimum_ratio,second_minimum_angle_deg,trust,"
-    "joint_femur_x,joint_femur_y,joint_femur_z,joint_tibia_x,joint_tibia_y,joint_tibia_z";
+    "joint_femur_x,joint_femur_y,joint_femur_z,joint_tibia_x,joint_tibia_y,joint_tibia_z,consensus_angle_deg";
 const char* const kAlignmentCsvHeader =
     "trial,bone,qw,qx,qy,qz,bias_x,bias_y,bias_z,rms_rad_s,angle_to_pooled_deg,samples_used,converged,identifiable,"
     "sync,sync_offset_s,sync_peak";
@@ -48,7 +48,7 @@ std::string windows_csv_row(const WindowRecord& r) {
       num(r.axis_in_sensor.y()), num(r.axis_in_sensor.z()), num(r.cost), r.iterations, r.converged ? 1 : 0,
       r.identifiable ? 1 : 0, r.samples_used, r.invalid_frames, csv_field(r.termination), num(r.axis_sd_deg),
       num(r.residual_ratio), num(r.second_minimum_ratio), num(r.second_minimum_angle_deg), to_string(r.trust)) +
-         "," + opt3(r.joint_femur_in_sensor) + "," + opt3(r.joint_tibia_in_sensor);
+         "," + opt3(r.joint_femur_in_sensor) + "," + opt3(r.joint_tibia_in_sensor) + "," + num(r.consensus_angle_deg);
 }
 
 std::string windows_csv(const PipelineResult& result) {

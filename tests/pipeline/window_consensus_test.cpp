@@ -1,0 +1,112 @@
+// The study-level consistency check of the trust verdict (pipeline/window_trust.h, apply_consensus_check) on rows
+// made by hand: which rows it promotes, demotes and leaves alone.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <vector>
+
+#include "imualign/geometry/rotation.h"
+#include "imualign/pipeline/window_trust.h"
+
+namespace imualign {
+namespace {
+
+// The angles are set exactly (rotations about an axis orthogonal to the consensus), so only rounding separates
+// them from the computed consensus_angle_deg.
+constexpr double kAngleTolDeg = 1e-6;
+// The mean direction of unit vectors is not their mean angle: for small tilts the pull of one outlier is angle / n
+// to first order, off by a few tenths of a degree at 20-40 deg (the principal direction weighs by cos^2).
+constexpr double kMeanPullTolDeg = 1.0;
+
+const Eigen::Vector3d kAxis = Eigen::Vector3d(1.0, 2.0, 2.0).normalized();
+
+Eigen::Vector3d tilted(double deg) {
+  return Eigen::AngleAxisd(rad_from_deg(deg), any_orthogonal(kAxis)) * kAxis;
+}
+
+WindowRecord row(ModelKind model, double tilt_deg, Trust trust, double axis_sd_deg, double residual_ratio) {
+  WindowRecord r;
+  r.model = model;
+  r.axis = AnatomicalAxis::femur_flexion;
+  r.axis_in_sensor = tilted(tilt_deg);
+  r.identifiable = true;
+  r.trust = trust;
+  r.axis_sd_deg = axis_sd_deg;
+  r.residual_ratio = residual_ratio;
+  return r;
+}
+
+TEST(ConsensusCheck, PromotesConsistentRowsAndDemotesInconsistentOnes) {
+  const TrustOptions options = default_trust_options();
+  const TrustThresholds& t = options.hinge_rotation;
+  ASSERT_LT(t.max_axis_sd_deg, 1.0);  // 1 deg: beyond the per-window bound, within the consensus one
+  ASSERT_GT(t.consensus_max_axis_sd_deg, 1.0);
+  std::vector<WindowRecord> rows;
+  // Five windows around the axis (the consensus, by symmetry: +-1 deg tilts about one direction), all ok.
+  for (double tilt : {-1.0, -0.5, 0.0, 0.5, 1.0}) rows.push_back(row(ModelKind::hinge_rotation, tilt, Trust::ok, 0.1, 2.0));
+  // Uncertain per window (1 deg), but within 2 deg of the others: ok with the consensus.
+  rows.push_back(row(ModelKind::hinge_rotation, 2.0, Trust::weak_excitation, 1.0, 2.0));
+  // Ok per window, but 20 deg from the others: inconsistent.
+  rows.push_back(row(ModelKind::hinge_rotation, 20.0, Trust::ok, 0.1, 2.0));
+  // Not identifiable stays weak_excitation; a residual beyond even the consensus bound stays model_mismatch.
+  WindowRecord weak = row(ModelKind::hinge_rotation, 0.0, Trust::weak_excitation, 0.1, 2.0);
+  weak.identifiable = false;
+  rows.push_back(weak);
+  rows.push_back(row(ModelKind::hinge_rotation, 0.0, Trust::model_mismatch, 0.1, 2.0 * t.consensus_max_residual_ratio));
+  // No axis: untouched.
+  WindowRecord still = row(ModelKind::hinge_rotation, 0.0, Trust::no_motion, 0.0, 0.0);
+  still.axis_in_sensor.setConstant(std::nan(""));
+  rows.push_back(still);
+
+  apply_consensus_check(rows, options);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(rows[i].trust, Trust::ok) << i;
+  }
+  EXPECT_EQ(rows[5].trust, Trust::ok);
+  EXPECT_EQ(rows[6].trust, Trust::inconsistent);
+  // The consensus is the least-squares mean direction of the 9 identifiable rows: the 20-deg row pulls it by about
+  // 20 / 9 deg towards itself.
+  EXPECT_NEAR(rows[6].consensus_angle_deg, 20.0 - 20.0 / 9.0, kMeanPullTolDeg);
+  EXPECT_EQ(rows[7].trust, Trust::weak_excitation);
+  EXPECT_EQ(rows[8].trust, Trust::model_mismatch);
+  EXPECT_EQ(rows[9].trust, Trust::no_motion);
+  EXPECT_TRUE(std::isnan(rows[9].consensus_angle_deg));
+}
+
+TEST(ConsensusCheck, TooFewRowsOrNoCheckLeaveTheVerdicts) {
+  const TrustOptions options = default_trust_options();
+  std::vector<WindowRecord> rows;
+  // Two identifiable rows are fewer than min_consensus_rows (3): no consensus, no angle.
+  ASSERT_EQ(options.min_consensus_rows, 3);
+  rows.push_back(row(ModelKind::hinge_norm, 0.0, Trust::ok, 0.1, 2.0));
+  rows.push_back(row(ModelKind::hinge_norm, 30.0, Trust::ok, 0.1, 2.0));
+  // knee_2dof keeps its per-window verdicts (no check), but its rows get the angle.
+  for (double tilt : {0.0, 0.0, 0.0, 40.0}) rows.push_back(row(ModelKind::knee_2dof, tilt, Trust::ok, 0.1, 2.0));
+  apply_consensus_check(rows, options);
+  EXPECT_EQ(rows[0].trust, Trust::ok);
+  EXPECT_EQ(rows[1].trust, Trust::ok);
+  EXPECT_TRUE(std::isnan(rows[0].consensus_angle_deg));
+  for (std::size_t i = 2; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].trust, Trust::ok) << i;
+    EXPECT_TRUE(std::isfinite(rows[i].consensus_angle_deg)) << i;
+  }
+  // Three rows on the axis and one 40 deg off: the mean direction lies about 40 / 4 deg from the three.
+  EXPECT_NEAR(rows[2].consensus_angle_deg, 40.0 / 4.0, 2.0 * kMeanPullTolDeg);
+  EXPECT_NEAR(rows[5].consensus_angle_deg, 40.0 - 40.0 / 4.0, 2.0 * kMeanPullTolDeg);
+}
+
+TEST(ConsensusCheck, AngleIsSignFree) {
+  const TrustOptions options = default_trust_options();
+  std::vector<WindowRecord> rows;
+  for (double tilt : {0.0, 0.0, 0.0}) rows.push_back(row(ModelKind::two_axes, tilt, Trust::ok, 0.1, 2.0));
+  rows[1].axis_in_sensor = -rows[1].axis_in_sensor;  // an axis and its opposite are the same estimate
+  apply_consensus_check(rows, options);
+  for (const WindowRecord& r : rows) {
+    EXPECT_NEAR(r.consensus_angle_deg, 0.0, kAngleTolDeg);
+    EXPECT_EQ(r.trust, Trust::ok);
+  }
+}
+
+}  // namespace
+}  // namespace imualign
