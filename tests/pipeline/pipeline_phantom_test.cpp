@@ -114,14 +114,20 @@ TEST(OffsetPhantom, SignedPlaneErrorsEqualTheSimulatedOffsets) {
   }
 }
 
-TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
+// The paper preset, 11-s trials with two 500-sample windows each, the first `trials` trials of the design.
+PhantomStudy short_paper_study(std::uint64_t seed, std::size_t trials) {
   PhantomConfig config = phantom_preset("paper");
   config.trial_duration_s = 11.0;
   config.windows.length = 500;
   config.windows.count = 2;
   config.windows.offset = 0;
-  PhantomStudy phantom = simulate_phantom(config, 5);
-  phantom.study.trials.resize(4);
+  PhantomStudy phantom = simulate_phantom(config, seed);
+  phantom.study.trials.resize(trials);
+  return phantom;
+}
+
+TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
+  PhantomStudy phantom = short_paper_study(5, 4);
   const PipelineResult base = run_phantom(phantom);
 
   const Eigen::Quaterniond new_lab_from_lab = Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, -2, 0.5).normalized()));
@@ -142,13 +148,7 @@ TEST(LabFrame, ReExpressingTheLabFrameLeavesAxisErrorsUnchanged) {
 }
 
 TEST(Pipeline, ResultsDoNotDependOnTheNumberOfThreads) {
-  PhantomConfig config = phantom_preset("paper");
-  config.trial_duration_s = 11.0;
-  config.windows.length = 500;
-  config.windows.count = 2;
-  config.windows.offset = 0;
-  PhantomStudy phantom = simulate_phantom(config, 6);
-  phantom.study.trials.resize(3);
+  PhantomStudy phantom = short_paper_study(6, 3);
   const PipelineResult one = run_phantom(phantom, 1);
   const PipelineResult two = run_phantom(phantom, 2);
   ASSERT_EQ(one.windows.size(), two.windows.size());
@@ -161,13 +161,7 @@ TEST(Pipeline, ResultsDoNotDependOnTheNumberOfThreads) {
 TEST(Pipeline, ReleasingTheMarkersGivesTheSameResult) {
   // run_pipeline_releasing_markers frees each trial's markers once it is tracked; nothing later may read them, so
   // every table is bit-identical to run_pipeline's, and the study keeps everything but the markers.
-  PhantomConfig config = phantom_preset("paper");
-  config.trial_duration_s = 11.0;
-  config.windows.length = 500;
-  config.windows.count = 2;
-  config.windows.offset = 0;
-  PhantomStudy phantom = simulate_phantom(config, 8);
-  phantom.study.trials.resize(3);
+  PhantomStudy phantom = short_paper_study(8, 3);
   const PipelineResult kept = run_pipeline(phantom.study, PipelineOptions{}, {2});
   Study study = phantom.study;
   const PipelineResult released = run_pipeline_releasing_markers(study, PipelineOptions{}, {2});
