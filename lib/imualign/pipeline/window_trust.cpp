@@ -82,7 +82,9 @@ void apply_consensus_check(std::vector<WindowRecord>& rows, const TrustOptions& 
     TrustThresholds looser = t;
     looser.max_axis_sd_deg = t.consensus_max_axis_sd_deg;
     looser.max_residual_ratio = t.consensus_max_residual_ratio;
-    const bool check = t.max_consensus_angle_deg < 1e9;
+    // max_consensus_angle_deg left at its default (1e9, models/trust.h) means no check: the verdict stands.
+    const TrustThresholds no_check;
+    const bool check = t.max_consensus_angle_deg < no_check.max_consensus_angle_deg;
     for (std::size_t i : members) {
       WindowRecord& r = rows[i];
       r.consensus_angle_deg = axis_angle_deg(r.axis_in_sensor, consensus);
