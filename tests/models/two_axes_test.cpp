@@ -194,8 +194,8 @@ TEST(TwoAxes, IsotropicRelativeRotationHasNoDominantAxis) {
 }
 
 TEST(TwoAxes, ResampledRatesGiveTheResultOfTheResampledInputsBitForBit) {
-  // The bootstrap re-indexes the rates of the window instead of estimating resampled inputs from scratch: every
-  // number of the result must be the same, to the bit.
+  // The bootstrap indexes the rates of the window instead of estimating resampled inputs from scratch: the axes,
+  // counts, ratios and flags must be the same, to the bit.
   KneeMotionSpec spec;
   spec.noise_rad_s = kNoiseRadS;
   spec.secondary_amplitude_rad = 0.2;
@@ -214,20 +214,9 @@ TEST(TwoAxes, ResampledRatesGiveTheResultOfTheResampledInputsBitForBit) {
       wt.row(i) = m.omega_tibia_in_sensor.row(k);
       rel[static_cast<std::size_t>(i)] = m.tibia_sensor_from_femur_sensor[static_cast<std::size_t>(k)];
     }
-    const TwoAxesRates replicate = resample(rates, idx);
     for (const bool batch : {false, true}) {
       const TwoAxesResult a = batch ? estimate_two_axes_pca(wf, wt, rel) : estimate_two_axes(wf, wt, rel);
-      const TwoAxesResult b = batch ? estimate_two_axes_pca(replicate) : estimate_two_axes(replicate);
-      EXPECT_EQ(a.axis_femur_in_sensor, b.axis_femur_in_sensor);
-      EXPECT_EQ(a.axis_tibia_in_sensor, b.axis_tibia_in_sensor);
-      EXPECT_EQ(a.femur_axis_identifiable, b.femur_axis_identifiable);
-      EXPECT_EQ(a.tibia_axis_identifiable, b.tibia_axis_identifiable);
-      EXPECT_EQ(a.final_cost, b.final_cost);
-      EXPECT_EQ(a.eigenvalue_ratio, b.eigenvalue_ratio);
-      EXPECT_EQ(a.remainder_eigenvalue_ratio, b.remainder_eigenvalue_ratio);
-      EXPECT_EQ(a.iterations, b.iterations);
-      EXPECT_EQ(a.samples_used, b.samples_used);
-      // Indexing without the copy (the bootstrap's path): the same axes, counts, ratios and flags.
+      // The bootstrap's path, indexing the window's rates: the same axes, counts, ratios and flags.
       const TwoAxesResult c = estimate_two_axes_resampled(rates, idx, batch);
       EXPECT_EQ(a.axis_femur_in_sensor, c.axis_femur_in_sensor);
       EXPECT_EQ(a.axis_tibia_in_sensor, c.axis_tibia_in_sensor);
@@ -242,7 +231,6 @@ TEST(TwoAxes, ResampledRatesGiveTheResultOfTheResampledInputsBitForBit) {
       EXPECT_EQ(a.remainder_samples_used, c.remainder_samples_used);
     }
   }
-  EXPECT_THROW(resample(rates, {0, n}), InputError);
   EXPECT_THROW(estimate_two_axes_resampled(rates, {0, -1}, false), InputError);
 }
 

@@ -172,26 +172,6 @@ TwoAxesRates two_axes_rates(const Series3& omega_femur, const Series3& omega_tib
   return r;
 }
 
-TwoAxesRates resample(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx) {
-  TwoAxesRates r;
-  const Eigen::Index n = static_cast<Eigen::Index>(idx.size());
-  r.relative_in_femur.resize(n, 3);
-  r.relative_rate.resize(n);
-  r.relative_unit.resize(n, 3);
-  r.tibia_from_femur.resize(idx.size());
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Index k = idx[static_cast<std::size_t>(i)];
-    require(k >= 0 && k < rates.relative_in_femur.rows(), "two-axes resample: index outside the window");
-    r.relative_in_femur.row(i) = rates.relative_in_femur.row(k);
-    r.relative_rate(i) = rates.relative_rate(k);
-    r.relative_unit.row(i) = rates.relative_unit.row(k);
-    r.tibia_from_femur[static_cast<std::size_t>(i)] = rates.tibia_from_femur[static_cast<std::size_t>(k)];
-  }
-  r.femur_rate_rms = rates.femur_rate_rms;
-  r.tibia_rate_rms = rates.tibia_rate_rms;
-  return r;
-}
-
 TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const RotationSeries& tibia_sensor_from_femur_sensor, const TwoAxesOptions& options) {
   options.validate();

@@ -43,8 +43,8 @@ struct TwoAxesResult {
 };
 
 /// The per-sample quantities both estimators work on, computed (and the inputs checked) once per window: a
-/// resampled window (two_axes_uncertainty.h's bootstrap) re-indexes them instead of recomputing them, with
-/// bit-identical results.
+/// resampled window (two_axes_uncertainty.h's bootstrap) indexes into them (estimate_two_axes_resampled) instead of
+/// recomputing them, with bit-identical axes and flags.
 struct TwoAxesRates {
   Series3 relative_in_femur;                      ///< omega_r^{S_F} = -omega_F + R^{S_F S_T} omega_T, rad/s
   Eigen::VectorXd relative_rate;                  ///< |omega_r|, rad/s
@@ -57,8 +57,6 @@ struct TwoAxesRates {
 /// Checks the inputs (sizes, finite rates, unit quaternions) and computes the rates.
 TwoAxesRates two_axes_rates(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                             const RotationSeries& tibia_sensor_from_femur_sensor);
-/// Samples idx[i] of `rates`, in that order (the RMS fields are the window's, which only word a message).
-TwoAxesRates resample(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx);
 
 /// Iterative, block-wise estimate (Norden et al. 2018).
 TwoAxesResult estimate_two_axes(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
@@ -77,7 +75,7 @@ TwoAxesResult estimate_two_axes_pca(const TwoAxesRates& rates, const TwoAxesOpti
 
 /// A bootstrap replicate: estimate_two_axes (batch false) or estimate_two_axes_pca (batch true) on the samples
 /// idx[0], idx[1], ... of `rates`, without copying them. The axes, block counts, eigenvalue ratios and flags are
-/// those of the estimator on resample(rates, idx), to the bit; final_cost, residual_rms, samples_used and
+/// those of the estimator on the inputs resampled at idx, to the bit; final_cost, residual_rms, samples_used and
 /// termination are not computed (left at their defaults).
 TwoAxesResult estimate_two_axes_resampled(const TwoAxesRates& rates, const std::vector<Eigen::Index>& idx, bool batch,
                                           const TwoAxesOptions& options = {});
