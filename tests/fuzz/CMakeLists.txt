@@ -6,7 +6,7 @@ foreach(source ${fuzz_sources})
   get_filename_component(target ${source} NAME_WE)
   add_executable(${target} ${source})
   target_link_libraries(${target} PRIVATE imualign::io imualign::formats)
-  if(target STREQUAL "fuzz_sweep_results")  # the sweep report's reader lives in report/
+  if(target MATCHES "^fuzz_(sweep_results|angles_table)$")  # the report's readers live in report/
     target_link_libraries(${target} PRIVATE imualign::report)
   endif()
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)

@@ -4,11 +4,9 @@
 #include <plplot/plplot.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <limits>
 
-#include "imualign/core/error.h"
 #include "imualign/report/svg_page.h"
 
 namespace imualign::report {
@@ -24,50 +22,25 @@ constexpr int kPanelHeight = 230;
 constexpr int kMaxPointsPerLine = kPanelWidth;  // samples drawn per curve: one per SVG unit of the panel width
 constexpr int kImuColour = plot::kFirstSeries;  // blue
 
-double cell_number(const std::string& s) {
-  double v = std::numeric_limits<double>::quiet_NaN();
-  if (s.empty()) return v;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  return ec == std::errc() && end == s.data() + s.size() ? v : std::numeric_limits<double>::quiet_NaN();
-}
-
-struct TrialCurves {
-  std::string trial;
-  std::vector<double> time_s, imu_deg, optical_deg;
-};
-
 }  // namespace
 
-std::optional<Figure> knee_angles_figure(const TextTable& angles) {
-  const int c_trial = angles.column("trial"), c_time = angles.column("time_s"),
-            c_imu = angles.column("flexion_deg"), c_opt = angles.column("optical_flexion_deg");
-  if (c_trial < 0 || c_time < 0 || c_imu < 0 || c_opt < 0)
-    throw InputError(angles.file, 1, "angles.csv needs the columns trial, time_s, flexion_deg, optical_flexion_deg");
-  std::vector<TrialCurves> trials;
-  for (const auto& row : angles.rows) {
-    const std::string& id = row[static_cast<std::size_t>(c_trial)];
-    if (trials.empty() || trials.back().trial != id) trials.push_back({id, {}, {}, {}});
-    TrialCurves& t = trials.back();
-    t.time_s.push_back(cell_number(row[static_cast<std::size_t>(c_time)]));
-    t.imu_deg.push_back(cell_number(row[static_cast<std::size_t>(c_imu)]));
-    t.optical_deg.push_back(cell_number(row[static_cast<std::size_t>(c_opt)]));
-  }
+std::optional<Figure> knee_angles_figure(const std::vector<KneeAngleCurves>& trials) {
   // Per trial: the IMU-only flexion moved onto the optical one by its mean difference, with the sign of their
   // correlation (the IMU-only sign rule has nothing to go by on even swings), over the samples both have.
   struct Panel {
-    const TrialCurves* curves;
+    const KneeAngleCurves* curves;
     double sign, offset, rmse, r;
   };
   std::vector<Panel> panels;
   bool any_optical = false;
-  for (const TrialCurves& t : trials) {
+  for (const KneeAngleCurves& t : trials) {
     double se = 0, so = 0;
     int n = 0;
     for (std::size_t k = 0; k < t.time_s.size(); ++k)
-      if (std::isfinite(t.imu_deg[k]) && std::isfinite(t.optical_deg[k])) se += t.imu_deg[k], so += t.optical_deg[k], ++n;
+      if (std::isfinite(t.flexion_deg[k]) && std::isfinite(t.optical_flexion_deg[k])) se += t.flexion_deg[k], so += t.optical_flexion_deg[k], ++n;
     if (n < 2) {
       // No optical angle (a marker-free study, or a trial without valid poses): the IMU-only flexion alone.
-      if (std::any_of(t.imu_deg.begin(), t.imu_deg.end(), [](double v) { return std::isfinite(v); }))
+      if (std::any_of(t.flexion_deg.begin(), t.flexion_deg.end(), [](double v) { return std::isfinite(v); }))
         panels.push_back({&t, 1.0, 0.0, std::nan(""), std::nan("")});
       continue;
     }
@@ -75,16 +48,16 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
     const double me = se / n, mo = so / n;
     double see = 0, soo = 0, seo = 0;
     for (std::size_t k = 0; k < t.time_s.size(); ++k)
-      if (std::isfinite(t.imu_deg[k]) && std::isfinite(t.optical_deg[k])) {
-        const double e = t.imu_deg[k] - me, o = t.optical_deg[k] - mo;
+      if (std::isfinite(t.flexion_deg[k]) && std::isfinite(t.optical_flexion_deg[k])) {
+        const double e = t.flexion_deg[k] - me, o = t.optical_flexion_deg[k] - mo;
         see += e * e, soo += o * o, seo += e * o;
       }
     const double r = see > 0 && soo > 0 ? seo / std::sqrt(see * soo) : 0.0;
     const double sign = r < 0 ? -1.0 : 1.0;
     double sdd = 0;
     for (std::size_t k = 0; k < t.time_s.size(); ++k)
-      if (std::isfinite(t.imu_deg[k]) && std::isfinite(t.optical_deg[k])) {
-        const double d = sign * (t.imu_deg[k] - me) - (t.optical_deg[k] - mo);
+      if (std::isfinite(t.flexion_deg[k]) && std::isfinite(t.optical_flexion_deg[k])) {
+        const double d = sign * (t.flexion_deg[k] - me) - (t.optical_flexion_deg[k] - mo);
         sdd += d * d;
       }
     panels.push_back({&t, sign, sign * me - mo, std::sqrt(sdd / n), std::abs(r)});
@@ -107,15 +80,15 @@ std::optional<Figure> knee_angles_figure(const TextTable& angles) {
   const double title_band = 40.0 / (kPanelHeight * rows + 40);
   for (std::size_t p = 0; p < panels.size(); ++p) {
     const Panel& panel = panels[p];
-    const TrialCurves& t = *panel.curves;
+    const KneeAngleCurves& t = *panel.curves;
     const std::size_t step = std::max<std::size_t>(1, t.time_s.size() / kMaxPointsPerLine);
     std::vector<double> x, y_opt, y_imu;
     double lo = std::numeric_limits<double>::infinity(), hi = -lo, t0 = lo, t1 = -lo;
     for (std::size_t k = 0; k < t.time_s.size(); k += step) {
       if (!std::isfinite(t.time_s[k])) continue;
       x.push_back(t.time_s[k]);
-      y_opt.push_back(t.optical_deg[k]);
-      y_imu.push_back(panel.sign * t.imu_deg[k] - panel.offset);
+      y_opt.push_back(t.optical_flexion_deg[k]);
+      y_imu.push_back(panel.sign * t.flexion_deg[k] - panel.offset);
       t0 = std::min(t0, t.time_s[k]);
       t1 = std::max(t1, t.time_s[k]);
       for (double v : {y_opt.back(), y_imu.back()})

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -79,6 +80,90 @@ TextTable parse_text_csv(const std::string& text, const std::string& file) {
     table.row_lines.push_back(start_line);
   }
   return table;
+}
+
+namespace {
+
+constexpr std::string_view kBlanks = " \t";
+
+std::string_view trim_blanks(std::string_view v) {
+  const std::size_t b = v.find_first_not_of(kBlanks);
+  if (b == std::string_view::npos) return {};
+  return v.substr(b, v.find_last_not_of(kBlanks) - b + 1);
+}
+
+/// The fields of one record starting at text[pos], as views: a record without a double quote is split in place
+/// (every row imualign writes); one with a quote goes through read_csv_record, whose cells `owned` then keeps.
+void next_record(std::string_view text, std::size_t& pos, long& line, const std::string& file,
+                 std::vector<std::string_view>& fields, std::vector<std::string>& owned) {
+  fields.clear();
+  std::size_t end = text.find('\n', pos);
+  if (end == std::string_view::npos) end = text.size();
+  std::string_view record = text.substr(pos, end - pos);
+  if (record.find('"') != std::string_view::npos) {
+    owned = read_csv_record(text, pos, line, file);
+    for (const std::string& cell : owned) fields.push_back(cell);
+    return;
+  }
+  if (!record.empty() && record.back() == '\r') record.remove_suffix(1);
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = record.find(',', start);
+    fields.push_back(trim_blanks(record.substr(start, comma == std::string_view::npos ? record.npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  pos = end < text.size() ? end + 1 : end;
+  ++line;
+}
+
+double angle_cell(std::string_view cell, const char* column, const std::string& file, long line) {
+  if (cell.empty() || cell == "NA" || cell == "nan" || cell == "NaN") return std::numeric_limits<double>::quiet_NaN();
+  double v = 0;
+  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
+  if (ec != std::errc() || end != cell.data() + cell.size())
+    throw InputError(file, line,
+                     fmt::format("column '{}': expected a number or an empty cell, got '{}'", column, cell));
+  return v;
+}
+
+}  // namespace
+
+std::vector<KneeAngleCurves> parse_knee_angle_curves(std::string_view text, const std::string& file) {
+  std::size_t pos = text.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;  // UTF-8 byte-order mark
+  if (pos >= text.size()) throw InputError(file, 1, "empty file: expected a header line");
+  require_utf8(text.substr(pos), file);
+  long line = 1;
+  const std::vector<std::string> header = read_csv_record(text, pos, line, file);
+  auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end())
+      throw InputError(file, 1, "angles.csv needs the columns trial, time_s, flexion_deg, optical_flexion_deg");
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t c_trial = column("trial"), c_time = column("time_s"), c_imu = column("flexion_deg"),
+                    c_opt = column("optical_flexion_deg");
+  std::vector<KneeAngleCurves> trials;
+  std::vector<std::string_view> fields;
+  std::vector<std::string> owned;
+  while (pos < text.size()) {
+    const long start_line = line;
+    next_record(text, pos, line, file, fields, owned);
+    if (fields.size() == 1 && fields[0].empty()) {
+      if (text.find_first_not_of(" \t\r\n", pos) == std::string_view::npos) break;  // blank lines at the end
+      throw InputError(file, start_line, "blank line between rows");
+    }
+    if (fields.size() != header.size())
+      throw InputError(file, start_line,
+                       fmt::format("expected {} fields as in the header, found {}", header.size(), fields.size()));
+    const std::string_view id = fields[c_trial];
+    if (trials.empty() || trials.back().trial != id) trials.push_back({std::string(id), {}, {}, {}});
+    KneeAngleCurves& t = trials.back();
+    t.time_s.push_back(angle_cell(fields[c_time], "time_s", file, start_line));
+    t.flexion_deg.push_back(angle_cell(fields[c_imu], "flexion_deg", file, start_line));
+    t.optical_flexion_deg.push_back(angle_cell(fields[c_opt], "optical_flexion_deg", file, start_line));
+  }
+  return trials;
 }
 
 TextTable read_text_csv(const std::filesystem::path& path, const std::string& display_name) {
@@ -214,7 +299,7 @@ ResultsFolder read_results_folder(const std::filesystem::path& dir) {
   if (const auto p = dir / "alignment.csv"; std::filesystem::is_regular_file(p))
     folder.alignment = read_text_csv(p, p.string());
   if (const auto p = dir / "angles.csv"; std::filesystem::is_regular_file(p))
-    folder.angles = read_text_csv(p, p.string());
+    folder.angles = parse_knee_angle_curves(read_text_file(p, p.string()), p.string());
   if (const auto p = dir / "consensus.csv"; std::filesystem::is_regular_file(p))
     folder.consensus = read_text_csv(p, p.string());
   if (const auto p = dir / "run.json"; std::filesystem::is_regular_file(p)) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace imualign::report {
@@ -28,6 +29,20 @@ struct TextTable {
 TextTable parse_text_csv(const std::string& text, const std::string& file);
 /// Reads and parses a file; throws InputError when it cannot be read.
 TextTable read_text_csv(const std::filesystem::path& path, const std::string& display_name);
+
+/// The columns of angles.csv that the report draws, for one trial: its rows in file order (a trial's rows are
+/// consecutive; a trial id that comes back after another trial starts a new entry). NaN for an empty cell.
+struct KneeAngleCurves {
+  std::string trial;
+  std::vector<double> time_s, flexion_deg, optical_flexion_deg;
+};
+
+/// Parses angles.csv (RFC 4180 as parse_text_csv, other columns skipped) into its trials' curves. Throws
+/// InputError(file, line) for a missing column trial, time_s, flexion_deg or optical_flexion_deg, a row whose field
+/// count differs from the header, or a cell of those columns that is neither empty ("NA", "nan") nor a number.
+/// A results folder of 18 trials holds 54,000 rows here, so this reads them without a string per cell (a
+/// TextTable of them was half of `imualign report`'s time).
+std::vector<KneeAngleCurves> parse_knee_angle_curves(std::string_view text, const std::string& file);
 
 /// The error components of windows.csv: total angle and signed plane errors (degrees).
 enum class Component { total, transverse, frontal, sagittal };
@@ -73,7 +88,7 @@ struct ResultsFolder {
   std::optional<TextTable> consensus;         ///< consensus.csv (marker-free studies)
   /// run.json says `truth: false`: a marker-free study, whose rows have axes but no errors.
   bool no_truth() const { return run && run->contains("truth") && (*run)["truth"].is_boolean() && !(*run)["truth"].get<bool>(); }
-  std::optional<TextTable> angles;            ///< angles.csv (the knee-angle stage)
+  std::optional<std::vector<KneeAngleCurves>> angles;  ///< angles.csv (the knee-angle stage)
 };
 
 /// Spelling of a RoM level shared by windows.csv and stats.csv ("60", "110"; "60.0" -> "60").
