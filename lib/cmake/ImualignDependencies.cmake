@@ -45,3 +45,17 @@ if(NOT MATIO_FOUND)
   message(FATAL_ERROR "imualign: matio not found. Install the Debian package 'libmatio-dev' "
                       "(apt-get install libmatio-dev) or run scripts/setup.")
 endif()
+# formats/is2b.cpp loads libmatio with dlopen on first use (it pulls in HDF5 and ~40 more shared libraries, whose
+# loading every command would otherwise pay at start-up): IMUALIGN_MATIO_SONAME is the name it opens, the SONAME of
+# the library pkg-config found (libmatio.so.11 on Debian 12), so the binary needs only the runtime package.
+find_library(IMUALIGN_MATIO_LIBRARY NAMES matio HINTS ${MATIO_LIBRARY_DIRS} REQUIRED)
+set(IMUALIGN_MATIO_SONAME "")
+if(CMAKE_OBJDUMP)
+  execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${IMUALIGN_MATIO_LIBRARY} OUTPUT_VARIABLE matio_dump ERROR_QUIET)
+  string(REGEX MATCH "SONAME +([^ \t\r\n]+)" _ "${matio_dump}")
+  set(IMUALIGN_MATIO_SONAME "${CMAKE_MATCH_1}")
+endif()
+if(NOT IMUALIGN_MATIO_SONAME)
+  get_filename_component(IMUALIGN_MATIO_SONAME "${IMUALIGN_MATIO_LIBRARY}" REALPATH)  # no objdump: the file itself
+endif()
+message(STATUS "imualign: libmatio is loaded at run time as ${IMUALIGN_MATIO_SONAME}")

@@ -2,8 +2,12 @@
 # stats and formats (foreign file readers) need only core; pipeline composes the numerical stages; io and report sit at the edges.
 imualign_stage(core DEPS Eigen3::Eigen fmt::fmt)
 imualign_stage(formats DEPS imualign::core)
-# matio is an implementation detail of formats/is2b.cpp: no matio type appears in a formats header.
-target_link_libraries(imualign_formats PRIVATE PkgConfig::MATIO)
+# matio is an implementation detail of formats/is2b.cpp (no matio type appears in a formats header), which loads it
+# on first use: its header is needed here, the library is not linked (lib/cmake/ImualignDependencies.cmake).
+target_include_directories(imualign_formats PRIVATE ${MATIO_INCLUDE_DIRS})
+set_source_files_properties(formats/is2b.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "IMUALIGN_MATIO_SONAME=\"${IMUALIGN_MATIO_SONAME}\"")
+target_link_libraries(imualign_formats PRIVATE ${CMAKE_DL_LIBS})
 imualign_stage(geometry DEPS imualign::core)
 imualign_stage(calibration DEPS imualign::geometry)
 imualign_stage(models DEPS imualign::geometry NLopt::nlopt_cxx)

@@ -16,8 +16,14 @@ namespace fs = std::filesystem;
 void copy_sample_trials(const fs::path& dir) {
   const fs::path source = source_path("sample_trials");
   fs::create_directories(dir);
-  for (const auto& e : fs::recursive_directory_iterator(source)) {
+  for (auto it = fs::recursive_directory_iterator(source); it != fs::recursive_directory_iterator(); ++it) {
+    const fs::directory_entry& e = *it;
     const fs::path target = dir / fs::relative(e.path(), source);
+    // The study only: a results folder left by `scripts/run-example` (git-ignored) is not part of it.
+    if (e.is_directory() && e.path() == source / "results") {
+      it.disable_recursion_pending();
+      continue;
+    }
     if (e.is_directory()) {
       fs::create_directories(target);
     } else if (e.path().extension() == ".csv") {

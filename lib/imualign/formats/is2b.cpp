@@ -1,6 +1,7 @@
 #include "imualign/formats/is2b.h"
 
 #include <fmt/format.h>
+#include <dlfcn.h>
 #include <matio.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -13,7 +14,6 @@
 #include <fstream>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <utility>
 
@@ -45,10 +45,72 @@ thread_local std::string g_last_matio_message;
 void matio_log(int /*level*/, char* message) {
   g_last_matio_message = message ? message : "";
 }
-void init_matio_log() {
-  static std::once_flag once;
-  std::call_once(once, [] { Mat_LogInitFunc("imualign", &matio_log); });
+
+// ---- libmatio, loaded on first use ----
+// libmatio is opened with dlopen when an IS2B file is first read or written, not linked: through Debian's HDF5
+// build it brings about 40 more shared libraries (curl, GnuTLS, Kerberos, ...), and loading them cost every
+// imualign command ~20 ms at start-up (BENCHMARKS.md, "Start-up") although only .mat files need them. The
+// declarations are matio's own header's, so every call is type-checked; IMUALIGN_MATIO_SONAME is the library CMake
+// found (lib/imualign/CMakeLists.txt).
+struct Matio {
+  decltype(&::Mat_Close) Close = nullptr;
+  decltype(&::Mat_CreateVer) CreateVer = nullptr;
+  decltype(&::Mat_LogInitFunc) LogInitFunc = nullptr;
+  decltype(&::Mat_Open) Open = nullptr;
+  decltype(&::Mat_SizeOfClass) SizeOfClass = nullptr;
+  decltype(&::Mat_VarCreate) VarCreate = nullptr;
+  decltype(&::Mat_VarCreateStruct2) VarCreateStruct2 = nullptr;
+  decltype(&::Mat_VarFree) VarFree = nullptr;
+  decltype(&::Mat_VarGetNumberOfFields) VarGetNumberOfFields = nullptr;
+  decltype(&::Mat_VarGetStructFieldByIndex) VarGetStructFieldByIndex = nullptr;
+  decltype(&::Mat_VarGetStructFieldByName) VarGetStructFieldByName = nullptr;
+  decltype(&::Mat_VarGetStructFieldnames) VarGetStructFieldnames = nullptr;
+  decltype(&::Mat_VarRead) VarRead = nullptr;
+  decltype(&::Mat_VarReadInfo) VarReadInfo = nullptr;
+  decltype(&::Mat_VarReadNextInfo) VarReadNextInfo = nullptr;
+  decltype(&::Mat_VarSetStructFieldByName) VarSetStructFieldByName = nullptr;
+  decltype(&::Mat_VarWrite) VarWrite = nullptr;
+};
+
+/// The loaded library, with matio's log routed to matio_log. Throws RuntimeFailure when it cannot be loaded (the
+/// next call tries again).
+const Matio& matio() {
+  static const Matio api = [] {
+    void* const handle = ::dlopen(IMUALIGN_MATIO_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!handle)
+      throw RuntimeFailure(fmt::format("cannot load libmatio ({}), which reads and writes IS2B .mat files: {}",
+                                       IMUALIGN_MATIO_SONAME, ::dlerror()));
+    Matio m;
+    auto bind = [&](auto& function, const char* name) {
+      void* const symbol = ::dlsym(handle, name);
+      if (!symbol)
+        throw RuntimeFailure(fmt::format("{} has no function {}: not the libmatio imualign was built against",
+                                         IMUALIGN_MATIO_SONAME, name));
+      std::memcpy(&function, &symbol, sizeof function);  // object to function pointer, as POSIX dlsym specifies
+    };
+    bind(m.Close, "Mat_Close");
+    bind(m.CreateVer, "Mat_CreateVer");
+    bind(m.LogInitFunc, "Mat_LogInitFunc");
+    bind(m.Open, "Mat_Open");
+    bind(m.SizeOfClass, "Mat_SizeOfClass");
+    bind(m.VarCreate, "Mat_VarCreate");
+    bind(m.VarCreateStruct2, "Mat_VarCreateStruct2");
+    bind(m.VarFree, "Mat_VarFree");
+    bind(m.VarGetNumberOfFields, "Mat_VarGetNumberOfFields");
+    bind(m.VarGetStructFieldByIndex, "Mat_VarGetStructFieldByIndex");
+    bind(m.VarGetStructFieldByName, "Mat_VarGetStructFieldByName");
+    bind(m.VarGetStructFieldnames, "Mat_VarGetStructFieldnames");
+    bind(m.VarRead, "Mat_VarRead");
+    bind(m.VarReadInfo, "Mat_VarReadInfo");
+    bind(m.VarReadNextInfo, "Mat_VarReadNextInfo");
+    bind(m.VarSetStructFieldByName, "Mat_VarSetStructFieldByName");
+    bind(m.VarWrite, "Mat_VarWrite");
+    m.LogInitFunc("imualign", &matio_log);
+    return m;
+  }();
+  return api;
 }
+
 std::string matio_detail() {
   std::string m = g_last_matio_message;
   g_last_matio_message.clear();
@@ -58,10 +120,10 @@ std::string matio_detail() {
 
 // ---- RAII over matio handles ----
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  void operator()(mat_t* m) const { matio().Close(m); }
 };
 struct VarFreer {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { matio().VarFree(v); }
 };
 using MatFile = std::unique_ptr<mat_t, MatCloser>;
 using MatVar = std::unique_ptr<matvar_t, VarFreer>;
@@ -126,7 +188,7 @@ std::string found_text(const matvar_t* v) {
 class MatReader {
  public:
   MatReader(const fs::path& path, std::string display) : display_(std::move(display)) {
-    init_matio_log();
+    (void)matio();
     std::error_code ec;
     if (!fs::exists(path, ec)) fail("", "file not found");
     if (fs::is_directory(path, ec)) fail("", "is a directory, expected a .mat file");
@@ -154,7 +216,7 @@ class MatReader {
     if (!v73) check_v5_elements(path, size, header);
     if (v73) probe_v73_in_child(path);
     g_last_matio_message.clear();
-    mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
+    mat_.reset(matio().Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail("", "not a MAT file (v5 or v7.3) that libmatio can open" + matio_detail());
     path_ = path;
     file_size_ = size;
@@ -204,9 +266,9 @@ class MatReader {
     const pid_t pid = ::fork();
     if (pid < 0) return;
     if (pid == 0) {
-      if (mat_t* m = Mat_Open(name.c_str(), MAT_ACC_RDONLY)) {
-        for (const char* var : {"imu", "traj", "kin", "CT", "align"}) Mat_VarFree(Mat_VarRead(m, var));
-        Mat_Close(m);
+      if (mat_t* m = matio().Open(name.c_str(), MAT_ACC_RDONLY)) {
+        for (const char* var : {"imu", "traj", "kin", "CT", "align"}) matio().VarFree(matio().VarRead(m, var));
+        matio().Close(m);
       }
       ::_exit(0);
     }
@@ -228,7 +290,7 @@ class MatReader {
     g_last_matio_message.clear();
     // The header first (no data): a crafted file may declare dimensions far beyond what it holds, and libmatio
     // would allocate them before finding out.
-    if (MatVar info{Mat_VarReadInfo(mat_.get(), name.c_str())}) {
+    if (MatVar info{matio().VarReadInfo(mat_.get(), name.c_str())}) {
       const std::uint64_t declared = declared_bytes(info.get(), 0);
       const std::uint64_t limit =
           std::min<std::uint64_t>(kMaxInputFileBytes, kMaxZlibExpansion * file_size_ + kDeclaredSlackBytes);
@@ -237,7 +299,7 @@ class MatReader {
                                declared, file_size_));
     }
     g_last_matio_message.clear();
-    MatVar v(Mat_VarRead(mat_.get(), name.c_str()));
+    MatVar v(matio().VarRead(mat_.get(), name.c_str()));
     if (!v) {
       const std::string detail = matio_detail();
       const std::vector<std::string> names = variable_names();
@@ -261,7 +323,7 @@ class MatReader {
 
   /// A field of a 1 x 1 struct; nullptr when absent and optional.
   matvar_t* field(matvar_t* parent, const std::string& parent_path, const std::string& name, bool required) const {
-    matvar_t* f = has_field(parent, name) ? Mat_VarGetStructFieldByName(parent, name.c_str(), 0) : nullptr;
+    matvar_t* f = has_field(parent, name) ? matio().VarGetStructFieldByName(parent, name.c_str(), 0) : nullptr;
     if (!f && required) {
       fail(parent_path + "." + name,
            fmt::format("missing field (the struct {} has: {})", parent_path, field_list(parent)));
@@ -278,8 +340,8 @@ class MatReader {
 
   static std::vector<std::string> field_names(const matvar_t* s) {
     std::vector<std::string> out;
-    const unsigned n = Mat_VarGetNumberOfFields(const_cast<matvar_t*>(s));
-    char* const* names = Mat_VarGetStructFieldnames(s);
+    const unsigned n = matio().VarGetNumberOfFields(const_cast<matvar_t*>(s));
+    char* const* names = matio().VarGetStructFieldnames(s);
     for (unsigned i = 0; names && i < n; ++i)
       if (names[i]) out.emplace_back(names[i]);
     return out;
@@ -320,17 +382,17 @@ class MatReader {
     std::uint64_t numel = 1;
     for (int i = 0; i < v->rank; ++i) numel = saturating_mul(numel, v->dims[i]);
     if (v->class_type == MAT_C_STRUCT) {
-      const unsigned fields = Mat_VarGetNumberOfFields(v);
+      const unsigned fields = matio().VarGetNumberOfFields(v);
       if (saturating_mul(numel, fields) > (std::uint64_t{1} << 20)) return kHuge;
       std::uint64_t total = 0;
       for (std::uint64_t e = 0; e < numel; ++e)
         for (unsigned f = 0; f < fields; ++f) {
-          const std::uint64_t b = declared_bytes(Mat_VarGetStructFieldByIndex(v, f, e), depth + 1);
+          const std::uint64_t b = declared_bytes(matio().VarGetStructFieldByIndex(v, f, e), depth + 1);
           total = b > kHuge - total ? kHuge : total + b;
         }
       return total;
     }
-    const std::uint64_t element = std::max<std::uint64_t>(1, Mat_SizeOfClass(v->class_type));
+    const std::uint64_t element = std::max<std::uint64_t>(1, matio().SizeOfClass(v->class_type));
     return saturating_mul(saturating_mul(numel, element), v->isComplex ? 2 : 1);
   }
 
@@ -346,10 +408,10 @@ class MatReader {
   }
   std::vector<std::string> variable_names() const {
     std::vector<std::string> names;
-    MatFile again(Mat_Open(path_.string().c_str(), MAT_ACC_RDONLY));
+    MatFile again(matio().Open(path_.string().c_str(), MAT_ACC_RDONLY));
     if (!again) return names;
     for (int guard = 0; guard < 4096; ++guard) {
-      MatVar info(Mat_VarReadNextInfo(again.get()));
+      MatVar info(matio().VarReadNextInfo(again.get()));
       if (!info) break;
       if (info->name) names.emplace_back(info->name);
     }
@@ -524,7 +586,7 @@ Is2bCtBone read_ct_bone(const MatReader& r, matvar_t* ct, const std::string& bon
 MatVar double_var(const std::string& name, const Eigen::MatrixXd& m) {
   std::size_t dims[2] = {static_cast<std::size_t>(m.rows()), static_cast<std::size_t>(m.cols())};
   Eigen::MatrixXd copy = m;  // column-major, as MATLAB
-  MatVar v(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0));
+  MatVar v(matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0));
   if (!v) throw RuntimeFailure(fmt::format("libmatio cannot create the variable {}{}", name, matio_detail()));
   return v;
 }
@@ -536,11 +598,11 @@ MatVar struct_var(const std::string& name, Fields fields) {
   for (const auto& f : fields) names.push_back(f.first.c_str());
   names.push_back(nullptr);
   const std::size_t dims[2] = {1, 1};
-  MatVar s(Mat_VarCreateStruct2(name.c_str(), 2, dims, names.data()));
+  MatVar s(matio().VarCreateStruct2(name.c_str(), 2, dims, names.data()));
   if (!s) throw RuntimeFailure(fmt::format("libmatio cannot create the struct {}{}", name, matio_detail()));
   for (auto& [field_name, value] : fields) {
-    matvar_t* old = Mat_VarSetStructFieldByName(s.get(), field_name.c_str(), 0, value.release());
-    if (old) Mat_VarFree(old);
+    matvar_t* old = matio().VarSetStructFieldByName(s.get(), field_name.c_str(), 0, value.release());
+    if (old) matio().VarFree(old);
   }
   return s;
 }
@@ -552,19 +614,19 @@ Eigen::MatrixXd mm_of(const Series3& m) {
 class MatWriter {
  public:
   MatWriter(const fs::path& path, MatVersion version) : path_(path) {
-    init_matio_log();
+    (void)matio();
     std::error_code ec;
     fs::remove(path, ec);
     const mat_ft ft = version == MatVersion::mat73 ? MAT_FT_MAT73 : MAT_FT_MAT5;
-    mat_.reset(Mat_CreateVer(path.string().c_str(), nullptr, ft));
+    mat_.reset(matio().CreateVer(path.string().c_str(), nullptr, ft));
     if (!mat_) throw RuntimeFailure(fmt::format("{}: cannot create MAT file{}", path.string(), matio_detail()));
   }
   void write(MatVar v) {
-    if (Mat_VarWrite(mat_.get(), v.get(), MAT_COMPRESSION_NONE) != 0)
+    if (matio().VarWrite(mat_.get(), v.get(), MAT_COMPRESSION_NONE) != 0)
       throw RuntimeFailure(fmt::format("{}: cannot write {}{}", path_.string(), v->name, matio_detail()));
   }
   void close() {
-    if (Mat_Close(mat_.release()) != 0) throw RuntimeFailure(fmt::format("{}: cannot close", path_.string()));
+    if (matio().Close(mat_.release()) != 0) throw RuntimeFailure(fmt::format("{}: cannot close", path_.string()));
   }
 
  private:
@@ -751,11 +813,11 @@ Is2bAlign read_is2b_align(const fs::path& path, const std::string& display_name)
 
 bool mat73_supported() {
   static const bool supported = [] {
-    init_matio_log();
+    (void)matio();
     const fs::path probe = fs::temp_directory_path() / fmt::format("imualign-mat73-probe-{}.mat", ::getpid());
-    mat_t* m = Mat_CreateVer(probe.string().c_str(), nullptr, MAT_FT_MAT73);
+    mat_t* m = matio().CreateVer(probe.string().c_str(), nullptr, MAT_FT_MAT73);
     const bool ok = m != nullptr;
-    if (m) Mat_Close(m);
+    if (m) matio().Close(m);
     std::error_code ec;
     fs::remove(probe, ec);
     g_last_matio_message.clear();
