@@ -81,8 +81,12 @@ TEST(ConsensusCheck, TooFewRowsOrNoCheckLeaveTheVerdicts) {
   ASSERT_EQ(options.min_consensus_rows, 3);
   rows.push_back(row(ModelKind::hinge_norm, 0.0, Trust::ok, 0.1, 2.0));
   rows.push_back(row(ModelKind::hinge_norm, 30.0, Trust::ok, 0.1, 2.0));
-  // knee_2dof keeps its per-window verdicts (no check), but its rows get the angle.
-  for (double tilt : {0.0, 0.0, 0.0, 40.0}) rows.push_back(row(ModelKind::knee_2dof, tilt, Trust::ok, 0.1, 2.0));
+  // knee_2dof's tibia axis keeps its per-window verdicts (no check), but its rows get the angle.
+  ASSERT_GE(options.knee_2dof_tibia.max_consensus_angle_deg, TrustThresholds{}.max_consensus_angle_deg);
+  for (double tilt : {0.0, 0.0, 0.0, 40.0}) {
+    rows.push_back(row(ModelKind::knee_2dof, tilt, Trust::ok, 0.1, 2.0));
+    rows.back().axis = AnatomicalAxis::tibia_rotation;
+  }
   apply_consensus_check(rows, options);
   EXPECT_EQ(rows[0].trust, Trust::ok);
   EXPECT_EQ(rows[1].trust, Trust::ok);
@@ -94,6 +98,42 @@ TEST(ConsensusCheck, TooFewRowsOrNoCheckLeaveTheVerdicts) {
   // Three rows on the axis and one 40 deg off: the mean direction lies about 40 / 4 deg from the three.
   EXPECT_NEAR(rows[2].consensus_angle_deg, 40.0 / 4.0, 2.0 * kMeanPullTolDeg);
   EXPECT_NEAR(rows[5].consensus_angle_deg, 40.0 - 40.0 / 4.0, 2.0 * kMeanPullTolDeg);
+}
+
+TEST(ConsensusCheck, Knee2DofSwappedFlexionAxisIsInconsistentAndItsTibiaRowFollows) {
+  // The failure the check exists for (docs/models.md): in a window with little flexion knee_2dof can return l along
+  // the tibia's rotation axis, ~90 deg from the flexion axis of the other windows, with a small axis_sd_deg.
+  const TrustOptions options = default_trust_options();
+  ASSERT_LT(options.knee_2dof_femur.max_consensus_angle_deg, 90.0);
+  std::vector<WindowRecord> rows;
+  const double tilts[] = {-1.0, -0.5, 0.0, 0.5, 1.0, 0.2, 88.0};
+  for (int w = 0; w < 7; ++w) {
+    WindowRecord femur = row(ModelKind::knee_2dof, tilts[w], Trust::ok, 0.3, 2.0);
+    femur.trial_index = 1;
+    femur.window = w + 1;
+    femur.start = 500 * w;
+    WindowRecord tibia = femur;
+    tibia.axis = AnatomicalAxis::tibia_rotation;
+    tibia.axis_in_sensor = any_orthogonal(kAxis);
+    rows.push_back(femur);
+    rows.push_back(tibia);
+  }
+  // A femur row of another trial with the same window number and start, not ok: it must not reach trial 1's rows.
+  WindowRecord other = row(ModelKind::knee_2dof, 0.0, Trust::weak_excitation, 5.0, 2.0);
+  other.trial_index = 2;
+  other.window = 1;
+  other.start = 0;
+  rows.push_back(other);
+
+  apply_consensus_check(rows, options);
+  for (int w = 0; w < 6; ++w) {
+    EXPECT_EQ(rows[2 * w].trust, Trust::ok) << w;
+    EXPECT_EQ(rows[2 * w + 1].trust, Trust::ok) << w;
+  }
+  EXPECT_EQ(rows[12].trust, Trust::inconsistent);
+  EXPECT_GT(rows[12].consensus_angle_deg, options.knee_2dof_femur.max_consensus_angle_deg);
+  EXPECT_EQ(rows[13].trust, Trust::inconsistent);  // the swapped window's tibia row: no better than its femur row
+  EXPECT_EQ(rows[14].trust, Trust::weak_excitation);
 }
 
 TEST(ConsensusCheck, AngleIsSignFree) {

@@ -72,7 +72,7 @@ TrustOptions default_trust_options() {
   o.two_axes_tibia = {30.0, 40.0, 0.0, 8.0, 90.0, 400.0};
   o.two_axes_pca_femur = {0.3, 30.0, 0.0, 6.0, 90.0, 50.0};
   o.two_axes_pca_tibia = {4.0, 25.0, 0.0, 6.0, 30.0, 30.0};
-  o.knee_2dof_femur = {0.7, 80.0, 0.01, 1e9, 90.0, 1e9};
+  o.knee_2dof_femur = {0.7, 80.0, 0.01, 6.0, 2.0, 80.0};
   o.knee_2dof_tibia = {1.5, 8.0, 0.1, 1e9, 90.0, 1e9};
   return o;
 }

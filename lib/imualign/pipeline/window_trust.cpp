@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 #include <utility>
 #include <stdexcept>
 
@@ -99,6 +100,18 @@ void apply_consensus_check(std::vector<WindowRecord>& rows, const TrustOptions& 
       r.trust = assess_trust(e, looser, options);
       if (r.trust == Trust::ok && r.consensus_angle_deg > t.max_consensus_angle_deg) r.trust = Trust::inconsistent;
     }
+  }
+  // knee_2dof fits k jointly with l, so its tibia row is no better than its window's femur row (pipeline.cpp), also
+  // after the femur row's check: an ok tibia row takes a femur verdict that is now not ok. (A femur row the check
+  // made ok does not give its tibia row back a verdict it inherited before: that direction stays conservative.)
+  std::map<std::tuple<std::size_t, int, int>, Trust> femur_verdicts;
+  for (const WindowRecord& r : rows)
+    if (r.model == ModelKind::knee_2dof && r.axis == AnatomicalAxis::femur_flexion)
+      femur_verdicts[{r.trial_index, r.window, r.start}] = r.trust;
+  for (WindowRecord& r : rows) {
+    if (r.model != ModelKind::knee_2dof || r.axis != AnatomicalAxis::tibia_rotation || r.trust != Trust::ok) continue;
+    const auto f = femur_verdicts.find({r.trial_index, r.window, r.start});
+    if (f != femur_verdicts.end() && f->second != Trust::ok && f->second != Trust::no_motion) r.trust = f->second;
   }
 }
 
