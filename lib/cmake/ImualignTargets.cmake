@@ -11,6 +11,21 @@ function(imualign_set_warnings target)
   endif()
 endfunction()
 
+# Unity build of the libraries and the app: each target's files compiled in batches of 8 as one translation unit,
+# so the standard, Eigen and fmt headers and the Eigen decompositions are parsed and instantiated once per batch
+# instead of once per file (about half the compile time of a clean build, BENCHMARKS.md "Round 2, fourth part").
+# scripts/setup turns it on for the Release build; the sanitizer and fuzz builds compile file by file, so CI still
+# proves that every file compiles on its own. Tests are one file per executable either way.
+option(IMUALIGN_UNITY_BUILD "Compile the libraries' and the app's files in batches (faster clean builds)" OFF)
+set(IMUALIGN_UNITY_BATCH_SIZE 8)
+
+# imualign_unity(target): the unity-build properties above, when IMUALIGN_UNITY_BUILD is on.
+function(imualign_unity target)
+  if(IMUALIGN_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${IMUALIGN_UNITY_BATCH_SIZE})
+  endif()
+endfunction()
+
 # imualign_stage(name DEPS dep...): a library of one pipeline stage, alias imualign::name.
 # Sources are the .cpp files of lib/imualign/<name>/ and its sub-folders (io/ has study/, tables/, sweep/, yaml/).
 function(imualign_stage name)
@@ -21,6 +36,7 @@ function(imualign_stage name)
     set_target_properties(imualign_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
     set(scope PUBLIC)
     imualign_set_warnings(imualign_${name})
+    imualign_unity(imualign_${name})
   else()
     add_library(imualign_${name} INTERFACE)  # a header-only stage
     set(scope INTERFACE)

@@ -187,7 +187,7 @@ int check(const CheckOptions& o, const GlobalOptions& global) {
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration check_registration{
     "check", "Validate a study folder and print its inventory (trials, samples, gaps, factor levels); writes nothing",
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<CheckOptions>();

@@ -92,7 +92,7 @@ int convert(const ConvertOptions& o, const GlobalOptions& global) {
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration convert_registration{
     "convert", "Write any supported recording (C3D, TRC, Xsens, APDM, STO) in the study format's CSV",
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<ConvertOptions>();

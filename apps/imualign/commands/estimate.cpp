@@ -306,7 +306,7 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration estimate_registration{
     "estimate",
     "IMU-only: knee axes (Eq. 2, then Eq. 3 and two-axes on the IMU relative orientation; trusted consensus) and "
     "flexion from two IMU files, without markers",

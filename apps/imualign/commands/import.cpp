@@ -42,7 +42,7 @@ int import_is2b_command(const ImportIs2bOptions& o, const GlobalOptions& global)
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration import_registration{
     "import", "Convert a foreign dataset into an imualign-study/1 folder (import is2b DATASET_DIR OUT)",
     [](CLI::App& sub, const GlobalOptions& global) {
       sub.require_subcommand(1);

@@ -13,7 +13,7 @@ struct MergeCommandOptions {
   std::vector<std::string> shards;
 };
 
-const CommandRegistration registration{
+const CommandRegistration merge_registration{
     "merge", "Join the sweep.csv tables of all shards of one sweep, checking none is missing or duplicated",
     [](CLI::App& sub, const GlobalOptions& global) -> std::function<int()> {
       auto options = std::make_shared<MergeCommandOptions>();

@@ -60,7 +60,7 @@ int run(const RunOptions& o, const GlobalOptions& global) {
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration run_registration{
     "run", "Run the validation pipeline, statistics and report on a study",
     [](CLI::App& sub, const GlobalOptions& global) {
       auto o = std::make_shared<RunOptions>();

@@ -84,7 +84,7 @@ int simulate(const SimulateOptions& o, const GlobalOptions& global) {
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration simulate_registration{
     "simulate",
     "Write a digital cadaver phantom study (3 planes x 3 excitations x 2 RoM, 30 s at 100 Hz) with truth.yaml",
     [](CLI::App& sub, const GlobalOptions& global) {

@@ -20,7 +20,7 @@ struct StatsCommandOptions {
   std::string out;      ///< empty: the folder of `windows`
 };
 
-const CommandRegistration registration{
+const CommandRegistration stats_registration{
     "stats",
     "Run the statistical analysis plan on a per-window error table (writes stats.csv, stats.json, "
     "descriptives.csv)",

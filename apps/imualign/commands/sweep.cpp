@@ -184,7 +184,7 @@ int run_sweep_command(const SweepCommandOptions& o, const GlobalOptions& global)
   return kSuccess;
 }
 
-const CommandRegistration registration{
+const CommandRegistration sweep_registration{
     "sweep", "Run a sweep of phantom studies over parameters (sweep.yaml) into one table",
     [](CLI::App& sub, const GlobalOptions& global) -> std::function<int()> {
       auto options = std::make_shared<SweepCommandOptions>();

@@ -1,4 +1,5 @@
 #include "imualign/calibration/clock_offset.h"
+#include "imualign/core/numeric_constants.h"
 
 #include <fmt/format.h>
 
@@ -10,8 +11,6 @@
 namespace imualign {
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void require_increasing(const Eigen::VectorXd& time_s, const char* what) {
   for (Eigen::Index i = 1; i < time_s.size(); ++i)

@@ -107,4 +107,9 @@ std::string identifier_problem(std::string_view id) {
   return {};
 }
 
+std::string ascii_lower(std::string s) {
+  for (char& c : s) c = ascii_lower(c);
+  return s;
+}
+
 }  // namespace imualign

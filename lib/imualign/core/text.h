@@ -26,6 +26,11 @@ constexpr bool is_control(unsigned char c) {
 /// only when it would be ambiguous, i.e. before an 'x'); valid UTF-8 is kept as is. For text echoed to a terminal.
 std::string escape_for_terminal(std::string_view text);
 
+/// 'A'-'Z' to 'a'-'z', every other byte as is (the C locale's tolower, without depending on the locale).
+constexpr char ascii_lower(char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; }
+/// The string with ascii_lower applied to every byte.
+std::string ascii_lower(std::string s);
+
 /// Why `id` cannot be an identifier written into output files, or empty when it can: non-empty, valid UTF-8, no
 /// control characters, at most kMaxIdentifierBytes bytes.
 std::string identifier_problem(std::string_view id);

@@ -12,21 +12,15 @@
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
 #include "imualign/formats/text_lines.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Standard gravity (CGPM 1901), m/s^2 per g.
 constexpr double kStandardGravity_m_s2 = 9.80665;
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
-  return true;
-}
+using text::iequals;
 
 /// Splits "Accelerometer (m/s^2)" or "X [g]" into name and unit.
 std::pair<std::string_view, std::string_view> name_and_unit(std::string_view cell) {

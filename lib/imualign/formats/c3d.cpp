@@ -15,6 +15,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
+#include "imualign/core/text.h"
 
 // Section and word numbers below are those of C3D.org, "The C3D File Format User Guide" (2008 edition and the
 // c3d.org HTML version of it): the header is block 1 (256 16-bit words, word 1 first), blocks are 512 bytes and
@@ -161,11 +162,6 @@ struct ParameterSection {
 std::string upper(std::string s) {
   for (char& c : s)
     if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
-  return s;
-}
-std::string lower(std::string s) {
-  for (char& c : s)
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
   return s;
 }
 std::string trim(std::string_view s) {
@@ -327,8 +323,8 @@ bool differ(double a, double b) {
 }
 
 /// Length unit of POINT:UNITS -> metres per unit.
-std::optional<double> metres_per_unit(const std::string& unit) {
-  const std::string u = lower(trim(unit));
+std::optional<double> metres_per_point_unit(const std::string& unit) {
+  const std::string u = ascii_lower(trim(unit));
   if (u == "mm" || u == "millimeter" || u == "millimeters" || u == "millimetre" || u == "millimetres") return 1e-3;
   if (u == "cm" || u == "centimeter" || u == "centimeters" || u == "centimetre" || u == "centimetres") return 1e-2;
   if (u == "m" || u == "meter" || u == "meters" || u == "metre" || u == "metres") return 1.0;
@@ -650,7 +646,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
     table.units = unit_strings.front();
-    const auto m = metres_per_unit(table.units);
+    const auto m = metres_per_point_unit(table.units);
     if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
     unit_m = *m;
   }

@@ -19,6 +19,7 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
@@ -27,7 +28,6 @@ namespace fs = std::filesystem;
 
 constexpr double kMPerMm = 1e-3;    // as the study CSV reader: mm x 0.001
 constexpr double kMmPerM = 1000.0;  // as the study writer: m x 1000
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// |q| of an align.mat quaternion must be 1 within this: the file stores unit quaternions to double precision,
 /// so anything farther is not a rotation (a wrong field or a vector of another meaning).
 constexpr double kQuaternionNormTol = 1e-3;

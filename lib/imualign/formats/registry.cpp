@@ -12,6 +12,7 @@
 #include "imualign/formats/sto.h"
 #include "imualign/formats/trc.h"
 #include "imualign/formats/xsens.h"
+#include "imualign/core/text.h"
 
 namespace imualign {
 namespace {
@@ -75,11 +76,6 @@ const Entry& entry(const std::string& format, const std::string& name) {
   throw InputError(name, 0, fmt::format("unknown format '{}' (known: {})", format, known));
 }
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return s;
-}
-
 std::string display(const RecordingRequest& r) { return r.display_name.empty() ? r.path.string() : r.display_name; }
 
 }  // namespace
@@ -92,7 +88,7 @@ std::vector<std::string> formats_for(RecordingKind kind) {
 }
 
 std::string detect_format(const std::filesystem::path& path, const std::string& display_name) {
-  const std::string ext = lower(path.extension().string());
+  const std::string ext = ascii_lower(path.extension().string());
   if (ext == ".csv") {
     // An APDM export announces itself in its first line; anything else is the study format's CSV.
     // The first 64 KiB hold the first line of any APDM export (its sensor labels); the file is read whole later.

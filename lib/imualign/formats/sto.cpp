@@ -11,22 +11,17 @@
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
 #include "imualign/formats/text_lines.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// DataRate against (rows - 1) / time span: printed times keep this within 0.1 %; beyond 1 % the header is wrong.
-constexpr double kRateAgreementRelative = 0.01;
+constexpr double kDataRateAgreementRelative = 0.01;
 /// `range a b` against the first and last time, relative to the span: a SIMM header prints them with ~6 digits.
 constexpr double kRangeAgreementRelative = 1e-4;
 
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
-  return true;
-}
+using text::iequals;
 
 std::optional<long> whole_number(std::string_view s) {
   const text::NumberParse r = text::try_parse_number(text::trim(s));
@@ -240,7 +235,7 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   if (data_rate) {
     table.rate_hz = *data_rate;
     table.rate_source = "header";
-    if (span_rate && std::abs(*span_rate - *data_rate) > kRateAgreementRelative * *data_rate) {
+    if (span_rate && std::abs(*span_rate - *data_rate) > kDataRateAgreementRelative * *data_rate) {
       table.warnings.push_back(fmt::format("DataRate {} Hz disagrees with the time column ({:.6g} Hz); using {:.6g}",
                                            *data_rate, *span_rate, *span_rate));
       table.rate_hz = *span_rate;

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "imualign/core/error.h"
+#include "imualign/core/text.h"
 
 namespace imualign::text {
 namespace {
@@ -243,6 +244,13 @@ std::string join_names(const std::vector<std::string>& names, std::size_t max_na
   if (names.size() > max_names) out += ", ...";
   if (names.empty()) out = "(none)";
   return out;
+}
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (ascii_lower(a[i]) != ascii_lower(b[i])) return false;
+  return true;
 }
 
 }  // namespace imualign::text

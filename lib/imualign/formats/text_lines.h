@@ -16,6 +16,9 @@ inline constexpr std::size_t kMaxLineBytes = std::size_t{1} << 20;
 /// Most fields accepted on a line (10,000): 1,000 markers x 3 coordinates plus time columns fit.
 inline constexpr std::size_t kMaxColumns = 10000;
 
+/// ASCII case-insensitive equality (header names, units and keywords of the text formats; locale-independent).
+bool iequals(std::string_view a, std::string_view b);
+
 struct Line {
   std::string_view text;  ///< without its line ending
   long number = 0;        ///< 1-based line number in the file

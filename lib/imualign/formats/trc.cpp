@@ -12,31 +12,26 @@
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
 #include "imualign/formats/text_lines.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Header DataRate against the rate of the Time column, (n - 1) / (t_last - t_first): times printed with 3 decimals
 /// at 60 Hz (0.017 for 1/60) keep the span within 0.1 %; beyond 1 % the header is wrong and the data win.
-constexpr double kRateAgreementRelative = 0.01;
+constexpr double kHeaderRateAgreementRelative = 0.01;
 /// Cells (frames x markers) allowed beyond 4 per input byte: rows shorter than the header allocate gaps for markers
 /// the row does not spell out; this keeps a tiny file from claiming gigabytes of them.
 constexpr double kMaxGapCellsBeyondText = 4e6;
 
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
-  return true;
-}
+using text::iequals;
 
 text::Delimiter line_delimiter(std::string_view line) {
   return line.find('\t') != std::string_view::npos ? text::Delimiter::tab : text::Delimiter::whitespace;
 }
 
 /// Metres per file unit, or nullopt for a unit this reader does not know.
-std::optional<double> metres_per_unit(std::string_view unit) {
+std::optional<double> metres_per_file_unit(std::string_view unit) {
   if (iequals(unit, "mm") || iequals(unit, "millimeters") || iequals(unit, "millimetres")) return 1e-3;
   if (iequals(unit, "cm") || iequals(unit, "centimeters") || iequals(unit, "centimetres")) return 1e-2;
   if (iequals(unit, "m") || iequals(unit, "meters") || iequals(unit, "metres")) return 1.0;
@@ -106,7 +101,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   const long header_frames = count("NumFrames");
   const long header_markers = count("NumMarkers");
   table.units = std::string(value_of("Units"));
-  const std::optional<double> scale = metres_per_unit(table.units);
+  const std::optional<double> scale = metres_per_file_unit(table.units);
   if (!scale)
     throw InputError(file, value_line,
                      fmt::format("unknown length unit '{}' (expected mm, cm or m)", text::escaped(table.units)));
@@ -235,7 +230,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       table.warnings.push_back("Time column does not increase; DataRate from the header kept");
     } else {
       const double data_rate = static_cast<double>(frames - 1) / span;
-      if (std::abs(data_rate - header_rate_hz) > kRateAgreementRelative * header_rate_hz) {
+      if (std::abs(data_rate - header_rate_hz) > kHeaderRateAgreementRelative * header_rate_hz) {
         table.warnings.push_back(
             fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}", header_rate_hz,
                         data_rate, data_rate));

@@ -16,11 +16,11 @@
 #include "imualign/core/error.h"
 #include "imualign/core/file_read.h"
 #include "imualign/formats/text_lines.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// PacketCounter is a 16-bit counter (MT Manager manual, "PacketCounter"): it wraps from 65535 to 0.
 constexpr long kPacketCounterModulus = 65536;
 /// A forward step of more than half the counter range is read as the counter going back (a reordered or spliced
@@ -35,10 +35,9 @@ constexpr double kSampleTimeFineModulus = 4294967296.0;
 /// Mat[i][j] entries are printed with 6 decimals; a rotation matrix read back deviates from orthonormal by ~1e-6.
 /// Beyond 1e-2 the nine numbers are not a rotation (a wrong column, a corrupt row) and the row is refused.
 constexpr double kMatOrthonormalTolerance = 1e-2;
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 /// Update Rate against the SampleTimeFine rate: the 10 kHz clock resolves 100 Hz steps to 1 %, so beyond that the
 /// two disagree (a header copied from another file, or a resampled export) and a warning says so.
-constexpr double kRateAgreementRelative = 0.01;
+constexpr double kUpdateRateAgreementRelative = 0.01;
 /// Where a file has both Quat and Mat columns they are two prints of one orientation; 6-decimal rounding keeps them
 /// within ~1e-4 deg, so 0.1 deg of disagreement means the columns are not what their names say.
 constexpr double kQuatMatAgreementDeg = 0.1;
@@ -54,14 +53,7 @@ struct Columns {
   std::array<int, 3> euler{-1, -1, -1};  // Roll, Pitch, Yaw
 };
 
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const auto ca = static_cast<unsigned char>(a[i]), cb = static_cast<unsigned char>(b[i]);
-    if (std::tolower(ca) != std::tolower(cb)) return false;
-  }
-  return true;
-}
+using text::iequals;
 
 /// "Mat[i][j]" with i, j in 1..3 -> (i-1, j-1).
 std::optional<std::pair<int, int>> mat_index(std::string_view name) {
@@ -389,7 +381,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   if (header_rate_hz) {
     table.rate_hz = *header_rate_hz;
     table.rate_source = "header";
-    if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kRateAgreementRelative * *header_rate_hz)
+    if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kUpdateRateAgreementRelative * *header_rate_hz)
       table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; header kept",
                                            *header_rate_hz, *stf_rate_hz));
   } else if (stf_rate_hz) {

@@ -7,11 +7,10 @@
 #include "imualign/geometry/rigid_registration.h"
 #include "imualign/geometry/rigid_registration_quat.h"
 #include "imualign/geometry/rotation.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Cubic through (t_k, y_k), k = 0..3, evaluated at t (Lagrange form); exact for polynomials up to degree 3.
 Eigen::RowVector3d lagrange_cubic(const double (&t)[4], const Eigen::RowVector3d (&y)[4], double at) {

@@ -364,7 +364,7 @@ AxisPairRun nlopt_run(const HingeProblem& problem, const AxisPair& start) {
   return run;
 }
 
-void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries* tibia_from_femur) {
+void check_hinge_inputs(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries* tibia_from_femur) {
   require(omega_femur.rows() > 0, "hinge model: empty window");
   require(omega_femur.rows() == omega_tibia.rows(),
           fmt::format("hinge model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
@@ -495,10 +495,6 @@ std::vector<AxisPair> quasi_random_starts(int count) {
   return starts;
 }
 
-double rms_rate(const Series3& omega) {
-  return std::sqrt(omega.squaredNorm() / static_cast<double>(omega.rows()));
-}
-
 HingeResult no_motion(const Series3& omega, const std::string& why) {
   HingeResult r;
   r.samples_used = static_cast<int>(omega.rows());
@@ -514,9 +510,9 @@ HingeResult no_motion(const Series3& omega, const std::string& why) {
 HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const HingeOptions& options) {
   options.validate();
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
-  const double rate_f = rms_rate(omega_femur_in_sensor);
-  const double rate_t = rms_rate(omega_tibia_in_sensor);
+  check_hinge_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
+  const double rate_f = series_rms(omega_femur_in_sensor);
+  const double rate_t = series_rms(omega_tibia_in_sensor);
   if (std::max(rate_f, rate_t) < options.min_rate_rad_s) {
     return no_motion(omega_femur_in_sensor,
                      fmt::format("not identifiable: no motion (femur {:.3g}, tibia {:.3g} rad/s RMS < {:.3g})", rate_f,
@@ -546,12 +542,12 @@ HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Seri
 HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                     const RotationSeries& tibia_sensor_from_femur_sensor, const HingeOptions& options) {
   options.validate();
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
+  check_hinge_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
   const RotationProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const double relative_rate = problem.relative_rate_rms();
   if (relative_rate < options.min_rate_rad_s) {
     const bool still =
-        std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) < options.min_rate_rad_s;
+        std::max(series_rms(omega_femur_in_sensor), series_rms(omega_tibia_in_sensor)) < options.min_rate_rad_s;
     return no_motion(omega_femur_in_sensor,
                      fmt::format("not identifiable: {} (relative rate {:.3g} rad/s RMS < {:.3g})",
                                  still ? "no motion" : "no relative rotation", relative_rate, options.min_rate_rad_s));
@@ -703,7 +699,7 @@ HingeResult estimate_hinge_rotation(const Series3& omega_femur_in_sensor, const 
 void hinge_norm_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                           const Eigen::Vector4d& x, Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian,
                           double cross_guard) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
+  check_hinge_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, nullptr);
   const Eigen::Index n = omega_femur_in_sensor.rows();
   const Eigen::Vector3d jf = unit_from_spherical(x(0), x(1));
   const Eigen::Vector3d jt = unit_from_spherical(x(2), x(3));
@@ -735,7 +731,7 @@ void hinge_norm_residuals(const Series3& omega_femur_in_sensor, const Series3& o
 void hinge_rotation_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                               const RotationSeries& tibia_sensor_from_femur_sensor, const Eigen::Vector4d& x,
                               Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
+  check_hinge_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, &tibia_sensor_from_femur_sensor);
   const Eigen::Index n = omega_femur_in_sensor.rows();
   const Eigen::Vector3d jf = unit_from_spherical(x(0), x(1));
   const Eigen::Vector3d jt = unit_from_spherical(x(2), x(3));

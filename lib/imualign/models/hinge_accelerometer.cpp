@@ -14,7 +14,7 @@ namespace imualign {
 namespace {
 
 // Cost evaluations carry rounding of about this fraction of the signal energy (as in gauss_newton.cpp).
-constexpr double kRoundingFloor = 1e-14;
+constexpr double kCostRoundingFloor = 1e-14;
 // Eigenvalues of the 10x10 J^T J below this fraction of the largest are dropped from the step: the shift of
 // (r_F, r_T) along the axis leaves the cost of an exact hinge unchanged, so J^T J is rank-deficient there.
 constexpr double kPositionPseudoInverseCutoff = 1e-10;
@@ -65,7 +65,7 @@ SampleRows sample_rows(const Series3& wf_series, const Series3& wt_series, const
   return s;
 }
 
-void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const HingeAccelerometers& acc) {
+void check_accelerometer_inputs(const Series3& omega_femur, const Series3& omega_tibia, const HingeAccelerometers& acc) {
   const Eigen::Index n = omega_femur.rows();
   require(omega_tibia.rows() == n, "hinge accelerometer term: femur and tibia gyroscope lengths differ");
   require(acc.acc_femur_in_sensor.rows() == n && acc.acc_tibia_in_sensor.rows() == n &&
@@ -162,7 +162,7 @@ Series3 angular_acceleration(const Series3& omega_in_sensor, double sample_rate_
 void hinge_acceleration_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                   const HingeAccelerometers& acc, const HingePositionParameters& x, double weight,
                                   Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian, double norm_guard) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
+  check_accelerometer_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
   const Eigen::Index n = omega_femur_in_sensor.rows();
   const Eigen::Vector3d jf = unit_from_spherical(x(0), x(1));
   const Eigen::Vector3d jt = unit_from_spherical(x(2), x(3));
@@ -199,7 +199,7 @@ void shift_to_closest_point(const Eigen::Vector3d& axis_femur, const Eigen::Vect
 double hinge_acceleration_cost(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                const HingeAccelerometers& acc, const AxisPair& axes, const Eigen::Vector3d& joint_femur,
                                const Eigen::Vector3d& joint_tibia, double weight) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
+  check_accelerometer_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
   return accumulate<false>(omega_femur_in_sensor, omega_tibia_in_sensor, acc, axes.femur.normalized(),
                            axes.tibia.normalized(), joint_femur, joint_tibia, weight, nullptr, nullptr);
 }
@@ -208,7 +208,7 @@ HingePositionRun gauss_newton_with_accelerometers(const AxisPairProblem& gyro, c
                                                   const Series3& omega_tibia_in_sensor, const HingeAccelerometers& acc,
                                                   double weight, const AxisPair& start, double energy,
                                                   const GaussNewtonSettings& settings) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
+  check_accelerometer_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, acc);
   const Series3& wf = omega_femur_in_sensor;
   const Series3& wt = omega_tibia_in_sensor;
   HingePositionRun run;
@@ -216,7 +216,7 @@ HingePositionRun gauss_newton_with_accelerometers(const AxisPairProblem& gyro, c
   SphereChart cf = chart_at(run.axes.femur);
   SphereChart ct = chart_at(run.axes.tibia);
   Linearization lin = linearize(gyro, wf, wt, acc, weight, cf, ct, run.joint_femur, run.joint_tibia);
-  const double floor = kRoundingFloor * energy;
+  const double floor = kCostRoundingFloor * energy;
   for (int it = 1; it <= settings.max_iterations; ++it) {
     run.iterations = it;
     const Vector10 step = pseudo_inverse_step(lin.jtj, lin.jte);

@@ -45,7 +45,7 @@ void Knee2DofOptions::validate() const {
 
 namespace {
 
-void check_inputs(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries& tibia_from_femur) {
+void check_knee_2dof_inputs(const Series3& omega_femur, const Series3& omega_tibia, const RotationSeries& tibia_from_femur) {
   require(omega_femur.rows() > 0, "knee_2dof model: empty window");
   require(omega_femur.rows() == omega_tibia.rows(),
           fmt::format("knee_2dof model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
@@ -233,10 +233,6 @@ class Knee2DofProblem final : public AxisPairProblem {
   Series3 omega_r_;  // per sample: M row-major, then R row-major (column-major store)
 };
 
-double rms_rate(const Series3& omega) {
-  return std::sqrt(omega.squaredNorm() / static_cast<double>(omega.rows()));
-}
-
 Knee2DofResult not_identifiable(Eigen::Index samples, const std::string& why) {
   Knee2DofResult r;
   r.samples_used = static_cast<int>(samples);
@@ -331,16 +327,16 @@ std::pair<AxisPair, int> direct_search(const Knee2DofProblem& problem, int max_e
 Knee2DofResult estimate_knee_2dof(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                   const RotationSeries& tibia_sensor_from_femur_sensor, const Knee2DofOptions& options) {
   options.validate();
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  check_knee_2dof_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const Eigen::Index n = omega_femur_in_sensor.rows();
   const Knee2DofProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor,
                                 options.parallel_guard, 1);
   // Relative rate omega_r = -omega_F + R omega_T in S_F; its scatter gives the data-driven start.
   const Series3& omega_r = problem.omega_r();
-  const double relative_rate = rms_rate(omega_r);
+  const double relative_rate = series_rms(omega_r);
   if (relative_rate < options.min_rate_rad_s) {
     const bool still =
-        std::max(rms_rate(omega_femur_in_sensor), rms_rate(omega_tibia_in_sensor)) < options.min_rate_rad_s;
+        std::max(series_rms(omega_femur_in_sensor), series_rms(omega_tibia_in_sensor)) < options.min_rate_rad_s;
     return not_identifiable(n, fmt::format("not identifiable: {} (relative rate {:.3g} rad/s RMS < {:.3g})",
                                            still ? "no motion" : "no relative rotation", relative_rate,
                                            options.min_rate_rad_s));
@@ -469,7 +465,7 @@ Knee2DofResult estimate_knee_2dof(const Series3& omega_femur_in_sensor, const Se
 void knee_2dof_residuals(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                          const RotationSeries& tibia_sensor_from_femur_sensor, const Eigen::Vector4d& x,
                          Eigen::VectorXd& residuals, Eigen::MatrixXd* jacobian, double parallel_guard) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  check_knee_2dof_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const Eigen::Index n = omega_femur_in_sensor.rows();
   const Eigen::Vector3d l = unit_from_spherical(x(0), x(1));
   const Eigen::Vector3d k = unit_from_spherical(x(2), x(3));
@@ -504,7 +500,7 @@ double knee_2dof_normal_equations(const Series3& omega_femur_in_sensor, const Se
                                   const RotationSeries& tibia_sensor_from_femur_sensor, const Eigen::Vector3d& l,
                                   const Eigen::Vector3d& k, Eigen::Matrix4d& jtj, Eigen::Vector4d& jte,
                                   double parallel_guard) {
-  check_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
+  check_knee_2dof_inputs(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   const Knee2DofProblem problem(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor,
                                 parallel_guard, 1);
   return problem.linearize_at(chart_at(l), chart_at(k), jtj, jte);

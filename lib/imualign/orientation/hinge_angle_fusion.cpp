@@ -1,4 +1,5 @@
 #include "imualign/orientation/hinge_angle_fusion.h"
+#include "imualign/core/numeric_constants.h"
 
 #include <fmt/format.h>
 
@@ -8,8 +9,6 @@
 
 namespace imualign {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// x ⟂ j: the unit vector nearest the sensor axis least aligned with j (as orientation/hinge_angle.cpp's r_T).
 Eigen::Vector3d perpendicular_unit(const Eigen::Vector3d& j) {

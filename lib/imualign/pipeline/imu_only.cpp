@@ -14,11 +14,11 @@
 #include "imualign/models/knee_2dof.h"
 #include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/pipeline/model_lowpass.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A window's relative models need the relative orientation on at least this fraction of its samples (as the
 /// marker-based path needs valid optical frames on half a window, pipeline.cpp kMinValidFraction).
 constexpr double kMinRelativeFraction = 0.5;

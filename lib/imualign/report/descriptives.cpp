@@ -8,11 +8,10 @@
 #include <optional>
 
 #include "imualign/core/study.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign::report {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // R's default quantile (type 7): linear interpolation between order statistics at (n - 1) p.
 double quantile_type7(const std::vector<double>& sorted, double p) {

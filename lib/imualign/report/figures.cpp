@@ -18,11 +18,10 @@
 #include "imualign/report/descriptives.h"
 #include "imualign/report/findings.h"
 #include "imualign/report/svg_page.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign::report {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 using namespace plot;
 

@@ -14,11 +14,10 @@
 #include "imualign/stats/p_adjust.h"
 #include "imualign/stats/spearman.h"
 #include "imualign/stats/stratified_kruskal_wallis.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign::report {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string csv_number(double v) {
   if (!std::isfinite(v)) return "";

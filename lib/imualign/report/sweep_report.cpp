@@ -16,7 +16,7 @@ std::string deg(double v) {
   return std::isfinite(v) ? fmt::format("{:.2f}", v) : "—";
 }
 
-std::string num(double v, int decimals) {
+std::string fixed_num(double v, int decimals) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "—";
 }
 
@@ -70,10 +70,10 @@ Table largest_effects_table(const std::vector<SweepEffect>& ranked, std::size_t 
                       {axis_label(e.axis), "", "", ""},
                       {to_string(e.component), "", "", ""},
                       {test_name(e), "", "", ""},
-                      {num(e.statistic, 3), effect_key(e, "statistic"), "", ""},
+                      {fixed_num(e.statistic, 3), effect_key(e, "statistic"), "", ""},
                       {format_sweep_p(e.p), effect_key(e, "p"), "", ""},
                       {format_sweep_p(e.p_adjusted), effect_key(e, "p_adjusted"), "", ""},
-                      {fmt::format("{} = {}", measure_label(e), num(e.effect, 3)), effect_key(e, "effect"), "", ""},
+                      {fmt::format("{} = {}", measure_label(e), fixed_num(e.effect, 3)), effect_key(e, "effect"), "", ""},
                       {range_text(e), effect_key(e, "median_range"), "", ""},
                       {std::to_string(e.n_units), effect_key(e, "n_units"), "", ""}});
   }
@@ -221,13 +221,13 @@ Table tests_table(const std::vector<SweepEffect>& effects) {
          {to_string(e.component), "", "", ""},
          {std::to_string(e.n_units), "", "", ""},
          {test_name(e), "", "", ""},
-         {num(e.statistic, 3), effect_key(e, "statistic"), "", ""},
-         {num(e.df, 0), "", "", ""},
+         {fixed_num(e.statistic, 3), effect_key(e, "statistic"), "", ""},
+         {fixed_num(e.df, 0), "", "", ""},
          {format_sweep_p(e.p), effect_key(e, "p"), "", ""},
          {format_sweep_p(e.p_adjusted), effect_key(e, "p_adjusted"), "", ""},
-         {e.computed ? fmt::format("{} = {}", measure_label(e), num(e.effect, 3)) : "—", effect_key(e, "effect"), "",
+         {e.computed ? fmt::format("{} = {}", measure_label(e), fixed_num(e.effect, 3)) : "—", effect_key(e, "effect"), "",
           ""},
-         {e.stratified_computed ? fmt::format("{} ({})", num(e.stratified_h, 3), num(e.stratified_df, 0)) : "—",
+         {e.stratified_computed ? fmt::format("{} ({})", fixed_num(e.stratified_h, 3), fixed_num(e.stratified_df, 0)) : "—",
           effect_key(e, "stratified_h"), "", ""},
          {format_sweep_p(e.stratified_p), effect_key(e, "stratified_p"), "", ""},
          {format_sweep_p(e.stratified_p_adjusted), effect_key(e, "stratified_p_adjusted"), "", ""},

@@ -15,12 +15,12 @@
 #include "imualign/core/file_read.h"
 #include "imualign/io/tables/csv.h"
 #include "imualign/report/descriptives.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign::report {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // windows.csv columns (rom_deg among them) carry 10 significant digits (io/tables/results_writer.cpp).
 constexpr double kPrintedDigitsRelTol = 1e-9;
 constexpr const char* kSweepOutputFormat = "imualign-sweep-output/1";  // io/sweep/sweep_output.cpp writes it

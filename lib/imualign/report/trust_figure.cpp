@@ -16,10 +16,10 @@ using plot::kBlack;
 using plot::kLightGrey;
 using plot::SvgPage;
 
-constexpr int kColumns = 4;           // panels per row
-constexpr int kPanelWidth = 240;      // SVG user units per panel
-constexpr int kPanelHeight = 230;
-constexpr int kDotSymbol = 17;        // PLplot filled circle
+constexpr int kTrustColumns = 4;           // panels per row
+constexpr int kTrustPanelWidth = 240;      // SVG user units per panel
+constexpr int kTrustPanelHeight = 230;
+constexpr int kTrustDotSymbol = 17;        // PLplot filled circle
 constexpr double kMinSdDeg = 1e-3;    // log axis floor: uncertainties below it are drawn at it
 constexpr double kMaxSdDeg = 90.0;    // the largest axis_sd_deg (axis_uncertainty.h)
 constexpr int kOkColour = plot::kFirstSeries;          // blue
@@ -36,8 +36,8 @@ std::optional<Figure> trust_figure(const std::vector<WindowRow>& windows) {
     if (any) panels.push_back(ma);
   }
   if (panels.empty()) return std::nullopt;
-  const int columns = std::min<int>(kColumns, static_cast<int>(panels.size()));
-  const int rows = (static_cast<int>(panels.size()) + kColumns - 1) / kColumns;
+  const int columns = std::min<int>(kTrustColumns, static_cast<int>(panels.size()));
+  const int rows = (static_cast<int>(panels.size()) + kTrustColumns - 1) / kTrustColumns;
   Figure f;
   f.id = "fig-trust";
   f.file_name = "trust_error_vs_uncertainty.svg";
@@ -46,8 +46,8 @@ std::optional<Figure> trust_figure(const std::vector<WindowRow>& windows) {
       "Each window's absolute angular error (err_deg, against the anatomical axis, so it includes the fixed "
       "offset between the mechanical and the anatomical axis) against its predicted 1-σ uncertainty axis_sd_deg "
       "(log scale); blue: trust ok, vermillion: any other verdict. One panel per model and axis.";
-  SvgPage page(kPanelWidth * columns, kPanelHeight * rows + 40);
-  const double title_band = 40.0 / (kPanelHeight * rows + 40);
+  SvgPage page(kTrustPanelWidth * columns, kTrustPanelHeight * rows + 40);
+  const double title_band = 40.0 / (kTrustPanelHeight * rows + 40);
   for (std::size_t k = 0; k < panels.size(); ++k) {
     const auto& [model, axis] = panels[k];
     std::vector<double> ok_x, ok_y, other_x, other_y;
@@ -59,7 +59,7 @@ std::optional<Figure> trust_figure(const std::vector<WindowRow>& windows) {
       (w.trust == "ok" ? ok_y : other_y).push_back(*w.err_deg);
       top = std::max(top, *w.err_deg);
     }
-    const int c = static_cast<int>(k) % kColumns, r = static_cast<int>(k) / kColumns;
+    const int c = static_cast<int>(k) % kTrustColumns, r = static_cast<int>(k) / kTrustColumns;
     const double cell_w = 1.0 / columns, cell_h = (1.0 - title_band) / rows;
     const double x0 = c * cell_w + 0.22 * cell_w, x1 = (c + 1) * cell_w - 0.04 * cell_w;
     const double y1 = 1.0 - title_band - r * cell_h - 0.16 * cell_h, y0 = 1.0 - title_band - (r + 1) * cell_h + 0.2 * cell_h;
@@ -69,9 +69,9 @@ std::optional<Figure> trust_figure(const std::vector<WindowRow>& windows) {
     plcol0(kLightGrey);
     plbox("g", 0, 0, "g", 0, 0);
     plcol0(kOtherColour);
-    if (!other_x.empty()) plpoin(static_cast<PLINT>(other_x.size()), other_x.data(), other_y.data(), kDotSymbol);
+    if (!other_x.empty()) plpoin(static_cast<PLINT>(other_x.size()), other_x.data(), other_y.data(), kTrustDotSymbol);
     plcol0(kOkColour);
-    if (!ok_x.empty()) plpoin(static_cast<PLINT>(ok_x.size()), ok_x.data(), ok_y.data(), kDotSymbol);
+    if (!ok_x.empty()) plpoin(static_cast<PLINT>(ok_x.size()), ok_x.data(), ok_y.data(), kTrustDotSymbol);
     plcol0(kBlack);
     plbox("bcnstl", 0, 0, "bcnstv", 0, 0);
     plmtex("t", 1.9, 0.5, 0.5, model_label(model).c_str());

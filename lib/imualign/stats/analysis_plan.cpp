@@ -14,11 +14,11 @@
 #include "imualign/stats/dunn.h"
 #include "imualign/stats/kruskal_wallis.h"
 #include "imualign/stats/shapiro_wilk.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign::stats {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const std::vector<std::string> kModels = {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca", "knee_2dof"};
 const std::vector<std::string> kAxes = {"femur_flexion", "tibia_rotation"};
 const std::vector<std::string> kComponents = {"total", "transverse", "frontal", "sagittal"};

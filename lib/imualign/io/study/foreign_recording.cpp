@@ -6,11 +6,11 @@
 #include <limits>
 
 #include "imualign/core/error.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A wanted instant within this fraction of a frame from a recorded frame is that frame: what is left of the
 /// rounding of t * rate, not an interpolation (so a gap next to it does not make it a gap).
 constexpr double kSameFrameFraction = 1e-6;

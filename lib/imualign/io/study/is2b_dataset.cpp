@@ -21,8 +21,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kFemurLandmarks[] = {"FHC", "FMCC", "FLCC"};
-constexpr const char* kTibiaLandmarks[] = {"TMCC", "TLCC", "TAC"};
+constexpr const char* kCtFemurLandmarks[] = {"FHC", "FMCC", "FLCC"};
+constexpr const char* kCtTibiaLandmarks[] = {"TMCC", "TLCC", "TAC"};
 
 std::string relative_name(const fs::path& root, const fs::path& file) {
   return fs::relative(file, root).generic_string();
@@ -132,8 +132,8 @@ Is2bDataset read_is2b_dataset(const fs::path& dataset_dir, const Is2bOptions& op
     throw InputError(dataset_dir.string(), 0, "no trial file <plane>_<duration>_<excitation>_<rom>.mat found");
   d.ct = read_is2b_ct(*ct, relative_name(dataset_dir, *ct));
   d.align = read_is2b_align(*align, relative_name(dataset_dir, *align));
-  check_landmarks(d.ct, d.ct.femur, "femur", kFemurLandmarks);
-  check_landmarks(d.ct, d.ct.tibia, "tibia", kTibiaLandmarks);
+  check_landmarks(d.ct, d.ct.femur, "femur", kCtFemurLandmarks);
+  check_landmarks(d.ct, d.ct.tibia, "tibia", kCtTibiaLandmarks);
   std::map<std::string, std::string> stems;
   for (const fs::path& p : trials) {
     Is2bTrial t = read_is2b_trial(p, options, relative_name(dataset_dir, p));

@@ -22,16 +22,14 @@
 #include "imualign/io/study/foreign_recording.h"
 #include "imualign/io/yaml/pipeline_options_yaml.h"
 #include "imualign/io/yaml/yaml_util.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 namespace fs = std::filesystem;
 
 constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 const std::vector<std::string> kImuHeader = {"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"};
 const std::vector<std::string> kFemurLandmarks = {"FHC", "FMCC", "FLCC"};

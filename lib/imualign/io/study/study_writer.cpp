@@ -26,7 +26,7 @@ void put(Buffer& b, double v) {
   if (std::isnan(v)) return;  // a gap: empty field
   fmt::format_to(std::back_inserter(b), "{:.7g}", v);
 }
-std::string num(double v) {
+std::string text7(double v) {
   return fmt::format("{:.7g}", v);
 }
 // Truth numbers: 9 significant digits, so truth axes survive the text to ~1e-7 deg.
@@ -46,7 +46,7 @@ std::string trange(const UniformRange& r) {
 }
 
 std::string mm_point(const Eigen::Vector3d& p_m) {
-  return fmt::format("[{}, {}, {}]", num(kMmPerM * p_m.x()), num(kMmPerM * p_m.y()), num(kMmPerM * p_m.z()));
+  return fmt::format("[{}, {}, {}]", text7(kMmPerM * p_m.x()), text7(kMmPerM * p_m.y()), text7(kMmPerM * p_m.z()));
 }
 
 std::string points_map(const std::vector<NamedPoint>& points) {
@@ -265,7 +265,7 @@ std::string study_yaml_text(const Study& study, const std::vector<std::string>& 
   s += "format: imualign-study/1\n";
   s += fmt::format("name: {}\n", study.name);
   s += "specimen: specimen.yaml\n";
-  s += fmt::format("sample_rate_hz: {}\n", num(study.sample_rate_hz));
+  s += fmt::format("sample_rate_hz: {}\n", text7(study.sample_rate_hz));
   s += "units: {gyroscope: rad/s, accelerometer: m/s^2, markers: mm}\n";
   s += fmt::format("windows: {{length: {}, count: {}, offset: {}}}\n", study.windows.length, study.windows.count,
                    study.windows.offset);
@@ -279,7 +279,7 @@ std::string study_yaml_text(const Study& study, const std::vector<std::string>& 
     s += fmt::format("  - id: {}\n", t.info.id);
     s += fmt::format("    plane: {}\n", to_string(t.info.plane));
     s += fmt::format("    excitation: {}\n", to_string(t.info.excitation));
-    s += fmt::format("    rom_deg: {}\n", num(t.info.rom_deg));
+    s += fmt::format("    rom_deg: {}\n", text7(t.info.rom_deg));
     s += fmt::format("    imu_femur: {}/imu_femur.csv\n", trial_folder(t));
     s += fmt::format("    imu_tibia: {}/imu_tibia.csv\n", trial_folder(t));
     s += fmt::format("    markers: {}/markers.csv\n", trial_folder(t));

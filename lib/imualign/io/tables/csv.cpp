@@ -15,11 +15,10 @@
 
 #include "imualign/core/error.h"
 #include "imualign/core/text.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
 

@@ -19,7 +19,7 @@ std::string cell(const std::string& s) {
   return csv_field(s);
 }
 
-nlohmann::json json_number(double v) {
+nlohmann::json json_or_null(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
@@ -66,12 +66,12 @@ nlohmann::json stats_to_json(const stats::AnalysisResults& results, const stats:
                      {"group_b", r.group_b},
                      {"n_a", r.n_a},
                      {"n_b", r.n_b},
-                     {"statistic", json_number(r.statistic)},
-                     {"df", json_number(r.df)},
-                     {"df2", json_number(r.df2)},
-                     {"p", json_number(r.p)},
-                     {"p_adjusted", json_number(r.p_adjusted)},
-                     {"effect", json_number(r.effect)},
+                     {"statistic", json_or_null(r.statistic)},
+                     {"df", json_or_null(r.df)},
+                     {"df2", json_or_null(r.df2)},
+                     {"p", json_or_null(r.p)},
+                     {"p_adjusted", json_or_null(r.p_adjusted)},
+                     {"effect", json_or_null(r.effect)},
                      {"method", r.method},
                      {"significant", r.significant},
                      {"computed", r.computed}});
@@ -85,14 +85,14 @@ nlohmann::json stats_to_json(const stats::AnalysisResults& results, const stats:
                             {"factor", d.factor},
                             {"level", d.level},
                             {"n", v.n},
-                            {"mean", json_number(v.mean)},
-                            {"sd", json_number(v.sd)},
-                            {"median", json_number(v.median)},
-                            {"q1", json_number(v.q1)},
-                            {"q3", json_number(v.q3)},
-                            {"iqr", json_number(v.iqr())},
-                            {"min", json_number(v.min)},
-                            {"max", json_number(v.max)}});
+                            {"mean", json_or_null(v.mean)},
+                            {"sd", json_or_null(v.sd)},
+                            {"median", json_or_null(v.median)},
+                            {"q1", json_or_null(v.q1)},
+                            {"q3", json_or_null(v.q3)},
+                            {"iqr", json_or_null(v.iqr())},
+                            {"min", json_or_null(v.min)},
+                            {"max", json_or_null(v.max)}});
   }
   return json{{"input",
                {{"file", input_name},

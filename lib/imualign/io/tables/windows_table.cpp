@@ -25,7 +25,7 @@ constexpr std::array<std::string_view, 21> kColumns = {
 const std::vector<std::string> kModels = {"hinge_norm", "hinge_rotation", "two_axes", "two_axes_pca", "knee_2dof"};
 const std::vector<std::string> kAxes = {"femur_flexion", "tibia_rotation"};
 
-double parse_number(const std::string& s, bool allow_empty, const std::string& column, const std::string& file,
+double parse_cell_number(const std::string& s, bool allow_empty, const std::string& column, const std::string& file,
                     long line) {
   if (s.empty() || s == "NaN" || s == "nan" || s == "NA") {
     if (allow_empty) return std::numeric_limits<double>::quiet_NaN();
@@ -67,7 +67,7 @@ stats::WindowsTable parse_windows_table(std::string_view text, const std::string
       throw InputError(file, line_no, fmt::format("{} fields, the header has {}", cells.size(), header_size));
     auto cell = [&](int column) -> const std::string& { return cells[index[column]]; };
     auto number = [&](int column, bool allow_empty) {
-      return parse_number(cell(column), allow_empty, std::string(kColumns[column]), file, line_no);
+      return parse_cell_number(cell(column), allow_empty, std::string(kColumns[column]), file, line_no);
     };
     stats::WindowsRow row;
     row.line = line_no;
