@@ -45,7 +45,7 @@ if(NOT MATIO_FOUND)
   message(FATAL_ERROR "imualign: matio not found. Install the Debian package 'libmatio-dev' "
                       "(apt-get install libmatio-dev) or run scripts/setup.")
 endif()
-# formats/is2b.cpp loads libmatio with dlopen on first use (it pulls in HDF5 and ~40 more shared libraries, whose
+# formats/is2b.cpp loads libmatio with dlopen on first use (it brings HDF5 and 30 more shared libraries, whose
 # loading every command would otherwise pay at start-up): IMUALIGN_MATIO_SONAME is the name it opens, the SONAME of
 # the library pkg-config found (libmatio.so.11 on Debian 12), so the binary needs only the runtime package.
 find_library(IMUALIGN_MATIO_LIBRARY NAMES matio HINTS ${MATIO_LIBRARY_DIRS} REQUIRED)

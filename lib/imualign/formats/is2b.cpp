@@ -48,8 +48,8 @@ void matio_log(int /*level*/, char* message) {
 
 // ---- libmatio, loaded on first use ----
 // libmatio is opened with dlopen when an IS2B file is first read or written, not linked: through Debian's HDF5
-// build it brings about 40 more shared libraries (curl, GnuTLS, Kerberos, ...), and loading them cost every
-// imualign command ~20 ms at start-up (BENCHMARKS.md, "Start-up") although only .mat files need them. The
+// build it brings 31 more shared libraries (curl, GnuTLS, Kerberos, ...), and loading them cost every imualign
+// command ~16 ms at start-up (BENCHMARKS.md, "Round 2, fourth part") although only .mat files need them. The
 // declarations are matio's own header's, so every call is type-checked; IMUALIGN_MATIO_SONAME is the library CMake
 // found (lib/imualign/CMakeLists.txt).
 struct Matio {
@@ -72,8 +72,8 @@ struct Matio {
   decltype(&::Mat_VarWrite) VarWrite = nullptr;
 };
 
-/// The loaded library, with matio's log routed to matio_log. Throws RuntimeFailure when it cannot be loaded (the
-/// next call tries again).
+/// The loaded library, with matio's log routed to matio_log; it stays loaded for the life of the process. Throws
+/// RuntimeFailure when it cannot be loaded (the next call tries again).
 const Matio& matio() {
   static const Matio api = [] {
     void* const handle = ::dlopen(IMUALIGN_MATIO_SONAME, RTLD_NOW | RTLD_LOCAL);
