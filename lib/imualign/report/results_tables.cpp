@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <optional>
 
 #include "imualign/core/error.h"
 #include "imualign/core/text.h"
@@ -15,6 +16,18 @@
 
 namespace imualign::report {
 namespace {
+
+/// A numeric cell of a results table: false when it is neither empty ("", "NA", "nan", "NaN": `value` nullopt) nor
+/// a number.
+bool parse_number_cell(std::string_view s, std::optional<double>& value) {
+  value.reset();
+  if (s.empty() || s == "NA" || s == "nan" || s == "NaN") return true;
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size()) return false;
+  value = v;
+  return true;
+}
 
 struct Columns {
   const TextTable& table;
@@ -30,10 +43,8 @@ struct Columns {
   }
   std::optional<double> number(const std::string& name, bool required) const {
     const std::string& s = cell(name, required);
-    if (s.empty() || s == "NA" || s == "nan" || s == "NaN") return std::nullopt;
-    double v = 0;
-    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || end != s.data() + s.size())
+    std::optional<double> v;
+    if (!parse_number_cell(s, v))
       throw InputError(table.file, table.line(row), fmt::format("column '{}': expected a number, got '{}'", name, s));
     return v;
   }
@@ -118,13 +129,11 @@ void next_record(std::string_view text, std::size_t& pos, long& line, const std:
 }
 
 double angle_cell(std::string_view cell, const char* column, const std::string& file, long line) {
-  if (cell.empty() || cell == "NA" || cell == "nan" || cell == "NaN") return std::numeric_limits<double>::quiet_NaN();
-  double v = 0;
-  const auto [end, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), v);
-  if (ec != std::errc() || end != cell.data() + cell.size())
+  std::optional<double> v;
+  if (!parse_number_cell(cell, v))
     throw InputError(file, line,
                      fmt::format("column '{}': expected a number or an empty cell, got '{}'", column, cell));
-  return v;
+  return v.value_or(std::numeric_limits<double>::quiet_NaN());
 }
 
 }  // namespace
