@@ -1,9 +1,13 @@
 // imualign: validation of inertial-sensor-to-bone alignment of the knee (Weygers et al. 2021).
 #include <fmt/format.h>
 #include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <map>
 #include <memory>
@@ -61,10 +65,30 @@ void keep_freed_memory() {
   mallopt(M_TOP_PAD, 64 << 20);         // grow the heap in 64 MiB steps
 }
 
+/// Even memory that is kept costs one page fault per 4 KiB page the first time it is touched, about 12 us each on
+/// this kind of virtual machine (against 0.8 us per page when the kernel fills a range in one call): the sample
+/// study took 6,500 faults, a quarter of its wall time. Transparent huge pages map 2 MiB per fault. The kernel gives
+/// them to memory that asks (the usual `madvise` mode), and glibc asks only under GLIBC_TUNABLES
+/// glibc.malloc.hugetlb=1, which cannot be set from inside the process. So the heap's first stretch is asked for
+/// here: one allocation grows the heap by the 64 MiB top pad set above, and that range is advised before it is
+/// used. The sample study now takes ~1,100 faults and 25 % less wall time, with 2-4 MB more resident
+/// (BENCHMARKS.md, "Round 2, fifth part"). Growth past the first stretch has ordinary pages. Where the kernel has no
+/// huge pages, madvise fails and nothing changes.
+void advise_huge_pages_for_heap() {
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  void* probe = std::malloc(1 << 20);  // below the mmap threshold: from the heap, which grows by it and the pad
+  if (probe == nullptr) return;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(probe) + kHugePage - 1) & ~(kHugePage - 1);
+  const std::uintptr_t end = reinterpret_cast<std::uintptr_t>(sbrk(0)) & ~(kHugePage - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  std::free(probe);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   keep_freed_memory();
+  advise_huge_pages_for_heap();
   using namespace imualign;
   using namespace imualign::cli;
   CLI::App app{"imualign: validation of inertial-sensor-to-bone alignment models of the knee"};
