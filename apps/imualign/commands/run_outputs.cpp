@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <system_error>
 
 #include "imualign/core/fault_injection.h"
 
@@ -141,9 +142,30 @@ RunOutputs::RunOutputs(const LoadedStudy& loaded, const RunOutputOptions& option
   staged_ = std::make_unique<StagedFolder>(out);
 }
 
+// angles.csv is the largest table (54,000 rows and 3.5 MB on the sample study, a quarter of the output stage's
+// CPU): it is formatted and written on a thread of its own while this one writes the other tables, computes the
+// statistics and draws the report's other figures. The report waits for it before reading angles.csv
+// (ReportOptions::wait_for_angles), and finish() before the folder is swapped in; an error writing it is raised
+// there. No thread to be had: written here, at once.
+std::future<void> RunOutputs::start_angles_csv(const PipelineResult& result) {
+  if (result.knee_angles.empty()) return {};
+  const auto write = [this, &result] {
+    AtomicOutputBatch batch(staged_->path());
+    batch.add("angles.csv", [&](std::ostream& out) { write_angles_csv(out, result); });
+    batch.commit();
+  };
+  try {
+    return std::async(std::launch::async, write);
+  } catch (const std::system_error&) {
+    write();
+    return {};
+  }
+}
+
 void RunOutputs::write(const PipelineResult& result) {
   if (!result.truth) return write_marker_free(result);
   fault_point("tables");
+  std::future<void> angles = start_angles_csv(result);
   const std::string windows_text = windows_csv(result);
   // The statistics read the table exactly as written, so `imualign stats results/windows.csv` gives the same.
   fault_point("statistics");
@@ -158,25 +180,29 @@ void RunOutputs::write(const PipelineResult& result) {
     sync.push_back({loaded_.study.trials[i].info.id, inv.sync_mode, inv.sync_offset_s, inv.sync_peak_correlation});
   }
   batch.add("alignment.csv", alignment_csv(result, sync));
-  if (!result.knee_angles.empty())
-    batch.add("angles.csv", [&](std::ostream& out) { write_angles_csv(out, result); });
   batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   batch.add("stats.csv", stats_to_csv(analysis));
   batch.add("descriptives.csv", descriptives_to_csv(analysis));
   batch.add("stats.json", stats_to_json(analysis, plan_, "windows.csv").dump(2) + "\n");
   batch.commit();
-  finish();
+  finish(angles);
 }
 
-// The report (unless disabled) from the tables in the staging folder, then the one rename.
-void RunOutputs::finish() {
+// The report (unless disabled) from the tables in the staging folder, then the one rename. `angles` is the
+// writing of angles.csv (start_angles_csv), or nothing to wait for.
+void RunOutputs::finish(std::future<void>& angles) {
+  const auto wait_for_angles = [&angles] {
+    if (angles.valid()) angles.get();  // rethrows the writer's error
+  };
   if (options_.write_report) {
     fault_point("report");
     report::ReportOptions report_options;
     report_options.paper_values = options_.paper_values;
     report_options.results_label = output_label_;
+    report_options.wait_for_angles = wait_for_angles;
     report::write_report(staged_->path(), report_options);
   }
+  wait_for_angles();
   staged_->commit();
   if (options_.verbose) std::fprintf(stderr, "imualign: wrote %s\n", loaded_.output_dir.c_str());
 }
@@ -186,11 +212,10 @@ void RunOutputs::finish() {
 // descriptives.csv, so nothing downstream reads tables of placeholders).
 void RunOutputs::write_marker_free(const PipelineResult& result) {
   fault_point("tables");
+  std::future<void> angles = start_angles_csv(result);
   AtomicOutputBatch batch(staged_->path());
   batch.add("windows.csv", windows_csv(result));
   batch.add("consensus.csv", consensus_csv(result));
-  if (!result.knee_angles.empty())
-    batch.add("angles.csv", [&](std::ostream& out) { write_angles_csv(out, result); });
   batch.add("run.json", run_json(result, configuration_json(loaded_, output_label_)).dump(2) + "\n");
   const nlohmann::json stats = {
       {"skipped", true},
@@ -201,7 +226,7 @@ void RunOutputs::write_marker_free(const PipelineResult& result) {
   fault_point("statistics");
   batch.add("stats.json", stats.dump(2) + "\n");
   batch.commit();
-  finish();
+  finish(angles);
 }
 
 }  // namespace imualign::cli

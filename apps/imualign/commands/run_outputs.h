@@ -2,6 +2,7 @@
 // The outputs of `imualign run`: result tables, statistics and report, built whole in a staging folder and
 // swapped in at the end, so that a failure anywhere leaves the previous results as they were.
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <string>
 
@@ -38,7 +39,8 @@ class RunOutputs {
 
  private:
   void write_marker_free(const PipelineResult& result);
-  void finish();
+  std::future<void> start_angles_csv(const PipelineResult& result);
+  void finish(std::future<void>& angles);
   const LoadedStudy& loaded_;
   RunOutputOptions options_;
   stats::AnalysisPlan plan_;

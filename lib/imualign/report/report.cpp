@@ -582,7 +582,7 @@ void ReportOptions::validate() const {
 
 ReportFiles write_report(const std::filesystem::path& results_dir, const ReportOptions& options) {
   options.validate();
-  const ResultsFolder r = read_results_folder(results_dir);
+  ResultsFolder r = read_results_folder(results_dir, AnglesFile::later);
   const PaperValues paper = resolve_paper_values(options.paper_values);
   const std::string results_label = results_folder_label(results_dir, r, options);
   const std::vector<StatRow> no_stats;
@@ -617,6 +617,8 @@ ReportFiles write_report(const std::filesystem::path& results_dir, const ReportO
     for (Figure& f : factor_figures(r.windows, stats, options.figures)) figures.push_back(std::move(f));
     if (std::optional<Figure> f = trust_figure(r.windows)) figures.push_back(std::move(*f));
   }
+  if (options.wait_for_angles) options.wait_for_angles();
+  r.angles = read_knee_angle_curves(results_dir);
   if (r.angles)
     if (std::optional<Figure> f = knee_angles_figure(*r.angles)) figures.push_back(std::move(*f));
 

@@ -2,6 +2,7 @@
 // The study report: summary.md, a self-contained report.html (inline SVG and CSS, well-formed XHTML) and
 // figures/*.svg, regenerated from the tables of a results folder without rerunning any model.
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ struct ReportOptions {
   FindingsOptions findings{};
   FigureOptions figures{};
   std::string title = "imualign: inertial-sensor-to-bone alignment, in-vitro validation";
+  /// Called once, just before angles.csv is read (after the tables and the other figures are built): a caller
+  /// still writing angles.csv on another thread waits for it here (`imualign run`). Empty: nothing to wait for.
+  std::function<void()> wait_for_angles;
   void validate() const;
 };
 

@@ -292,7 +292,13 @@ std::vector<StatRow> read_stats(const std::filesystem::path& path, const std::st
   return rows;
 }
 
-ResultsFolder read_results_folder(const std::filesystem::path& dir) {
+std::optional<std::vector<KneeAngleCurves>> read_knee_angle_curves(const std::filesystem::path& dir) {
+  const auto p = dir / "angles.csv";
+  if (!std::filesystem::is_regular_file(p)) return std::nullopt;
+  return parse_knee_angle_curves(read_text_file(p, p.string()), p.string());
+}
+
+ResultsFolder read_results_folder(const std::filesystem::path& dir, AnglesFile angles) {
   ResultsFolder folder;
   folder.dir = dir;
   const auto windows = dir / "windows.csv";
@@ -307,8 +313,7 @@ ResultsFolder read_results_folder(const std::filesystem::path& dir) {
     folder.descriptives = read_text_csv(p, p.string());
   if (const auto p = dir / "alignment.csv"; std::filesystem::is_regular_file(p))
     folder.alignment = read_text_csv(p, p.string());
-  if (const auto p = dir / "angles.csv"; std::filesystem::is_regular_file(p))
-    folder.angles = parse_knee_angle_curves(read_text_file(p, p.string()), p.string());
+  if (angles == AnglesFile::read) folder.angles = read_knee_angle_curves(dir);
   if (const auto p = dir / "consensus.csv"; std::filesystem::is_regular_file(p))
     folder.consensus = read_text_csv(p, p.string());
   if (const auto p = dir / "run.json"; std::filesystem::is_regular_file(p)) {

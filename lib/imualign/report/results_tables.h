@@ -96,7 +96,15 @@ std::string normalise_rom(const std::string& s);
 
 std::vector<WindowRow> read_windows(const std::filesystem::path& path, const std::string& display_name);
 std::vector<StatRow> read_stats(const std::filesystem::path& path, const std::string& display_name);
+/// Whether read_results_folder reads angles.csv, or leaves `angles` empty for the caller to read later with
+/// read_knee_angle_curves (the report, so that `imualign run` can still be writing it while the other figures
+/// are drawn).
+enum class AnglesFile { read, later };
+
 /// Reads a results folder; throws InputError naming the file when windows.csv is missing or any table is broken.
-ResultsFolder read_results_folder(const std::filesystem::path& dir);
+ResultsFolder read_results_folder(const std::filesystem::path& dir, AnglesFile angles = AnglesFile::read);
+
+/// The curves of `dir`/angles.csv (parse_knee_angle_curves), or nothing when the folder has no angles.csv.
+std::optional<std::vector<KneeAngleCurves>> read_knee_angle_curves(const std::filesystem::path& dir);
 
 }  // namespace imualign::report
