@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -485,6 +486,41 @@ TEST(ReportInput, MissingWindowsCsvIsAnInputError) {
   }
   EXPECT_FALSE(fs::exists(empty / "report.html"));
   fs::remove_all(empty);
+}
+
+// `imualign run` writes angles.csv on another thread; the report reads it only after wait_for_angles returns,
+// and an error raised there fails the whole report with nothing written.
+TEST(ReportInput, AnglesAreReadAfterWaitForAngles) {
+  const fs::path dir = fs::temp_directory_path() / ("imualign-report-wait-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const auto& e : fs::directory_iterator(imualign::testing::source_path("tests/report/fixtures/results")))
+    fs::copy_file(e.path(), dir / e.path().filename());
+  ReportOptions options;
+  int waits = 0;
+  options.wait_for_angles = [&] {
+    ++waits;
+    EXPECT_FALSE(fs::exists(dir / "figures")) << "nothing is written before the angles are in";
+    std::ofstream(dir / "angles.csv") << "trial,time_s,flexion_deg,optical_flexion_deg\nT01,0,1,2\nT01,0.01,3,4\n";
+  };
+  const ReportFiles files = write_report(dir, options);
+  EXPECT_EQ(waits, 1);
+  EXPECT_TRUE(fs::is_regular_file(dir / "figures" / "knee_angles.svg"));
+  EXPECT_EQ(std::count(files.figures.begin(), files.figures.end(), dir / "figures" / "knee_angles.svg"), 1);
+
+  fs::remove_all(dir / "figures");
+  fs::remove(dir / "report.html");
+  fs::remove(dir / "summary.md");
+  options.wait_for_angles = [] { throw RuntimeFailure("angles.csv: disk full"); };
+  try {
+    write_report(dir, options);
+    ADD_FAILURE() << "expected the writer's error";
+  } catch (const RuntimeFailure& e) {
+    EXPECT_NE(std::string(e.what()).find("disk full"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "report.html"));
+  EXPECT_FALSE(fs::exists(dir / "figures"));
+  fs::remove_all(dir);
 }
 
 TEST(ReportInput, CliOnFolderWithoutWindowsCsvExitsWithCode2) {
