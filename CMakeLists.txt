@@ -18,6 +18,11 @@ include(ImualignDependencies)
 include(ImualignTargets)
 include(ImualignFuzzing)
 
+# A static or object library needs only the headers of the libraries it links, not their archives: without this,
+# the build compiles no file of a stage until every stage below it is built, and the ten stages' chain kept one of
+# the two cores idle for much of a clean build (BENCHMARKS.md, "Round 2, fifth part"). Only executables wait.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
+
 add_subdirectory(lib/imualign)
 add_subdirectory(apps/imualign)
 

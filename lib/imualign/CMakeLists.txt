@@ -1,6 +1,9 @@
 # Stages depend downward only: core <- geometry <- {calibration, models, evaluation, simulation, orientation};
 # stats and formats (foreign file readers) need only core; pipeline composes the numerical stages; io and report sit at the edges.
 imualign_stage(core DEPS Eigen3::Eigen fmt::fmt)
+# Eigen's small decompositions (30-odd s of compiler time) in a translation unit of their own: it builds beside the
+# other files, and a change to another core file does not recompile it.
+set_source_files_properties(core/small_decompositions.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 imualign_stage(formats DEPS imualign::core)
 # matio is an implementation detail of formats/is2b.cpp (no matio type appears in a formats header), which loads it
 # on first use: its header is needed here, the library is not linked (lib/cmake/ImualignDependencies.cmake).

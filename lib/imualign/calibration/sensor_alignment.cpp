@@ -1,7 +1,6 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/calibration/sensor_alignment.h"
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 #include <span>
@@ -43,8 +42,7 @@ Eigen::Quaterniond rotation_from_correlation(const Eigen::Matrix3d& correlation)
     for (int k = 0; k < 3; ++k)
       if (correlation(j, k) != 0.0)
         a -= correlation(j, k) * left_matrix(Eigen::Vector3d::Unit(j)) * right_matrix(Eigen::Vector3d::Unit(k));
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(0.5 * (a + a.transpose()));
-  const Eigen::Vector4d q = eig.eigenvectors().col(3);  // eigenvalues ascend: the last is the largest
+  const Eigen::Vector4d q = symmetric_eigen<4>(0.5 * (a + a.transpose())).vectors.col(3);  // eigenvalues ascend: the last is the largest
   Eigen::Quaterniond out(q[0], q[1], q[2], q[3]);
   out.normalize();
   if (out.w() < 0.0) out.coeffs() = -out.coeffs();
@@ -127,7 +125,7 @@ AlignmentResult solve(std::span<const PreparedSegment> prepared, const Alignment
     if (options.estimate_bias) cross -= double(p.count) * p.mean_a * p.mean_s.transpose();
     magnitude += (p.a.rowwise().norm().array() * p.s.rowwise().norm().array()).sum();
   }
-  const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::Matrix3d>(cross).singularValues();
+  const Eigen::Vector3d sv = singular_values3(cross);
   result.direction_ratio = sv[0] > kCancellationFloor * magnitude ? sv[1] / sv[0] : 0.0;
   result.identifiable =
       result.moving_samples >= options.min_moving_samples && result.direction_ratio >= options.min_direction_ratio;

@@ -1,9 +1,9 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/formats/xsens.h"
 
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -349,8 +349,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
                                        "{:.3g})",
                                        off, r.determinant()));
         // Nearest rotation (orthogonal Procrustes) so that the quaternion is exact for the printed matrix.
-        const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        const Eigen::Matrix3d rr = svd.matrixU() * svd.matrixV().transpose();
+        const Svd3 svd = svd3(r);
+        const Eigen::Matrix3d rr = svd.u * svd.v.transpose();
         if (off > 1e-4) ++mat_projected;
         orient.push_back(Eigen::Quaterniond(rr).normalized());
       }

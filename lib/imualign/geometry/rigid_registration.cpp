@@ -1,3 +1,4 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/geometry/rigid_registration.h"
 
 #include <Eigen/SVD>
@@ -69,9 +70,9 @@ RigidFit fit_rigid_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& t
   const Eigen::Matrix3Xd dst_c = dst.colwise() - dst_centroid;
   // Kabsch: H = sum s_i t_i^T = U S V^T, R = V diag(1, 1, d) U^T with d = sign det(V U^T).
   const Eigen::Matrix3d h = src_c * dst_c.transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d u = svd.matrixU();
-  const Eigen::Matrix3d v = svd.matrixV();
+  const Svd3 svd = svd3(h);
+  const Eigen::Matrix3d& u = svd.u;
+  const Eigen::Matrix3d& v = svd.v;
   Eigen::Vector3d d(1.0, 1.0, (v * u.transpose()).determinant() < 0.0 ? -1.0 : 1.0);
   const Eigen::Matrix3d r = v * d.asDiagonal() * u.transpose();
   fit.target_from_source.linear() = r;

@@ -1,6 +1,6 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/geometry/rigid_registration_quat.h"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -97,10 +97,10 @@ Eigen::Matrix4d horn_matrix(const Eigen::Matrix3d& b) {
 }
 
 QuatRotation rotation_from_cross_covariance_eigen(const Eigen::Matrix3d& b) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eigen(horn_matrix(b));
+  const SymmetricEigen<4> eigen = symmetric_eigen<4>(horn_matrix(b));
   QuatRotation out;
-  out.lambda_max = eigen.eigenvalues()[3];
-  out.target_from_source = canonical_quaternion(eigen.eigenvectors().col(3));
+  out.lambda_max = eigen.values[3];
+  out.target_from_source = canonical_quaternion(eigen.vectors.col(3));
   out.used_eigensolver = true;
   return out;
 }

@@ -1,8 +1,8 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/models/axis_consensus.h"
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -40,8 +40,7 @@ AxisConsensusResult axis_consensus(const std::vector<Eigen::Vector3d>& axes, con
 
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const Eigen::Vector3d& a : unit) scatter += a * a.transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-  Eigen::Vector3d m = eig.eigenvectors().col(2);  // eigenvalues ascending: the largest is last
+  Eigen::Vector3d m = symmetric_eigen<3>(scatter).vectors.col(2);  // eigenvalues ascending: the largest is last
   if (m.dot(unit.front()) < 0.0) m = -m;
 
   for (out.iterations = 0; out.iterations < options.max_iterations;) {

@@ -1,9 +1,9 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/models/gauss_newton.h"
 
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -36,12 +36,12 @@ Eigen::Vector4d gauss_newton_step(const Eigen::Matrix4d& jtj, const Eigen::Vecto
     const Eigen::Vector4d d = llt.matrixLLT().diagonal().cwiseAbs2();
     if (d.minCoeff() > 1e3 * relative_cutoff * d.maxCoeff()) return llt.solve(-jte);
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(jtj);
-  const Eigen::Vector4d lambda = eig.eigenvalues();
+  const SymmetricEigen<4> eig = symmetric_eigen<4>(jtj);
+  const Eigen::Vector4d& lambda = eig.values;
   const double cutoff = relative_cutoff * std::max(lambda(3), 0.0);
-  Eigen::Vector4d coeff = eig.eigenvectors().transpose() * (-jte);
+  Eigen::Vector4d coeff = eig.vectors.transpose() * (-jte);
   for (int k = 0; k < 4; ++k) coeff(k) = lambda(k) > cutoff && lambda(k) > 0.0 ? coeff(k) / lambda(k) : 0.0;
-  return eig.eigenvectors() * coeff;
+  return eig.vectors * coeff;
 }
 
 AxisPairRun gauss_newton(const AxisPairProblem& problem, const AxisPair& start, double energy,
@@ -185,8 +185,7 @@ Screening screen_starts(const AxisPairProblem& problem, const std::vector<AxisPa
 
 NormalMatrixSpectrum normal_matrix_spectrum(const Eigen::Matrix4d& jtj, Eigen::Index samples) {
   NormalMatrixSpectrum s;
-  s.eigenvalues =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly).eigenvalues().cwiseMax(0.0);
+  s.eigenvalues = symmetric_eigenvalues<4>(jtj).cwiseMax(0.0);
   s.condition_ratio = s.eigenvalues(3) > 0.0 ? s.eigenvalues(0) / s.eigenvalues(3) : 0.0;
   s.excitation_rad_s = std::sqrt(s.eigenvalues(0) / static_cast<double>(samples));
   return s;
@@ -199,21 +198,18 @@ AxisInformation axis_information(const Eigen::Matrix4d& jtj, bool femur, Eigen::
   const Eigen::Matrix2d b = jtj.block<2, 2>(own, other);
   const Eigen::Matrix2d d = jtj.block<2, 2>(other, other);
   // Pseudo-inverse of the other axis' block: an unconstrained other axis (eigenvalue ~ 0) takes nothing away.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig_d(d);
-  const double lambda_max = std::max(
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(jtj, Eigen::EigenvaluesOnly).eigenvalues()(3), 0.0);
+  const SymmetricEigen<2> eig_d = symmetric_eigen<2>(d);
+  const double lambda_max = std::max(symmetric_eigenvalues<4>(jtj)(3), 0.0);
   Eigen::Vector2d inv = Eigen::Vector2d::Zero();
   for (int k = 0; k < 2; ++k) {
-    const double l = eig_d.eigenvalues()(k);
+    const double l = eig_d.values(k);
     inv(k) = l > kPseudoInverseCutoff * lambda_max && l > 0.0 ? 1.0 / l : 0.0;
   }
-  const Eigen::Matrix2d d_pinv = eig_d.eigenvectors() * inv.asDiagonal() * eig_d.eigenvectors().transpose();
+  const Eigen::Matrix2d d_pinv = eig_d.vectors * inv.asDiagonal() * eig_d.vectors.transpose();
   AxisInformation info;
   info.information = a - b * d_pinv * b.transpose();
   info.information = 0.5 * (info.information + info.information.transpose()).eval();
-  info.eigenvalues =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(info.information, Eigen::EigenvaluesOnly).eigenvalues().cwiseMax(
-          0.0);
+  info.eigenvalues = symmetric_eigenvalues<2>(info.information).cwiseMax(0.0);
   info.condition_ratio = lambda_max > 0.0 ? info.eigenvalues(0) / lambda_max : 0.0;
   info.excitation_rad_s = std::sqrt(info.eigenvalues(0) / static_cast<double>(samples));
   return info;

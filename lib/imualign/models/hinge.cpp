@@ -1,8 +1,8 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/models/hinge.h"
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -642,21 +642,20 @@ HingeResult with_accelerometers(const HingeProblem& problem, const HingeResult& 
   const Eigen::Matrix4d a = best.jtj.topLeftCorner<4, 4>();
   const Eigen::Matrix<double, 4, 6> b = best.jtj.topRightCorner<4, 6>();
   const Eigen::Matrix<double, 6, 6> d = best.jtj.bottomRightCorner<6, 6>();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig_d(d);
+  const SymmetricEigen<6> eig_d = symmetric_eigen<6>(d);
   Eigen::Matrix<double, 6, 1> inv = Eigen::Matrix<double, 6, 1>::Zero();
-  const double d_max = std::max(eig_d.eigenvalues()(5), 0.0);
+  const double d_max = std::max(eig_d.values(5), 0.0);
   for (int k = 0; k < 6; ++k) {
-    const double l = eig_d.eigenvalues()(k);
+    const double l = eig_d.values(k);
     inv(k) = l > 1e-10 * d_max && l > 0.0 ? 1.0 / l : 0.0;
   }
-  Eigen::Matrix4d schur = a - b * eig_d.eigenvectors() * inv.asDiagonal() * eig_d.eigenvectors().transpose() *
-                                  b.transpose();
+  Eigen::Matrix4d schur = a - b * eig_d.vectors * inv.asDiagonal() * eig_d.vectors.transpose() * b.transpose();
   schur = (0.5 * (schur + schur.transpose())).eval();
   // The axes' information with the positions free is their normal matrix (axis_uncertainty.h), over all residuals.
   result.normal_matrix = schur;
   result.residual_rows = (problem.rows_per_sample() + 2) * static_cast<int>(omega_femur.rows());
   const Eigen::Vector4d lambda =
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(schur, Eigen::EigenvaluesOnly).eigenvalues().cwiseMax(0.0);
+      symmetric_eigenvalues<4>(schur).cwiseMax(0.0);
   result.condition_ratio = lambda(3) > 0.0 ? lambda(0) / lambda(3) : 0.0;
   result.excitation_rad_s = std::sqrt(lambda(0) / static_cast<double>(omega_femur.rows()));
   if (result.condition_ratio < options.min_condition_ratio) {

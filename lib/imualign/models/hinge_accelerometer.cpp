@@ -1,8 +1,8 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/models/hinge_accelerometer.h"
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "imualign/core/error.h"
@@ -136,12 +136,12 @@ Linearization linearize(const AxisPairProblem& gyro, const Series3& wf, const Se
 }
 
 Vector10 pseudo_inverse_step(const Matrix10& jtj, const Vector10& jte) {
-  const Eigen::SelfAdjointEigenSolver<Matrix10> eig(jtj);
-  const Vector10 lambda = eig.eigenvalues();
+  const SymmetricEigen<10> eig = symmetric_eigen<10>(jtj);
+  const Vector10& lambda = eig.values;
   const double cutoff = kPositionPseudoInverseCutoff * std::max(lambda(9), 0.0);
-  Vector10 coeff = eig.eigenvectors().transpose() * (-jte);
+  Vector10 coeff = eig.vectors.transpose() * (-jte);
   for (int k = 0; k < 10; ++k) coeff(k) = lambda(k) > cutoff && lambda(k) > 0.0 ? coeff(k) / lambda(k) : 0.0;
-  return eig.eigenvectors() * coeff;
+  return eig.vectors * coeff;
 }
 
 }  // namespace

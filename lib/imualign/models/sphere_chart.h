@@ -5,9 +5,9 @@
 //   j(a, b) = C * unit_from_spherical(a, b),  C = [j t1 t2] a rotation,
 // (a, b) = (0, 0) is j, on the chart's equator, 90 deg from its poles at +-t2; (a, b) are tangent angles in rad.
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "imualign/core/small_decompositions.h"
 #include "imualign/geometry/rotation.h"
 
 namespace imualign {
@@ -70,8 +70,7 @@ inline Eigen::Vector3d hemisphere(double u, double v) {
 
 /// Principal eigenvector of a scatter matrix sum v v^T (sign arbitrary).
 inline Eigen::Vector3d principal_direction(const Eigen::Matrix3d& scatter) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
-  return eig.eigenvectors().col(2);
+  return symmetric_eigen<3>(scatter).vectors.col(2);
 }
 
 /// Canonical sign: +1 or -1 so that the largest-magnitude component of sign * v is positive.

@@ -1,8 +1,8 @@
+#include "imualign/core/small_decompositions.h"
 #include "imualign/models/two_axes.h"
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -35,11 +35,11 @@ struct Principal {
 };
 
 Principal principal(const Eigen::Matrix3d& scatter) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  const SymmetricEigen<3> eig = symmetric_eigen<3>(scatter);
   Principal p;
-  p.direction = eig.eigenvectors().col(2);
-  const double l1 = eig.eigenvalues()(2);
-  p.ratio = l1 > 0.0 ? std::max(0.0, eig.eigenvalues()(1)) / l1 : 1.0;
+  p.direction = eig.vectors.col(2);
+  const double l1 = eig.values(2);
+  p.ratio = l1 > 0.0 ? std::max(0.0, eig.values(1)) / l1 : 1.0;
   return p;
 }
 
