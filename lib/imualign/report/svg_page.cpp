@@ -35,14 +35,18 @@ SvgPage::SvgPage(int width, int height) {
   plcol0(kBlack);
 }
 
+// plend1(), not plend(): plend() also unloads the device drivers and fonts, and the next figure's plinit() then
+// scanned PLplot's driver folder, re-read every driver description, reopened the svg driver and reloaded the fonts:
+// about 10 % of `imualign report` for the 14 figures of a study (BENCHMARKS.md, "Round 2, fifth part"). plend1()
+// ends this stream only and resets it to its initial state, so every figure is drawn exactly as before.
 SvgPage::~SvgPage() {
-  if (open_) plend();
+  if (open_) plend1();
   std::error_code ec;
   std::filesystem::remove(path_, ec);
 }
 
 std::string SvgPage::finish(const std::string& id_prefix) {
-  plend();
+  plend1();
   open_ = false;
   std::string svg = read_text_file(path_, path_.string());
   replace_all(svg, "id=\"", "id=\"" + id_prefix + "-");
