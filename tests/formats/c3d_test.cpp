@@ -547,6 +547,20 @@ TEST(C3d, DuplicateLabelsAreWarned) {
   EXPECT_THAT(t.warnings[0], HasSubstr("points 1 and 3 are both labelled 'M1'"));
 }
 
+// Each duplicate names the label's first use, a name given to an empty label included; a file with thousands of
+// points is checked through a map, not pair by pair.
+TEST(C3d, DuplicateLabelsNameTheFirstUse) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 5);
+  c.labels = {"A", "", "A", "POINT2", "A"};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"A", "POINT2", "A", "POINT2", "A"}));
+  ASSERT_EQ(t.warnings.size(), 4u);
+  EXPECT_THAT(t.warnings[0], HasSubstr("point 2 has an empty label"));
+  EXPECT_THAT(t.warnings[1], HasSubstr("points 1 and 3 are both labelled 'A'"));
+  EXPECT_THAT(t.warnings[2], HasSubstr("points 2 and 4 are both labelled 'POINT2'"));
+  EXPECT_THAT(t.warnings[3], HasSubstr("points 1 and 5 are both labelled 'A'"));
+}
+
 TEST(C3d, FirstFrameSetsTheTimeBase) {
   SynthC3d c = moving_markers(kIntel, 0.25);
   c.first_frame = 290;
