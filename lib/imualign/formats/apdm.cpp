@@ -1,3 +1,4 @@
+#include "imualign/core/first_use.h"
 #include "imualign/formats/apdm.h"
 
 #include <fmt/format.h>
@@ -237,12 +238,12 @@ Header read_header(text::LineReader& reader, const std::string& file) {
     h.form = "single-row header";
     h.last_line = line1;
     h.columns = row1.size();
+    FirstUse first_use;
     for (std::size_t c = 0; c < row1.size(); ++c) {
       const auto [name, unit] = name_and_unit(row1[c]);
+      const bool seen = first_use.add(row1[c], c).has_value();
       if (name.empty()) continue;
-      for (std::size_t k = 0; k < c; ++k)
-        if (row1[k] == row1[c])
-          throw InputError(file, line1, fmt::format("duplicated column name '{}'", text::escaped(row1[c])));
+      if (seen) throw InputError(file, line1, fmt::format("duplicated column name '{}'", text::escaped(row1[c])));
       if (iequals(name, "Time")) {
         if (h.time_column >= 0) throw InputError(file, line1, "two Time columns");
         h.time_column = static_cast<int>(c);

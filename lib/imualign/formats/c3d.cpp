@@ -1,3 +1,4 @@
+#include "imualign/core/first_use.h"
 #include "imualign/formats/c3d.h"
 
 #include <fmt/format.h>
@@ -11,7 +12,6 @@
 #include <limits>
 #include <map>
 #include <optional>
-#include <unordered_map>
 #include <vector>
 
 #include "imualign/core/error.h"
@@ -668,18 +668,15 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // Each label against the earlier ones (as named by then) through a map of first uses: a file may declare up to
   // 65,535 points, and comparing every pair was quadratic (a 6.6 kB fuzz input declaring 38,700 points took 10 s
   // in the fuzzing build).
-  std::unordered_map<std::string, std::size_t> first_use;
-  first_use.reserve(labels.size());
+  FirstUse first_use;
   for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (!labels[i].empty())
-      if (const auto it = first_use.find(labels[i]); it != first_use.end())
-        table.warnings.push_back(
-            fmt::format("points {} and {} are both labelled '{}'", it->second + 1, i + 1, labels[i]));
     if (labels[i].empty()) {
       labels[i] = fmt::format("POINT{}", i + 1);
       if (i < labels_in_file) table.warnings.push_back(fmt::format("point {} has an empty label", i + 1));
+      (void)first_use.add(labels[i], i);
+    } else if (const std::optional<std::size_t> first = first_use.add(labels[i], i)) {
+      table.warnings.push_back(fmt::format("points {} and {} are both labelled '{}'", *first + 1, i + 1, labels[i]));
     }
-    first_use.emplace(labels[i], i);
   }
 
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):

@@ -1,3 +1,4 @@
+#include "imualign/core/first_use.h"
 #include "imualign/formats/sto.h"
 
 #include <fmt/format.h>
@@ -155,11 +156,12 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
     throw InputError(file, line.number,
                      fmt::format("expected the first column label to be 'time', found '{}'",
                                  text::escaped(labels.empty() ? std::string() : labels[0])));
+  FirstUse first_use;
+  (void)first_use.add(labels[0], 0);
   for (std::size_t c = 1; c < labels.size(); ++c) {
     if (labels[c].empty()) throw InputError(file, line.number, fmt::format("column {} has an empty label", c + 1));
-    for (std::size_t k = 0; k < c; ++k)
-      if (labels[k] == labels[c])
-        throw InputError(file, line.number, fmt::format("duplicated column label '{}'", text::escaped(labels[c])));
+    if (first_use.add(labels[c], c))
+      throw InputError(file, line.number, fmt::format("duplicated column label '{}'", text::escaped(labels[c])));
   }
   table.columns.assign(labels.begin() + 1, labels.end());
   const std::size_t ncols = labels.size();

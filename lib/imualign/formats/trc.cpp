@@ -1,3 +1,4 @@
+#include "imualign/core/first_use.h"
 #include "imualign/formats/trc.h"
 
 #include <fmt/format.h>
@@ -139,10 +140,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   } else {
     for (std::size_t c = 2; c < cells.size(); ++c) table.labels.emplace_back(cells[c]);
   }
+  FirstUse first_use;
   for (std::size_t m = 0; m < table.labels.size(); ++m)
-    for (std::size_t k = 0; k < m; ++k)
-      if (table.labels[k] == table.labels[m])
-        throw InputError(file, names_line, fmt::format("duplicated marker name '{}'", text::escaped(table.labels[m])));
+    if (first_use.add(table.labels[m], m))
+      throw InputError(file, names_line, fmt::format("duplicated marker name '{}'", text::escaped(table.labels[m])));
   const std::size_t markers = table.labels.size();
   if (static_cast<long>(markers) != header_markers)
     table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}; using {}",

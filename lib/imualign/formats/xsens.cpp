@@ -1,3 +1,4 @@
+#include "imualign/core/first_use.h"
 #include "imualign/core/small_decompositions.h"
 #include "imualign/formats/xsens.h"
 
@@ -180,14 +181,14 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       }))
     throw InputError(file, header_line, "expected a column header line (PacketCounter, Acc_X, ...), found numbers");
   Columns col;
+  FirstUse first_use;
   for (std::size_t c = 0; c < names.size(); ++c) {
     const std::string& n = names[c];
     if (n.empty()) throw InputError(file, header_line, fmt::format("column {} has an empty name", c + 1));
-    for (std::size_t k = 0; k < c; ++k)
-      if (names[k] == n)
-        throw InputError(
-            file, header_line,
-            fmt::format("duplicated column name '{}' (columns {} and {})", text::escaped(n), k + 1, c + 1));
+    if (const std::optional<std::size_t> k = first_use.add(n, c))
+      throw InputError(
+          file, header_line,
+          fmt::format("duplicated column name '{}' (columns {} and {})", text::escaped(n), *k + 1, c + 1));
     const int ci = static_cast<int>(c);
     static constexpr std::array<const char*, 3> kXyz{"X", "Y", "Z"};
     for (int a = 0; a < 3; ++a) {
