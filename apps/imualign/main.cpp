@@ -71,7 +71,7 @@ void keep_freed_memory() {
 /// them to memory that asks (the usual `madvise` mode), and glibc asks only under GLIBC_TUNABLES
 /// glibc.malloc.hugetlb=1, which cannot be set from inside the process. So the heap's first stretch is asked for
 /// here: one allocation grows the heap by the 64 MiB top pad set above, and that range is advised before it is
-/// used. The sample study now takes ~1,100 faults and 25 % less wall time, with 2-4 MB more resident
+/// used. The sample study now takes ~900 faults and a quarter less wall time, with 2-4 MB more resident
 /// (BENCHMARKS.md, "Round 2, fifth part"). Growth past the first stretch has ordinary pages. Where the kernel has no
 /// huge pages, madvise fails and nothing changes.
 void advise_huge_pages_for_heap() {
