@@ -42,7 +42,8 @@ Eigen::Quaterniond rotation_from_correlation(const Eigen::Matrix3d& correlation)
     for (int k = 0; k < 3; ++k)
       if (correlation(j, k) != 0.0)
         a -= correlation(j, k) * left_matrix(Eigen::Vector3d::Unit(j)) * right_matrix(Eigen::Vector3d::Unit(k));
-  const Eigen::Vector4d q = symmetric_eigen<4>(0.5 * (a + a.transpose())).vectors.col(3);  // eigenvalues ascend: the last is the largest
+  // Eigenvalues ascend: the last is the largest.
+  const Eigen::Vector4d q = symmetric_eigen<4>(0.5 * (a + a.transpose())).vectors.col(3);
   Eigen::Quaterniond out(q[0], q[1], q[2], q[3]);
   out.normalize();
   if (out.w() < 0.0) out.coeffs() = -out.coeffs();

@@ -29,6 +29,8 @@ Svd3 svd3(const Eigen::Matrix3d& a) {
   return {svd.matrixU(), svd.singularValues(), svd.matrixV()};
 }
 
-Eigen::Vector3d singular_values3(const Eigen::Matrix3d& a) { return Eigen::JacobiSVD<Eigen::Matrix3d>(a).singularValues(); }
+Eigen::Vector3d singular_values3(const Eigen::Matrix3d& a) {
+  return Eigen::JacobiSVD<Eigen::Matrix3d>(a).singularValues();
+}
 
 }  // namespace imualign
