@@ -1,5 +1,5 @@
 // Figures are drawn with PLplot (Debian libplplot-dev), svg device: real <text> labels, one file per figure.
-// PLplot keeps global state, so each figure is one plinit()..plend() session; not thread-safe, like the report.
+// PLplot keeps global state, so each figure is one plinit()..plend1() stream; not thread-safe, like the report.
 #include "imualign/report/figures.h"
 
 #include <fmt/format.h>

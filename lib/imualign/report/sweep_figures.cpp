@@ -1,4 +1,4 @@
-// Sweep figures, drawn with PLplot's svg device (one plinit()..plend() session per figure; see svg_page.h).
+// Sweep figures, drawn with PLplot's svg device (one plinit()..plend1() stream per figure; see svg_page.h).
 #include "imualign/report/sweep_figures.h"
 
 #include <fmt/format.h>
