@@ -15,6 +15,7 @@
 #include "support/command.h"
 #include "support/real_data.h"
 #include "support/study_copy.h"
+#include "support/xsens_export.h"
 
 namespace imualign {
 namespace {
@@ -160,6 +161,37 @@ TEST(Estimate, RealWalkingRecordingsOfThighAndShank) {
   // the consensus falls back to the identifiable windows, and says so.
   EXPECT_FALSE(eq2["femur"]["trusted"].get<bool>());
   EXPECT_EQ(eq2["femur"]["windows_ok"], 0);
+}
+
+TEST(Estimate, XsensFilesThatStartAtDifferentPacketsArePairedByPacketCounter) {
+  // A phantom trial's two IMUs as Xsens exports, the femur's starting 37 packets earlier (other motion) and the
+  // counter wrapping inside: paired by PacketCounter, the windows are those of the study CSVs themselves.
+  testing::TempDir dir("estimate-pairing");
+  testing::copy_sample_trials(dir.path() / "study");
+  const fs::path trial = dir.path() / "study" / "trials" / "T01";
+  testing::write_xsens_export(trial / "imu_femur.csv", trial / "femur.txt", 65500, 37);
+  testing::write_xsens_export(trial / "imu_tibia.csv", trial / "tibia.txt", 65500);
+  run_estimate(trial / "imu_femur.csv", trial / "imu_tibia.csv", dir.path() / "csv", "--windows consecutive");
+  const auto r = testing::run_imualign("estimate '" + (trial / "femur.txt").string() + "' '" +
+                                       (trial / "tibia.txt").string() + "' -o '" + (dir.path() / "xsens").string() +
+                                       "' --windows consecutive");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("paired by PacketCounter from PacketCounter = 65500: 3000 common samples; femur file "
+                               "drops 37 + 0, tibia file 0 + 0 samples"));
+  EXPECT_EQ(testing::read_text(dir.path() / "xsens" / "windows.csv"),
+            testing::read_text(dir.path() / "csv" / "windows.csv"));
+  const auto estimate = nlohmann::json::parse(testing::read_text(dir.path() / "xsens" / "estimate.json"));
+  EXPECT_EQ(estimate["pairing"]["rule"], "sample counter");
+  EXPECT_EQ(estimate["pairing"]["femur_first_sample"], 37);
+  EXPECT_EQ(estimate["pairing"]["tibia_first_sample"], 0);
+  // Files that share no packet are refused, and nothing is written.
+  testing::write_xsens_export(trial / "imu_tibia.csv", trial / "tibia.txt", 20000);
+  const auto refused = testing::run_imualign("-q estimate '" + (trial / "femur.txt").string() + "' '" +
+                                             (trial / "tibia.txt").string() + "' -o '" +
+                                             (dir.path() / "none").string() + "'");
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.err, HasSubstr("no sample in common"));
+  EXPECT_FALSE(fs::exists(dir.path() / "none"));
 }
 
 TEST(Estimate, BadInputIsRefusedAndNothingWritten) {

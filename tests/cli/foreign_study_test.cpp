@@ -1,5 +1,6 @@
 // A study made of lab files: the trials of sample_trials written as Xsens MT Manager exports and OpenSim TRC files
-// (the numbers copied as text, so nothing is rounded on the way) give the same windows.csv as the study CSVs; and
+// (the numbers copied as text, so nothing is rounded on the way) give the same windows.csv as the study CSVs, also
+// when the femur's export starts at an earlier packet (paired by PacketCounter); and
 // markers recorded at 200 Hz with their clock 0.135 s ahead of the IMUs, resampled with `sync: {offset_s: 0.135}`,
 // give it too; and with `sync: estimate` an offset of 0.137 s (no whole number of samples) is found from the data.
 #include <gmock/gmock.h>
@@ -15,6 +16,7 @@
 #include "support/command.h"
 #include "support/matchers.h"
 #include "support/study_copy.h"
+#include "support/xsens_export.h"
 
 namespace imualign {
 namespace {
@@ -34,17 +36,6 @@ constexpr double kTrueOffsetS = 0.137;
 constexpr double kOffsetToleranceS = 0.001;
 constexpr double kMinPeakCorrelation = 0.9;  // the same motion seen by both systems, noise aside
 
-
-void write_xsens(const fs::path& csv, const fs::path& txt) {
-  const auto rows = testing::split_csv_rows(testing::read_text(csv));
-  std::string s =
-      "// Start Time: Unknown\n// Update Rate: 100.0Hz\n// Filter Profile: human (46.1)\n// Option Flags: none\n"
-      "// Firmware Version: 4.0.2\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\n";
-  for (std::size_t r = 1; r < rows.size(); ++r)
-    s += std::to_string(1000 + r) + "\t" + rows[r][4] + "\t" + rows[r][5] + "\t" + rows[r][6] + "\t" + rows[r][1] +
-         "\t" + rows[r][2] + "\t" + rows[r][3] + "\n";
-  std::ofstream(txt) << s;
-}
 
 /// The five TRC header lines (and the blank line after them) for the markers of a study CSV header.
 std::string trc_header(const std::vector<std::string>& csv_header, double rate, std::size_t frames) {
@@ -170,11 +161,14 @@ class ForeignStudyTest : public ::testing::Test {
     reference_ = testing::read_text(csv_.path() / "results" / "windows.csv");
   }
 
-  void use_lab_files(bool upsample, int lead_frames, double offset_s = -1.0) {
+  /// femur_leading: packets the femur's export has before the tibia's first (its recording started earlier), the
+  /// tibia's first packet being `first_packet`.
+  void use_lab_files(bool upsample, int lead_frames, double offset_s = -1.0, int femur_leading = 0,
+                     long first_packet = 1001) {
     for (const char* trial : {"T01", "T02"}) {
       const fs::path dir = lab_.path() / "trials" / trial;
-      write_xsens(dir / "imu_femur.csv", dir / "MT_femur_00B4227C.txt");
-      write_xsens(dir / "imu_tibia.csv", dir / "MT_tibia_00B4227D.txt");
+      testing::write_xsens_export(dir / "imu_femur.csv", dir / "MT_femur_00B4227C.txt", first_packet, femur_leading);
+      testing::write_xsens_export(dir / "imu_tibia.csv", dir / "MT_tibia_00B4227D.txt", first_packet);
       if (offset_s >= 0.0)
         write_trc_with_offset(dir / "markers.csv", dir / "markers.trc", offset_s);
       else
@@ -198,6 +192,34 @@ TEST_F(ForeignStudyTest, XsensAndTrcGiveTheSameWindowsAsTheStudyCsv) {
   const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+}
+
+TEST_F(ForeignStudyTest, XsensFilesThatStartAtDifferentPacketsArePairedByPacketCounter) {
+  // The femur's export starts 37 packets earlier, and the counter wraps inside the trial: paired by PacketCounter
+  // the trial starts at the tibia's first packet, so the windows are those of the study CSVs. Paired from the
+  // first samples it would be 0.37 s out.
+  use_lab_files(false, 0, -1.0, 37, 65500);
+  const auto check = testing::run_imualign("check '" + (lab_.path() / "study.yaml").string() + "'");
+  ASSERT_EQ(check.exit_code, 0) << check.err;
+  EXPECT_THAT(check.out, ::testing::HasSubstr("IMUs paired by PacketCounter from PacketCounter = 65500"));
+  EXPECT_THAT(check.out, ::testing::HasSubstr("femur file drops 37 + 0, tibia file 0 + 0 samples"));
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_LT(largest_difference(reference_, testing::read_text(lab_.path() / "results" / "windows.csv")), kSameResult);
+  const std::string run_json = testing::read_text(lab_.path() / "results" / "run.json");
+  EXPECT_THAT(run_json, ::testing::HasSubstr("\"imu_leading_samples_dropped\": 37"));
+}
+
+TEST_F(ForeignStudyTest, XsensFilesThatShareNoPacketAreRefusedNamingTheTrial) {
+  use_lab_files(false, 0);
+  const fs::path tibia = lab_.path() / "trials" / "T01" / "MT_tibia_00B4227D.txt";
+  testing::write_xsens_export(lab_.path() / "trials" / "T01" / "imu_tibia.csv", tibia, 30000);
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("study.yaml"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("have no sample in common"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("share no PacketCounter value"));
+  EXPECT_FALSE(fs::exists(lab_.path() / "results"));
 }
 
 TEST_F(ForeignStudyTest, MarkersAt200HzWithAnOffsetAreResampledOntoTheImuClock) {

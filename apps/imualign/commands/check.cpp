@@ -159,6 +159,7 @@ void print_inventory(const LoadedStudy& loaded) {
                    f.contents,
                    f.gaps ? fmt::format(", {} {}", f.gaps, f.role == "markers" ? "gap frames" : "dropped samples")
                           : "");
+      if (!inv.imu_pairing.empty()) fmt::print("{:<10} IMUs {}\n", "", inv.imu_pairing);
       fmt::print("{:<10} sync {}{}\n", "", inv.sync,
                  inv.trimmed_samples ? fmt::format("; {} samples past the common span dropped", inv.trimmed_samples)
                                      : "");

@@ -14,6 +14,7 @@
 
 #include "commands/command.h"
 #include "imualign/core/error.h"
+#include "imualign/formats/imu_pairing.h"
 #include "imualign/formats/registry.h"
 #include "imualign/io/tables/atomic_output.h"
 #include "imualign/io/tables/csv.h"
@@ -166,8 +167,12 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                      fmt::format("rate {} Hz differs from the femur file's {} Hz; the two IMUs must be sampled "
                                  "together",
                                  tibia.rate_hz, femur.rate_hz));
-  // Sample i of both files is the same instant (a synchronised pair); the longer file is cut to the shorter.
-  const Eigen::Index n = std::min(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows());
+  // The same instants of both files: by their shared sample counter where both have one (an Xsens export per
+  // sensor of one recording), else sample i of one is sample i of the other; cut to the common span.
+  const ImuPairing pairing = pair_imu_recordings(femur, tibia);
+  if (pairing.samples == 0)
+    throw InputError(o.tibia, 0, fmt::format("no sample in common with {}: {}", o.femur, describe(pairing, femur)));
+  const Eigen::Index n = pairing.samples;
   ImuOnlyOptions options;
   options.window_length = o.window_length;
   options.windows = o.windows == "consecutive" ? ImuOnlyWindows::consecutive : ImuOnlyWindows::active;
@@ -186,8 +191,9 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   } catch (const std::invalid_argument& e) {
     throw InputError("options", 0, e.what());
   }
-  ImuRecording f{femur.time_s.head(n), femur.gyr_rad_s.topRows(n), femur.acc_m_s2.topRows(n)};
-  ImuRecording t{tibia.time_s.head(n), tibia.gyr_rad_s.topRows(n), tibia.acc_m_s2.topRows(n)};
+  const Eigen::Index f0 = pairing.femur_first, t0 = pairing.tibia_first;
+  ImuRecording f{femur.time_s.segment(f0, n), femur.gyr_rad_s.middleRows(f0, n), femur.acc_m_s2.middleRows(f0, n)};
+  ImuRecording t{tibia.time_s.segment(t0, n), tibia.gyr_rad_s.middleRows(t0, n), tibia.acc_m_s2.middleRows(t0, n)};
   const ImuOnlyResult r = estimate_imu_only(f, t, femur.rate_hz, options);
   const ImuOnlyModel& eq2 = r.hinge_norm();
 
@@ -197,6 +203,16 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                       {"sample_rate_hz", femur.rate_hz},
                       {"samples", n},
                       {"trimmed_samples", std::max(femur.gyr_rad_s.rows(), tibia.gyr_rad_s.rows()) - n},
+                      {"pairing",
+                       {{"rule", pairing.rule},
+                        {"femur_first_sample", pairing.femur_first},
+                        {"tibia_first_sample", pairing.tibia_first},
+                        {"first_counter", pairing.first_counter},
+                        {"femur_dropped_samples", pairing.femur_dropped},
+                        {"tibia_dropped_samples", pairing.tibia_dropped},
+                        {"text", describe(pairing, femur)}}},
+                      {"femur_warnings", femur.warnings},
+                      {"tibia_warnings", tibia.warnings},
                       {"window_length", options.window_length},
                       {"window_selection", to_string(options.windows)},
                       {"lowpass_hz", options.lowpass_hz},
@@ -244,6 +260,10 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   staged.commit();
 
   if (!global.quiet) {
+    for (const ImuTable* file : {&femur, &tibia})
+      for (const std::string& w : file->warnings) fmt::print("warning: {}: {}\n", file->source, w);
+    if (pairing.femur_dropped > 0 || pairing.tibia_dropped > 0 || pairing.femur_first > 0 || pairing.tibia_first > 0)
+      fmt::print("{}\n", describe(pairing, femur));
     fmt::print("{} {} windows of {} samples: {} identifiable, {} without motion, {} not identifiable\n",
                eq2.windows.size(), to_string(options.windows), options.window_length,
                static_cast<int>(eq2.windows.size()) - r.windows_without_motion - r.windows_not_identifiable,

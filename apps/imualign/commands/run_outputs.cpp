@@ -82,6 +82,10 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
         sync["second_peak_correlation"] = inv.sync_second_peak_correlation;
       }
       trial["sync"] = sync;
+      if (!inv.imu_pairing.empty()) {
+        trial["imu_pairing"] = inv.imu_pairing;
+        trial["imu_leading_samples_dropped"] = inv.imu_leading_samples_dropped;
+      }
     }
     if (i < loaded.inventory.size() && loaded.limits.on_implausible == OnImplausible::gap) {
       trial["implausible_imu_samples"] = loaded.inventory[i].implausible_imu_samples;

@@ -24,6 +24,13 @@ struct ImuTable {
   /// Orientation global_from_sensor per sample (w, x, y, z Hamilton, active); empty when absent, NaN where missing.
   std::vector<Eigen::Quaterniond> global_from_sensor;
   long dropped_samples = 0;          ///< samples inserted as NaN rows for dropped packets / missing counter values
+  /// A sample counter that the sensors of one recording share (Xsens PacketCounter), at the first sample, counted
+  /// modulo sample_counter_modulus; -1 when the file has none. Rows follow the counter one to one (a dropped packet
+  /// is a NaN row), so sample i has counter (first_sample_counter + i) mod the modulus. formats/imu_pairing.h
+  /// pairs two files by it.
+  long first_sample_counter = -1;
+  long sample_counter_modulus = 0;   ///< the counter's wrap (65536 for a 16-bit PacketCounter); 0 without a counter
+  std::string sample_counter_name;   ///< the counter's name in the file, for messages ("PacketCounter")
   /// Format-specific facts for `imualign check FILE` (e.g. {"header", "MT Manager 2019+"}, {"delimiter", "tab"}).
   std::vector<std::pair<std::string, std::string>> info;
   std::vector<std::string> warnings;

@@ -425,6 +425,9 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   }
   if (has_mag) table.info.emplace_back("mag unit", "normalised (a.u.)");
   if (first_packet >= 0) {
+    table.first_sample_counter = first_packet;
+    table.sample_counter_modulus = kPacketCounterModulus;
+    table.sample_counter_name = "PacketCounter";
     table.info.emplace_back("first packet", std::to_string(first_packet));
     table.info.emplace_back("last packet", std::to_string(last_packet));
   }

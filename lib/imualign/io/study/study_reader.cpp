@@ -17,6 +17,7 @@
 
 #include "imualign/core/text.h"
 #include "imualign/geometry/rigid_registration.h"
+#include "imualign/formats/imu_pairing.h"
 #include "imualign/formats/registry.h"
 #include "imualign/io/tables/csv.h"
 #include "imualign/io/study/foreign_recording.h"
@@ -821,7 +822,11 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                               trial_what, sync.mode == SyncMode::offset ? "offset_s" : "estimate"));
 
     TrialInventory inventory;
-    const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role) {
+    // An IMU file of the study format is read as its table; one of another format as the reader's recording,
+    // converted once both are read (two such files are paired first: formats/imu_pairing.h).
+    std::optional<ImuTable> femur_recording, tibia_recording;
+    const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role,
+                              std::optional<ImuTable>& recording) {
       FileInventory entry{role, spec.display, spec.format, study.sample_rate_hz, 0.0, "gyr, acc", 0};
       if (spec.format == "csv") {
         CsvTable table;
@@ -836,7 +841,8 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
         return table;
       }
       RecordingRequest request{path, spec.display, spec.format, spec.sensor, study.sample_rate_hz};
-      const ImuTable imu = read_imu_recording(request);
+      recording = read_imu_recording(request);
+      const ImuTable& imu = *recording;
       entry.rate_hz = imu.rate_hz;
       entry.duration_s = imu.rate_hz > 0.0 ? static_cast<double>(imu.samples()) / imu.rate_hz : 0.0;
       entry.contents = (imu.sensor.empty() ? std::string() : "sensor " + imu.sensor + ": ") +
@@ -845,10 +851,30 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                       (imu.rate_source.empty() ? "" : "; rate from " + imu.rate_source);
       entry.gaps = imu.dropped_samples;
       inventory.files.push_back(entry);
-      return imu_as_study_table(imu, study.sample_rate_hz, loaded.limits.rate_tolerance);
+      return CsvTable{};
     };
-    CsvTable femur = read_imu(source.imu_femur, femur_spec, "imu_femur");
-    CsvTable tibia = read_imu(source.imu_tibia, tibia_spec, "imu_tibia");
+    CsvTable femur = read_imu(source.imu_femur, femur_spec, "imu_femur", femur_recording);
+    CsvTable tibia = read_imu(source.imu_tibia, tibia_spec, "imu_tibia", tibia_recording);
+    if (femur_recording && tibia_recording) {
+      // Two files of another format: the same instants by their shared sample counter where both carry one (an
+      // Xsens export per sensor), the trial starting at their first common sample.
+      const ImuPairing pairing = pair_imu_recordings(*femur_recording, *tibia_recording);
+      if (pairing.samples == 0)
+        doc.fail(t, fmt::format("{}: {} and {} have no sample in common ({})", trial_what, tibia_spec.display,
+                                femur_spec.display, describe(pairing, *femur_recording)));
+      inventory.imu_pairing = describe(pairing, *femur_recording);
+      inventory.imu_leading_samples_dropped = pairing.femur_first + pairing.tibia_first;
+      if (pairing.femur_first > 0 || pairing.tibia_first > 0) {
+        femur_recording = imu_samples(*femur_recording, pairing.femur_first, pairing.samples);
+        tibia_recording = imu_samples(*tibia_recording, pairing.tibia_first, pairing.samples);
+      }
+    }
+    if (femur_recording)
+      femur = imu_as_study_table(*femur_recording, study.sample_rate_hz, loaded.limits.rate_tolerance);
+    if (tibia_recording)
+      tibia = imu_as_study_table(*tibia_recording, study.sample_rate_hz, loaded.limits.rate_tolerance);
+    femur_recording.reset();
+    tibia_recording.reset();
     MarkerColumns columns;
     CsvTable markers;
     if (!optical) {

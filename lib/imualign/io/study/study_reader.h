@@ -60,6 +60,9 @@ struct TrialInventory {
   int implausible_imu_samples = 0;     ///< gyroscope/accelerometer triples made gaps (limits.on_implausible: gap)
   int implausible_marker_samples = 0;  ///< marker positions made gaps (limits.on_implausible: gap)
   int trimmed_samples = 0;  ///< samples past the common span of files of other formats, dropped
+  /// How two IMU files of other formats were paired (formats/imu_pairing.h, in words); "" otherwise.
+  std::string imu_pairing;
+  long imu_leading_samples_dropped = 0;  ///< samples before the first common sample (femur's + tibia's), dropped
   std::string formats;      ///< formats of imu_femur, imu_tibia, markers
   std::vector<FileInventory> files;  ///< per file, for trials with a file in another format than the study CSV
   std::string sync;         ///< how markers and IMUs were synchronised, in words
