@@ -10,6 +10,7 @@
 #include "imualign/models/hinge.h"
 #include "imualign/models/knee_2dof.h"
 #include "imualign/models/two_axes.h"
+#include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/simulation/phantom.h"
 
 namespace imualign {
@@ -97,6 +98,18 @@ void BM_TwoAxesPca(benchmark::State& state) {
   }
 }
 
+// axis_sd_deg of the two-axes models: the seeded moving-block bootstrap (50 replicates of the estimator) that every
+// two-axes window of a study runs; state.range(0) = 1 for the batch (PCA) estimator.
+void BM_TwoAxesBootstrapSpread(benchmark::State& state) {
+  const Window& w = window_2dof();
+  const bool batch = state.range(0) == 1;
+  const TwoAxesResult estimate = batch ? estimate_two_axes_pca(w.omega_femur, w.omega_tibia, w.tibia_from_femur)
+                                       : estimate_two_axes(w.omega_femur, w.omega_tibia, w.tibia_from_femur);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        two_axes_bootstrap_spread(w.omega_femur, w.omega_tibia, w.tibia_from_femur, estimate, batch, {}, {}));
+}
+
 void BM_Knee2Dof(benchmark::State& state) {
   const Window& w = window_2dof();
   for (auto _ : state) {
@@ -151,6 +164,7 @@ BENCHMARK(BM_HingeNorm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_HingeRotation)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_TwoAxes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_TwoAxesPca)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TwoAxesBootstrapSpread)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Knee2Dof)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Knee2DofHingeWindow)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_HingeNormPhantomSlow)->Unit(benchmark::kMicrosecond);

@@ -114,9 +114,14 @@ Excursions excursions_of(const std::vector<double>& angle_rad) {
     if (std::isfinite(a)) v.push_back(a);
   Excursions e;
   if (v.empty()) return e;
-  std::sort(v.begin(), v.end());
-  e.up_rad = std::max(0.0, v[(v.size() - 1) * 99 / 100]);
-  e.down_rad = std::max(0.0, -v[(v.size() - 1) / 100]);
+  // The two order statistics by selection, not a sort of the whole trial (the same values: nth_element places
+  // exactly the element a sort would put there).
+  const auto order_statistic = [&v](std::size_t k) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+  };
+  e.up_rad = std::max(0.0, order_statistic((v.size() - 1) * 99 / 100));
+  e.down_rad = std::max(0.0, -order_statistic((v.size() - 1) / 100));
   return e;
 }
 
