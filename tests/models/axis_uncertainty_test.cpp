@@ -141,6 +141,28 @@ TEST(BlockBootstrap, ReplicatesAreConsecutiveBlocksInRangeAndSeeded) {
   EXPECT_THROW(moving_block_indices(20, o), InputError);
 }
 
+TEST(BlockBootstrap, TheSamplerGivesThePinnedSplitMix64SequenceOneReplicateAtATime) {
+  // Block starts of the first two replicates of 100 samples in blocks of 21 (80 possible starts) from seed 2021,
+  // computed independently of this code (SplitMix64 in Python): a replicate is 5 blocks, the last cut to 16.
+  const std::vector<Eigen::Index> first_starts = {55, 43, 12, 45, 75}, second_starts = {35, 28, 37, 28, 73};
+  BlockBootstrapOptions o;
+  o.block_size = 21;
+  o.replicates = 3;
+  o.seed = 2021;
+  MovingBlockSampler sampler(100, o);
+  std::vector<Eigen::Index> r;
+  for (const auto& starts : {first_starts, second_starts}) {
+    ASSERT_TRUE(sampler.next(r));
+    ASSERT_EQ(r.size(), 100u);
+    for (std::size_t b = 0; b < starts.size(); ++b) EXPECT_EQ(r[21 * b], starts[b]) << "block " << b;
+  }
+  ASSERT_TRUE(sampler.next(r));
+  const std::vector<Eigen::Index> third = r;
+  EXPECT_FALSE(sampler.next(r));
+  EXPECT_EQ(r, third);  // untouched after the last
+  EXPECT_EQ(moving_block_indices(100, o).back(), third);
+}
+
 TEST(TwoAxesSpread, GrowsWithNoiseAndIsTheCapForAnAxisWithoutMotion) {
   // A pure hinge: l's spread then comes from the noise alone (an axial rotation would add the spread of the
   // dominant direction between blocks of the motion itself).

@@ -22,22 +22,34 @@ std::uint64_t splitmix64(std::uint64_t& state) {
 
 }  // namespace
 
-std::vector<std::vector<Eigen::Index>> moving_block_indices(Eigen::Index n, const BlockBootstrapOptions& options) {
+MovingBlockSampler::MovingBlockSampler(Eigen::Index n, const BlockBootstrapOptions& options)
+    : n_(n), block_size_(options.block_size), remaining_(options.replicates), starts_(0), state_(options.seed) {
   options.validate();
   require(n >= options.block_size,
           fmt::format("moving-block bootstrap: {} samples, fewer than one block of {}", n, options.block_size));
-  const auto starts = static_cast<std::uint64_t>(n - options.block_size + 1);
-  std::uint64_t state = options.seed;
-  std::vector<std::vector<Eigen::Index>> out(static_cast<std::size_t>(options.replicates));
-  for (auto& replicate : out) {
-    replicate.reserve(static_cast<std::size_t>(n));
-    while (static_cast<Eigen::Index>(replicate.size()) < n) {
-      // The modulo's bias is below starts / 2^64: immaterial for any window length.
-      const auto start = static_cast<Eigen::Index>(splitmix64(state) % starts);
-      for (Eigen::Index k = 0; k < options.block_size && static_cast<Eigen::Index>(replicate.size()) < n; ++k)
-        replicate.push_back(start + k);
-    }
+  starts_ = static_cast<std::uint64_t>(n - options.block_size + 1);
+}
+
+bool MovingBlockSampler::next(std::vector<Eigen::Index>& replicate) {
+  if (remaining_ == 0) return false;
+  --remaining_;
+  replicate.clear();
+  replicate.reserve(static_cast<std::size_t>(n_));
+  while (static_cast<Eigen::Index>(replicate.size()) < n_) {
+    // The modulo's bias is below starts / 2^64: immaterial for any window length.
+    const auto start = static_cast<Eigen::Index>(splitmix64(state_) % starts_);
+    for (Eigen::Index k = 0; k < block_size_ && static_cast<Eigen::Index>(replicate.size()) < n_; ++k)
+      replicate.push_back(start + k);
   }
+  return true;
+}
+
+std::vector<std::vector<Eigen::Index>> moving_block_indices(Eigen::Index n, const BlockBootstrapOptions& options) {
+  MovingBlockSampler sampler(n, options);
+  std::vector<std::vector<Eigen::Index>> out;
+  out.reserve(static_cast<std::size_t>(options.replicates));
+  std::vector<Eigen::Index> replicate;
+  while (sampler.next(replicate)) out.push_back(replicate);
   return out;
 }
 

@@ -17,6 +17,22 @@ struct BlockBootstrapOptions {
   void validate() const;
 };
 
+/// The replicates one at a time, into a buffer the caller keeps (a window's 50 replicates then need no allocation
+/// past the first): the same sequence as moving_block_indices. n must be >= block_size.
+class MovingBlockSampler {
+ public:
+  MovingBlockSampler(Eigen::Index n, const BlockBootstrapOptions& options);
+  /// The next replicate's n sample indices into `replicate`; false (and `replicate` untouched) after the last.
+  bool next(std::vector<Eigen::Index>& replicate);
+
+ private:
+  Eigen::Index n_;
+  int block_size_;
+  int remaining_;
+  std::uint64_t starts_;
+  std::uint64_t state_;
+};
+
 /// The sample indices of every replicate (replicates x n). n must be >= block_size.
 std::vector<std::vector<Eigen::Index>> moving_block_indices(Eigen::Index n, const BlockBootstrapOptions& options);
 

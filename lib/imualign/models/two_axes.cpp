@@ -206,6 +206,10 @@ TwoAxesResult iterative_estimate(const TwoAxesRates& rates, Eigen::Index n, At a
   Eigen::Matrix3d remainder_unit_scatter = Eigen::Matrix3d::Zero();
   std::vector<Eigen::Vector3d> units;
   std::vector<Eigen::Vector3d> remainder_units;
+  // A block holds at most block_size of each: no reallocation inside the loop (a bootstrap runs this 50 times a
+  // window).
+  units.reserve(static_cast<std::size_t>(options.block_size));
+  remainder_units.reserve(static_cast<std::size_t>(options.block_size));
   for (Eigen::Index begin = 0; begin < n; begin += options.block_size) {
     const Eigen::Index end = std::min<Eigen::Index>(n, begin + options.block_size);
     units.clear();

@@ -1,6 +1,7 @@
 #include "imualign/models/two_axes_uncertainty.h"
 
 #include <cmath>
+#include <vector>
 
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
@@ -22,7 +23,9 @@ TwoAxesSpread two_axes_bootstrap_spread(const Series3& omega_femur_in_sensor, co
   const TwoAxesRates rates =
       two_axes_rates(omega_femur_in_sensor, omega_tibia_in_sensor, tibia_sensor_from_femur_sensor);
   double sum_f = 0.0, sum_t = 0.0;
-  for (const std::vector<Eigen::Index>& idx : moving_block_indices(n, bootstrap)) {
+  MovingBlockSampler sampler(n, bootstrap);
+  std::vector<Eigen::Index> idx;
+  while (sampler.next(idx)) {
     const TwoAxesResult r = estimate_two_axes_resampled(rates, idx, batch, options);
     const double af = r.femur_axis_identifiable
                           ? axis_angle_deg(r.axis_femur_in_sensor, estimate.axis_femur_in_sensor)
