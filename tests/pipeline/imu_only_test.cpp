@@ -196,6 +196,17 @@ INSTANTIATE_TEST_SUITE_P(Presets, ImuOnlyAgainstMarkers,
                          ::testing::Values(MarkerCase{"hinge", {ModelKind::hinge_norm, ModelKind::hinge_rotation}},
                                            MarkerCase{"paper", {ModelKind::hinge_norm, ModelKind::hinge_rotation}}));
 
+TEST(ImuOnly, NoMotionAtAllSaysWhyThereIsNoAxisNorFlexion) {
+  const PhantomStudy study = simulate_phantom(phantom_preset("hinge"), 4);
+  ImuRecording femur = study.study.trials[0].imu_femur, tibia = study.study.trials[0].imu_tibia;
+  femur.gyr_rad_s.setZero();
+  tibia.gyr_rad_s.setZero();
+  const ImuOnlyResult r = estimate_imu_only(femur, tibia, kRateHz, consecutive());
+  EXPECT_FALSE(r.hinge_norm().femur.found);
+  EXPECT_TRUE(r.flexion_fusion_deg.empty());
+  EXPECT_EQ(r.fusion_note, "not computed: no consensus axes (no window ok for Eq. (2))");
+}
+
 TEST(ImuOnly, BadInputsAreRefused) {
   const PhantomStudy study = simulate_phantom(phantom_preset("hinge"), 4);
   ImuRecording femur = study.study.trials[0].imu_femur;

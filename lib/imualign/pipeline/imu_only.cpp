@@ -370,7 +370,10 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   };
   // A first consensus with the bone rate in place of the relative rate: the axes the heading starts from.
   judge_eq2();
-  if (!eq2.femur.found || !eq2.tibia.found) return out;
+  if (!eq2.femur.found || !eq2.tibia.found) {
+    out.fusion_note = "not computed: no consensus axes (no window ok for Eq. (2))";
+    return out;
+  }
 
   // 4. Orientation and relative heading from the raw signals (the filters need the full bandwidth). Eq. (2) gives
   // each axis up to its sign, and the hinge constraint holds for (j_F, -j_T) too, with the heading turned by pi;
@@ -458,7 +461,10 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
   }
   const Eigen::Vector3d first_femur = eq2.femur.axis, first_tibia = eq2.tibia.axis;
   judge_eq2();
-  if (!eq2.femur.found || !eq2.tibia.found) return out;
+  if (!eq2.femur.found || !eq2.tibia.found) {
+    out.fusion_note = "not computed: no consensus axes (no window ok for Eq. (2))";
+    return out;
+  }
   // combine() keeps the first usable window's sign; align with the axes the sign was chosen for.
   if (eq2.femur.axis.dot(first_femur) < 0.0) eq2.femur.axis = -eq2.femur.axis;
   if (eq2.tibia.axis.dot(first_tibia) < 0.0) eq2.tibia.axis = -eq2.tibia.axis;
