@@ -210,6 +210,32 @@ TEST_F(ForeignStudyTest, XsensFilesThatStartAtDifferentPacketsArePairedByPacketC
   EXPECT_THAT(run_json, ::testing::HasSubstr("\"imu_leading_samples_dropped\": 37"));
 }
 
+TEST_F(ForeignStudyTest, WhatAReaderWarnsOfIsPrintedByCheckAndRunAndKeptInRunJson) {
+  use_lab_files(false, 0);
+  // T01's TRC header claims 10 frames more than the file has: the data win, with a warning.
+  testing::edit_file(lab_.path(), "trials/T01/markers.trc", [](std::string& t) {
+    const std::size_t line3 = t.find('\n', t.find('\n') + 1) + 1;
+    const std::size_t mm = t.find("\tmm\t", line3);
+    const std::size_t frames_end = t.rfind('\t', mm - 1);
+    const std::size_t frames_begin = t.rfind('\t', frames_end - 1) + 1;
+    t.replace(frames_begin, frames_end - frames_begin, std::to_string(std::stol(t.substr(frames_begin)) + 10));
+  });
+  const std::string warning = "trials/T01/markers.trc: header says NumFrames 3010, the file has 3000 data rows";
+  const auto check = testing::run_imualign("check '" + (lab_.path() / "study.yaml").string() + "'");
+  ASSERT_EQ(check.exit_code, 0) << check.err;
+  EXPECT_THAT(check.out, ::testing::HasSubstr("warning: " + warning));
+  const auto r = testing::run_imualign("run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("imualign: warning: " + warning));
+  const std::string run_json = testing::read_text(lab_.path() / "results" / "run.json");
+  EXPECT_THAT(run_json, ::testing::HasSubstr("\"reader_warnings\""));
+  EXPECT_THAT(run_json, ::testing::HasSubstr("header says NumFrames 3010"));
+  // -q: errors only.
+  const auto quiet = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  EXPECT_THAT(quiet.err, ::testing::Not(::testing::HasSubstr("warning")));
+}
+
 TEST_F(ForeignStudyTest, XsensFilesThatShareNoPacketAreRefusedNamingTheTrial) {
   use_lab_files(false, 0);
   const fs::path tibia = lab_.path() / "trials" / "T01" / "MT_tibia_00B4227D.txt";

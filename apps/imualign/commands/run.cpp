@@ -10,6 +10,7 @@
 #include "commands/command.h"
 #include "commands/run_outputs.h"
 #include "imualign/core/fault_injection.h"
+#include "imualign/core/text.h"
 #include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/pipeline.h"
 
@@ -37,6 +38,13 @@ int run(const RunOptions& o, const GlobalOptions& global) {
   if (!o.output.empty()) loaded.output_dir = o.output;
   if (global.verbose)
     std::fprintf(stderr, "imualign: read %zu trials of %s\n", loaded.study.trials.size(), loaded.study_file.c_str());
+  // What the readers of lab files decided (a rate the data overrule, values read as gaps): said, not hidden.
+  if (!global.quiet)
+    for (const TrialInventory& inv : loaded.inventory)
+      for (const FileInventory& f : inv.files)
+        for (const std::string& w : f.warnings)
+          std::fprintf(stderr, "imualign: warning: %s: %s\n", escape_for_terminal(f.file).c_str(),
+                       escape_for_terminal(w).c_str());
   // Every check that does not need the results runs before the pipeline: output location, plan, published values.
   RunOutputs outputs(loaded, {.write_report = !o.no_report,
                               .verbose = global.verbose,

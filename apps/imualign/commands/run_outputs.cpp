@@ -82,6 +82,10 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
         sync["second_peak_correlation"] = inv.sync_second_peak_correlation;
       }
       trial["sync"] = sync;
+      nlohmann::json warnings = nlohmann::json::array();
+      for (const FileInventory& f : inv.files)
+        for (const std::string& w : f.warnings) warnings.push_back({{"file", f.file}, {"warning", w}});
+      if (!warnings.empty()) trial["reader_warnings"] = warnings;
       if (!inv.imu_pairing.empty()) {
         trial["imu_pairing"] = inv.imu_pairing;
         trial["imu_leading_samples_dropped"] = inv.imu_leading_samples_dropped;

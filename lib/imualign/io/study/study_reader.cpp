@@ -850,6 +850,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                       (imu.global_from_sensor.empty() ? "" : ", orientation") +
                       (imu.rate_source.empty() ? "" : "; rate from " + imu.rate_source);
       entry.gaps = imu.dropped_samples;
+      entry.warnings = imu.warnings;
       inventory.files.push_back(entry);
       return CsvTable{};
     };
@@ -902,6 +903,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
           entry.gaps += recording.gap_frames[static_cast<std::size_t>(label)];
         entry.contents = fmt::format("{} cluster markers of {} labels, units {}", marker_names.size(),
                                     recording.labels.size(), recording.units.empty() ? "?" : recording.units);
+        entry.warnings = recording.warnings;
         inventory.files.push_back(entry);
       }
       if (sync.mode == SyncMode::estimate) {

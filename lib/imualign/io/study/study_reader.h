@@ -51,6 +51,9 @@ struct FileInventory {
   double duration_s = 0.0;
   std::string contents;  ///< sensor and channels, or the markers used of the file's labels
   long gaps = 0;         ///< dropped IMU samples, or gap frames over the markers used
+  /// What the file's reader warned of (a rate or frame count the data overrule, a value read as a gap, no
+  /// PacketCounter, ...): printed by `imualign check` and `imualign run`, and kept in run.json.
+  std::vector<std::string> warnings;
 };
 
 struct TrialInventory {
