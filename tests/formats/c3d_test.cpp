@@ -82,6 +82,9 @@ struct SynthC3d {
   std::optional<long> header_last_frame;
   int blocks_between_params_and_data = 0;
   std::vector<RawParam> extra;
+  bool write_frames = true;
+  std::optional<float> point_frames_float;  // POINT:FRAMES written as a float
+  std::optional<float> point_rate_param;    // POINT:RATE when it differs from rate_hz (the header's)
 };
 
 struct Built {
@@ -158,9 +161,12 @@ Built build(const SynthC3d& c) {
   std::vector<RawParam> params;
   params.push_back(int_param(e, "POINT", "USED", {used}, true));
   params.push_back(float_param(e, "POINT", "SCALE", static_cast<float>(c.scale)));
-  params.push_back(float_param(e, "POINT", "RATE", static_cast<float>(c.rate_hz)));
+  params.push_back(float_param(e, "POINT", "RATE", c.point_rate_param.value_or(static_cast<float>(c.rate_hz))));
   params.push_back(int_param(e, "POINT", "DATA_START", {0}, true));
-  params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
+  if (c.write_frames && c.point_frames_float)
+    params.push_back(float_param(e, "POINT", "FRAMES", *c.point_frames_float));
+  else if (c.write_frames)
+    params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
   if (c.write_units) params.push_back(string_param("POINT", "UNITS", {c.units}, static_cast<int>(c.units.size())));
   if (c.labels_split > 0) {
     const auto split = c.labels.begin() + c.labels_split;
@@ -592,7 +598,7 @@ TEST(C3d, FloatLongFramesCarryCountsBeyond65535WithoutTrial) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 70000);
   ASSERT_FALSE(t.warnings.empty());
-  EXPECT_THAT(t.warnings.back(), HasSubstr("POINT:FRAMES is used"));
+  EXPECT_THAT(t.warnings.back(), HasSubstr("POINT:LONG_FRAMES is used"));
 }
 
 TEST(C3d, PointFramesWinsWhenTheHeaderCountDoesNotFitTheData) {
@@ -601,7 +607,7 @@ TEST(C3d, PointFramesWinsWhenTheHeaderCountDoesNotFitTheData) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 5);
   ASSERT_EQ(t.warnings.size(), 1u);
-  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:FRAMES (or LONG_FRAMES) is 5 but header words 4-5 give 9"));
+  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:FRAMES is 5 frames but header words 4-5 gives 9; POINT:FRAMES is used"));
 }
 
 TEST(C3d, PointFramesWinsWhenOnlyItEndsInTheLastBlock) {
@@ -651,6 +657,58 @@ TEST(C3d, EmptyTrialHasNoFrames) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 0);
   EXPECT_EQ(t.labels.size(), 2u);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Frame count (guide, "Reading the frame count"): POINT:FRAMES is the count unless it is 65535; only then do
+// POINT:LONG_FRAMES and the TRIAL fields give a longer one. Header words 4-5 are the raw range, not the count.
+
+TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfPaddingBytes) {
+  // 16-byte frames: 10 stored frames and the zero padding of the block hold 32; the header claims 12. The two
+  // extra "frames" are padding (zeros with residual 0), never valid samples at the origin.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.header_last_frame = 12;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.gap_frames[0], 0);
+}
+
+TEST(C3d, TrialFieldsAreIgnoredWhenPointFramesIsNot65535) {
+  // TRIAL gives frames 1..65535 (as a file with a corrupt ACTUAL_END_FIELD does), POINT:FRAMES and the header
+  // the 10 stored frames.
+  SynthC3d c = moving_markers(kIntel, -1.0, 2, 10);
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{1, 65535};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.first_frame, 1);
+}
+
+TEST(C3d, TrialFieldsGiveTheFirstFrameWhenTheyAgreeWithPointFrames) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{70001, 70010};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.first_frame, 70001);
+}
+
+TEST(C3d, LongFramesWithAHeaderRangeThatWrappedPast65535) {
+  // Frames 100..70099: a writer that keeps the low 16 bits of the last frame number writes 4563 < 100.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.first_frame = 100;
+  c.header_last_frame = (100 + 70000 - 1) & 0xFFFF;
+  const Encoder e(kIntel);
+  c.extra.push_back(float_param(e, "POINT", "LONG_FRAMES", 70000.0f));
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  EXPECT_EQ(t.first_frame, 100);
+}
+
+TEST(C3d, FloatPointFramesBeyond65535) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 70000.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -713,7 +771,17 @@ TEST(C3dBadInput, NegativeFrameCount) {
   SynthC3d c = moving_markers(kIntel, 0.25);
   c.first_frame = 10;
   c.header_last_frame = 5;
+  c.write_frames = false;  // nothing but the header gives a count
   EXPECT_THAT(input_error(build(c).bytes), HasSubstr("byte 6: frame count is negative"));
+}
+
+TEST(C3d, BackwardHeaderRangeGivesWayToPointFrames) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 10;
+  c.header_last_frame = 5;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.first_frame, 10);
 }
 
 TEST(C3dBadInput, UsedMoreThanTheDataHold) {

@@ -555,15 +555,14 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   };
   std::uint64_t frame_bytes = frame_bytes_for(analog_total);
 
-  // Frame range. The guide ("The TRIAL group") proposes that readers use the 32-bit TRIAL:ACTUAL_START_FIELD /
-  // ACTUAL_END_FIELD (two unsigned 16-bit words, least significant first; the guide's page writes the high word
-  // times 65535, a slip for 65536) when present, and header words 4-5 only otherwise. Without TRIAL, the count is
-  // header word 5 - word 4 + 1, unless POINT:LONG_FRAMES or POINT:FRAMES (unsigned int16, or float, which can
-  // exceed 65535) gives a count that fits the data while the header's does not, one beyond 65535 (the guide's
-  // "Maintaining C3D frame count compatibility": such files write the header range as 1..65535), or one whose
-  // data end in the last block of the file while the header's do not.
-  std::int64_t first_frame = header_first;
-  std::int64_t frame_count = header_last - header_first + 1;
+  // Frame count (guide, "Reading the frame count", "Maintaining C3D frame count compatibility", "The TRIAL
+  // group"): POINT:FRAMES (int16 read unsigned, or a float) is the count unless it is 65535; then
+  // POINT:LONG_FRAMES (a float), else the 32-bit TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD range (two unsigned
+  // 16-bit words each, least significant first; the guide's page writes the high word times 65535, a slip for
+  // 65536), gives the longer count. Header words 4-5 are the raw data's range, which editors need not update;
+  // they count only when no parameter does. A preferred count whose frames do not fit the file, or do not end in
+  // its last block while another candidate's do, gives way to that candidate. The first frame number is TRIAL's
+  // start when TRIAL agrees with the count used, else header word 4.
   const auto field32 = [&](const char* name) -> std::optional<std::int64_t> {
     const Parameter* p = params.find("TRIAL", name);
     if (p == nullptr) return std::nullopt;
@@ -578,42 +577,56 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const auto trial_end = field32("ACTUAL_END_FIELD");
   const bool trial_sane = trial_start && trial_end && *trial_start >= 1 && *trial_end >= *trial_start - 1;
   if (trial_start && trial_end && !trial_sane)
-    table.warnings.push_back(
-        fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; header words 4-5 are used",
-                    *trial_start, *trial_end));
-  if (trial_sane) {
-    if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
-      table.warnings.push_back(fmt::format(
-          "TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words 4-5 say {}..{}; TRIAL is used",
-          *trial_start, *trial_end, header_first, header_last));
-    first_frame = *trial_start;
-    frame_count = *trial_end - *trial_start + 1;
-  } else {
-    if (frame_count < 0)
-      in.fail(6,
-              fmt::format("frame count is negative: header first frame {}, last frame {}", header_first, header_last));
-    const auto frames_param = [&](const char* name) -> std::optional<std::int64_t> {
-      const auto v = params.number(params.find("POINT", name), 0, true);
-      if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxFrameNumber || *v != std::floor(*v)) return std::nullopt;
-      return static_cast<std::int64_t>(*v);
+    table.warnings.push_back(fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; ignored",
+                                         *trial_start, *trial_end));
+  const auto frames_param = [&](const char* name) -> std::optional<std::int64_t> {
+    const auto v = params.number(params.find("POINT", name), 0, true);
+    if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxFrameNumber || *v != std::floor(*v)) return std::nullopt;
+    return static_cast<std::int64_t>(*v);
+  };
+  struct FrameCount {
+    std::int64_t count;
+    const char* source;
+  };
+  std::vector<FrameCount> counts;  // in the guide's order of preference
+  const auto add_count = [&](std::optional<std::int64_t> n, const char* source) {
+    if (n) counts.push_back({*n, source});
+  };
+  const auto point_frames = frames_param("FRAMES");
+  const auto long_frames = frames_param("LONG_FRAMES");
+  const std::optional<std::int64_t> trial_count =
+      trial_sane ? std::optional<std::int64_t>(*trial_end - *trial_start + 1) : std::nullopt;
+  const std::optional<std::int64_t> header_count =
+      header_last >= header_first - 1 ? std::optional<std::int64_t>(header_last - header_first + 1) : std::nullopt;
+  if (point_frames && *point_frames != static_cast<std::int64_t>(kMaxCount)) add_count(point_frames, "POINT:FRAMES");
+  add_count(long_frames, "POINT:LONG_FRAMES");
+  add_count(trial_count, "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD");
+  if (point_frames && *point_frames == static_cast<std::int64_t>(kMaxCount)) add_count(point_frames, "POINT:FRAMES");
+  add_count(header_count, "header words 4-5");
+  if (counts.empty())
+    in.fail(6, fmt::format("frame count is negative: header first frame {}, last frame {}, and no POINT:FRAMES, "
+                           "POINT:LONG_FRAMES or TRIAL range gives a count",
+                           header_first, header_last));
+  std::size_t chosen = 0;
+  if (!ends_in_last_block(counts[0].count, frame_bytes)) {
+    const auto first_where = [&](const auto& ok) {
+      for (std::size_t k = 1; k < counts.size(); ++k)
+        if (ok(counts[k].count)) return k;
+      return std::size_t{0};
     };
-    auto param_count = frames_param("LONG_FRAMES");
-    if (!param_count) param_count = frames_param("FRAMES");
-    if (param_count && *param_count != frame_count) {
-      const bool use_param =
-          fits(*param_count, frame_bytes) &&
-          (!fits(frame_count, frame_bytes) ||
-           (ends_in_last_block(*param_count, frame_bytes) && !ends_in_last_block(frame_count, frame_bytes)) ||
-           *param_count > static_cast<std::int64_t>(kMaxCount));
-      table.warnings.push_back(
-          fmt::format("POINT:FRAMES (or LONG_FRAMES) is {} but header words 4-5 give {} frames; "
-                      "{} is used",
-                      *param_count, frame_count, use_param ? "POINT:FRAMES" : "the header"));
-      if (use_param) frame_count = *param_count;
-    }
+    chosen = first_where([&](std::int64_t n) { return ends_in_last_block(n, frame_bytes); });
+    if (chosen == 0 && !fits(counts[0].count, frame_bytes))
+      chosen = first_where([&](std::int64_t n) { return fits(n, frame_bytes); });
   }
-  if (frame_count < 0)
-    in.fail(6, fmt::format("frame count is negative: first frame {}, {} frames", first_frame, frame_count));
+  const std::int64_t frame_count = counts[chosen].count;
+  std::string others;
+  for (const FrameCount& c : counts)
+    if (c.count != frame_count) others += fmt::format("{}{} gives {}", others.empty() ? "" : ", ", c.source, c.count);
+  if (!others.empty())
+    table.warnings.push_back(
+        fmt::format("{} is {} frames but {}; {} is used", counts[chosen].source, frame_count, others,
+                    counts[chosen].source));
+  const std::int64_t first_frame = trial_count && *trial_count == frame_count ? *trial_start : header_first;
   const auto frames = static_cast<std::uint64_t>(frame_count);
 
   // Analog parameters against header word 3: the header's count is taken when only it fits the file, or only
