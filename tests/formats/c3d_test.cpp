@@ -712,6 +712,108 @@ TEST(C3d, FloatPointFramesBeyond65535) {
 }
 
 // ------------------------------------------------------------------------------------------------------------
+// Values that are not measurements.
+
+TEST(C3d, NegativeFloatResidualIsAlwaysAGap) {
+  // -65535.0 has low 16 bits 0x0001, but a negative residual marks an invalid sample in any reading.
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.frames[1][0].residual = -65535.0;
+  c.frames[2][0].residual = -0.5;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], 2);
+  EXPECT_TRUE(std::isnan(t.positions_m[0](1, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[0](2, 0)));
+}
+
+TEST(C3d, ImplausibleFloatCoordinateIsAGapWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.frames[3][2].x = 1e9;   // 1000 km in mm
+  c.frames[4][1].z = -3e38;  // near the float limit
+  const MarkerTable t = parse(c);
+  EXPECT_TRUE(std::isnan(t.positions_m[2](3, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[1](4, 2)));
+  EXPECT_EQ(t.gap_frames[2], 1);
+  EXPECT_EQ(t.gap_frames[1], 1);
+  EXPECT_FALSE(std::isnan(t.positions_m[2](2, 0)));
+  bool warned = false;
+  for (const auto& w : t.warnings) warned = warned || w.find("implausible") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(C3d, ImplausibleIntegerCoordinateFromAHugeScaleIsAGap) {
+  // Scale 1e8 mm per count: a count of 1 is already 100 km.
+  SynthC3d c = moving_markers(kIntel, 1e8);
+  for (auto& frame : c.frames) frame[0] = {2e8, 0, 1e8, 1};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], t.frames());
+  EXPECT_TRUE(std::isnan(t.positions_m[0](0, 0)));
+  EXPECT_EQ(t.gap_frames[1], 0);  // zeros: valid samples at the origin
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Rate and scale parameters that are unusable while their header copies are fine.
+
+TEST(C3d, ZeroPointRateFallsBackToTheHeaderWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.point_rate_param = 0.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_DOUBLE_EQ(t.time_s[1], 0.01);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Labels.
+
+TEST(C3d, Latin1LabelBytesBecomeUtf8) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {"GEN\xC9", "Kn\xE9" "e"};  // Latin-1 E-acute and e-acute, as old Windows writers store them
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "GEN\xC3\x89");
+  EXPECT_EQ(t.labels[1], "Kn\xC3\xA9" "e");
+}
+
+TEST(C3d, Utf8LabelsAreKeptAsTheyAre) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 1);
+  c.labels = {"Kn\xC3\xA9" "e"};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "Kn\xC3\xA9" "e");
+}
+
+TEST(C3d, LowercaseLabelsWithTrailingSpacesAndNuls) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {"r.knee", std::string("LASI\0\0", 6)};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "r.knee");
+  EXPECT_EQ(t.labels[1], "LASI");
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Analog-only files and analog layouts.
+
+TEST(C3d, AnalogOnlyFileHasFramesAndNoPoints) {
+  SynthC3d c;
+  c.scale = 0.0;  // no points to scale
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  c.used = 0;
+  c.frames.assign(7, {});
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 7);
+  EXPECT_TRUE(t.labels.empty());
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+}
+
+TEST(C3d, AnalogFloatSamplesFollowFloatPoints) {
+  SynthC3d c = moving_markers(kMips, -0.5, 2, 6);
+  c.analog_channels = 5;
+  c.analog_per_channel = 3;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 6);
+  const double x_m = (100.3 + 50.0 + 1.7 * 5) * 1e-3;
+  EXPECT_NEAR(t.positions_m[1](5, 0), x_m, kFloatRel * x_m);
+}
+
+// ------------------------------------------------------------------------------------------------------------
 // Bad input: InputError naming the file and a byte offset.
 
 TEST(C3dBadInput, TruncatedData) {

@@ -43,9 +43,14 @@ constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 20;
 constexpr double kMaxCount = 65535.0;
 /// Largest frame number of the 32-bit TRIAL fields.
 constexpr double kMaxFrameNumber = 4294967295.0;
-/// |floor(residual float)| at or above this cannot be a 16-bit residual word stored as a float; such a sample is
-/// taken as invalid.
+/// floor(residual float) at or above this cannot be a 16-bit residual word stored as a float; such a sample is
+/// taken as invalid (as is a negative float, whatever its low 16 bits).
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
+
+/// |coordinate| above which a valid-flagged sample is not a measurement but a corrupt value or a wrong scale or
+/// unit: 10 km, 200 times the study's default marker limit (50 m, limits.markers_m), so the study's own check,
+/// error or gap as configured, still sees every value a capture volume could produce.
+constexpr double kMaxPlausibleCoordinateM = 1e4;
 
 enum class Processor { kIntel, kDec, kMips };
 
@@ -171,6 +176,25 @@ std::string trim(std::string_view s) {
   while (b < e && is_pad(s[b])) ++b;
   while (e > b && is_pad(s[e - 1])) --e;
   return std::string(s.substr(b, e - b));
+}
+
+/// A label or unit as UTF-8: kept when it is valid UTF-8, else read as ISO 8859-1 (Latin-1, the code page of the
+/// old DOS and Windows writers), one byte per character. `converted` is set when the bytes were re-encoded.
+std::string as_utf8(std::string s, bool& converted) {
+  converted = false;
+  if (find_invalid_utf8(s) == std::string::npos) return s;
+  converted = true;
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x80) {
+      out += c;
+    } else {
+      out += static_cast<char>(0xC0 | (u >> 6));
+      out += static_cast<char>(0x80 | (u & 0x3F));
+    }
+  }
+  return out;
 }
 
 /// Walks the chain of groups and parameters (User Guide, "Parameter section"): each record is a signed name
@@ -437,10 +461,15 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   double scale = header_scale;
   const Parameter* scale_param = params.find("POINT", "SCALE");
   if (const auto s = params.number(scale_param)) {
-    if (differ(*s, header_scale))
+    if ((*s == 0 || !std::isfinite(*s)) && header_scale != 0 && std::isfinite(header_scale)) {
       table.warnings.push_back(
-          fmt::format("POINT:SCALE is {} but header words 7-8 say {}; POINT:SCALE is used", *s, header_scale));
-    scale = *s;
+          fmt::format("POINT:SCALE is {}, not usable; header words 7-8 ({}) are used", *s, header_scale));
+    } else {
+      if (differ(*s, header_scale))
+        table.warnings.push_back(
+            fmt::format("POINT:SCALE is {} but header words 7-8 say {}; POINT:SCALE is used", *s, header_scale));
+      scale = *s;
+    }
   }
   if (!std::isfinite(scale)) in.fail(position_of(scale_param, 12), fmt::format("point scale is {}", scale));
   const bool float_storage = scale < 0;
@@ -452,10 +481,15 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   double rate_hz = header_rate;
   const Parameter* rate_param = params.find("POINT", "RATE");
   if (const auto r = params.number(rate_param)) {
-    if (differ(*r, header_rate))
+    if (!(*r > 0 && std::isfinite(*r)) && header_rate > 0 && std::isfinite(header_rate)) {
       table.warnings.push_back(
-          fmt::format("POINT:RATE is {} but header words 11-12 say {}; POINT:RATE is used", *r, header_rate));
-    rate_hz = *r;
+          fmt::format("POINT:RATE is {} Hz, not usable; header words 11-12 ({} Hz) are used", *r, header_rate));
+    } else {
+      if (differ(*r, header_rate))
+        table.warnings.push_back(
+            fmt::format("POINT:RATE is {} but header words 11-12 say {}; POINT:RATE is used", *r, header_rate));
+      rate_hz = *r;
+    }
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz))
     in.fail(position_of(rate_param, 20), fmt::format("frame rate is {} Hz; it must be positive", rate_hz));
@@ -659,7 +693,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     table.units = "mm";
     if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
-    table.units = unit_strings.front();
+    bool converted = false;
+    table.units = as_utf8(unit_strings.front(), converted);
     const auto m = metres_per_point_unit(table.units);
     if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
     unit_m = *m;
@@ -674,6 +709,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     labels.insert(labels.end(), extra.begin(), extra.end());
   }
   const std::size_t labels_in_file = labels.size();
+  for (std::size_t i = 0; i < labels.size() && i < static_cast<std::size_t>(points); ++i) {
+    bool converted = false;
+    labels[i] = as_utf8(std::move(labels[i]), converted);
+    if (converted)
+      table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
+  }
   if (labels.size() < static_cast<std::size_t>(points))
     table.warnings.push_back(
         fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
@@ -694,7 +735,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
-  // integer and its low 16 bits are read as signed (65535.0 -> -1). The camera mask in the high byte is ignored.
+  // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
+  // in the high byte is ignored. A coordinate beyond kMaxPlausibleCoordinateM is a gap, counted in a warning.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
   table.labels = labels;
@@ -702,6 +744,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   table.gap_frames.assign(n_points, 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
+  std::uint64_t implausible = 0;
+  std::string implausible_at;
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
@@ -711,7 +755,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       if (float_storage) {
         for (int c = 0; c < 3; ++c) xyz[c] = static_cast<double>(in.f32_unchecked(s + 4 * c)) * unit_m;
         const double residual = in.f32_unchecked(s + 12);
-        if (!std::isfinite(residual) || std::abs(std::floor(residual)) >= kMaxResidualFloat) {
+        if (!std::isfinite(residual) || residual < 0 || std::floor(residual) >= kMaxResidualFloat) {
           valid = false;
         } else {
           const auto word = static_cast<std::uint16_t>(static_cast<std::int64_t>(std::floor(residual)) & 0xFFFF);
@@ -723,6 +767,13 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           xyz[c] = static_cast<double>(static_cast<std::int16_t>(in.u16_unchecked(s + 2 * c))) * int_to_m;
         valid = static_cast<std::int16_t>(in.u16_unchecked(s + 6)) >= 0;
       }
+      if (valid && !(std::abs(xyz[0]) <= kMaxPlausibleCoordinateM && std::abs(xyz[1]) <= kMaxPlausibleCoordinateM &&
+                     std::abs(xyz[2]) <= kMaxPlausibleCoordinateM)) {
+        valid = false;
+        if (implausible++ == 0)
+          implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
+                                       data_begin + f * frame_bytes + p * 4 * word_bytes);
+      }
       auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
       if (valid) {
         row << xyz[0], xyz[1], xyz[2];
@@ -733,6 +784,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  if (implausible > 0)
+    table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
+                                         implausible, kMaxPlausibleCoordinateM, implausible_at));
   table.rate_hz = rate_hz;
   table.first_frame = static_cast<long>(first_frame);
   table.time_s.resize(n_frames);
