@@ -184,6 +184,91 @@ TEST(TrcBad, TooManyEmptyCellsForTheFileSize) {
   EXPECT_THROW(parse_trc(text, "b.trc"), InputError);
 }
 
+// ---- adversarial cases --------------------------------------------------------------------------------------
+
+bool has_warning(const MarkerTable& t, const std::string& fragment) {
+  for (const auto& w : t.warnings)
+    if (w.find(fragment) != std::string::npos) return true;
+  return false;
+}
+
+TEST(Trc, DroppedFramesDoNotChangeTheRate) {
+  // Frame 4 was not exported: five rows over frames 1..6 at 100 Hz. (rows - 1) / span would say 80 Hz.
+  const MarkerTable t = parse_trc(header("mm", "6") +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.01\t1\t2\t3\t4\t5\t6\n"
+                                      "3\t0.02\t1\t2\t3\t4\t5\t6\n"
+                                      "5\t0.04\t1\t2\t3\t4\t5\t6\n"
+                                      "6\t0.05\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_NEAR(t.time_s[3], 0.04, kExact);
+  EXPECT_TRUE(has_warning(t, "not consecutive"));
+}
+
+TEST(Trc, ImplausibleCoordinateIsAGapWithAWarning) {
+  const MarkerTable t = parse_trc(header() +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.01\t1e12\t2\t3\t4\t5\t6\n"  // 10^12 mm = 10^6 km
+                                      "3\t0.02\t1\t2\t3\t4\t5\t-3e300\n",
+                                  "a.trc");
+  EXPECT_TRUE(std::isnan(t.positions_m[0](1, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[1](2, 2)));
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{1, 1}));
+  EXPECT_NEAR(t.positions_m[1](1, 0), 4e-3, kExact);
+  EXPECT_TRUE(has_warning(t, "implausible"));
+  EXPECT_TRUE(has_warning(t, "line 8"));
+}
+
+TEST(Trc, Utf8BomCrLfAndLastLineWithoutNewline) {
+  const MarkerTable t = parse_trc("\xEF\xBB\xBF" +
+                                      std::string("PathFileType\t4\t(X/Y/Z)\tx.trc\r\n"
+                                                  "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\r\n"
+                                                  "50\t50\t2\t1\tm\r\n"
+                                                  "Frame#\tTime\tR Knee.lat\t\t\t\r\n"
+                                                  "\t\tX1\tY1\tZ1\r\n"
+                                                  "7\t1.5\t0.1\t0.2\t0.3\r\n"
+                                                  "8\t1.52\t0.1\t0.2\t0.4"),
+                                  "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"R Knee.lat"}));
+  EXPECT_EQ(t.first_frame, 7);
+  EXPECT_NEAR(t.time_s[0], 1.5, kExact);
+  EXPECT_NEAR(t.positions_m[0](1, 2), 0.4, kExact);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 50.0);
+}
+
+TEST(Trc, WhitespaceSeparatedFile) {
+  const MarkerTable t = parse_trc(
+      "PathFileType 4 (X/Y/Z) x.trc\n"
+      "DataRate CameraRate NumFrames NumMarkers Units OrigDataRate OrigDataStartFrame OrigNumFrames\n"
+      "120 120 2 2 cm 120 1 2\n"
+      "Frame# Time LKNE RKNE\n"
+      "X1 Y1 Z1 X2 Y2 Z2\n"
+      "1 0.0 1 2 3 4 5 6\n"
+      "2 0.008333 1 2 3 nan nan nan\n",
+      "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"LKNE", "RKNE"}));
+  EXPECT_NEAR(t.positions_m[1](0, 2), 0.06, kExact);
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
+}
+
+TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {
+  const MarkerTable t = parse_trc(std::string("PathFileType\t4\t(X/Y/Z)\tx.trc\n"
+                                      "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+                                      "100\t100\t3\t3\tmm\n"
+                                      "Frame#\tTime\tA\t\t\tB\t\t\tC\t\t\t\n"
+                                      "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n"
+                                      "\n"
+                                      "1\t0\t1\t2\t3\t\t\t\t7\t8\t9\n"
+                                      "2\t0.01\t1\t2\t3\t\t\t\t\t\t\t\n"
+                                      "3\t0.02\t1\t2\t3\n"),
+                                  "a.trc");
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 3, 2}));
+  EXPECT_NEAR(t.positions_m[2](0, 2), 9e-3, kExact);
+}
+
 // ---- real files ----------------------------------------------------------------------------------------------
 
 /// Header/data agreement on the real files: NumFrames and NumMarkers match, no warnings.

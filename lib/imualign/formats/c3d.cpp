@@ -47,11 +47,6 @@ constexpr double kMaxFrameNumber = 4294967295.0;
 /// taken as invalid (as is a negative float, whatever its low 16 bits).
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
 
-/// |coordinate| above which a valid-flagged sample is not a measurement but a corrupt value or a wrong scale or
-/// unit: 10 km, 200 times the study's default marker limit (50 m, limits.markers_m), so the study's own check,
-/// error or gap as configured, still sees every value a capture volume could produce.
-constexpr double kMaxPlausibleCoordinateM = 1e4;
-
 enum class Processor { kIntel, kDec, kMips };
 
 const char* processor_name(Processor p) {
@@ -736,7 +731,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
   // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
-  // in the high byte is ignored. A coordinate beyond kMaxPlausibleCoordinateM is a gap, counted in a warning.
+  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
   table.labels = labels;
@@ -767,8 +762,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           xyz[c] = static_cast<double>(static_cast<std::int16_t>(in.u16_unchecked(s + 2 * c))) * int_to_m;
         valid = static_cast<std::int16_t>(in.u16_unchecked(s + 6)) >= 0;
       }
-      if (valid && !(std::abs(xyz[0]) <= kMaxPlausibleCoordinateM && std::abs(xyz[1]) <= kMaxPlausibleCoordinateM &&
-                     std::abs(xyz[2]) <= kMaxPlausibleCoordinateM)) {
+      if (valid && !(std::abs(xyz[0]) <= kMaxPlausibleMarkerCoordinateM &&
+                     std::abs(xyz[1]) <= kMaxPlausibleMarkerCoordinateM &&
+                     std::abs(xyz[2]) <= kMaxPlausibleMarkerCoordinateM)) {
         valid = false;
         if (implausible++ == 0)
           implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
@@ -786,7 +782,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   if (implausible > 0)
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
-                                         implausible, kMaxPlausibleCoordinateM, implausible_at));
+                                         implausible, kMaxPlausibleMarkerCoordinateM, implausible_at));
   table.rate_hz = rate_hz;
   table.first_frame = static_cast<long>(first_frame);
   table.time_s.resize(n_frames);

@@ -10,6 +10,12 @@
 
 namespace imualign {
 
+/// |coordinate| above which a marker reader makes a sample a gap (and says so in a warning): such a value is a
+/// corrupt number or a wrong scale or unit, not a measurement. 10 km is 200 times the study's default marker limit
+/// (50 m, limits.markers_m), so the study's own check, error or gap as configured, still sees every value a
+/// capture volume could produce.
+inline constexpr double kMaxPlausibleMarkerCoordinateM = 1e4;
+
 struct MarkerTable {
   std::string source;                     ///< the file as named in messages
   std::string format;                     ///< "c3d", "trc", "csv"

@@ -166,6 +166,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   long previous_frame = 0, last_row_line = 0;
   bool last_row_short = false;
   bool frames_consecutive = true;
+  bool frames_increasing = true;
+  long implausible = 0, first_implausible_line = 0;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
@@ -191,6 +193,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       table.first_frame = static_cast<long>(frame);
     else if (static_cast<long>(frame) != previous_frame + 1)
       frames_consecutive = false;
+    if (!times.empty() && !(static_cast<long>(frame) > previous_frame)) frames_increasing = false;
     previous_frame = static_cast<long>(frame);
     times.push_back(t);
     for (std::size_t m = 0; m < markers; ++m) {
@@ -200,6 +203,12 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
         const std::size_t c = 2 + 3 * m + a;
         p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true) : kNaN;
         gap |= std::isnan(p[a]);
+      }
+      if (!gap && !(std::abs(p[0] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
+                    std::abs(p[1] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
+                    std::abs(p[2] * *scale) <= kMaxPlausibleMarkerCoordinateM)) {
+        gap = true;
+        if (implausible++ == 0) first_implausible_line = line.number;
       }
       auto& v = xyz[m];
       for (std::size_t a = 0; a < 3; ++a) v.push_back(gap ? kNaN : p[a] * *scale);
@@ -230,8 +239,15 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     if (!(span > 0.0)) {
       table.warnings.push_back("Time column does not increase; DataRate from the header kept");
     } else {
-      const double data_rate = static_cast<double>(frames - 1) / span;
-      if (std::abs(data_rate - header_rate_hz) > kHeaderRateAgreementRelative * header_rate_hz) {
+      // Rows may skip frames (a frame not exported): when Frame# increases, the frames it spans give the rate.
+      const double row_rate = static_cast<double>(frames - 1) / span;
+      const double frame_rate =
+          frames_increasing ? static_cast<double>(previous_frame - table.first_frame) / span : row_rate;
+      const auto agrees = [&](double r) {
+        return std::abs(r - header_rate_hz) <= kHeaderRateAgreementRelative * header_rate_hz;
+      };
+      const double data_rate = frame_rate;
+      if (!agrees(row_rate) && !agrees(frame_rate)) {
         table.warnings.push_back(
             fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}", header_rate_hz,
                         data_rate, data_rate));
@@ -245,6 +261,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       }
   }
   if (!frames_consecutive) table.warnings.push_back("Frame# numbers are not consecutive");
+  if (implausible > 0)
+    table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first "
+                                         "on line {}",
+                                         implausible, kMaxPlausibleMarkerCoordinateM, first_implausible_line));
   return table;
 }
 
