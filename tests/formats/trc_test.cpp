@@ -186,6 +186,9 @@ TEST(TrcBad, TooManyEmptyCellsForTheFileSize) {
 
 // ---- adversarial cases --------------------------------------------------------------------------------------
 
+/// A rate computed as (frames - 1) / (t_last - t_first) from short decimals: only binary rounding of the times.
+constexpr double kRateRel = 1e-12;
+
 bool has_warning(const MarkerTable& t, const std::string& fragment) {
   for (const auto& w : t.warnings)
     if (w.find(fragment) != std::string::npos) return true;
@@ -267,6 +270,26 @@ TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {
                                   "a.trc");
   EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 3, 2}));
   EXPECT_NEAR(t.positions_m[2](0, 2), 9e-3, kExact);
+}
+
+TEST(Trc, TimesPrintedWithThreeDecimalsKeepTheHeaderRate) {
+  // 1/60 s printed as 0.017: two rows give 58.8 Hz from the Time column, within its printed resolution of 60 Hz.
+  const MarkerTable t = parse_trc(header("mm", "2", "60") +
+                                      "1\t0.000\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.017\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  EXPECT_FALSE(has_warning(t, "DataRate"));
+}
+
+TEST(Trc, RateFromTheTimeColumnWhenTheHeaderIsWrong) {
+  const MarkerTable t = parse_trc(header("mm", "3", "60") +
+                                      "1\t0.000\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.005\t1\t2\t3\t4\t5\t6\n"
+                                      "3\t0.010\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_NEAR(t.rate_hz, 200.0, 200.0 * kRateRel);
+  EXPECT_TRUE(has_warning(t, "DataRate"));
 }
 
 // ---- real files ----------------------------------------------------------------------------------------------

@@ -39,6 +39,21 @@ std::optional<double> metres_per_file_unit(std::string_view unit) {
   return std::nullopt;
 }
 
+/// The unit of the last printed decimal of a number ("0.017" -> 0.001, "1.5e-2" -> 0.1e-2), or 0 when it has no
+/// decimal point (then read as exact).
+double printed_resolution(std::string_view number) {
+  const std::size_t dot = number.find('.');
+  if (dot == std::string_view::npos) return 0.0;
+  std::size_t end = dot + 1;
+  while (end < number.size() && std::isdigit(static_cast<unsigned char>(number[end]))) ++end;
+  int exponent = 0;
+  if (end < number.size() && (number[end] == 'e' || number[end] == 'E')) {
+    const auto parsed = text::try_parse_number(number.substr(end + 1));
+    if (parsed.ok && std::abs(parsed.value) < 300) exponent = static_cast<int>(parsed.value);
+  }
+  return std::pow(10.0, exponent - static_cast<int>(end - dot - 1));
+}
+
 }  // namespace
 
 MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
@@ -168,6 +183,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   bool frames_consecutive = true;
   bool frames_increasing = true;
   long implausible = 0, first_implausible_line = 0;
+  std::string_view last_time_field;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
@@ -179,6 +195,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
           file, line.number,
           fmt::format("column 'Frame#': expected a whole number, found '{}'", text::escaped(text::trim(fields[0]))));
     const double t = text::parse_number(fields[1], file, line.number, "Time", false);
+    last_time_field = text::trim(fields[1]);
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
     if (last > 2 + 3 * markers)
@@ -243,8 +260,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       const double row_rate = static_cast<double>(frames - 1) / span;
       const double frame_rate =
           frames_increasing ? static_cast<double>(previous_frame - table.first_frame) / span : row_rate;
+      // The span is known to the printed decimals of the last time (0.017 for 1/60 s): to half a unit of the last
+      // decimal when the first time is exact (0, as writers start), which the header's span must match.
+      const double time_resolution = 0.5 * printed_resolution(last_time_field);
       const auto agrees = [&](double r) {
-        return std::abs(r - header_rate_hz) <= kHeaderRateAgreementRelative * header_rate_hz;
+        const double header_span = span * r / header_rate_hz;
+        return std::abs(r - header_rate_hz) <= kHeaderRateAgreementRelative * header_rate_hz ||
+               std::abs(header_span - span) <= time_resolution;
       };
       const double data_rate = frame_rate;
       if (!agrees(row_rate) && !agrees(frame_rate)) {
