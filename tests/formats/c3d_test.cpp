@@ -42,6 +42,8 @@ constexpr double kFloatRel = 1.2e-7;
 /// like the file's (it is then exact), and the raw difference is bounded by half a float ulp.
 constexpr double kIntFloatAgreementMm = 1e-4;
 constexpr double kHalfFloatUlpRel = 0.6e-7;  // 2^-24 = 5.96e-8
+/// An int16 coordinate at scale 0.25 mm per count is the nearest count: off by at most half a count.
+constexpr double kHalfQuarterMmCountM = 0.5 * 0.25e-3;
 
 // ------------------------------------------------------------------------------------------------------------
 // A minimal C3D writer for the tests.
@@ -85,6 +87,8 @@ struct SynthC3d {
   bool write_frames = true;
   std::optional<float> point_frames_float;  // POINT:FRAMES written as a float
   std::optional<float> point_rate_param;    // POINT:RATE when it differs from rate_hz (the header's)
+  std::optional<float> point_scale_param;   // POINT:SCALE when it differs from scale (the header's)
+  std::optional<std::pair<long, long>> header_analog;  // header words 3 and 10 when they differ from the data
 };
 
 struct Built {
@@ -160,7 +164,7 @@ Built build(const SynthC3d& c) {
   // Parameters; DATA_START is patched once the section size is known.
   std::vector<RawParam> params;
   params.push_back(int_param(e, "POINT", "USED", {used}, true));
-  params.push_back(float_param(e, "POINT", "SCALE", static_cast<float>(c.scale)));
+  params.push_back(float_param(e, "POINT", "SCALE", c.point_scale_param.value_or(static_cast<float>(c.scale))));
   params.push_back(float_param(e, "POINT", "RATE", c.point_rate_param.value_or(static_cast<float>(c.rate_hz))));
   params.push_back(int_param(e, "POINT", "DATA_START", {0}, true));
   if (c.write_frames && c.point_frames_float)
@@ -242,13 +246,13 @@ Built build(const SynthC3d& c) {
   header.push_back(static_cast<unsigned char>(c.parameter_block));
   header.push_back(0x50);
   e.i16(header, used);
-  e.i16(header, c.analog_channels * c.analog_per_channel);
+  e.i16(header, c.header_analog ? c.header_analog->first : c.analog_channels * c.analog_per_channel);
   e.i16(header, c.first_frame);
   e.i16(header, c.header_last_frame.value_or(last_frame));
   e.i16(header, 10);
   e.f32(header, static_cast<float>(c.scale));
   e.i16(header, c.header_data_start.value_or(data_block));
-  e.i16(header, c.analog_per_channel);
+  e.i16(header, c.header_analog ? c.header_analog->second : c.analog_per_channel);
   e.f32(header, static_cast<float>(c.rate_hz));
   header.resize(kBlock, 0);
 
@@ -759,6 +763,27 @@ TEST(C3d, ZeroPointRateFallsBackToTheHeaderWithAWarning) {
   const MarkerTable t = parse(c);
   EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
   EXPECT_DOUBLE_EQ(t.time_s[1], 0.01);
+}
+
+TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);  // header: float storage
+  c.point_scale_param = 0.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "storage"), "float");
+  const double x_m = 100.3e-3;
+  EXPECT_NEAR(t.positions_m[0](0, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3d, AnalogParametersWinOverZeroHeaderWords) {
+  // Header words 3 and 10 say no analog data; ANALOG:USED 3 at 4 samples per frame fills the frames.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 30);
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  c.header_analog = std::pair<long, long>{0, 0};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+  EXPECT_EQ(t.gap_frames[1], 0);
+  EXPECT_NEAR(t.positions_m[1](29, 0), (150.3 + 1.7 * 29) * 1e-3, kHalfQuarterMmCountM);
 }
 
 // ------------------------------------------------------------------------------------------------------------
