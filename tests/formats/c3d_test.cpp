@@ -715,6 +715,27 @@ TEST(C3d, FloatPointFramesBeyond65535) {
   EXPECT_EQ(t.frames(), 70000);
 }
 
+TEST(C3d, CountsSaturatedAt65535GiveWayToTheFileLength) {
+  // 70000 frames; POINT:FRAMES, the TRIAL range and the header all say 65535 (a TRIAL end of [-1, 0]). 48-byte
+  // frames leave 256 bytes of zero padding in the last block: 5 more whole "frames" that are not samples.
+  SynthC3d c = moving_markers(kIntel, -1.0, 3, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{1, 65535};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  EXPECT_EQ(t.gap_frames[1], 0);
+  const double last_x_m = (150.3 + 1.7 * 69999) * 1e-3;
+  EXPECT_NEAR(t.positions_m[1](69999, 0), last_x_m, kFloatRel * last_x_m);
+}
+
+TEST(C3d, ExactlyOneBlockOf65535FramesIsNotExtended) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 65535);
+  c.header_last_frame = 65535;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 65535);
+}
+
 // ------------------------------------------------------------------------------------------------------------
 // Values that are not measurements.
 

@@ -647,7 +647,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (chosen == 0 && !fits(counts[0].count, frame_bytes))
       chosen = first_where([&](std::int64_t n) { return fits(n, frame_bytes); });
   }
-  const std::int64_t frame_count = counts[chosen].count;
+  std::int64_t frame_count = counts[chosen].count;
   std::string others;
   for (const FrameCount& c : counts)
     if (c.count != frame_count) others += fmt::format("{}{} gives {}", others.empty() ? "" : ", ", c.source, c.count);
@@ -656,7 +656,6 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
         fmt::format("{} is {} frames but {}; {} is used", counts[chosen].source, frame_count, others,
                     counts[chosen].source));
   const std::int64_t first_frame = trial_count && *trial_count == frame_count ? *trial_start : header_first;
-  const auto frames = static_cast<std::uint64_t>(frame_count);
 
   // Analog parameters against header word 3: the header's count is taken when only it fits the file, or only
   // its data end in the file's last block.
@@ -668,6 +667,25 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
+  // Every count saturated at 65535 (the 16-bit limit) while the file holds more frames: a file of more than 65535
+  // frames whose long count is missing or unusable. The file's length gives the count then, less the trailing
+  // frames that are all zero bytes within the last block (the writer's padding, not samples).
+  if (frame_count == static_cast<std::int64_t>(kMaxCount) && frame_bytes > 0 &&
+      data_available / frame_bytes > static_cast<std::uint64_t>(kMaxCount) &&
+      !ends_in_last_block(frame_count, frame_bytes)) {
+    std::uint64_t n = data_available / frame_bytes;
+    const std::uint64_t padding_frames = kBlockBytes / frame_bytes;
+    for (std::uint64_t k = 0; k < padding_frames && n > static_cast<std::uint64_t>(kMaxCount); ++k) {
+      const unsigned char* f = in.ptr(data_begin + (n - 1) * frame_bytes);
+      if (std::any_of(f, f + frame_bytes, [](unsigned char b) { return b != 0; })) break;
+      --n;
+    }
+    table.warnings.push_back(fmt::format("every frame count is 65535 but the file holds {} frames; the file's length "
+                                         "is used",
+                                         n));
+    frame_count = static_cast<std::int64_t>(n);
+  }
+  const auto frames = static_cast<std::uint64_t>(frame_count);
   if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
     in.fail(6, fmt::format("{} frames with no point or analog data", frames));
   if (!fits(frame_count, frame_bytes))
