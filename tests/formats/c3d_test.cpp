@@ -736,6 +736,33 @@ TEST(C3d, ExactlyOneBlockOf65535FramesIsNotExtended) {
   EXPECT_EQ(t.frames(), 65535);
 }
 
+TEST(C3d, ParameterBlockCountTooSmallIsBoundedByTheDataStart) {
+  // 60 labels and descriptions fill more than one parameter block; the section header says one block less.
+  const SynthC3d c = moving_markers(kIntel, 0.25, 60, 3);
+  Built b = build(c);
+  const auto blocks = static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]);
+  ASSERT_GE(blocks, 2);
+  b.bytes[b.parameter_begin + 2] = static_cast<char>(blocks - 1);
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels.size(), 60u);
+  EXPECT_EQ(t.labels[59], "M60");
+  EXPECT_NEAR(t.positions_m[59](2, 0), (100.3 + 50.0 * 59 + 1.7 * 2) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings.front(), HasSubstr("past the " + std::to_string(blocks - 1) + " blocks"));
+}
+
+TEST(C3d, ParameterBlockCountTooLargeGivesWayToADataStartAfterTheRecords) {
+  for (int extra : {2, 200}) {  // into the data; past the end of the file
+    const SynthC3d c = moving_markers(kDec, -0.25, 2, 40);
+    Built b = build(c);
+    const auto blocks = static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]);
+    b.bytes[b.parameter_begin + 2] = static_cast<char>(blocks + extra);
+    const MarkerTable t = parse_c3d(b.bytes, kName);
+    ASSERT_EQ(t.frames(), 40) << extra;
+    const double x_m = (150.3 + 1.7 * 39) * 1e-3;
+    EXPECT_NEAR(t.positions_m[1](39, 0), x_m, kFloatRel * x_m) << extra;
+  }
+}
+
 // ------------------------------------------------------------------------------------------------------------
 // Values that are not measurements.
 

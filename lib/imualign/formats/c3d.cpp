@@ -155,6 +155,7 @@ struct Parameter {
 struct ParameterSection {
   std::uint64_t begin = 0;  // byte offset of the section header
   std::uint64_t end = 0;    // one past the last byte of the last parameter block
+  std::uint64_t records_end = 0;  // one past the last byte of the last record read (names, data, descriptions)
   int blocks = 0;
   std::map<int, std::string> group_names;   // by positive group id
   std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
@@ -196,16 +197,30 @@ std::string as_utf8(std::string s, bool& converted) {
 /// length (negative = locked, 0 = end), a signed id (negative = group, positive = parameter of group |id|), the
 /// name, a 16-bit offset from that offset word to the next record (0 = last), then the group description or the
 /// parameter's type, dimensions, data and description.
+/// `header_data_begin` (header word 9 as a byte offset) bounds the records when the section header's block count
+/// falls short of them: records may then run on to the data, with a warning.
 ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, int blocks,
-                                        std::vector<std::string>& warnings) {
+                                        std::uint64_t header_data_begin, std::vector<std::string>& warnings) {
   ParameterSection section;
   section.begin = begin;
   section.blocks = blocks;
-  section.end = begin + static_cast<std::uint64_t>(blocks) * kBlockBytes;
-  if (section.end > in.size())
-    in.fail(begin + 2,
-            fmt::format("parameter section of {} blocks ends at byte {}, past the end of the file ({} bytes)", blocks,
-                        section.end, in.size()));
+  const std::uint64_t claimed_end = begin + static_cast<std::uint64_t>(blocks) * kBlockBytes;
+  section.end = claimed_end;
+  if (header_data_begin > claimed_end && header_data_begin <= in.size()) section.end = header_data_begin;
+  if (section.end > in.size()) {
+    // A block count past the end of the file: the records are read as far as the file goes (a record cut off
+    // there is an error); the data start must then come after them.
+    warnings.push_back(fmt::format("byte {}: parameter section of {} blocks ends at byte {}, past the end of the file "
+                                   "({} bytes)",
+                                   begin + 2, blocks, claimed_end, in.size()));
+    section.end = in.size();
+  }
+  const auto extent = [&](std::uint64_t description_at) {
+    // The record runs to the end of its description (a length byte, then the text) where that is readable.
+    std::uint64_t e = description_at;
+    if (description_at < section.end) e = description_at + 1 + in.u8(description_at, "description length");
+    section.records_end = std::max(section.records_end, std::min(e, section.end));
+  };
   const auto need_in_section = [&](std::uint64_t at, std::uint64_t n, const char* what) {
     if (at > section.end || n > section.end - at)
       in.fail(at,
@@ -224,8 +239,10 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     const std::int16_t offset = in.i16(offset_at, "parameter offset");
     const std::uint64_t body = offset_at + 2;
 
+    section.records_end = std::max(section.records_end, body);
     if (id < 0) {
       section.group_names.emplace(-id, name);
+      extent(body);
     } else if (id > 0) {
       need_in_section(body, 2, "parameter type and dimension count");
       Parameter p;
@@ -248,6 +265,7 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
       const int element_bytes = std::abs(p.type);
       if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
         need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
+        extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
         // Parameters may precede their group; the group name is resolved after the whole chain is read.
         const auto key = fmt::format("{}:{}", p.group_id, p.name);
         if (!section.by_key.emplace(key, std::move(p)).second)
@@ -275,6 +293,13 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     if (next <= offset_at) in.fail(offset_at, fmt::format("parameter offset {} does not advance", offset));
     pos = next;
   }
+
+  if (section.records_end > claimed_end)
+    warnings.push_back(fmt::format("byte {}: the parameter records run to byte {}, past the {} blocks the section "
+                                   "header gives; read up to the data start of header word 9",
+                                   begin + 2, section.records_end, blocks));
+  else
+    section.end = std::min(claimed_end, in.size());
 
   // Re-key by group name.
   std::map<std::string, Parameter> by_name;
@@ -435,7 +460,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     table.warnings.push_back(
         fmt::format("parameter section header gives 0 blocks; {} assumed from header word 9", parameter_blocks));
   }
-  const ParameterSection section = read_parameter_section(in, parameter_begin, parameter_blocks, table.warnings);
+  const std::uint64_t header_data_begin =
+      header_data_start >= 1 ? (static_cast<std::uint64_t>(header_data_start) - 1) * kBlockBytes : 0;
+  const ParameterSection section =
+      read_parameter_section(in, parameter_begin, parameter_blocks, header_data_begin, table.warnings);
   const Parameters params(in, section);
   const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
 
@@ -493,16 +521,18 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // section starts at the block given by POINT:DATA_START, read as unsigned 16-bit, and that header word 9 is a
   // copy for quick access. Rule: POINT:DATA_START when present and sane (after the parameter section, not past
   // the end of the file), else header word 9 when sane; a disagreement is a warning.
+  // A data start inside the blocks the section header gives, but after the last record, is sane too: the block
+  // count, not the data, is then wrong (warned below).
   const auto data_start_sane = [&](long block) {
     if (block < 1) return false;
     const std::uint64_t at = (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
-    return at >= section.end && at <= in.size();
+    return at >= section.records_end && at > section.begin && at <= in.size();
   };
   const auto data_start_problem = [&](long block, std::uint64_t at_byte) -> void {
     const std::uint64_t at = block < 1 ? 0 : (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
-    if (at < section.end)
+    if (at < section.records_end || at <= section.begin)
       in.fail(at_byte, fmt::format("data start block {} lies inside the header or parameter section (blocks 1..{})",
-                                   block, section.end / kBlockBytes));
+                                   block, (section.records_end + kBlockBytes - 1) / kBlockBytes));
     in.fail(at_byte,
             fmt::format("data start block {} (byte {}) is past the end of the file ({} bytes)", block, at, in.size()));
   };
@@ -529,6 +559,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (!data_start_sane(header_data_start)) data_start_problem(header_data_start, 16);
   }
   const std::uint64_t data_begin = (static_cast<std::uint64_t>(data_start_block) - 1) * kBlockBytes;
+  if (data_begin < section.end)
+    table.warnings.push_back(fmt::format("data start block {} lies inside the {} blocks the parameter section header "
+                                         "gives, after its last record; the section is taken to end there",
+                                         data_start_block, parameter_blocks));
 
   // Analog samples stored after the points of each frame: ANALOG:USED channels x ANALOG:RATE / POINT:RATE
   // samples (header word 3 holds the product, word 10 the samples per channel).
