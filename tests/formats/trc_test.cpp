@@ -170,7 +170,7 @@ TEST(TrcBad, TimeMissingOrNaN) {
 }
 TEST(TrcBad, MoreCoordinatesThanMarkers) {
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\t7\n", "b.trc"), "b.trc", 7,
-                     "7 coordinate fields for 2 markers");
+                     "7 coordinate fields for 2 markers (2 named on line 4, NumMarkers 2)");
 }
 TEST(TrcBad, GarbageCoordinateAndInvalidUtf8) {
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5'");
@@ -290,6 +290,26 @@ TEST(Trc, RateFromTheTimeColumnWhenTheHeaderIsWrong) {
                                   "a.trc");
   EXPECT_NEAR(t.rate_hz, 200.0, 200.0 * kRateRel);
   EXPECT_TRUE(has_warning(t, "DataRate"));
+}
+
+TEST(Trc, NumMarkersAboveTheNamesAdmitsUnnamedMarkersTheRowsHold) {
+  // NumMarkers 3, two names, and rows with a third triplet from row 2 on: the data win.
+  const MarkerTable t = parse_trc(header("mm", "3", "100.0", "3") +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.01\t1\t2\t3\t4\t5\t6\t7\t8\t9\n"
+                                      "3\t0.02\t1\t2\t3\t4\t5\t6\t7\t8\n",
+                                  "a.trc");
+  ASSERT_EQ(t.labels, (std::vector<std::string>{"R.Knee", "L.Knee", "Marker3"}));
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 0, 2}));
+  EXPECT_TRUE(std::isnan(t.positions_m[2](0, 0)));
+  EXPECT_NEAR(t.positions_m[2](1, 2), 9e-3, kExact);
+  EXPECT_TRUE(has_warning(t, "the data rows 3"));
+}
+
+TEST(Trc, NumMarkersAboveTheNamesWithoutExtraDataKeepsTheNames) {
+  const MarkerTable t = parse_trc(header("mm", "1", "100.0", "3000") + "1\t0.00\t1\t2\t3\t4\t5\t6\n", "a.trc");
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_EQ(t.positions_m.size(), 2u);
 }
 
 // ---- real files ----------------------------------------------------------------------------------------------

@@ -159,10 +159,16 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   for (std::size_t m = 0; m < table.labels.size(); ++m)
     if (first_use.add(table.labels[m], m))
       throw InputError(file, names_line, fmt::format("duplicated marker name '{}'", text::escaped(table.labels[m])));
-  const std::size_t markers = table.labels.size();
-  if (static_cast<long>(markers) != header_markers)
-    table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}; using {}",
-                                         header_markers, markers, markers));
+  // NumMarkers above the names: rows may hold that many triplets (the data win); the unnamed ones are named
+  // Marker<k> (k = their 1-based column triplet) and kept only when some row holds them.
+  const std::size_t named = table.labels.size();
+  const std::size_t markers =
+      std::max(named, std::min(static_cast<std::size_t>(header_markers), text::kMaxColumns / 3));
+  for (std::size_t m = named; m < markers; ++m) {
+    std::string name = fmt::format("Marker{}", m + 1);
+    while (first_use.add(name, m)) name += "_";
+    table.labels.push_back(name);
+  }
 
   // Line 5: "<TAB><TAB>X1<TAB>Y1<TAB>Z1...".
   next_header_line("X1/Y1/Z1");
@@ -174,9 +180,9 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   }
 
   // Data rows.
-  std::vector<std::vector<double>> xyz(markers);  // per marker, 3 per frame
+  std::vector<std::vector<double>> xyz(named);  // per marker, 3 per frame; grows to `markers` as rows need
   std::vector<double> times;
-  std::vector<long> gaps(markers, 0);
+  std::vector<long> gaps(named, 0);
   const double max_cells = 4.0 * static_cast<double>(text.size()) + kMaxGapCellsBeyondText;
   long previous_frame = 0, last_row_line = 0;
   bool last_row_short = false;
@@ -199,13 +205,21 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
     if (last > 2 + 3 * markers)
-      throw InputError(
-          file, line.number,
-          fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers, names_line));
-    if (static_cast<double>(times.size() + 1) * static_cast<double>(markers) > max_cells)
+      throw InputError(file, line.number,
+                       fmt::format("{} coordinate fields for {} markers ({} named on line {}, NumMarkers {})",
+                                   last - 2, markers, named, names_line, header_markers));
+    if (const std::size_t triplets = (last - 2 + 2) / 3; triplets > xyz.size()) {
+      // Markers beyond the names (NumMarkers allows them): gaps in the rows before this one.
+      for (std::size_t m = xyz.size(); m < triplets; ++m) {
+        xyz.emplace_back(3 * times.size(), kNaN);
+        gaps.push_back(static_cast<long>(times.size()));
+      }
+    }
+    const std::size_t active = xyz.size();
+    if (static_cast<double>(times.size() + 1) * static_cast<double>(active) > max_cells)
       throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
     last_row_line = line.number;
-    last_row_short = last < 2 + 3 * markers;
+    last_row_short = last < 2 + 3 * active;
     if (times.empty())
       table.first_frame = static_cast<long>(frame);
     else if (static_cast<long>(frame) != previous_frame + 1)
@@ -213,7 +227,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     if (!times.empty() && !(static_cast<long>(frame) > previous_frame)) frames_increasing = false;
     previous_frame = static_cast<long>(frame);
     times.push_back(t);
-    for (std::size_t m = 0; m < markers; ++m) {
+    for (std::size_t m = 0; m < active; ++m) {
       double p[3];
       bool gap = false;
       for (std::size_t a = 0; a < 3; ++a) {
@@ -241,10 +255,17 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
         file, last_row_line,
         fmt::format("file ends inside a data row (NumFrames {} but {} rows): truncated?", header_frames, times.size()));
 
+  const std::size_t kept = xyz.size();
+  table.labels.resize(kept);
+  if (static_cast<long>(kept) != header_markers || kept != named)
+    table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}{}; using {}",
+                                         header_markers, named,
+                                         kept > named ? fmt::format(", the data rows {}", kept) : std::string(),
+                                         kept));
   const long frames = static_cast<long>(times.size());
   table.time_s = Eigen::Map<const Eigen::VectorXd>(times.data(), frames);
-  table.positions_m.reserve(markers);
-  for (std::size_t m = 0; m < markers; ++m)
+  table.positions_m.reserve(kept);
+  for (std::size_t m = 0; m < kept; ++m)
     table.positions_m.push_back(Eigen::Map<const Series3>(xyz[m].data(), frames, 3));
   table.gap_frames = gaps;
   table.rate_hz = header_rate_hz;
