@@ -763,6 +763,15 @@ TEST(C3d, ParameterBlockCountTooLargeGivesWayToADataStartAfterTheRecords) {
   }
 }
 
+TEST(C3d, FirstFrameZeroIsFrameOneSoTimeStartsAtZero) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 0;  // header 0..4
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.first_frame, 1);
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
+}
+
 // ------------------------------------------------------------------------------------------------------------
 // Values that are not measurements.
 

@@ -689,7 +689,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     table.warnings.push_back(
         fmt::format("{} is {} frames but {}; {} is used", counts[chosen].source, frame_count, others,
                     counts[chosen].source));
-  const std::int64_t first_frame = trial_count && *trial_count == frame_count ? *trial_start : header_first;
+  std::int64_t first_frame = trial_count && *trial_count == frame_count ? *trial_start : header_first;
+  if (first_frame < 1) {
+    // The guide (POINT:FRAMES): "there is no frame zero"; frame 1 keeps the time base from starting before 0 s.
+    table.warnings.push_back(fmt::format("first frame number {} (header word 4); frame 1 assumed", first_frame));
+    first_frame = 1;
+  }
 
   // Analog parameters against header word 3: the header's count is taken when only it fits the file, or only
   // its data end in the file's last block.
