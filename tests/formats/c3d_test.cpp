@@ -772,6 +772,17 @@ TEST(C3d, FirstFrameZeroIsFrameOneSoTimeStartsAtZero) {
   EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
 }
 
+TEST(C3d, ParameterNamesPaddedWithSpacesOrLowercaseAreFound) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  const Encoder e(kIntel);
+  c.extra.push_back(float_param(e, "POINT", "long_frames  ", 70000.0f));
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  for (const auto& w : t.warnings) EXPECT_THAT(w, ::testing::Not(HasSubstr("file's length")));
+}
+
 // ------------------------------------------------------------------------------------------------------------
 // Values that are not measurements.
 

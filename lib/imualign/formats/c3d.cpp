@@ -234,7 +234,8 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     if (name_length == 0) break;
     const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
     need_in_section(pos + 2, n + 2, "parameter name and offset");
-    const std::string name = upper(std::string(reinterpret_cast<const char*>(in.ptr(pos + 2)), n));
+    // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
+    const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
     const std::uint64_t offset_at = pos + 2 + n;
     const std::int16_t offset = in.i16(offset_at, "parameter offset");
     const std::uint64_t body = offset_at + 2;
