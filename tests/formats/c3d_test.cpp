@@ -42,6 +42,8 @@ constexpr double kFloatRel = 1.2e-7;
 /// like the file's (it is then exact), and the raw difference is bounded by half a float ulp.
 constexpr double kIntFloatAgreementMm = 1e-4;
 constexpr double kHalfFloatUlpRel = 0.6e-7;  // 2^-24 = 5.96e-8
+/// An int16 coordinate at scale 0.25 mm per count is the nearest count: off by at most half a count.
+constexpr double kHalfQuarterMmCountM = 0.5 * 0.25e-3;
 
 // ------------------------------------------------------------------------------------------------------------
 // A minimal C3D writer for the tests.
@@ -82,6 +84,11 @@ struct SynthC3d {
   std::optional<long> header_last_frame;
   int blocks_between_params_and_data = 0;
   std::vector<RawParam> extra;
+  bool write_frames = true;
+  std::optional<float> point_frames_float;  // POINT:FRAMES written as a float
+  std::optional<float> point_rate_param;    // POINT:RATE when it differs from rate_hz (the header's)
+  std::optional<float> point_scale_param;   // POINT:SCALE when it differs from scale (the header's)
+  std::optional<std::pair<long, long>> header_analog;  // header words 3 and 10 when they differ from the data
 };
 
 struct Built {
@@ -157,10 +164,13 @@ Built build(const SynthC3d& c) {
   // Parameters; DATA_START is patched once the section size is known.
   std::vector<RawParam> params;
   params.push_back(int_param(e, "POINT", "USED", {used}, true));
-  params.push_back(float_param(e, "POINT", "SCALE", static_cast<float>(c.scale)));
-  params.push_back(float_param(e, "POINT", "RATE", static_cast<float>(c.rate_hz)));
+  params.push_back(float_param(e, "POINT", "SCALE", c.point_scale_param.value_or(static_cast<float>(c.scale))));
+  params.push_back(float_param(e, "POINT", "RATE", c.point_rate_param.value_or(static_cast<float>(c.rate_hz))));
   params.push_back(int_param(e, "POINT", "DATA_START", {0}, true));
-  params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
+  if (c.write_frames && c.point_frames_float)
+    params.push_back(float_param(e, "POINT", "FRAMES", *c.point_frames_float));
+  else if (c.write_frames)
+    params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
   if (c.write_units) params.push_back(string_param("POINT", "UNITS", {c.units}, static_cast<int>(c.units.size())));
   if (c.labels_split > 0) {
     const auto split = c.labels.begin() + c.labels_split;
@@ -236,13 +246,13 @@ Built build(const SynthC3d& c) {
   header.push_back(static_cast<unsigned char>(c.parameter_block));
   header.push_back(0x50);
   e.i16(header, used);
-  e.i16(header, c.analog_channels * c.analog_per_channel);
+  e.i16(header, c.header_analog ? c.header_analog->first : c.analog_channels * c.analog_per_channel);
   e.i16(header, c.first_frame);
   e.i16(header, c.header_last_frame.value_or(last_frame));
   e.i16(header, 10);
   e.f32(header, static_cast<float>(c.scale));
   e.i16(header, c.header_data_start.value_or(data_block));
-  e.i16(header, c.analog_per_channel);
+  e.i16(header, c.header_analog ? c.header_analog->second : c.analog_per_channel);
   e.f32(header, static_cast<float>(c.rate_hz));
   header.resize(kBlock, 0);
 
@@ -592,7 +602,7 @@ TEST(C3d, FloatLongFramesCarryCountsBeyond65535WithoutTrial) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 70000);
   ASSERT_FALSE(t.warnings.empty());
-  EXPECT_THAT(t.warnings.back(), HasSubstr("POINT:FRAMES is used"));
+  EXPECT_THAT(t.warnings.back(), HasSubstr("POINT:LONG_FRAMES is used"));
 }
 
 TEST(C3d, PointFramesWinsWhenTheHeaderCountDoesNotFitTheData) {
@@ -601,7 +611,7 @@ TEST(C3d, PointFramesWinsWhenTheHeaderCountDoesNotFitTheData) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 5);
   ASSERT_EQ(t.warnings.size(), 1u);
-  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:FRAMES (or LONG_FRAMES) is 5 but header words 4-5 give 9"));
+  EXPECT_THAT(t.warnings[0], HasSubstr("POINT:FRAMES is 5 frames but header words 4-5 gives 9; POINT:FRAMES is used"));
 }
 
 TEST(C3d, PointFramesWinsWhenOnlyItEndsInTheLastBlock) {
@@ -651,6 +661,249 @@ TEST(C3d, EmptyTrialHasNoFrames) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.frames(), 0);
   EXPECT_EQ(t.labels.size(), 2u);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Frame count (guide, "Reading the frame count"): POINT:FRAMES is the count unless it is 65535; only then do
+// POINT:LONG_FRAMES and the TRIAL fields give a longer one. Header words 4-5 are the raw range, not the count.
+
+TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfPaddingBytes) {
+  // 16-byte frames: 10 stored frames and the zero padding of the block hold 32; the header claims 12. The two
+  // extra "frames" are padding (zeros with residual 0), never valid samples at the origin.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.header_last_frame = 12;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.gap_frames[0], 0);
+}
+
+TEST(C3d, TrialFieldsAreIgnoredWhenPointFramesIsNot65535) {
+  // TRIAL gives frames 1..65535 (as a file with a corrupt ACTUAL_END_FIELD does), POINT:FRAMES and the header
+  // the 10 stored frames.
+  SynthC3d c = moving_markers(kIntel, -1.0, 2, 10);
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{1, 65535};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.first_frame, 1);
+}
+
+TEST(C3d, TrialFieldsGiveTheFirstFrameWhenTheyAgreeWithPointFrames) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{70001, 70010};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.first_frame, 70001);
+}
+
+TEST(C3d, LongFramesWithAHeaderRangeThatWrappedPast65535) {
+  // Frames 100..70099: a writer that keeps the low 16 bits of the last frame number writes 4563 < 100.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.first_frame = 100;
+  c.header_last_frame = (100 + 70000 - 1) & 0xFFFF;
+  const Encoder e(kIntel);
+  c.extra.push_back(float_param(e, "POINT", "LONG_FRAMES", 70000.0f));
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  EXPECT_EQ(t.first_frame, 100);
+}
+
+TEST(C3d, FloatPointFramesBeyond65535) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 70000.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+}
+
+TEST(C3d, CountsSaturatedAt65535GiveWayToTheFileLength) {
+  // 70000 frames; POINT:FRAMES, the TRIAL range and the header all say 65535 (a TRIAL end of [-1, 0]). 48-byte
+  // frames leave 256 bytes of zero padding in the last block: 5 more whole "frames" that are not samples.
+  SynthC3d c = moving_markers(kIntel, -1.0, 3, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  c.trial_fields = std::pair<std::int64_t, std::int64_t>{1, 65535};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  EXPECT_EQ(t.gap_frames[1], 0);
+  const double last_x_m = (150.3 + 1.7 * 69999) * 1e-3;
+  EXPECT_NEAR(t.positions_m[1](69999, 0), last_x_m, kFloatRel * last_x_m);
+}
+
+TEST(C3d, ExactlyOneBlockOf65535FramesIsNotExtended) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 65535);
+  c.header_last_frame = 65535;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 65535);
+}
+
+TEST(C3d, ParameterBlockCountTooSmallIsBoundedByTheDataStart) {
+  // 60 labels and descriptions fill more than one parameter block; the section header says one block less.
+  const SynthC3d c = moving_markers(kIntel, 0.25, 60, 3);
+  Built b = build(c);
+  const auto blocks = static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]);
+  ASSERT_GE(blocks, 2);
+  b.bytes[b.parameter_begin + 2] = static_cast<char>(blocks - 1);
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels.size(), 60u);
+  EXPECT_EQ(t.labels[59], "M60");
+  EXPECT_NEAR(t.positions_m[59](2, 0), (100.3 + 50.0 * 59 + 1.7 * 2) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings.front(), HasSubstr("past the " + std::to_string(blocks - 1) + " blocks"));
+}
+
+TEST(C3d, ParameterBlockCountTooLargeGivesWayToADataStartAfterTheRecords) {
+  for (int extra : {2, 200}) {  // into the data; past the end of the file
+    const SynthC3d c = moving_markers(kDec, -0.25, 2, 40);
+    Built b = build(c);
+    const auto blocks = static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]);
+    b.bytes[b.parameter_begin + 2] = static_cast<char>(blocks + extra);
+    const MarkerTable t = parse_c3d(b.bytes, kName);
+    ASSERT_EQ(t.frames(), 40) << extra;
+    const double x_m = (150.3 + 1.7 * 39) * 1e-3;
+    EXPECT_NEAR(t.positions_m[1](39, 0), x_m, kFloatRel * x_m) << extra;
+  }
+}
+
+TEST(C3d, FirstFrameZeroIsFrameOneSoTimeStartsAtZero) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 0;  // header 0..4
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.first_frame, 1);
+  EXPECT_DOUBLE_EQ(t.time_s[0], 0.0);
+}
+
+TEST(C3d, ParameterNamesPaddedWithSpacesOrLowercaseAreFound) {
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  const Encoder e(kIntel);
+  c.extra.push_back(float_param(e, "POINT", "long_frames  ", 70000.0f));
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+  for (const auto& w : t.warnings) EXPECT_THAT(w, ::testing::Not(HasSubstr("file's length")));
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Values that are not measurements.
+
+TEST(C3d, NegativeFloatResidualIsAlwaysAGap) {
+  // -65535.0 has low 16 bits 0x0001, but a negative residual marks an invalid sample in any reading.
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.frames[1][0].residual = -65535.0;
+  c.frames[2][0].residual = -0.5;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], 2);
+  EXPECT_TRUE(std::isnan(t.positions_m[0](1, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[0](2, 0)));
+}
+
+TEST(C3d, ImplausibleFloatCoordinateIsAGapWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.frames[3][2].x = 1e9;   // 1000 km in mm
+  c.frames[4][1].z = -3e38;  // near the float limit
+  const MarkerTable t = parse(c);
+  EXPECT_TRUE(std::isnan(t.positions_m[2](3, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[1](4, 2)));
+  EXPECT_EQ(t.gap_frames[2], 1);
+  EXPECT_EQ(t.gap_frames[1], 1);
+  EXPECT_FALSE(std::isnan(t.positions_m[2](2, 0)));
+  bool warned = false;
+  for (const auto& w : t.warnings) warned = warned || w.find("implausible") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(C3d, ImplausibleIntegerCoordinateFromAHugeScaleIsAGap) {
+  // Scale 1e8 mm per count: a count of 1 is already 100 km.
+  SynthC3d c = moving_markers(kIntel, 1e8);
+  for (auto& frame : c.frames) frame[0] = {2e8, 0, 1e8, 1};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.gap_frames[0], t.frames());
+  EXPECT_TRUE(std::isnan(t.positions_m[0](0, 0)));
+  EXPECT_EQ(t.gap_frames[1], 0);  // zeros: valid samples at the origin
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Rate and scale parameters that are unusable while their header copies are fine.
+
+TEST(C3d, ZeroPointRateFallsBackToTheHeaderWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);
+  c.point_rate_param = 0.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_DOUBLE_EQ(t.time_s[1], 0.01);
+}
+
+TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
+  SynthC3d c = moving_markers(kIntel, -0.1);  // header: float storage
+  c.point_scale_param = 0.0f;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "storage"), "float");
+  const double x_m = 100.3e-3;
+  EXPECT_NEAR(t.positions_m[0](0, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3d, AnalogParametersWinOverZeroHeaderWords) {
+  // Header words 3 and 10 say no analog data; ANALOG:USED 3 at 4 samples per frame fills the frames.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 30);
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  c.header_analog = std::pair<long, long>{0, 0};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+  EXPECT_EQ(t.gap_frames[1], 0);
+  EXPECT_NEAR(t.positions_m[1](29, 0), (150.3 + 1.7 * 29) * 1e-3, kHalfQuarterMmCountM);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Labels.
+
+TEST(C3d, Latin1LabelBytesBecomeUtf8) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {"GEN\xC9", "Kn\xE9" "e"};  // Latin-1 E-acute and e-acute, as old Windows writers store them
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "GEN\xC3\x89");
+  EXPECT_EQ(t.labels[1], "Kn\xC3\xA9" "e");
+}
+
+TEST(C3d, Utf8LabelsAreKeptAsTheyAre) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 1);
+  c.labels = {"Kn\xC3\xA9" "e"};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "Kn\xC3\xA9" "e");
+}
+
+TEST(C3d, LowercaseLabelsWithTrailingSpacesAndNuls) {
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {"r.knee", std::string("LASI\0\0", 6)};
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.labels[0], "r.knee");
+  EXPECT_EQ(t.labels[1], "LASI");
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Analog-only files and analog layouts.
+
+TEST(C3d, AnalogOnlyFileHasFramesAndNoPoints) {
+  SynthC3d c;
+  c.scale = 0.0;  // no points to scale
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  c.used = 0;
+  c.frames.assign(7, {});
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 7);
+  EXPECT_TRUE(t.labels.empty());
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+}
+
+TEST(C3d, AnalogFloatSamplesFollowFloatPoints) {
+  SynthC3d c = moving_markers(kMips, -0.5, 2, 6);
+  c.analog_channels = 5;
+  c.analog_per_channel = 3;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 6);
+  const double x_m = (100.3 + 50.0 + 1.7 * 5) * 1e-3;
+  EXPECT_NEAR(t.positions_m[1](5, 0), x_m, kFloatRel * x_m);
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -713,7 +966,17 @@ TEST(C3dBadInput, NegativeFrameCount) {
   SynthC3d c = moving_markers(kIntel, 0.25);
   c.first_frame = 10;
   c.header_last_frame = 5;
+  c.write_frames = false;  // nothing but the header gives a count
   EXPECT_THAT(input_error(build(c).bytes), HasSubstr("byte 6: frame count is negative"));
+}
+
+TEST(C3d, BackwardHeaderRangeGivesWayToPointFrames) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.first_frame = 10;
+  c.header_last_frame = 5;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.first_frame, 10);
 }
 
 TEST(C3dBadInput, UsedMoreThanTheDataHold) {

@@ -43,8 +43,8 @@ constexpr std::uint64_t kMaxFramesWithoutData = std::uint64_t{1} << 20;
 constexpr double kMaxCount = 65535.0;
 /// Largest frame number of the 32-bit TRIAL fields.
 constexpr double kMaxFrameNumber = 4294967295.0;
-/// |floor(residual float)| at or above this cannot be a 16-bit residual word stored as a float; such a sample is
-/// taken as invalid.
+/// floor(residual float) at or above this cannot be a 16-bit residual word stored as a float; such a sample is
+/// taken as invalid (as is a negative float, whatever its low 16 bits).
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
 
 enum class Processor { kIntel, kDec, kMips };
@@ -155,6 +155,7 @@ struct Parameter {
 struct ParameterSection {
   std::uint64_t begin = 0;  // byte offset of the section header
   std::uint64_t end = 0;    // one past the last byte of the last parameter block
+  std::uint64_t records_end = 0;  // one past the last byte of the last record read (names, data, descriptions)
   int blocks = 0;
   std::map<int, std::string> group_names;   // by positive group id
   std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
@@ -173,20 +174,53 @@ std::string trim(std::string_view s) {
   return std::string(s.substr(b, e - b));
 }
 
+/// A label or unit as UTF-8: kept when it is valid UTF-8, else read as ISO 8859-1 (Latin-1, the code page of the
+/// old DOS and Windows writers), one byte per character. `converted` is set when the bytes were re-encoded.
+std::string as_utf8(std::string s, bool& converted) {
+  converted = false;
+  if (find_invalid_utf8(s) == std::string::npos) return s;
+  converted = true;
+  std::string out;
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x80) {
+      out += c;
+    } else {
+      out += static_cast<char>(0xC0 | (u >> 6));
+      out += static_cast<char>(0x80 | (u & 0x3F));
+    }
+  }
+  return out;
+}
+
 /// Walks the chain of groups and parameters (User Guide, "Parameter section"): each record is a signed name
 /// length (negative = locked, 0 = end), a signed id (negative = group, positive = parameter of group |id|), the
 /// name, a 16-bit offset from that offset word to the next record (0 = last), then the group description or the
 /// parameter's type, dimensions, data and description.
+/// `header_data_begin` (header word 9 as a byte offset) bounds the records when the section header's block count
+/// falls short of them: records may then run on to the data, with a warning.
 ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, int blocks,
-                                        std::vector<std::string>& warnings) {
+                                        std::uint64_t header_data_begin, std::vector<std::string>& warnings) {
   ParameterSection section;
   section.begin = begin;
   section.blocks = blocks;
-  section.end = begin + static_cast<std::uint64_t>(blocks) * kBlockBytes;
-  if (section.end > in.size())
-    in.fail(begin + 2,
-            fmt::format("parameter section of {} blocks ends at byte {}, past the end of the file ({} bytes)", blocks,
-                        section.end, in.size()));
+  const std::uint64_t claimed_end = begin + static_cast<std::uint64_t>(blocks) * kBlockBytes;
+  section.end = claimed_end;
+  if (header_data_begin > claimed_end && header_data_begin <= in.size()) section.end = header_data_begin;
+  if (section.end > in.size()) {
+    // A block count past the end of the file: the records are read as far as the file goes (a record cut off
+    // there is an error); the data start must then come after them.
+    warnings.push_back(fmt::format("byte {}: parameter section of {} blocks ends at byte {}, past the end of the file "
+                                   "({} bytes)",
+                                   begin + 2, blocks, claimed_end, in.size()));
+    section.end = in.size();
+  }
+  const auto extent = [&](std::uint64_t description_at) {
+    // The record runs to the end of its description (a length byte, then the text) where that is readable.
+    std::uint64_t e = description_at;
+    if (description_at < section.end) e = description_at + 1 + in.u8(description_at, "description length");
+    section.records_end = std::max(section.records_end, std::min(e, section.end));
+  };
   const auto need_in_section = [&](std::uint64_t at, std::uint64_t n, const char* what) {
     if (at > section.end || n > section.end - at)
       in.fail(at,
@@ -200,13 +234,16 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     if (name_length == 0) break;
     const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
     need_in_section(pos + 2, n + 2, "parameter name and offset");
-    const std::string name = upper(std::string(reinterpret_cast<const char*>(in.ptr(pos + 2)), n));
+    // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
+    const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
     const std::uint64_t offset_at = pos + 2 + n;
     const std::int16_t offset = in.i16(offset_at, "parameter offset");
     const std::uint64_t body = offset_at + 2;
 
+    section.records_end = std::max(section.records_end, body);
     if (id < 0) {
       section.group_names.emplace(-id, name);
+      extent(body);
     } else if (id > 0) {
       need_in_section(body, 2, "parameter type and dimension count");
       Parameter p;
@@ -229,6 +266,7 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
       const int element_bytes = std::abs(p.type);
       if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
         need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
+        extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
         // Parameters may precede their group; the group name is resolved after the whole chain is read.
         const auto key = fmt::format("{}:{}", p.group_id, p.name);
         if (!section.by_key.emplace(key, std::move(p)).second)
@@ -256,6 +294,13 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     if (next <= offset_at) in.fail(offset_at, fmt::format("parameter offset {} does not advance", offset));
     pos = next;
   }
+
+  if (section.records_end > claimed_end)
+    warnings.push_back(fmt::format("byte {}: the parameter records run to byte {}, past the {} blocks the section "
+                                   "header gives; read up to the data start of header word 9",
+                                   begin + 2, section.records_end, blocks));
+  else
+    section.end = std::min(claimed_end, in.size());
 
   // Re-key by group name.
   std::map<std::string, Parameter> by_name;
@@ -416,7 +461,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     table.warnings.push_back(
         fmt::format("parameter section header gives 0 blocks; {} assumed from header word 9", parameter_blocks));
   }
-  const ParameterSection section = read_parameter_section(in, parameter_begin, parameter_blocks, table.warnings);
+  const std::uint64_t header_data_begin =
+      header_data_start >= 1 ? (static_cast<std::uint64_t>(header_data_start) - 1) * kBlockBytes : 0;
+  const ParameterSection section =
+      read_parameter_section(in, parameter_begin, parameter_blocks, header_data_begin, table.warnings);
   const Parameters params(in, section);
   const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
 
@@ -437,10 +485,15 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   double scale = header_scale;
   const Parameter* scale_param = params.find("POINT", "SCALE");
   if (const auto s = params.number(scale_param)) {
-    if (differ(*s, header_scale))
+    if ((*s == 0 || !std::isfinite(*s)) && header_scale != 0 && std::isfinite(header_scale)) {
       table.warnings.push_back(
-          fmt::format("POINT:SCALE is {} but header words 7-8 say {}; POINT:SCALE is used", *s, header_scale));
-    scale = *s;
+          fmt::format("POINT:SCALE is {}, not usable; header words 7-8 ({}) are used", *s, header_scale));
+    } else {
+      if (differ(*s, header_scale))
+        table.warnings.push_back(
+            fmt::format("POINT:SCALE is {} but header words 7-8 say {}; POINT:SCALE is used", *s, header_scale));
+      scale = *s;
+    }
   }
   if (!std::isfinite(scale)) in.fail(position_of(scale_param, 12), fmt::format("point scale is {}", scale));
   const bool float_storage = scale < 0;
@@ -452,10 +505,15 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   double rate_hz = header_rate;
   const Parameter* rate_param = params.find("POINT", "RATE");
   if (const auto r = params.number(rate_param)) {
-    if (differ(*r, header_rate))
+    if (!(*r > 0 && std::isfinite(*r)) && header_rate > 0 && std::isfinite(header_rate)) {
       table.warnings.push_back(
-          fmt::format("POINT:RATE is {} but header words 11-12 say {}; POINT:RATE is used", *r, header_rate));
-    rate_hz = *r;
+          fmt::format("POINT:RATE is {} Hz, not usable; header words 11-12 ({} Hz) are used", *r, header_rate));
+    } else {
+      if (differ(*r, header_rate))
+        table.warnings.push_back(
+            fmt::format("POINT:RATE is {} but header words 11-12 say {}; POINT:RATE is used", *r, header_rate));
+      rate_hz = *r;
+    }
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz))
     in.fail(position_of(rate_param, 20), fmt::format("frame rate is {} Hz; it must be positive", rate_hz));
@@ -464,16 +522,18 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // section starts at the block given by POINT:DATA_START, read as unsigned 16-bit, and that header word 9 is a
   // copy for quick access. Rule: POINT:DATA_START when present and sane (after the parameter section, not past
   // the end of the file), else header word 9 when sane; a disagreement is a warning.
+  // A data start inside the blocks the section header gives, but after the last record, is sane too: the block
+  // count, not the data, is then wrong (warned below).
   const auto data_start_sane = [&](long block) {
     if (block < 1) return false;
     const std::uint64_t at = (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
-    return at >= section.end && at <= in.size();
+    return at >= section.records_end && at > section.begin && at <= in.size();
   };
   const auto data_start_problem = [&](long block, std::uint64_t at_byte) -> void {
     const std::uint64_t at = block < 1 ? 0 : (static_cast<std::uint64_t>(block) - 1) * kBlockBytes;
-    if (at < section.end)
+    if (at < section.records_end || at <= section.begin)
       in.fail(at_byte, fmt::format("data start block {} lies inside the header or parameter section (blocks 1..{})",
-                                   block, section.end / kBlockBytes));
+                                   block, (section.records_end + kBlockBytes - 1) / kBlockBytes));
     in.fail(at_byte,
             fmt::format("data start block {} (byte {}) is past the end of the file ({} bytes)", block, at, in.size()));
   };
@@ -500,6 +560,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (!data_start_sane(header_data_start)) data_start_problem(header_data_start, 16);
   }
   const std::uint64_t data_begin = (static_cast<std::uint64_t>(data_start_block) - 1) * kBlockBytes;
+  if (data_begin < section.end)
+    table.warnings.push_back(fmt::format("data start block {} lies inside the {} blocks the parameter section header "
+                                         "gives, after its last record; the section is taken to end there",
+                                         data_start_block, parameter_blocks));
 
   // Analog samples stored after the points of each frame: ANALOG:USED channels x ANALOG:RATE / POINT:RATE
   // samples (header word 3 holds the product, word 10 the samples per channel).
@@ -555,15 +619,14 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   };
   std::uint64_t frame_bytes = frame_bytes_for(analog_total);
 
-  // Frame range. The guide ("The TRIAL group") proposes that readers use the 32-bit TRIAL:ACTUAL_START_FIELD /
-  // ACTUAL_END_FIELD (two unsigned 16-bit words, least significant first; the guide's page writes the high word
-  // times 65535, a slip for 65536) when present, and header words 4-5 only otherwise. Without TRIAL, the count is
-  // header word 5 - word 4 + 1, unless POINT:LONG_FRAMES or POINT:FRAMES (unsigned int16, or float, which can
-  // exceed 65535) gives a count that fits the data while the header's does not, one beyond 65535 (the guide's
-  // "Maintaining C3D frame count compatibility": such files write the header range as 1..65535), or one whose
-  // data end in the last block of the file while the header's do not.
-  std::int64_t first_frame = header_first;
-  std::int64_t frame_count = header_last - header_first + 1;
+  // Frame count (guide, "Reading the frame count", "Maintaining C3D frame count compatibility", "The TRIAL
+  // group"): POINT:FRAMES (int16 read unsigned, or a float) is the count unless it is 65535; then
+  // POINT:LONG_FRAMES (a float), else the 32-bit TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD range (two unsigned
+  // 16-bit words each, least significant first; the guide's page writes the high word times 65535, a slip for
+  // 65536), gives the longer count. Header words 4-5 are the raw data's range, which editors need not update;
+  // they count only when no parameter does. A preferred count whose frames do not fit the file, or do not end in
+  // its last block while another candidate's do, gives way to that candidate. The first frame number is TRIAL's
+  // start when TRIAL agrees with the count used, else header word 4.
   const auto field32 = [&](const char* name) -> std::optional<std::int64_t> {
     const Parameter* p = params.find("TRIAL", name);
     if (p == nullptr) return std::nullopt;
@@ -578,43 +641,61 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const auto trial_end = field32("ACTUAL_END_FIELD");
   const bool trial_sane = trial_start && trial_end && *trial_start >= 1 && *trial_end >= *trial_start - 1;
   if (trial_start && trial_end && !trial_sane)
-    table.warnings.push_back(
-        fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; header words 4-5 are used",
-                    *trial_start, *trial_end));
-  if (trial_sane) {
-    if ((*trial_start & 0xFFFF) != header_first || (*trial_end & 0xFFFF) != (header_last & 0xFFFF))
-      table.warnings.push_back(fmt::format(
-          "TRIAL:ACTUAL_START_FIELD/END_FIELD give frames {}..{} but header words 4-5 say {}..{}; TRIAL is used",
-          *trial_start, *trial_end, header_first, header_last));
-    first_frame = *trial_start;
-    frame_count = *trial_end - *trial_start + 1;
-  } else {
-    if (frame_count < 0)
-      in.fail(6,
-              fmt::format("frame count is negative: header first frame {}, last frame {}", header_first, header_last));
-    const auto frames_param = [&](const char* name) -> std::optional<std::int64_t> {
-      const auto v = params.number(params.find("POINT", name), 0, true);
-      if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxFrameNumber || *v != std::floor(*v)) return std::nullopt;
-      return static_cast<std::int64_t>(*v);
+    table.warnings.push_back(fmt::format("TRIAL:ACTUAL_START_FIELD/END_FIELD ({}..{}) are not usable; ignored",
+                                         *trial_start, *trial_end));
+  const auto frames_param = [&](const char* name) -> std::optional<std::int64_t> {
+    const auto v = params.number(params.find("POINT", name), 0, true);
+    if (!v || !std::isfinite(*v) || *v < 0 || *v > kMaxFrameNumber || *v != std::floor(*v)) return std::nullopt;
+    return static_cast<std::int64_t>(*v);
+  };
+  struct FrameCount {
+    std::int64_t count;
+    const char* source;
+  };
+  std::vector<FrameCount> counts;  // in the guide's order of preference
+  const auto add_count = [&](std::optional<std::int64_t> n, const char* source) {
+    if (n) counts.push_back({*n, source});
+  };
+  const auto point_frames = frames_param("FRAMES");
+  const auto long_frames = frames_param("LONG_FRAMES");
+  const std::optional<std::int64_t> trial_count =
+      trial_sane ? std::optional<std::int64_t>(*trial_end - *trial_start + 1) : std::nullopt;
+  const std::optional<std::int64_t> header_count =
+      header_last >= header_first - 1 ? std::optional<std::int64_t>(header_last - header_first + 1) : std::nullopt;
+  if (point_frames && *point_frames != static_cast<std::int64_t>(kMaxCount)) add_count(point_frames, "POINT:FRAMES");
+  add_count(long_frames, "POINT:LONG_FRAMES");
+  add_count(trial_count, "TRIAL:ACTUAL_START_FIELD..ACTUAL_END_FIELD");
+  if (point_frames && *point_frames == static_cast<std::int64_t>(kMaxCount)) add_count(point_frames, "POINT:FRAMES");
+  add_count(header_count, "header words 4-5");
+  if (counts.empty())
+    in.fail(6, fmt::format("frame count is negative: header first frame {}, last frame {}, and no POINT:FRAMES, "
+                           "POINT:LONG_FRAMES or TRIAL range gives a count",
+                           header_first, header_last));
+  std::size_t chosen = 0;
+  if (!ends_in_last_block(counts[0].count, frame_bytes)) {
+    const auto first_where = [&](const auto& ok) {
+      for (std::size_t k = 1; k < counts.size(); ++k)
+        if (ok(counts[k].count)) return k;
+      return std::size_t{0};
     };
-    auto param_count = frames_param("LONG_FRAMES");
-    if (!param_count) param_count = frames_param("FRAMES");
-    if (param_count && *param_count != frame_count) {
-      const bool use_param =
-          fits(*param_count, frame_bytes) &&
-          (!fits(frame_count, frame_bytes) ||
-           (ends_in_last_block(*param_count, frame_bytes) && !ends_in_last_block(frame_count, frame_bytes)) ||
-           *param_count > static_cast<std::int64_t>(kMaxCount));
-      table.warnings.push_back(
-          fmt::format("POINT:FRAMES (or LONG_FRAMES) is {} but header words 4-5 give {} frames; "
-                      "{} is used",
-                      *param_count, frame_count, use_param ? "POINT:FRAMES" : "the header"));
-      if (use_param) frame_count = *param_count;
-    }
+    chosen = first_where([&](std::int64_t n) { return ends_in_last_block(n, frame_bytes); });
+    if (chosen == 0 && !fits(counts[0].count, frame_bytes))
+      chosen = first_where([&](std::int64_t n) { return fits(n, frame_bytes); });
   }
-  if (frame_count < 0)
-    in.fail(6, fmt::format("frame count is negative: first frame {}, {} frames", first_frame, frame_count));
-  const auto frames = static_cast<std::uint64_t>(frame_count);
+  std::int64_t frame_count = counts[chosen].count;
+  std::string others;
+  for (const FrameCount& c : counts)
+    if (c.count != frame_count) others += fmt::format("{}{} gives {}", others.empty() ? "" : ", ", c.source, c.count);
+  if (!others.empty())
+    table.warnings.push_back(
+        fmt::format("{} is {} frames but {}; {} is used", counts[chosen].source, frame_count, others,
+                    counts[chosen].source));
+  std::int64_t first_frame = trial_count && *trial_count == frame_count ? *trial_start : header_first;
+  if (first_frame < 1) {
+    // The guide (POINT:FRAMES): "there is no frame zero"; frame 1 keeps the time base from starting before 0 s.
+    table.warnings.push_back(fmt::format("first frame number {} (header word 4); frame 1 assumed", first_frame));
+    first_frame = 1;
+  }
 
   // Analog parameters against header word 3: the header's count is taken when only it fits the file, or only
   // its data end in the file's last block.
@@ -626,6 +707,25 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
+  // Every count saturated at 65535 (the 16-bit limit) while the file holds more frames: a file of more than 65535
+  // frames whose long count is missing or unusable. The file's length gives the count then, less the trailing
+  // frames that are all zero bytes within the last block (the writer's padding, not samples).
+  if (frame_count == static_cast<std::int64_t>(kMaxCount) && frame_bytes > 0 &&
+      data_available / frame_bytes > static_cast<std::uint64_t>(kMaxCount) &&
+      !ends_in_last_block(frame_count, frame_bytes)) {
+    std::uint64_t n = data_available / frame_bytes;
+    const std::uint64_t padding_frames = kBlockBytes / frame_bytes;
+    for (std::uint64_t k = 0; k < padding_frames && n > static_cast<std::uint64_t>(kMaxCount); ++k) {
+      const unsigned char* f = in.ptr(data_begin + (n - 1) * frame_bytes);
+      if (std::any_of(f, f + frame_bytes, [](unsigned char b) { return b != 0; })) break;
+      --n;
+    }
+    table.warnings.push_back(fmt::format("every frame count is 65535 but the file holds {} frames; the file's length "
+                                         "is used",
+                                         n));
+    frame_count = static_cast<std::int64_t>(n);
+  }
+  const auto frames = static_cast<std::uint64_t>(frame_count);
   if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
     in.fail(6, fmt::format("{} frames with no point or analog data", frames));
   if (!fits(frame_count, frame_bytes))
@@ -646,7 +746,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     table.units = "mm";
     if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
-    table.units = unit_strings.front();
+    bool converted = false;
+    table.units = as_utf8(unit_strings.front(), converted);
     const auto m = metres_per_point_unit(table.units);
     if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
     unit_m = *m;
@@ -661,6 +762,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     labels.insert(labels.end(), extra.begin(), extra.end());
   }
   const std::size_t labels_in_file = labels.size();
+  for (std::size_t i = 0; i < labels.size() && i < static_cast<std::size_t>(points); ++i) {
+    bool converted = false;
+    labels[i] = as_utf8(std::move(labels[i]), converted);
+    if (converted)
+      table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
+  }
   if (labels.size() < static_cast<std::size_t>(points))
     table.warnings.push_back(
         fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
@@ -681,7 +788,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
-  // integer and its low 16 bits are read as signed (65535.0 -> -1). The camera mask in the high byte is ignored.
+  // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
+  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
   table.labels = labels;
@@ -689,6 +797,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   table.gap_frames.assign(n_points, 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
+  std::uint64_t implausible = 0;
+  std::string implausible_at;
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
@@ -698,7 +808,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       if (float_storage) {
         for (int c = 0; c < 3; ++c) xyz[c] = static_cast<double>(in.f32_unchecked(s + 4 * c)) * unit_m;
         const double residual = in.f32_unchecked(s + 12);
-        if (!std::isfinite(residual) || std::abs(std::floor(residual)) >= kMaxResidualFloat) {
+        if (!std::isfinite(residual) || residual < 0 || std::floor(residual) >= kMaxResidualFloat) {
           valid = false;
         } else {
           const auto word = static_cast<std::uint16_t>(static_cast<std::int64_t>(std::floor(residual)) & 0xFFFF);
@@ -710,6 +820,14 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           xyz[c] = static_cast<double>(static_cast<std::int16_t>(in.u16_unchecked(s + 2 * c))) * int_to_m;
         valid = static_cast<std::int16_t>(in.u16_unchecked(s + 6)) >= 0;
       }
+      if (valid && !(std::abs(xyz[0]) <= kMaxPlausibleMarkerCoordinateM &&
+                     std::abs(xyz[1]) <= kMaxPlausibleMarkerCoordinateM &&
+                     std::abs(xyz[2]) <= kMaxPlausibleMarkerCoordinateM)) {
+        valid = false;
+        if (implausible++ == 0)
+          implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
+                                       data_begin + f * frame_bytes + p * 4 * word_bytes);
+      }
       auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
       if (valid) {
         row << xyz[0], xyz[1], xyz[2];
@@ -720,6 +838,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  if (implausible > 0)
+    table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
+                                         implausible, kMaxPlausibleMarkerCoordinateM, implausible_at));
   table.rate_hz = rate_hz;
   table.first_frame = static_cast<long>(first_frame);
   table.time_s.resize(n_frames);

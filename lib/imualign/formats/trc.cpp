@@ -39,6 +39,21 @@ std::optional<double> metres_per_file_unit(std::string_view unit) {
   return std::nullopt;
 }
 
+/// The unit of the last printed decimal of a number ("0.017" -> 0.001, "1.5e-2" -> 0.1e-2), or 0 when it has no
+/// decimal point (then read as exact).
+double printed_resolution(std::string_view number) {
+  const std::size_t dot = number.find('.');
+  if (dot == std::string_view::npos) return 0.0;
+  std::size_t end = dot + 1;
+  while (end < number.size() && std::isdigit(static_cast<unsigned char>(number[end]))) ++end;
+  int exponent = 0;
+  if (end < number.size() && (number[end] == 'e' || number[end] == 'E')) {
+    const auto parsed = text::try_parse_number(number.substr(end + 1));
+    if (parsed.ok && std::abs(parsed.value) < 300) exponent = static_cast<int>(parsed.value);
+  }
+  return std::pow(10.0, exponent - static_cast<int>(end - dot - 1));
+}
+
 }  // namespace
 
 MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
@@ -144,10 +159,16 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   for (std::size_t m = 0; m < table.labels.size(); ++m)
     if (first_use.add(table.labels[m], m))
       throw InputError(file, names_line, fmt::format("duplicated marker name '{}'", text::escaped(table.labels[m])));
-  const std::size_t markers = table.labels.size();
-  if (static_cast<long>(markers) != header_markers)
-    table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}; using {}",
-                                         header_markers, markers, markers));
+  // NumMarkers above the names: rows may hold that many triplets (the data win); the unnamed ones are named
+  // Marker<k> (k = their 1-based column triplet) and kept only when some row holds them.
+  const std::size_t named = table.labels.size();
+  const std::size_t markers =
+      std::max(named, std::min(static_cast<std::size_t>(header_markers), text::kMaxColumns / 3));
+  for (std::size_t m = named; m < markers; ++m) {
+    std::string name = fmt::format("Marker{}", m + 1);
+    while (first_use.add(name, m)) name += "_";
+    table.labels.push_back(name);
+  }
 
   // Line 5: "<TAB><TAB>X1<TAB>Y1<TAB>Z1...".
   next_header_line("X1/Y1/Z1");
@@ -159,13 +180,16 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   }
 
   // Data rows.
-  std::vector<std::vector<double>> xyz(markers);  // per marker, 3 per frame
+  std::vector<std::vector<double>> xyz(named);  // per marker, 3 per frame; grows to `markers` as rows need
   std::vector<double> times;
-  std::vector<long> gaps(markers, 0);
+  std::vector<long> gaps(named, 0);
   const double max_cells = 4.0 * static_cast<double>(text.size()) + kMaxGapCellsBeyondText;
   long previous_frame = 0, last_row_line = 0;
   bool last_row_short = false;
   bool frames_consecutive = true;
+  bool frames_increasing = true;
+  long implausible = 0, first_implausible_line = 0;
+  std::string_view last_time_field;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
@@ -177,29 +201,45 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
           file, line.number,
           fmt::format("column 'Frame#': expected a whole number, found '{}'", text::escaped(text::trim(fields[0]))));
     const double t = text::parse_number(fields[1], file, line.number, "Time", false);
+    last_time_field = text::trim(fields[1]);
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
     if (last > 2 + 3 * markers)
-      throw InputError(
-          file, line.number,
-          fmt::format("{} coordinate fields for {} markers named on line {}", last - 2, markers, names_line));
-    if (static_cast<double>(times.size() + 1) * static_cast<double>(markers) > max_cells)
+      throw InputError(file, line.number,
+                       fmt::format("{} coordinate fields for {} markers ({} named on line {}, NumMarkers {})",
+                                   last - 2, markers, named, names_line, header_markers));
+    if (const std::size_t triplets = (last - 2 + 2) / 3; triplets > xyz.size()) {
+      // Markers beyond the names (NumMarkers allows them): gaps in the rows before this one.
+      for (std::size_t m = xyz.size(); m < triplets; ++m) {
+        xyz.emplace_back(3 * times.size(), kNaN);
+        gaps.push_back(static_cast<long>(times.size()));
+      }
+    }
+    const std::size_t active = xyz.size();
+    if (static_cast<double>(times.size() + 1) * static_cast<double>(active) > max_cells)
       throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
     last_row_line = line.number;
-    last_row_short = last < 2 + 3 * markers;
+    last_row_short = last < 2 + 3 * active;
     if (times.empty())
       table.first_frame = static_cast<long>(frame);
     else if (static_cast<long>(frame) != previous_frame + 1)
       frames_consecutive = false;
+    if (!times.empty() && !(static_cast<long>(frame) > previous_frame)) frames_increasing = false;
     previous_frame = static_cast<long>(frame);
     times.push_back(t);
-    for (std::size_t m = 0; m < markers; ++m) {
+    for (std::size_t m = 0; m < active; ++m) {
       double p[3];
       bool gap = false;
       for (std::size_t a = 0; a < 3; ++a) {
         const std::size_t c = 2 + 3 * m + a;
         p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true) : kNaN;
         gap |= std::isnan(p[a]);
+      }
+      if (!gap && !(std::abs(p[0] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
+                    std::abs(p[1] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
+                    std::abs(p[2] * *scale) <= kMaxPlausibleMarkerCoordinateM)) {
+        gap = true;
+        if (implausible++ == 0) first_implausible_line = line.number;
       }
       auto& v = xyz[m];
       for (std::size_t a = 0; a < 3; ++a) v.push_back(gap ? kNaN : p[a] * *scale);
@@ -215,10 +255,17 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
         file, last_row_line,
         fmt::format("file ends inside a data row (NumFrames {} but {} rows): truncated?", header_frames, times.size()));
 
+  const std::size_t kept = xyz.size();
+  table.labels.resize(kept);
+  if (static_cast<long>(kept) != header_markers || kept != named)
+    table.warnings.push_back(fmt::format("header says NumMarkers {}, the marker-name line has {}{}; using {}",
+                                         header_markers, named,
+                                         kept > named ? fmt::format(", the data rows {}", kept) : std::string(),
+                                         kept));
   const long frames = static_cast<long>(times.size());
   table.time_s = Eigen::Map<const Eigen::VectorXd>(times.data(), frames);
-  table.positions_m.reserve(markers);
-  for (std::size_t m = 0; m < markers; ++m)
+  table.positions_m.reserve(kept);
+  for (std::size_t m = 0; m < kept; ++m)
     table.positions_m.push_back(Eigen::Map<const Series3>(xyz[m].data(), frames, 3));
   table.gap_frames = gaps;
   table.rate_hz = header_rate_hz;
@@ -230,8 +277,20 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     if (!(span > 0.0)) {
       table.warnings.push_back("Time column does not increase; DataRate from the header kept");
     } else {
-      const double data_rate = static_cast<double>(frames - 1) / span;
-      if (std::abs(data_rate - header_rate_hz) > kHeaderRateAgreementRelative * header_rate_hz) {
+      // Rows may skip frames (a frame not exported): when Frame# increases, the frames it spans give the rate.
+      const double row_rate = static_cast<double>(frames - 1) / span;
+      const double frame_rate =
+          frames_increasing ? static_cast<double>(previous_frame - table.first_frame) / span : row_rate;
+      // The span is known to the printed decimals of the last time (0.017 for 1/60 s): to half a unit of the last
+      // decimal when the first time is exact (0, as writers start), which the header's span must match.
+      const double time_resolution = 0.5 * printed_resolution(last_time_field);
+      const auto agrees = [&](double r) {
+        const double header_span = span * r / header_rate_hz;
+        return std::abs(r - header_rate_hz) <= kHeaderRateAgreementRelative * header_rate_hz ||
+               std::abs(header_span - span) <= time_resolution;
+      };
+      const double data_rate = frame_rate;
+      if (!agrees(row_rate) && !agrees(frame_rate)) {
         table.warnings.push_back(
             fmt::format("header says DataRate {} Hz, the Time column gives {:.6g} Hz; using {:.6g}", header_rate_hz,
                         data_rate, data_rate));
@@ -245,6 +304,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       }
   }
   if (!frames_consecutive) table.warnings.push_back("Frame# numbers are not consecutive");
+  if (implausible > 0)
+    table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first "
+                                         "on line {}",
+                                         implausible, kMaxPlausibleMarkerCoordinateM, first_implausible_line));
   return table;
 }
 
