@@ -195,8 +195,9 @@ bool has_warning(const MarkerTable& t, const std::string& fragment) {
   return false;
 }
 
-TEST(Trc, DroppedFramesDoNotChangeTheRate) {
-  // Frame 4 was not exported: five rows over frames 1..6 at 100 Hz. (rows - 1) / span would say 80 Hz.
+TEST(Trc, DroppedFramesAreGapRowsAndDoNotChangeTheRate) {
+  // Frame 4 was not exported: five rows over frames 1..6 at 100 Hz. (rows - 1) / span would say 80 Hz, and without a
+  // row for frame 4 every later row would pair with the wrong IMU sample.
   const MarkerTable t = parse_trc(header("mm", "6") +
                                       "1\t0.00\t1\t2\t3\t4\t5\t6\n"
                                       "2\t0.01\t1\t2\t3\t4\t5\t6\n"
@@ -205,7 +206,30 @@ TEST(Trc, DroppedFramesDoNotChangeTheRate) {
                                       "6\t0.05\t1\t2\t3\t4\t5\t6\n",
                                   "a.trc");
   EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
-  EXPECT_NEAR(t.time_s[3], 0.04, kExact);
+  ASSERT_EQ(t.frames(), 6);
+  EXPECT_NEAR(t.time_s[3], 0.03, kExact);  // the missing frame, halfway between its neighbours
+  EXPECT_NEAR(t.time_s[4], 0.04, kExact);
+  for (std::size_t m = 0; m < 2; ++m) {
+    EXPECT_TRUE(t.positions_m[m].row(3).array().isNaN().all()) << "marker " << m;
+    EXPECT_EQ(t.gap_frames[m], 1);
+    EXPECT_DOUBLE_EQ(t.positions_m[m](4, 0), 0.001 * (1 + 3 * static_cast<double>(m)));
+  }
+  EXPECT_TRUE(has_warning(t, "1 frames missing from Frame# (not exported) inserted as gaps"));
+  EXPECT_FALSE(has_warning(t, "not consecutive"));
+}
+
+TEST(Trc, AFrameNumberThatJumpsPastWhatTheFileCouldHoldIsRefused) {
+  EXPECT_THROW(parse_trc(header() + "1\t0.00\t1\t2\t3\t4\t5\t6\n2000000000\t0.01\t1\t2\t3\t4\t5\t6\n", "a.trc"),
+               InputError);
+}
+
+TEST(Trc, RepeatedOrDecreasingFrameNumbersAreWarnedOfAndInsertNothing) {
+  const MarkerTable t = parse_trc(header() +
+                                      "1\t0.00\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.01\t1\t2\t3\t4\t5\t6\n"
+                                      "2\t0.02\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_EQ(t.frames(), 3);
   EXPECT_TRUE(has_warning(t, "not consecutive"));
 }
 

@@ -189,6 +189,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   bool frames_consecutive = true;
   bool frames_increasing = true;
   long implausible = 0, first_implausible_line = 0;
+  long skipped_frames = 0, first_skip_line = 0;
   std::string_view last_time_field;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
@@ -220,10 +221,32 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       throw InputError(file, line.number, "more frames x markers than a file of this size can hold");
     last_row_line = line.number;
     last_row_short = last < 2 + 3 * active;
-    if (times.empty())
+    if (times.empty()) {
       table.first_frame = static_cast<long>(frame);
-    else if (static_cast<long>(frame) != previous_frame + 1)
+    } else if (static_cast<long>(frame) > previous_frame + 1 && frames_increasing) {
+      // Frames not exported (Frame# jumps): one gap row per missing frame, so that row i stays frame
+      // first_frame + i for the study's frame-to-sample pairing, not a silent shift; their times lie evenly
+      // between the two rows'.
+      const long missing = static_cast<long>(frame) - previous_frame - 1;
+      if (static_cast<double>(times.size() + 1 + static_cast<std::size_t>(missing)) * static_cast<double>(active) >
+          max_cells)
+        throw InputError(file, line.number,
+                         fmt::format("Frame# jumps from {} to {}: more frames missing than a file of this size can "
+                                     "plausibly leave out",
+                                     previous_frame, static_cast<long>(frame)));
+      const double before = times.back();
+      for (long k = 1; k <= missing; ++k) {
+        times.push_back(before + (t - before) * static_cast<double>(k) / static_cast<double>(missing + 1));
+        for (std::size_t m = 0; m < active; ++m) {
+          for (int a = 0; a < 3; ++a) xyz[m].push_back(kNaN);
+          ++gaps[m];
+        }
+      }
+      if (skipped_frames == 0) first_skip_line = line.number;
+      skipped_frames += missing;
+    } else if (static_cast<long>(frame) != previous_frame + 1) {
       frames_consecutive = false;
+    }
     if (!times.empty() && !(static_cast<long>(frame) > previous_frame)) frames_increasing = false;
     previous_frame = static_cast<long>(frame);
     times.push_back(t);
@@ -304,6 +327,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       }
   }
   if (!frames_consecutive) table.warnings.push_back("Frame# numbers are not consecutive");
+  if (skipped_frames > 0)
+    table.warnings.push_back(fmt::format("{} frames missing from Frame# (not exported) inserted as gaps; the first "
+                                         "jump before line {}",
+                                         skipped_frames, first_skip_line));
   if (implausible > 0)
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first "
                                          "on line {}",
