@@ -236,6 +236,29 @@ TEST_F(ForeignStudyTest, WhatAReaderWarnsOfIsPrintedByCheckAndRunAndKeptInRunJso
   EXPECT_THAT(quiet.err, ::testing::Not(::testing::HasSubstr("warning")));
 }
 
+TEST_F(ForeignStudyTest, AMarkerBeyondAnyCaptureVolumeInALabFileFollowsTheStudysLimits) {
+  use_lab_files(false, 0);
+  // T01's first cluster marker at 10^12 mm in one frame (the TRC reader reads it as a gap and says so): the study's
+  // default limits make it an error naming the file and the line, `on_implausible: gap` a counted gap.
+  testing::edit_file(lab_.path(), "trials/T01/markers.trc", [](std::string& t) {
+    std::size_t row = 0;
+    for (int line = 0; line < 6 + 20; ++line) row = t.find('\n', row) + 1;  // header, blank line, 20 rows
+    const std::size_t x = t.find('\t', t.find('\t', row) + 1) + 1;      // after Frame# and Time
+    t.replace(x, t.find('\t', x) - x, "1e12");
+  });
+  const auto refused = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.err, ::testing::HasSubstr("trials/T01/markers.trc"));
+  EXPECT_THAT(refused.err, ::testing::HasSubstr("1 cluster-marker samples with a coordinate beyond 10000 m, the first "
+                                                "at line 27"));
+  EXPECT_FALSE(fs::exists(lab_.path() / "results"));
+  testing::replace_text(lab_.path(), "study.yaml", "trials:\n", "limits: {on_implausible: gap}\ntrials:\n");
+  const auto r = testing::run_imualign("-q run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(testing::read_text(lab_.path() / "results" / "run.json"),
+              ::testing::HasSubstr("\"implausible_marker_samples\": 1"));
+}
+
 TEST_F(ForeignStudyTest, XsensFilesThatShareNoPacketAreRefusedNamingTheTrial) {
   use_lab_files(false, 0);
   const fs::path tibia = lab_.path() / "trials" / "T01" / "MT_tibia_00B4227D.txt";

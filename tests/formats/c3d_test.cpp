@@ -810,6 +810,12 @@ TEST(C3d, ImplausibleFloatCoordinateIsAGapWithAWarning) {
   bool warned = false;
   for (const auto& w : t.warnings) warned = warned || w.find("implausible") != std::string::npos;
   EXPECT_TRUE(warned);
+  // Counted per label, for the study's limits.on_implausible (error by default) to judge.
+  ASSERT_EQ(t.implausible_frames.size(), t.labels.size());
+  EXPECT_EQ(t.implausible_frames[1], 1);
+  EXPECT_EQ(t.implausible_frames[2], 1);
+  EXPECT_EQ(t.implausible_frames[0], 0);
+  EXPECT_NE(t.first_implausible.find("frame 4"), std::string::npos) << t.first_implausible;
 }
 
 TEST(C3d, ImplausibleIntegerCoordinateFromAHugeScaleIsAGap) {

@@ -245,6 +245,8 @@ TEST(Trc, ImplausibleCoordinateIsAGapWithAWarning) {
   EXPECT_NEAR(t.positions_m[1](1, 0), 4e-3, kExact);
   EXPECT_TRUE(has_warning(t, "implausible"));
   EXPECT_TRUE(has_warning(t, "line 8"));
+  EXPECT_EQ(t.implausible_frames, (std::vector<long>{1, 1}));  // for the study's limits.on_implausible
+  EXPECT_EQ(t.first_implausible, "line 8");
 }
 
 TEST(Trc, Utf8BomCrLfAndLastLineWithoutNewline) {

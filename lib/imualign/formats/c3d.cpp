@@ -827,6 +827,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
         if (implausible++ == 0)
           implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
                                        data_begin + f * frame_bytes + p * 4 * word_bytes);
+        if (table.implausible_frames.empty()) table.implausible_frames.assign(table.positions_m.size(), 0);
+        ++table.implausible_frames[p];
       }
       auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
       if (valid) {
@@ -838,9 +840,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
-  if (implausible > 0)
+  if (implausible > 0) {
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
                                          implausible, kMaxPlausibleMarkerCoordinateM, implausible_at));
+    table.first_implausible = implausible_at;
+  }
   table.rate_hz = rate_hz;
   table.first_frame = static_cast<long>(first_frame);
   table.time_s.resize(n_frames);

@@ -25,6 +25,10 @@ struct MarkerTable {
   std::vector<std::string> labels;        ///< marker names as in the file, trimmed
   std::vector<Series3> positions_m;       ///< one per label, frames x 3, metres; NaN rows are gaps
   std::vector<long> gap_frames;           ///< per label: frames that are gaps
+  /// Per label: of those gaps, the frames with a coordinate beyond kMaxPlausibleMarkerCoordinateM, which the file
+  /// flagged valid (empty when the reader found none). A study reads them by its own `limits.on_implausible`.
+  std::vector<long> implausible_frames;
+  std::string first_implausible;          ///< where the first of them is ("line 12", "point 3 ('RTH1'), frame 5, byte ...")
   std::string units;                      ///< the file's length unit as written ("mm", "m", ...)
   /// Format-specific facts for `imualign check FILE` (e.g. {"processor", "Intel"}, {"storage", "float"}).
   std::vector<std::pair<std::string, std::string>> info;

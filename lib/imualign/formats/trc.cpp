@@ -189,6 +189,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   bool frames_consecutive = true;
   bool frames_increasing = true;
   long implausible = 0, first_implausible_line = 0;
+  std::vector<long> implausible_of;  // per marker, once one is found
   long skipped_frames = 0, first_skip_line = 0;
   std::string_view last_time_field;
   while (reader.next(line)) {
@@ -263,6 +264,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
                     std::abs(p[2] * *scale) <= kMaxPlausibleMarkerCoordinateM)) {
         gap = true;
         if (implausible++ == 0) first_implausible_line = line.number;
+        if (implausible_of.size() < active) implausible_of.resize(active, 0);
+        ++implausible_of[m];
       }
       auto& v = xyz[m];
       for (std::size_t a = 0; a < 3; ++a) v.push_back(gap ? kNaN : p[a] * *scale);
@@ -331,6 +334,11 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     table.warnings.push_back(fmt::format("{} frames missing from Frame# (not exported) inserted as gaps; the first "
                                          "jump before line {}",
                                          skipped_frames, first_skip_line));
+  if (implausible > 0) {
+    implausible_of.resize(kept, 0);
+    table.implausible_frames = implausible_of;
+    table.first_implausible = fmt::format("line {}", first_implausible_line);
+  }
   if (implausible > 0)
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first "
                                          "on line {}",

@@ -822,6 +822,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                               trial_what, sync.mode == SyncMode::offset ? "offset_s" : "estimate"));
 
     TrialInventory inventory;
+    int reader_implausible_markers = 0;  // cluster-marker samples a lab file's reader found implausible
     // An IMU file of the study format is read as its table; one of another format as the reader's recording,
     // converted once both are read (two such files are paired first: formats/imu_pairing.h).
     std::optional<ImuTable> femur_recording, tibia_recording;
@@ -906,6 +907,21 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
         entry.warnings = recording.warnings;
         inventory.files.push_back(entry);
       }
+      // Coordinates the reader found beyond any capture volume (formats/marker_table.h) are judged by the study's
+      // own limits.on_implausible, like every other implausible value: an error by default, else counted gaps.
+      if (!recording.implausible_frames.empty()) {
+        long implausible = 0;
+        for (int label : cluster_label_indices(recording, marker_names, file_labels))
+          implausible += recording.implausible_frames[static_cast<std::size_t>(label)];
+        if (implausible > 0 && loaded.limits.on_implausible == OnImplausible::error)
+          throw InputError(markers_display, 0,
+                           fmt::format("{}: {} cluster-marker samples with a coordinate beyond {:g} m, the first at {}: "
+                                       "not a position (a corrupt value, or a wrong scale or unit); set "
+                                       "limits.on_implausible: gap to read them as gaps",
+                                       trial_what, implausible, kMaxPlausibleMarkerCoordinateM,
+                                       recording.first_implausible));
+        reader_implausible_markers = static_cast<int>(implausible);
+      }
       if (sync.mode == SyncMode::estimate) {
         // The gyroscopes in rad/s, an implausible sample unknown (whether it later is an error or a gap).
         const auto gyroscope = [&](const CsvTable& imu, const FileSpec& spec) {
@@ -970,7 +986,8 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                       lim.accelerometer_m_s2 / kStandardGravity_m_s2, "g");
     }
     if (optical)
-      inventory.implausible_marker_samples = check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
+      inventory.implausible_marker_samples = reader_implausible_markers +
+                                             check_range(markers, columns.column, markers_to_m, lim.marker_m, lim,
                                                          "marker coordinate", "m", "markers_m", lim.marker_m, "m");
     inventory.formats =
         femur_spec.format + ", " + tibia_spec.format + ", " + (optical ? markers_spec.format : std::string("none"));
