@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <sstream>
 
 #include "support/command.h"
@@ -43,6 +44,24 @@ TEST(Convert, C3dIntegerAndFloatStorageGiveTheSameCsv) {
     }
   EXPECT_GT(gaps, 0) << "about 1.9 % of the samples are invalid: empty fields, never zeros";
   EXPECT_LT(largest, kIntVsFloatMm);
+}
+
+TEST(Convert, MarkerLabelsWithACommaOrAQuoteAreQuotedInTheCsvHeader) {
+  testing::TempDir dir("convert-labels");
+  const fs::path trc = dir.path() / "labels.trc";
+  std::ofstream(trc) << "PathFileType\t4\t(X/Y/Z)\tlabels.trc\n"
+                        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\t"
+                        "OrigNumFrames\n100\t100\t2\t2\tmm\t100\t1\t2\n"
+                        "Frame#\tTime\tR,KNE\t\t\tsay \"hi\"\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n"
+                        "1\t0\t1\t2\t3\t4\t5\t6\n2\t0.01\t1\t2\t3\t4\t5\t6\n";
+  const fs::path out = dir.path() / "labels.csv";
+  const auto r = testing::run_imualign("-q convert '" + trc.string() + "' '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string csv = testing::read_text(out);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "time_s,\"R,KNE_x\",\"R,KNE_y\",\"R,KNE_z\",\"say \"\"hi\"\"_x\",\"say \"\"hi\"\"_y\","
+            "\"say \"\"hi\"\"_z\"");
+  EXPECT_THAT(csv, HasSubstr("\n0,1,2,3,4,5,6\n"));
 }
 
 TEST(Convert, XsensWithAndWithoutGyroscope) {

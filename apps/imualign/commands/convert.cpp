@@ -12,6 +12,7 @@
 #include "imualign/core/error.h"
 #include "imualign/formats/registry.h"
 #include "imualign/io/tables/atomic_output.h"
+#include "imualign/io/tables/csv.h"
 
 namespace imualign::cli {
 namespace {
@@ -32,7 +33,10 @@ void append_number(std::string& s, double v, const char* spec) {
 
 std::string marker_csv(const MarkerTable& t) {
   std::string s = "time_s";
-  for (const std::string& label : t.labels) s += fmt::format(",{0}_x,{0}_y,{0}_z", label);
+  // A label may hold a comma or a quote (TRC names are tab-separated, C3D's are free text): quoted per RFC 4180,
+  // as the study CSV reader reads them.
+  for (const std::string& label : t.labels)
+    for (const char* axis : {"_x", "_y", "_z"}) s += "," + csv_field(label + axis);
   s += '\n';
   for (long f = 0; f < t.frames(); ++f) {
     s += fmt::format("{:.10g}", t.time_s[f]);
