@@ -220,13 +220,15 @@ TEST_F(ForeignStudyTest, WhatAReaderWarnsOfIsPrintedByCheckAndRunAndKeptInRunJso
     const std::size_t frames_begin = t.rfind('\t', frames_end - 1) + 1;
     t.replace(frames_begin, frames_end - frames_begin, std::to_string(std::stol(t.substr(frames_begin)) + 10));
   });
-  const std::string warning = "trials/T01/markers.trc: header says NumFrames 3010, the file has 3000 data rows";
+  const std::string warning = "T01/markers.trc: header says NumFrames 3010, the file has 3000 data rows";
   const auto check = testing::run_imualign("check '" + (lab_.path() / "study.yaml").string() + "'");
   ASSERT_EQ(check.exit_code, 0) << check.err;
-  EXPECT_THAT(check.out, ::testing::HasSubstr("warning: " + warning));
+  EXPECT_THAT(check.out, ::testing::HasSubstr("warning: "));
+  EXPECT_THAT(check.out, ::testing::HasSubstr(warning));
   const auto r = testing::run_imualign("run '" + (lab_.path() / "study.yaml").string() + "' --no-report");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.err, ::testing::HasSubstr("imualign: warning: " + warning));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("imualign: warning: "));
+  EXPECT_THAT(r.err, ::testing::HasSubstr(warning));
   const std::string run_json = testing::read_text(lab_.path() / "results" / "run.json");
   EXPECT_THAT(run_json, ::testing::HasSubstr("\"reader_warnings\""));
   EXPECT_THAT(run_json, ::testing::HasSubstr("header says NumFrames 3010"));

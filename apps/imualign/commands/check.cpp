@@ -160,8 +160,8 @@ void print_inventory(const LoadedStudy& loaded) {
                    f.gaps ? fmt::format(", {} {}", f.gaps, f.role == "markers" ? "gap frames" : "dropped samples")
                           : "");
       for (const FileInventory& f : inv.files)
-        for (const std::string& w : f.warnings)
-          fmt::print("{:<10} warning: {}: {}\n", "", escape_for_terminal(f.file), escape_for_terminal(w));
+        for (const std::string& warning : f.warnings)
+          fmt::print("{:<10} warning: {}: {}\n", "", escape_for_terminal(f.file), escape_for_terminal(warning));
       if (!inv.imu_pairing.empty()) fmt::print("{:<10} IMUs {}\n", "", inv.imu_pairing);
       fmt::print("{:<10} sync {}{}\n", "", inv.sync,
                  inv.trimmed_samples ? fmt::format("; {} samples past the common span dropped", inv.trimmed_samples)

@@ -828,7 +828,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
     std::optional<ImuTable> femur_recording, tibia_recording;
     const auto read_imu = [&](const fs::path& path, const FileSpec& spec, const char* role,
                               std::optional<ImuTable>& recording) {
-      FileInventory entry{role, spec.display, spec.format, study.sample_rate_hz, 0.0, "gyr, acc", 0};
+      FileInventory entry{role, spec.display, spec.format, study.sample_rate_hz, 0.0, "gyr, acc", 0, {}};
       if (spec.format == "csv") {
         CsvTable table;
         if (std::optional<CsvPrefetch::Imu> read = prefetch.take_imu(path, spec.display)) {
@@ -891,14 +891,14 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       }
       inventory.files.push_back({"markers", markers_display, "csv", study.sample_rate_hz,
                                  static_cast<double>(markers.rows) / study.sample_rate_hz,
-                                 fmt::format("{} cluster markers", marker_names.size()), 0});
+                                 fmt::format("{} cluster markers", marker_names.size()), 0, {}});
     } else {
       std::vector<double> imu_time(femur.rows);
       for (std::size_t r = 0; r < femur.rows; ++r) imu_time[r] = femur.at(r, 0);
       const MarkerTable recording =
           read_marker_recording(RecordingRequest{source.markers, markers_display, markers_spec.format, "", 0.0});
       {
-        FileInventory entry{"markers", markers_display, markers_spec.format, recording.rate_hz, 0.0, "", 0};
+        FileInventory entry{"markers", markers_display, markers_spec.format, recording.rate_hz, 0.0, "", 0, {}};
         entry.duration_s = recording.rate_hz > 0.0 ? static_cast<double>(recording.frames()) / recording.rate_hz : 0.0;
         for (int label : cluster_label_indices(recording, marker_names, file_labels))
           entry.gaps += recording.gap_frames[static_cast<std::size_t>(label)];
