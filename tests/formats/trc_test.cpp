@@ -215,6 +215,7 @@ TEST(Trc, DroppedFramesAreGapRowsAndDoNotChangeTheRate) {
     EXPECT_DOUBLE_EQ(t.positions_m[m](4, 0), 0.001 * (1 + 3 * static_cast<double>(m)));
   }
   EXPECT_TRUE(has_warning(t, "1 frames missing from Frame# (not exported) inserted as gaps"));
+  EXPECT_FALSE(has_warning(t, "header says NumFrames"));  // 6, as the header says, of which 5 are rows
   EXPECT_FALSE(has_warning(t, "not consecutive"));
 }
 

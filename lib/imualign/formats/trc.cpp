@@ -297,7 +297,12 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   table.rate_hz = header_rate_hz;
   if (frames != header_frames)
     table.warnings.push_back(
-        fmt::format("header says NumFrames {}, the file has {} data rows; using {}", header_frames, frames, frames));
+        skipped_frames > 0
+            ? fmt::format("header says NumFrames {}, the file has {} data rows over {} frames ({} not exported); "
+                          "using {}",
+                          header_frames, frames - skipped_frames, frames, skipped_frames, frames)
+            : fmt::format("header says NumFrames {}, the file has {} data rows; using {}", header_frames, frames,
+                          frames));
   if (frames >= 2) {
     const double span = times.back() - times.front();
     if (!(span > 0.0)) {
