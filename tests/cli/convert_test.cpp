@@ -93,12 +93,33 @@ TEST(CheckFile, InventoryOfOneRecording) {
   EXPECT_THAT(r.out, HasSubstr("DEC"));
   EXPECT_THAT(r.out, HasSubstr("frames                 142"));
   IMUALIGN_REAL_DATA_OR_SKIP(apdm, "apdm/opensim-tests/apdm_format7.csv");
+  // Six sensors: the inventory of each, as a study would read it.
   r = testing::run_imualign("check '" + apdm.string() + "'");
-  EXPECT_EQ(r.exit_code, 2) << "six sensors: one must be chosen";
-  EXPECT_THAT(r.err, HasSubstr("Right Ankle (5778)"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("apdm export with 6 sensors"));
+  for (const char* sensor : {"Lumbar", "Right Ankle", "Left Ankle", "Left Foot", "Chest", "Right Foot"})
+    EXPECT_THAT(r.out, HasSubstr(std::string("apdm IMU sensor ") + sensor + "\n"));
   r = testing::run_imualign("check '" + apdm.string() + "' --sensor 'Right Ankle'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("apdm IMU"));
+  EXPECT_THAT(r.out, HasSubstr("apdm IMU sensor Right Ankle"));
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("sensor Lumbar\n")));
+  r = testing::run_imualign("check '" + apdm.string() + "' --sensor 'Knee'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("Right Ankle (5778)"));
+  // An STO/MOT table: its header, rows, rate and columns, and whether a study can read its columns as IMUs.
+  IMUALIGN_REAL_DATA_OR_SKIP(quats, "sto/opensim/orientation_quats.sto");
+  r = testing::run_imualign("check '" + quats.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("sto table (version 3 header)"));
+  EXPECT_THAT(r.out, HasSubstr("rows                   6 "));
+  EXPECT_THAT(r.out, HasSubstr("7 columns (orientations"));
+  EXPECT_THAT(r.out, HasSubstr("    femur_r_imu\n"));
+  IMUALIGN_REAL_DATA_OR_SKIP(ik, "sto/opensim/leg69_IK_swing.mot");
+  r = testing::run_imualign("check '" + ik.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("angles in degrees"));
+  EXPECT_THAT(r.out, HasSubstr("32 columns (not IMU orientations"));
+  EXPECT_THAT(r.out, HasSubstr("    knee_angle_r\n"));
 }
 
 }  // namespace

@@ -8,7 +8,10 @@
 #include "commands/command.h"
 #include "imualign/core/error.h"
 #include "imualign/core/text.h"
+#include "imualign/core/file_read.h"
+#include "imualign/formats/apdm.h"
 #include "imualign/formats/registry.h"
+#include "imualign/formats/sto.h"
 #include "imualign/io/study/study_reader.h"
 #include "imualign/pipeline/window_selection.h"
 
@@ -49,15 +52,53 @@ int check_file(const CheckOptions& o) {
       fmt::print("    {:<20} {}\n", t.labels[i], i < t.gap_frames.size() ? t.gap_frames[i] : 0);
     return kSuccess;
   }
-  const ImuTable t = read_imu_recording(request);
-  fmt::print("{}: {} IMU{}\n", o.study, request.format, t.sensor.empty() ? "" : " sensor " + t.sensor);
-  fmt::print("  {:<22} {} Hz ({})\n  {:<22} {}\n  {:<22} {}\n", "rate", t.rate_hz,
-             t.rate_source.empty() ? "none in the file: the study's sample_rate_hz is used" : "from " + t.rate_source,
-             "samples", t.samples(), "dropped samples", t.dropped_samples);
-  fmt::print("  {:<22} gyroscope {}, accelerometer {}, magnetometer {}, orientation {}\n", "channels",
-             t.gyr_rad_s.rows() ? "yes (rad/s)" : "no", t.acc_m_s2.rows() ? "yes (m/s^2)" : "no", t.mag.rows() ? "yes" : "no",
-             t.global_from_sensor.empty() ? "no" : "yes");
-  print_facts(t.info, t.warnings);
+  if (request.format == "sto" && o.sensor.empty()) {
+    // A table, not one sensor: what it holds, and which columns a study can name as a sensor.
+    const StoTable t = parse_sto(read_file_bytes(request.path, o.study).view(), o.study);
+    fmt::print("{}: sto table ({} header{})\n", o.study, t.header_form, t.name.empty() ? "" : ", name " + t.name);
+    fmt::print("  {:<22} {}{}\n  {:<22} {} ({:.3f} s from {:.3f} s)\n", "data type", t.data_type,
+               t.in_degrees ? ", angles in degrees" : "", "rows", t.rows(),
+               t.rows() > 0 ? t.time_s[t.rows() - 1] - t.time_s[0] : 0.0, t.rows() > 0 ? t.time_s[0] : 0.0);
+    fmt::print("  {:<22} {}\n", "rate",
+               t.rate_hz > 0.0 ? fmt::format("{:g} Hz (from {})", t.rate_hz, t.rate_source) : std::string("unknown"));
+    print_facts(t.header, t.warnings);
+    fmt::print("  {} columns{}:\n", t.columns.size(),
+               t.components == 4 ? " (orientations: each can be a study's IMU file with `sensor: <column>`)"
+                                 : " (not IMU orientations: a study reads only DataType=Quaternion tables)");
+    for (const std::string& c : t.columns) fmt::print("    {}\n", escape_for_terminal(c));
+    return kSuccess;
+  }
+  const auto print_imu = [&](const ImuTable& t) {
+    fmt::print("{}: {} IMU{}\n", o.study, request.format, t.sensor.empty() ? "" : " sensor " + t.sensor);
+    fmt::print("  {:<22} {} Hz ({})\n  {:<22} {}\n  {:<22} {}\n", "rate", t.rate_hz,
+               t.rate_source.empty() ? "none in the file: the study's sample_rate_hz is used" : "from " + t.rate_source,
+               "samples", t.samples(), "dropped samples", t.dropped_samples);
+    fmt::print("  {:<22} gyroscope {}, accelerometer {}, magnetometer {}, orientation {}\n", "channels",
+               t.gyr_rad_s.rows() ? "yes (rad/s)" : "no", t.acc_m_s2.rows() ? "yes (m/s^2)" : "no",
+               t.mag.rows() ? "yes" : "no", t.global_from_sensor.empty() ? "no" : "yes");
+    print_facts(t.info, t.warnings);
+  };
+  if (request.format == "apdm" && o.sensor.empty()) {
+    // Every sensor of a multi-sensor export, each as a study would read it with `sensor: <label>`.
+    const FileBytes bytes = read_file_bytes(request.path, o.study);
+    const std::vector<std::string> sensors = apdm_sensors(bytes.view(), o.study);
+    if (sensors.size() > 1) {
+      fmt::print("{}: apdm export with {} sensors (a study names one with `sensor: <label>`)\n\n", o.study,
+                 sensors.size());
+      for (std::size_t i = 0; i < sensors.size(); ++i) {
+        // apdm_sensors gives "label (device id)", or the label alone: read by the id where there is one.
+        ApdmOptions options;
+        const std::string& name = sensors[i];
+        const std::size_t open = name.rfind(" (");
+        options.sensor = open != std::string::npos && name.back() == ')' ? name.substr(open + 2, name.size() - open - 3)
+                                                                         : name;
+        if (i > 0) fmt::print("\n");
+        print_imu(parse_apdm(bytes.view(), o.study, options));
+      }
+      return kSuccess;
+    }
+  }
+  print_imu(read_imu_recording(request));
   return kSuccess;
 }
 
