@@ -198,6 +198,111 @@ TEST(Xsens, DeviceIdHeaderWinsOverFileNameWithWarning) {
   EXPECT_FALSE(t.warnings.empty());
 }
 
+// ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
+
+/// The preamble an Xsens DOT app export writes before its column header (layout of real DOT exports).
+std::string dot_preamble(bool with_rate) {
+  return std::string("sep=,\nDeviceTag:,bei,,,,\nFirmwareVersion:,1.6.0,,,,\nAppVersion:,2021.0,,,,\n") +
+         (with_rate ? "OutputRate:,60Hz,,,,\n" : "") +
+         "StartTime: ,2021-08-30_17:05:05_000 GMT+8\n\xC2\xA9 Xsens Technologies B. V. 2005-2021\n\n";
+}
+
+TEST(XsensDot, PreambleEulerAndGyroscopeInDegreesPerSecond) {
+  const std::string text = dot_preamble(true) +
+                           "PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
+                           "0,2974023062,0,0,0,0,0,0,0,0,0\n"  // the DOT placeholder row
+                           "1,2974039729,10,-20,30,0.1,0.2,-9.8,90,-180,45\n"
+                           "2,2974056396,10,-20,30,0.1,0.2,-9.8,0.5,0,0\n";
+  const ImuTable t = parse_xsens(text, "bei_D4CA6EF17860_20210830_170505.csv");
+  bool dot = false;
+  for (const auto& [k, v] : t.info) dot |= k == "header" && v == "Xsens DOT";
+  EXPECT_TRUE(dot);
+  EXPECT_EQ(t.sensor, "bei");
+  EXPECT_EQ(t.rate_source, "header");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  ASSERT_EQ(t.samples(), 3);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(0, 0)));  // (0, 0, 0) is a placeholder, not a measurement
+  EXPECT_TRUE(std::isnan(t.gyr_rad_s(0, 0)));
+  EXPECT_NEAR(t.gyr_rad_s(1, 0), M_PI / 2, kExact);  // 90 deg/s
+  EXPECT_NEAR(t.gyr_rad_s(1, 1), -M_PI, kExact);
+  EXPECT_NEAR(t.acc_m_s2(1, 2), -9.8, kExact);
+  const double d = M_PI / 180.0;
+  const Eigen::Quaterniond expected = Eigen::AngleAxisd(30 * d, Eigen::Vector3d::UnitZ()) *
+                                      Eigen::AngleAxisd(-20 * d, Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(10 * d, Eigen::Vector3d::UnitX());
+  ASSERT_EQ(t.global_from_sensor.size(), 3u);
+  EXPECT_LT(t.global_from_sensor[1].angularDistance(expected), kExact);
+}
+
+TEST(XsensDot, QuaternionExportRateFromMicrosecondSampleTimeFine) {
+  const std::string text = dot_preamble(false) +
+                           "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z,FreeAcc_X,FreeAcc_Y,FreeAcc_Z\n"
+                           "65535,1000,0,0,0,1,0,0,0\n"
+                           "0,17667,0.5,0.5,0.5,0.5,0,0,0\n"
+                           "1,34333,1,0,0,0,0,0,0\n"
+                           "2,51000,1,0,0,0,0,0,0\n";
+  const ImuTable t = parse_xsens(text, "x.csv");
+  EXPECT_EQ(t.rate_source, "SampleTimeFine");
+  // 16,666.67 us median step of a 60 Hz DOT; 1/3 us rounding of the printed microseconds.
+  constexpr double kMicrosecondRounding_Hz = 1e-3;
+  EXPECT_NEAR(t.rate_hz, 60.0, kMicrosecondRounding_Hz);
+  EXPECT_EQ(t.dropped_samples, 0);  // 65535 -> 0 is the counter's wrap
+  ASSERT_EQ(t.global_from_sensor.size(), 4u);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[0].z(), 1.0);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[1].w(), 0.5);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[1].x(), 0.5);
+}
+
+TEST(Xsens, UnitsInColumnNamesAndInAUnitRowAreConverted) {
+  const ImuTable a = parse_xsens(old_header() +
+                                     "PacketCounter\tAcc_X (g)\tAcc_Y (g)\tAcc_Z (g)\tGyr_X [deg/s]\tGyr_Y [deg/s]\t"
+                                     "Gyr_Z [deg/s]\n1\t0\t0\t1\t180\t0\t-90\n",
+                                 "x.txt");
+  ASSERT_EQ(a.samples(), 1);
+  ASSERT_EQ(a.acc_m_s2.rows(), 1);  // "Acc_X (g)" is Acc_X
+  ASSERT_EQ(a.gyr_rad_s.rows(), 1);
+  EXPECT_NEAR(a.acc_m_s2(0, 2), 9.80665, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 0), M_PI, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 2), -M_PI / 2, kExact);
+  const ImuTable b = parse_xsens(old_header() +
+                                     "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tRoll\tPitch\tYaw\n"
+                                     "\tm/s2\tm/s2\tm/s2\tdeg/s\tdeg/s\tdeg/s\tdeg\tdeg\tdeg\n"
+                                     "1\t0\t0\t9.8\t57.29577951308232\t0\t0\t0\t0\t90\n",
+                                 "x.txt");
+  ASSERT_EQ(b.samples(), 1);
+  ASSERT_EQ(b.global_from_sensor.size(), 1u);
+  EXPECT_NEAR(b.acc_m_s2(0, 2), 9.8, kExact);
+  EXPECT_NEAR(b.gyr_rad_s(0, 0), 1.0, kExact);
+  EXPECT_NEAR(b.global_from_sensor[0].angularDistance(
+                  Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()))),
+              0.0, kExact);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n\tm/s2\tm/s2\tfurlong\n1\t0\t0\t1\n",
+                                 "b.txt"),
+                     "b.txt", 7, "column 'Acc_Z': unknown unit 'furlong'");
+}
+
+TEST(Xsens, WithoutPacketCounterASampleTimeFineJumpIsAGapNotAShift) {
+  const std::string text = old_header() +
+                           "SampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\n"
+                           "4294967196\t1\t1\t1\n"
+                           "0\t2\t2\t2\n"  // wrapped: +100 ticks
+                           "200\t3\t3\t3\n"  // +200: one sample missing
+                           "300\t4\t4\t4\n";
+  const ImuTable t = parse_xsens(text, "x.txt");
+  ASSERT_EQ(t.samples(), 5);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(2, 0)));
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(3, 0), 3.0);
+  EXPECT_NEAR(t.time_s[4], 0.04, kExact);
+}
+
+TEST(XsensBad, PreambleWithoutColumnHeader) {
+  std::string text;
+  for (int i = 0; i < 60; ++i) text += "note: nothing here\n";
+  EXPECT_INPUT_ERROR(parse_xsens(text, "b.csv"), "b.csv", 51, "no column header line");
+  EXPECT_INPUT_ERROR(parse_xsens(dot_preamble(true), "b.csv"), "b.csv", 8, "no column header line");
+}
+
 // ---- broken inputs: each names the file and the line ----------------------------------------------------------
 
 constexpr const char* kHead = "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n";  // line 6 after old_header()

@@ -32,6 +32,16 @@ constexpr long kMaxDroppedRun = kPacketCounterModulus / 2;
 constexpr long kMaxDroppedPerReceived = 4;
 /// SampleTimeFine counts 10 kHz ticks in a 32-bit counter (MT Low Level Communication Protocol, "SampleTimeFine").
 constexpr double kSampleTimeFineHz = 10000.0;
+/// Xsens DOT exports count SampleTimeFine in microseconds (Xsens DOT user manual, "SampleTimeFine"; 8333 us steps
+/// at 120 Hz in real DOT files), not in 10 kHz ticks.
+constexpr double kDotSampleTimeFineHz = 1e6;
+/// Standard gravity (CGPM 1901), m/s^2 per g: a unit row or column unit of `g`.
+constexpr double kXsensGravity_m_s2 = 9.80665;
+/// At most this many non-comment lines before the column header (an Xsens DOT export has ~10 "Key:,value" lines).
+constexpr int kMaxPreambleLines = 50;
+/// Without PacketCounter, a SampleTimeFine step of k median steps (k >= 2, within this fraction of a step of a
+/// whole number) is k - 1 dropped samples; a step that is not near a whole number of samples is a warning only.
+constexpr double kDroppedStepFraction = 0.25;
 constexpr double kSampleTimeFineModulus = 4294967296.0;
 /// Mat[i][j] entries are printed with 6 decimals; a rotation matrix read back deviates from orthonormal by ~1e-6.
 /// Beyond 1e-2 the nine numbers are not a rotation (a wrong column, a corrupt row) and the row is refused.
@@ -85,6 +95,65 @@ std::string id_from_file_name(const std::string& display_name) {
   return id;
 }
 
+/// Splits "Acc_X (m/s^2)" or "Gyr_X [deg/s]" into name and unit.
+std::pair<std::string_view, std::string_view> xsens_name_and_unit(std::string_view cell) {
+  cell = text::trim(cell);
+  if (!cell.empty() && (cell.back() == ')' || cell.back() == ']')) {
+    const char open = cell.back() == ')' ? '(' : '[';
+    const std::size_t at = cell.rfind(open);
+    // "Mat[1][1]" and "dv[1]" keep their brackets: a unit follows a blank or an underscore-free name.
+    if (at != std::string_view::npos && at > 0 && text::is_blank(cell[at - 1]))
+      return {text::trim(cell.substr(0, at)), text::trim(cell.substr(at + 1, cell.size() - at - 2))};
+  }
+  return {cell, {}};
+}
+
+/// A column name MT Manager or Xsens DOT writes (so that the line holding it is the column header).
+bool is_xsens_column(std::string_view name) {
+  static constexpr std::array<const char*, 22> kPrefixes{
+      "PacketCounter", "SampleTime", "Acc_",    "Gyr_",   "Mag_",    "Quat_", "Mat[",   "Roll",
+      "Pitch",         "Yaw",        "Euler_",  "FreeAcc_", "dq_",   "dv[",   "Status", "Temperature",
+      "UTC_",          "Year",       "Pressure", "Latitude", "Vel_", "RateOfTurn"};
+  for (const char* p : kPrefixes) {
+    const std::string_view prefix(p);
+    if (name.size() >= prefix.size() && iequals(name.substr(0, prefix.size()), prefix)) return true;
+  }
+  return false;
+}
+
+enum class XsensUnit { acc, gyr, angle, other };
+
+/// Factor to SI (m/s^2, rad/s) or to degrees (Euler angles) for a unit written in a unit row or a column name;
+/// throws on a unit this reader does not know. "" keeps the format's default (`fallback`).
+double xsens_unit_scale(XsensUnit kind, std::string_view unit, double fallback, const std::string& file, long line,
+                  std::string_view column) {
+  unit = text::trim(unit);
+  if (unit.empty() || kind == XsensUnit::other) return fallback;
+  const auto unknown = [&](const char* expected) -> double {
+    throw InputError(file, line,
+                     fmt::format("column '{}': unknown unit '{}' (expected {})", text::escaped(column),
+                                 text::escaped(unit), expected));
+  };
+  switch (kind) {
+    case XsensUnit::acc:
+      if (iequals(unit, "m/s^2") || iequals(unit, "m/s2") || unit == "m/s\xC2\xB2" || iequals(unit, "m/s/s"))
+        return 1.0;
+      if (iequals(unit, "g")) return kXsensGravity_m_s2;
+      return unknown("m/s^2 or g");
+    case XsensUnit::gyr:
+      if (iequals(unit, "rad/s")) return 1.0;
+      if (iequals(unit, "deg/s") || iequals(unit, "dps") || unit == "\xC2\xB0/s") return kDegToRad;
+      return unknown("rad/s or deg/s");
+    case XsensUnit::angle:
+      if (iequals(unit, "deg") || iequals(unit, "degrees") || unit == "\xC2\xB0") return 1.0;
+      if (iequals(unit, "rad")) return 1.0 / kDegToRad;
+      return unknown("deg or rad");
+    case XsensUnit::other:
+      break;
+  }
+  return fallback;
+}
+
 /// R = Rz(yaw) Ry(pitch) Rx(roll), angles in degrees (Xsens Euler output, MT Manager manual).
 Eigen::Quaterniond from_roll_pitch_yaw_deg(double roll, double pitch, double yaw) {
   return Eigen::AngleAxisd(yaw * kDegToRad, Eigen::Vector3d::UnitZ()) *
@@ -116,12 +185,72 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   std::string device_id, coordinate_system;
   bool block_form = false, any_comment = false;
   bool have_header_line = false;
+  // Xsens DOT exports (.csv) put "sep=,", "DeviceTag:,name", "OutputRate:,60Hz", ... lines before the column header.
+  bool dot = false;
+  std::string dot_tag;
+  int preamble_lines = 0;
+  std::vector<std::string_view> pre_fields;
+  const auto parse_rate = [&](std::string_view value, long line_number) {
+    std::string_view v = value;
+    if (v.size() >= 2 && iequals(v.substr(v.size() - 2), "Hz")) v = text::trim(v.substr(0, v.size() - 2));
+    std::string rate_text(v.substr(0, 32));
+    if (rate_text.find('.') == std::string::npos && rate_text.find(',') != std::string::npos)
+      rate_text[rate_text.find(',')] = '.';  // "100,0Hz" from a comma-decimal locale
+    const text::NumberParse r = rate_text.size() == v.size() ? text::try_parse_number(rate_text) : text::NumberParse{};
+    if (!r.ok || !(r.value > 0.0))
+      throw InputError(
+          file, line_number,
+          fmt::format("Update Rate: expected a positive rate such as '100.0Hz', found '{}'", text::escaped(value)));
+    return r.value;
+  };
   while (reader.next(line)) {
     const std::string_view t = text::trim(line.text);
     if (t.empty()) continue;
     if (t.substr(0, 2) != "//") {
-      have_header_line = true;
-      break;
+      // The column header is the first line naming an Xsens column; lines before it are a DOT preamble.
+      text::split_fields(t, text::detect_delimiter(t), pre_fields, file, line.number);
+      bool known = false, numbers = true;
+      for (const auto f : pre_fields) {
+        const std::string_view name = xsens_name_and_unit(f).first;
+        known |= is_xsens_column(name);
+        const text::NumberParse r = text::try_parse_number(text::trim(f));
+        numbers &= text::trim(f).empty() || (r.ok && !std::isnan(r.value));
+      }
+      if (known || numbers) {  // numbers: data without a header, refused below
+        have_header_line = true;
+        break;
+      }
+      if (++preamble_lines > kMaxPreambleLines)
+        throw InputError(file, line.number,
+                         fmt::format("no column header line within the first {} lines (expected a line such as "
+                                     "'PacketCounter<TAB>Acc_X...')",
+                                     kMaxPreambleLines));
+      if (iequals(t.substr(0, std::min<std::size_t>(4, t.size())), "sep=")) {
+        dot = true;
+        continue;
+      }
+      const std::string_view key = text::trim(pre_fields[0]);
+      const std::string_view value = pre_fields.size() > 1 ? text::trim(pre_fields[1]) : std::string_view();
+      if (key.empty() || key.back() != ':') continue;  // "(c) Xsens Technologies B. V. 2005-2021"
+      const std::string_view k = text::trim(key.substr(0, key.size() - 1));
+      if (iequals(k, "DeviceTag")) {
+        dot = true;
+        dot_tag = std::string(value);
+      } else if (iequals(k, "OutputRate")) {
+        dot = true;
+        header_rate_hz = parse_rate(value, line.number);
+      } else if (iequals(k, "FirmwareVersion")) {
+        table.info.emplace_back("firmware", text::escaped(value, 80));
+      } else if (iequals(k, "AppVersion")) {
+        dot = true;
+        table.info.emplace_back("app version", text::escaped(value, 80));
+      } else if (iequals(k, "FilterProfile")) {
+        table.info.emplace_back("filter profile", text::escaped(value, 80));
+      } else if (iequals(k, "Measurement Mode")) {
+        dot = true;
+        table.info.emplace_back("measurement mode", text::escaped(value, 80));
+      }
+      continue;
     }
     any_comment = true;
     const std::string_view body = text::trim(t.substr(2));
@@ -134,18 +263,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       block_form = true;
     if (iequals(key, "Update Rate") || iequals(key, "Sample Rate") || iequals(key, "Output Rate") ||
         iequals(key, "Sampling Rate")) {
-      std::string_view v = value;
-      if (v.size() >= 2 && iequals(v.substr(v.size() - 2), "Hz")) v = text::trim(v.substr(0, v.size() - 2));
-      std::string rate_text(v.substr(0, 32));
-      if (rate_text.find('.') == std::string::npos && rate_text.find(',') != std::string::npos)
-        rate_text[rate_text.find(',')] = '.';  // "100,0Hz" from a comma-decimal locale
-      const text::NumberParse r =
-          rate_text.size() == v.size() ? text::try_parse_number(rate_text) : text::NumberParse{};
-      if (!r.ok || !(r.value > 0.0))
-        throw InputError(
-            file, line.number,
-            fmt::format("Update Rate: expected a positive rate such as '100.0Hz', found '{}'", text::escaped(value)));
-      header_rate_hz = r.value;
+      header_rate_hz = parse_rate(value, line.number);
     } else if (iequals(key, "DeviceId")) {
       device_id = std::string(value);
     } else if (iequals(key, "Coordinate system")) {
@@ -163,7 +281,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   if (!have_header_line)
     throw InputError(file, reader.line_number() == 0 ? 1 : reader.line_number(),
                      "no column header line (expected a line such as 'PacketCounter<TAB>Acc_X...')");
-  table.info.emplace_back("header", !any_comment ? "none" : block_form ? "MT Manager 2019+" : "MT Manager (old)");
+  table.info.emplace_back("header", dot           ? "Xsens DOT"
+                                    : !any_comment ? "none"
+                                    : block_form   ? "MT Manager 2019+"
+                                                   : "MT Manager (old)");
 
   // Column header.
   const long header_line = line.number;
@@ -182,29 +303,49 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     throw InputError(file, header_line, "expected a column header line (PacketCounter, Acc_X, ...), found numbers");
   Columns col;
   FirstUse first_use;
+  std::vector<XsensUnit> kinds(names.size(), XsensUnit::other);
+  std::vector<std::string> units(names.size());
   for (std::size_t c = 0; c < names.size(); ++c) {
-    const std::string& n = names[c];
-    if (n.empty()) throw InputError(file, header_line, fmt::format("column {} has an empty name", c + 1));
+    if (names[c].empty()) throw InputError(file, header_line, fmt::format("column {} has an empty name", c + 1));
+    const auto [base, unit] = xsens_name_and_unit(names[c]);
+    const std::string n(base);
+    units[c] = std::string(unit);
     if (const std::optional<std::size_t> k = first_use.add(n, c))
       throw InputError(
           file, header_line,
           fmt::format("duplicated column name '{}' (columns {} and {})", text::escaped(n), *k + 1, c + 1));
     const int ci = static_cast<int>(c);
     static constexpr std::array<const char*, 3> kXyz{"X", "Y", "Z"};
+    static constexpr std::array<const char*, 4> kWxyz{"W", "X", "Y", "Z"};
     for (int a = 0; a < 3; ++a) {
-      if (iequals(n, std::string("Acc_") + kXyz[a])) col.acc[a] = ci;
-      if (iequals(n, std::string("Gyr_") + kXyz[a])) col.gyr[a] = ci;
+      if (iequals(n, std::string("Acc_") + kXyz[a])) col.acc[a] = ci, kinds[c] = XsensUnit::acc;
+      if (iequals(n, std::string("Gyr_") + kXyz[a])) col.gyr[a] = ci, kinds[c] = XsensUnit::gyr;
       if (iequals(n, std::string("Mag_") + kXyz[a])) col.mag[a] = ci;
+      if (iequals(n, std::string("Euler_") + kXyz[a])) col.euler[a] = ci, kinds[c] = XsensUnit::angle, dot = true;
     }
-    for (int a = 0; a < 4; ++a)
+    for (int a = 0; a < 4; ++a) {
       if (iequals(n, fmt::format("Quat_q{}", a))) col.quat[a] = ci;
+      if (iequals(n, std::string("Quat_") + kWxyz[a])) col.quat[a] = ci, dot = true;  // Xsens DOT names
+    }
     if (iequals(n, "PacketCounter")) col.packet_counter = ci;
     if (iequals(n, "SampleTimeFine")) col.sample_time_fine = ci;
-    if (iequals(n, "Roll")) col.euler[0] = ci;
-    if (iequals(n, "Pitch")) col.euler[1] = ci;
-    if (iequals(n, "Yaw")) col.euler[2] = ci;
+    if (iequals(n, "Roll")) col.euler[0] = ci, kinds[c] = XsensUnit::angle;
+    if (iequals(n, "Pitch")) col.euler[1] = ci, kinds[c] = XsensUnit::angle;
+    if (iequals(n, "Yaw")) col.euler[2] = ci, kinds[c] = XsensUnit::angle;
     if (const auto ij = mat_index(n)) col.mat[ij->first][ij->second] = ci;
   }
+  for (auto& [k, v] : table.info)
+    if (dot && k == "header") v = "Xsens DOT";
+  // Units: MT Manager writes SI units (m/s^2, rad/s, deg); Xsens DOT writes angular rate in deg/s (Xsens DOT user
+  // manual, "Output data"). A unit in a column name or in a unit row below the header overrides the default.
+  std::vector<double> scale(names.size(), 1.0);
+  const auto set_scales = [&](long unit_line) {
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const double fallback = kinds[c] == XsensUnit::gyr && dot ? kDegToRad : 1.0;
+      scale[c] = xsens_unit_scale(kinds[c], units[c], fallback, file, unit_line, names[c]);
+    }
+  };
+  set_scales(header_line);
   const auto require_complete = [&](bool any, bool all, const char* group) {
     if (any && !all)
       throw InputError(file, header_line, fmt::format("incomplete column group {}: some columns are missing", group));
@@ -212,8 +353,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   require_complete(any_set(col.acc), all_set(col.acc), "Acc_X/Y/Z");
   require_complete(any_set(col.gyr), all_set(col.gyr), "Gyr_X/Y/Z");
   require_complete(any_set(col.mag), all_set(col.mag), "Mag_X/Y/Z");
-  require_complete(any_set(col.quat), all_set(col.quat), "Quat_q0..q3");
-  require_complete(any_set(col.euler), all_set(col.euler), "Roll/Pitch/Yaw");
+  require_complete(any_set(col.quat), all_set(col.quat), "Quat_q0..q3 (Quat_W..Z)");
+  require_complete(any_set(col.euler), all_set(col.euler), "Roll/Pitch/Yaw (Euler_X/Y/Z)");
   const bool any_mat = any_set(col.mat[0]) || any_set(col.mat[1]) || any_set(col.mat[2]);
   const bool all_mat = all_set(col.mat[0]) && all_set(col.mat[1]) && all_set(col.mat[2]);
   require_complete(any_mat, all_mat, "Mat[1][1]..Mat[3][3]");
@@ -233,6 +374,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   std::vector<std::array<double, 3>> acc, gyr, mag;
   std::vector<Eigen::Quaterniond> orient;
   std::vector<std::pair<long, double>> sample_time_fine;  // (sample index, ticks)
+  std::vector<long> stf_line;                             // the line of each sample_time_fine entry
   long samples = 0, rows_read = 0, first_packet = -1, last_packet = -1, duplicates = 0;
   long mat_projected = 0, bad_quat = 0, quat_mat_disagree = 0;
   const auto push_gap_row = [&] {
@@ -243,6 +385,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     ++samples;
   };
   const std::size_t ncols = names.size();
+  bool units_row_seen = false;
+  long zero_acc = 0;
   // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81.
   const bool decimal_comma = delimiter == text::Delimiter::semicolon;
   while (reader.next(line)) {
@@ -262,9 +406,27 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
         throw InputError(file, line.number,
                          fmt::format("expected {} fields (as in the header at line {}), found {}", ncols, header_line,
                                      fields.size()));
+    if (rows_read == 0 && !units_row_seen) {
+      // A unit row under the header ("", "m/s2", "rad/s", ...): no field is a number.
+      bool any_text = false, any_number = false;
+      for (std::size_t c = 0; c < ncols; ++c) {
+        const std::string_view f = text::trim(fields[c]);
+        if (f.empty()) continue;
+        const text::NumberParse r = text::try_parse_number(f);
+        (r.ok || r.out_of_range || r.infinite ? any_number : any_text) = true;
+      }
+      if (any_text && !any_number) {
+        units_row_seen = true;
+        for (std::size_t c = 0; c < ncols; ++c)
+          if (units[c].empty()) units[c] = std::string(xsens_name_and_unit(fields[c]).first);
+        set_scales(line.number);
+        table.info.emplace_back("unit row", fmt::format("line {}", line.number));
+        continue;
+      }
+    }
     const auto num = [&](int c, bool gap_allowed) {
-      return text::parse_number(fields[static_cast<std::size_t>(c)], file, line.number,
-                                names[static_cast<std::size_t>(c)], gap_allowed, decimal_comma);
+      const auto cu = static_cast<std::size_t>(c);
+      return scale[cu] * text::parse_number(fields[cu], file, line.number, names[cu], gap_allowed, decimal_comma);
     };
     ++rows_read;
     if (col.packet_counter >= 0) {
@@ -306,6 +468,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
               fmt::format("column 'SampleTimeFine': expected an integer 0..2^32-1, found '{}'",
                           text::escaped(text::trim(fields[static_cast<std::size_t>(col.sample_time_fine)]))));
         sample_time_fine.emplace_back(samples, v);
+        stf_line.push_back(line.number);
       }
     }
     const auto vec3 = [&](const std::array<int, 3>& c) {
@@ -313,8 +476,17 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       if (std::isnan(v[0]) || std::isnan(v[1]) || std::isnan(v[2])) v = {kNaN, kNaN, kNaN};
       return v;
     };
-    if (has_acc) acc.push_back(vec3(col.acc));
-    if (has_gyr) gyr.push_back(vec3(col.gyr));
+    std::array<double, 3> a = has_acc ? vec3(col.acc) : std::array<double, 3>{};
+    std::array<double, 3> g = has_gyr ? vec3(col.gyr) : std::array<double, 3>{};
+    if (has_acc && a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0) {
+      // Exactly (0, 0, 0) m/s^2 is no measurement (gravity never vanishes at rest; a printed specific force keeps its
+      // noise digits): a placeholder, as the first row of Xsens DOT exports. With a zero gyroscope it marks both.
+      a = {kNaN, kNaN, kNaN};
+      if (has_gyr && g[0] == 0.0 && g[1] == 0.0 && g[2] == 0.0) g = {kNaN, kNaN, kNaN};
+      ++zero_acc;
+    }
+    if (has_acc) acc.push_back(a);
+    if (has_gyr) gyr.push_back(g);
     if (has_mag) mag.push_back(vec3(col.mag));
     if (orientation == Orientation::quat) {
       Eigen::Quaterniond q(num(col.quat[0], true), num(col.quat[1], true), num(col.quat[2], true),
@@ -366,6 +538,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
 
   // Rate.
   std::optional<double> stf_rate_hz;
+  double median_step = 0.0;  // SampleTimeFine ticks per sample
   if (sample_time_fine.size() >= 2) {
     std::vector<double> steps;
     for (std::size_t k = 1; k < sample_time_fine.size(); ++k) {
@@ -376,7 +549,60 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     }
     if (!steps.empty()) {
       std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
-      stf_rate_hz = kSampleTimeFineHz / steps[steps.size() / 2];
+      median_step = steps[steps.size() / 2];
+      // The mean of the steps within one tick of the median (the rounding of a whole-tick clock): whole-microsecond
+      // DOT steps (16667, 16666, 16667 us at 60 Hz) average to the true period, where the median alone is 2e-5 off.
+      double sum = 0.0;
+      long n = 0;
+      for (const double step : steps)
+        if (std::abs(step - median_step) <= 1.0) sum += step, ++n;
+      stf_rate_hz = (dot ? kDotSampleTimeFineHz : kSampleTimeFineHz) / (sum / static_cast<double>(n));
+    }
+  }
+  if (col.packet_counter < 0 && median_step > 0.0) {
+    // No PacketCounter: a SampleTimeFine step of k samples is k - 1 dropped samples, inserted as NaN rows.
+    std::vector<long> before(static_cast<std::size_t>(samples) + 1, 0);  // rows inserted before sample k
+    long inserted = 0, odd = 0;
+    for (std::size_t k = 1; k < sample_time_fine.size(); ++k) {
+      if (sample_time_fine[k].first - sample_time_fine[k - 1].first != 1) continue;
+      double ticks = sample_time_fine[k].second - sample_time_fine[k - 1].second;
+      if (ticks < 0) ticks += kSampleTimeFineModulus;
+      const double ratio = ticks / median_step;
+      const double whole = std::round(ratio);
+      if (whole >= 2.0 && std::abs(ratio - whole) <= kDroppedStepFraction) {
+        const long n = static_cast<long>(whole) - 1;
+        if (inserted + n > kMaxDroppedPerReceived * rows_read + kMaxDroppedRun)
+          throw InputError(file, stf_line[k],
+                           fmt::format("SampleTimeFine jumps by {} steps: more samples missing than the file can "
+                                       "plausibly have dropped",
+                                       whole));
+        before[static_cast<std::size_t>(sample_time_fine[k].first)] = n;
+        inserted += n;
+      } else if (ratio > 1.0 + kDroppedStepFraction) {
+        ++odd;
+      }
+    }
+    if (odd > 0)
+      table.warnings.push_back(
+          fmt::format("{} SampleTimeFine steps are not a whole number of samples (no PacketCounter to tell)", odd));
+    if (inserted > 0) {
+      const auto spread = [&](auto& v, const auto& gap) {
+        if (v.empty()) return;
+        std::remove_reference_t<decltype(v)> out;
+        out.reserve(v.size() + static_cast<std::size_t>(inserted));
+        for (std::size_t k = 0; k < v.size(); ++k) {
+          for (long g = 0; g < before[k]; ++g) out.push_back(gap);
+          out.push_back(v[k]);
+        }
+        v = std::move(out);
+      };
+      const std::array<double, 3> gap3{kNaN, kNaN, kNaN};
+      spread(acc, gap3);
+      spread(gyr, gap3);
+      spread(mag, gap3);
+      spread(orient, kNaNQuat);
+      samples += inserted;
+      table.dropped_samples += inserted;
     }
   }
   if (header_rate_hz) {
@@ -414,7 +640,7 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
 
   // Sensor id: the header's DeviceId, else the file name suffix.
   const std::string id_from_name = id_from_file_name(display_name);
-  table.sensor = !device_id.empty() ? device_id : id_from_name;
+  table.sensor = !device_id.empty() ? device_id : !dot_tag.empty() ? dot_tag : id_from_name;
   if (!device_id.empty() && !id_from_name.empty() && !iequals(device_id, id_from_name))
     table.warnings.push_back(fmt::format("DeviceId {} in the header differs from {} in the file name; using {}",
                                          text::escaped(device_id), id_from_name, text::escaped(device_id)));
@@ -430,9 +656,13 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   }
   if (table.dropped_samples > 0)
     table.warnings.push_back(
-        fmt::format("{} dropped packets (PacketCounter gaps) inserted as NaN samples", table.dropped_samples));
+        fmt::format("{} dropped {} ({} gaps) inserted as NaN samples", table.dropped_samples,
+                    col.packet_counter >= 0 ? "packets" : "samples",
+                    col.packet_counter >= 0 ? "PacketCounter" : "SampleTimeFine"));
   if (duplicates > 0) table.warnings.push_back(fmt::format("{} repeated packets skipped", duplicates));
   if (bad_quat > 0) table.warnings.push_back(fmt::format("{} all-zero quaternions read as gaps", bad_quat));
+  if (zero_acc > 0)
+    table.warnings.push_back(fmt::format("{} samples with Acc exactly (0, 0, 0) read as gaps (placeholders)", zero_acc));
   if (mat_projected > 0)
     table.warnings.push_back(
         fmt::format("{} Mat rows not orthonormal to 1e-4, projected to a rotation", mat_projected));
@@ -441,7 +671,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
         fmt::format("{} rows where Quat_q0..q3 and Mat[i][j] disagree by more than {} deg; "
                     "Quat used",
                     quat_mat_disagree, kQuatMatAgreementDeg));
-  if (col.packet_counter < 0) table.warnings.push_back("no PacketCounter column: dropped packets cannot be detected");
+  if (col.packet_counter < 0 && col.sample_time_fine < 0)
+    table.warnings.push_back("no PacketCounter or SampleTimeFine column: dropped packets cannot be detected");
   if (rows_read == 0) table.warnings.push_back("no data rows");
   return table;
 }
