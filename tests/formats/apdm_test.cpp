@@ -1,10 +1,13 @@
 #include "imualign/formats/apdm.h"
 
+#include "imualign/formats/registry.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -98,6 +101,84 @@ TEST(Apdm, Format7LabelBeforeDeviceNumber) {
 TEST(Apdm, SemicolonDelimiter) {
   const ImuTable t = parse_apdm("Time;A/Gyroscope/X;A/Gyroscope/Y;A/Gyroscope/Z\n0;1;2;3\n", "s.csv");
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), 2.0);
+}
+
+// ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
+
+TEST(Apdm, ATimeStepOfSeveralPeriodsIsDroppedSamplesNotAShift) {
+  // 128 Hz Opal steps of 7812/7813 us; the sample at 23437 us is missing.
+  const ImuTable t = parse_apdm(
+      "Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z,A/Orientation/S,A/Orientation/X,A/Orientation/Y,"
+      "A/Orientation/Z\n"
+      "0,1,1,1,1,0,0,0\n7812,2,2,2,1,0,0,0\n15625,3,3,3,1,0,0,0\n31250,4,4,4,1,0,0,0\n39062,5,5,5,1,0,0,0\n",
+      "s.csv");
+  ASSERT_EQ(t.samples(), 6);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(3, 0)));
+  EXPECT_TRUE(std::isnan(t.global_from_sensor[3].w()));
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(4, 0), 4.0);
+  EXPECT_NEAR(t.time_s[4], 0.03125, kExact);
+  EXPECT_NEAR(t.time_s[3], 0.0234375, kExact);  // the gap halfway between its neighbours
+  // 5 periods over 39,062 us: the rate is that of the samples, not of the rows read.
+  EXPECT_NEAR(t.rate_hz, 5.0 / 0.039062, 1e-9);
+}
+
+TEST(ApdmBad, TimeGoingBackOrRepeatedIsRefused) {
+  const std::string head = "Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\n";
+  EXPECT_INPUT_ERROR(parse_apdm(head + "0,1,2,3\n10000,1,2,3\n5000,1,2,3\n", "b.csv"), "b.csv", 4,
+                     "Time does not increase: 5000 follows 10000 on line 3");
+  EXPECT_INPUT_ERROR(parse_apdm(head + "0,1,2,3\n0,1,2,3\n", "b.csv"), "b.csv", 3, "Time does not increase");
+}
+
+TEST(Apdm, SingleRowHeaderWithoutSlashesQuantityAxisAndUnit) {
+  const ImuTable a = parse_apdm(
+      "Time (s),Accelerometer X (m/s^2),Accelerometer Y (m/s^2),Accelerometer Z (m/s^2),Gyroscope X (deg/s),"
+      "Gyroscope Y (deg/s),Gyroscope Z (deg/s),Barometer (kPa)\n"
+      "0.00,0,0,9.8,180,0,-90,4636858284341460992.000000\n0.01,0,0,9.8,0,0,0,4636858284341460992.000000\n",
+      "s.csv");
+  ASSERT_EQ(a.acc_m_s2.rows(), 2);
+  ASSERT_EQ(a.gyr_rad_s.rows(), 2);
+  EXPECT_NEAR(a.acc_m_s2(0, 2), 9.8, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 0), M_PI, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 2), -M_PI / 2, kExact);
+  EXPECT_NEAR(a.rate_hz, 100.0, 1e-9);
+  ApdmOptions o;
+  o.sensor = "Right Ankle";
+  const ImuTable b = parse_apdm(
+      "Time,Lumbar Gyroscope X,Lumbar Gyroscope Y,Lumbar Gyroscope Z,Right Ankle Gyroscope_X,Right Ankle Gyroscope_Y,"
+      "Right Ankle Gyroscope_Z\n0,1,2,3,4,5,6\n",
+      "s.csv", o);
+  EXPECT_EQ(b.sensor, "Right Ankle");
+  ASSERT_EQ(b.gyr_rad_s.rows(), 1);
+  EXPECT_DOUBLE_EQ(b.gyr_rad_s(0, 0), 4.0);
+}
+
+TEST(Apdm, ASingleRowHeaderWithoutSlashesIsDetectedAsApdm) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "imualign-apdm-detect";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "opal.csv";
+  {
+    std::ofstream out(file);
+    out << "Time (s),Accelerometer X (m/s^2),Accelerometer Y (m/s^2),Accelerometer Z (m/s^2)\n0,0,0,9.8\n";
+  }
+  EXPECT_EQ(detect_format(file, "opal.csv"), "apdm");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Apdm, SensorLabelMatchesAcrossSpacesUnderscoresAndCase) {
+  for (const char* name : {"right  ankle", " Right Ankle ", "RIGHT_ANKLE"}) {
+    ApdmOptions o;
+    o.sensor = name;
+    EXPECT_EQ(parse_apdm(format7(kRow1), "a.csv", o).sensor, "Right Ankle") << name;
+  }
+}
+
+TEST(ApdmBad, BadNumberNamesTheAxisLetter) {
+  std::string row = kRow1;
+  row.replace(row.find("0.5"), 3, "oops");
+  ApdmOptions o;
+  o.sensor = "Right Ankle";
+  EXPECT_INPUT_ERROR(parse_apdm(format7(row), "b.csv", o), "b.csv", 4, "column 'Right Ankle/Gyroscope/Y'");
 }
 
 // ---- broken inputs -------------------------------------------------------------------------------------------

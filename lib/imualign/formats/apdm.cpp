@@ -21,7 +21,32 @@ namespace {
 /// Standard gravity (CGPM 1901), m/s^2 per g.
 constexpr double kStandardGravity_m_s2 = 9.80665;
 
+/// A time step of k median steps (k >= 2, within this fraction of a step of a whole number) is k - 1 dropped
+/// samples; other steps longer than 1 + this fraction are counted in a warning.
+constexpr double kApdmDroppedStepFraction = 0.25;
+/// At most this many inserted NaN rows per row read (+ 32768): keeps a corrupt time column from inflating a small
+/// file into gigabytes.
+constexpr long kApdmMaxDroppedPerRow = 4;
+constexpr long kApdmMaxDroppedRun = 32768;
+
 using text::iequals;
+
+/// A label for matching: ASCII lower case, runs of blanks and underscores as one space, trimmed ("Right  ankle",
+/// "right_ankle" and "Right Ankle" are one label).
+std::string normalized_label(std::string_view s) {
+  std::string out;
+  bool gap = false;
+  for (const char c : text::trim(s)) {
+    if (text::is_blank(c) || c == '_') {
+      gap = true;
+      continue;
+    }
+    if (gap && !out.empty()) out += ' ';
+    gap = false;
+    out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return out;
+}
 
 /// Splits "Accelerometer (m/s^2)" or "X [g]" into name and unit.
 std::pair<std::string_view, std::string_view> name_and_unit(std::string_view cell) {
@@ -64,6 +89,11 @@ struct Header {
   long first_line = 0, last_line = 0;
   std::vector<Sensor> sensors;
 };
+
+/// Quantity names that may end a single-row column name before its axis ("Right Ankle Accelerometer X").
+constexpr std::array<const char*, 10> kQuantityNames{"Accelerometer", "Acceleration", "Gyroscope", "Angular Velocity",
+                                                     "Magnetometer",  "Magnetic Field", "Orientation", "Quaternion",
+                                                     "Barometer",     "Temperature"};
 
 std::optional<Quantity> quantity_of(std::string_view name) {
   if (iequals(name, "Accelerometer") || iequals(name, "Acceleration")) return Quantity::acc;
@@ -251,13 +281,35 @@ Header read_header(text::LineReader& reader, const std::string& file) {
         h.time_unit_given = !unit.empty();
         continue;
       }
+      std::string_view sensor_name, qname, axis;
       const std::size_t s2 = name.rfind('/');
-      if (s2 == std::string_view::npos || s2 == 0) continue;
-      const std::size_t s1 = name.rfind('/', s2 - 1);
-      if (s1 == std::string_view::npos || s1 == 0) continue;
-      const std::string_view sensor_name = text::trim(name.substr(0, s1));
-      const std::string_view qname = text::trim(name.substr(s1 + 1, s2 - s1 - 1));
-      const std::string_view axis = text::trim(name.substr(s2 + 1));
+      const std::size_t s1 = s2 == std::string_view::npos || s2 == 0 ? std::string_view::npos : name.rfind('/', s2 - 1);
+      if (s1 != std::string_view::npos && s1 != 0) {  // "Lumbar/Accelerometer/X"
+        sensor_name = text::trim(name.substr(0, s1));
+        qname = text::trim(name.substr(s1 + 1, s2 - s1 - 1));
+        axis = text::trim(name.substr(s2 + 1));
+      } else {
+        // "Accelerometer X (m/s^2)", "Right Ankle Gyroscope_Z", "Lumbar/Gyroscope X": [sensor] quantity axis.
+        std::size_t end = name.size();
+        while (end > 0 && !text::is_blank(name[end - 1]) && name[end - 1] != '_' && name[end - 1] != '/') --end;
+        if (end == 0) continue;
+        axis = name.substr(end);
+        std::string_view rest = name.substr(0, end - 1);
+        while (!rest.empty() && (text::is_blank(rest.back()) || rest.back() == '_')) rest.remove_suffix(1);
+        for (const char* qn : kQuantityNames) {
+          const std::string_view k(qn);
+          if (rest.size() >= k.size() && iequals(rest.substr(rest.size() - k.size()), k) &&
+              (rest.size() == k.size() || text::is_blank(rest[rest.size() - k.size() - 1]) ||
+               rest[rest.size() - k.size() - 1] == '_' || rest[rest.size() - k.size() - 1] == '/')) {
+            qname = rest.substr(rest.size() - k.size());
+            std::string_view sn = rest.substr(0, rest.size() - k.size());
+            while (!sn.empty() && (text::is_blank(sn.back()) || sn.back() == '_' || sn.back() == '/')) sn.remove_suffix(1);
+            sensor_name = text::trim(sn);
+            break;
+          }
+        }
+        if (qname.empty()) continue;  // not a sensor channel
+      }
       const auto q = quantity_of(qname);
       Sensor* sensor = nullptr;
       for (Sensor& s : h.sensors)
@@ -306,6 +358,11 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
     if (matches.empty())
       for (const Sensor& s : h.sensors)
         if (iequals(s.label, options.sensor) || iequals(s.device, options.sensor)) matches.push_back(&s);
+    if (matches.empty())
+      for (const Sensor& s : h.sensors)
+        if (normalized_label(s.label) == normalized_label(options.sensor) ||
+            normalized_label(s.device) == normalized_label(options.sensor))
+          matches.push_back(&s);
   }
   if (matches.size() != 1) {
     const std::string listed = text::join_names(sensor_names(h));
@@ -357,6 +414,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   if (present[2]) table.info.emplace_back("mag unit", mag_unit.empty() ? "uT (APDM default)" : text::escaped(mag_unit));
 
   std::vector<double> time;
+  std::vector<long> lines;  // the line of each row
   std::array<std::vector<double>, 4> data;
   text::Line line;
   std::vector<std::string_view> fields;
@@ -371,6 +429,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
                        fmt::format("expected {} fields (as in the header), found {}", h.columns, last));
     time.push_back(
         text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name, false));
+    lines.push_back(line.number);
     for (std::size_t g = 0; g < 4; ++g) {
       if (!present[g]) continue;
       const std::size_t n = g == 3 ? 4 : 3;
@@ -378,19 +437,79 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
       bool gap = false;
       for (std::size_t a = 0; a < n; ++a) {
         const auto c = static_cast<std::size_t>(col[g][a]);
-        const std::string column_name = fmt::format("{}/{}/{}", sensor.label, kGroup[g], a);
+        const std::string column_name =
+            fmt::format("{}/{}/{}", sensor.label, kGroup[g], (g == 3 ? "SXYZ" : "XYZ")[a]);
         v[a] = text::parse_number(fields[c], file, line.number, column_name, true) * scale[g][a];
         gap |= std::isnan(v[a]);
       }
       for (std::size_t a = 0; a < n; ++a) data[g].push_back(gap ? kNaN : v[a]);
     }
   }
+  if (time.empty()) throw InputError(file, reader.line_number() + 1, "no data rows after the header");
+  const bool fractional_time =
+      std::any_of(time.begin(), time.end(), [](double t) { return t != std::floor(t); });  // before gaps are added
+  // Time must increase (rows out of order or repeated are refused, as in the study CSV); a step of k sampling
+  // periods is k - 1 dropped samples, inserted as NaN rows so that later samples keep their time.
+  for (std::size_t k = 1; k < time.size(); ++k)
+    if (!(time[k] > time[k - 1]))
+      throw InputError(file, lines[k],
+                       fmt::format("Time does not increase: {:.17g} follows {:.17g} on line {}", time[k], time[k - 1],
+                                   lines[k - 1]));
+  if (time.size() >= 3) {
+    std::vector<double> steps(time.size() - 1);
+    for (std::size_t k = 1; k < time.size(); ++k) steps[k - 1] = time[k] - time[k - 1];
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+    const double period = steps[steps.size() / 2];
+    std::vector<long> before(time.size(), 0);
+    long inserted = 0, odd = 0;
+    for (std::size_t k = 1; k < time.size(); ++k) {
+      const double ratio = (time[k] - time[k - 1]) / period;
+      const double whole = std::round(ratio);
+      if (whole >= 2.0 && std::abs(ratio - whole) <= kApdmDroppedStepFraction) {
+        before[k] = static_cast<long>(whole) - 1;
+        inserted += before[k];
+        if (inserted > kApdmMaxDroppedPerRow * static_cast<long>(time.size()) + kApdmMaxDroppedRun)
+          throw InputError(file, lines[k],
+                           fmt::format("Time jumps by {} sampling periods: more samples missing than the file can "
+                                       "plausibly have dropped",
+                                       whole));
+      } else if (ratio > 1.0 + kApdmDroppedStepFraction) {
+        ++odd;
+      }
+    }
+    if (odd > 0)
+      table.warnings.push_back(
+          fmt::format("{} Time steps are not a whole number of sampling periods (left as they are)", odd));
+    if (inserted > 0) {
+      std::vector<double> t2;
+      std::array<std::vector<double>, 4> d2;
+      for (std::size_t k = 0; k < time.size(); ++k) {
+        for (long j = 0; j < before[k]; ++j) {
+          const double w = static_cast<double>(j + 1) / static_cast<double>(before[k] + 1);
+          t2.push_back(time[k - 1] + w * (time[k] - time[k - 1]));
+          for (std::size_t g = 0; g < 4; ++g)
+            if (present[g]) d2[g].insert(d2[g].end(), g == 3 ? 4 : 3, kNaN);
+        }
+        t2.push_back(time[k]);
+        for (std::size_t g = 0; g < 4; ++g) {
+          if (!present[g]) continue;
+          const std::size_t w = g == 3 ? 4 : 3;
+          d2[g].insert(d2[g].end(), data[g].begin() + static_cast<long>(k * w),
+                       data[g].begin() + static_cast<long>((k + 1) * w));
+        }
+      }
+      time = std::move(t2);
+      data = std::move(d2);
+      table.dropped_samples = inserted;
+      table.warnings.push_back(
+          fmt::format("{} dropped samples (Time steps of several periods) inserted as NaN samples", inserted));
+    }
+  }
   const long n = static_cast<long>(time.size());
-  if (n == 0) throw InputError(file, reader.line_number() + 1, "no data rows after the header");
   // APDM writes time as an integer microsecond counter; a Time column without a unit whose values have fractions
   // is in seconds (exports converted by other tools).
   double time_scale = h.time_scale;
-  if (!h.time_unit_given && std::any_of(time.begin(), time.end(), [](double t) { return t != std::floor(t); })) {
+  if (!h.time_unit_given && fractional_time) {
     time_scale = 1.0;
     table.info.emplace_back("time unit", "s (no unit given; values are not whole microseconds)");
   } else {
@@ -427,11 +546,6 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
       table.rate_hz = static_cast<double>(n - 1) / span;
       table.rate_source = "time column";
     }
-    for (long k = 1; k < n; ++k)
-      if (!(table.time_s[k] > table.time_s[k - 1])) {
-        table.warnings.push_back(fmt::format("Time does not increase at data row {}", k + 1));
-        break;
-      }
   }
   if (!present[0] && !present[1]) table.warnings.push_back("no Accelerometer or Gyroscope columns for this sensor");
   return table;

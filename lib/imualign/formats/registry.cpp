@@ -96,8 +96,10 @@ std::string detect_format(const std::filesystem::path& path, const std::string& 
     std::string_view first(text);
     if (first.substr(0, 3) == "\xEF\xBB\xBF") first.remove_prefix(3);
     first = first.substr(0, first.find('\n'));
-    if (first.substr(0, 7) == "Format=" || first.find("/Accelerometer/") != std::string_view::npos ||
-        first.find("/Gyroscope/") != std::string_view::npos)
+    // Every APDM layout names its quantities in the first line ("Lumbar/Accelerometer/X", "Accelerometer X (g)");
+    // the study CSV's header is time_s,gyr_x,...
+    if (first.substr(0, 7) == "Format=" || first.find("Accelerometer") != std::string_view::npos ||
+        first.find("Gyroscope") != std::string_view::npos)
       return "apdm";
     return "csv";
   }
