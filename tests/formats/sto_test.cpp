@@ -100,6 +100,29 @@ TEST(Sto, CrLfAndBom) {
   EXPECT_DOUBLE_EQ(t.values(0, 1), 2.0);
 }
 
+// ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
+
+TEST(Sto, TabSeparatedLabelsOverBlankSeparatedRows) {
+  const StoTable t = parse_sto("Results\nversion=1\nnRows=2\nnColumns=3\ninDegrees=no\nendheader\n"
+                               "time\tknee_angle_r\thip_flexion_r\n"
+                               "   0.100    -12.5      3.0\n"
+                               "   0.200    -13.0      NaN   \n",
+                               "a.mot");
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_DOUBLE_EQ(t.values(0, 0), -12.5);
+  EXPECT_DOUBLE_EQ(t.values(0, 1), 3.0);
+  EXPECT_TRUE(std::isnan(t.values(1, 1)));
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Sto, QuaternionInferredPastAGapInTheFirstCell) {
+  const StoTable t = parse_sto("version=3\nendheader\ntime\ta\tb\n0\tNaN\t1,0,0,0\n0.01\t0,1,0,0\t1,0,0,0\n", "a.sto");
+  EXPECT_EQ(t.components, 4);
+  ASSERT_EQ(t.values.cols(), 8);
+  EXPECT_TRUE(std::isnan(t.values(0, 0)));
+  EXPECT_DOUBLE_EQ(t.values(1, 1), 1.0);
+}
+
 // ---- broken inputs -------------------------------------------------------------------------------------------
 
 TEST(StoBad, NoEndheader) {

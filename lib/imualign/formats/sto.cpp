@@ -172,7 +172,13 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   std::vector<std::string_view> parts;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
-    text::split_fields(line.text, delimiter, fields, file, line.number);
+    // Tab-separated labels over blank-separated rows (writers that align the numbers with spaces): a row without a
+    // tab is split at runs of blanks.
+    const text::Delimiter row_delimiter = delimiter == text::Delimiter::tab &&
+                                                  text::trim(line.text).find('\t') == std::string_view::npos
+                                              ? text::Delimiter::whitespace
+                                              : delimiter;
+    text::split_fields(line.text, row_delimiter, fields, file, line.number);
     std::size_t last = fields.size();
     while (last > ncols && text::is_blank_line(fields[last - 1])) --last;
     if (last != ncols)
@@ -182,7 +188,12 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
     if (times.empty() && !data_type_given && ncols > 1) {
       // No DataType line: cells "a,b,c" or "w,x,y,z" in the first row say Vec3 or Quaternion (OpenSim 4 writes
       // DataType, but tables passed through other tools lose it).
-      const std::string_view cell = text::trim(fields[1]);
+      // The first cell that holds numbers (a gap cell, empty or NaN, says nothing).
+      std::string_view cell;
+      for (std::size_t c = 1; c < ncols && cell.empty(); ++c) {
+        const std::string_view f = text::trim(fields[c]);
+        if (!f.empty() && !iequals(f, "nan")) cell = f;
+      }
       const auto commas = std::count(cell.begin(), cell.end(), ',');
       if (commas == 2 || commas == 3) {
         table.components = static_cast<int>(commas) + 1;
