@@ -296,6 +296,45 @@ TEST(Xsens, WithoutPacketCounterASampleTimeFineJumpIsAGapNotAShift) {
   EXPECT_NEAR(t.time_s[4], 0.04, kExact);
 }
 
+TEST(XsensDot, DeltaQuantitiesStandInForMissingGyrAndAcc) {
+  // DOT's default mode exports dq/dv, not Gyr/Acc: omega = 2 log(dq) * rate, acc = dv * rate.
+  const double half = 0.005;  // 0.01 rad about z in one 100 Hz period: 1 rad/s
+  const std::string c = std::to_string(std::cos(half)), sn = std::to_string(std::sin(half));
+  const std::string text = dot_preamble(false) +
+                           "PacketCounter,SampleTimeFine,dq_W,dq_X,dq_Y,dq_Z,dv[1],dv[2],dv[3],Status\n"
+                           "0,0,1,0,0,0,0,0,0,0\n"
+                           "1,10000," + c + ",0,0," + sn + ",0,0,0.098,0\n"
+                           "2,20000,-" + c + ",0,0,-" + sn + ",0.001,0,0.098,0\n";
+  XsensOptions o;
+  const ImuTable t = parse_xsens(text, "x.csv", o);
+  EXPECT_NEAR(t.rate_hz, 100.0, kExact);  // 10,000 us steps
+  ASSERT_EQ(t.gyr_rad_s.rows(), 3);
+  ASSERT_EQ(t.acc_m_s2.rows(), 3);
+  /// cos and sin printed by std::to_string with 6 decimals: 1e-6 / 0.005 relative on the rate.
+  constexpr double kSixDecimals_rad_s = 1e-3;
+  EXPECT_NEAR(t.gyr_rad_s(0, 2), 0.0, kExact);
+  EXPECT_NEAR(t.gyr_rad_s(1, 2), 1.0, kSixDecimals_rad_s);
+  EXPECT_NEAR(t.gyr_rad_s(2, 2), 1.0, kSixDecimals_rad_s);  // -dq is the same increment
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(0, 2)));                // dv of exactly 0: a placeholder
+  EXPECT_NEAR(t.acc_m_s2(1, 2), 9.8, kExact * 100);
+  EXPECT_NEAR(t.acc_m_s2(2, 0), 0.1, kExact * 100);
+}
+
+TEST(XsensDot, PacketCounterPast65535IsNotAnError) {
+  const ImuTable t = parse_xsens(dot_preamble(true) + "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z\n"
+                                                      "65535,0,1,0,0,0\n65536,16667,1,0,0,0\n65538,50000,1,0,0,0\n",
+                                 "x.csv");
+  ASSERT_EQ(t.samples(), 4);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.global_from_sensor[2].w()));
+}
+
+TEST(Xsens, UnitInParenthesesRightAfterTheName) {
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X(g)\tAcc_Y(g)\tAcc_Z(g)\n1\t0\t0\t1\n", "x.txt");
+  ASSERT_EQ(t.acc_m_s2.rows(), 1);
+  EXPECT_NEAR(t.acc_m_s2(0, 2), 9.80665, kExact);
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

@@ -62,6 +62,8 @@ struct Columns {
   std::array<int, 4> quat{-1, -1, -1, -1};
   std::array<std::array<int, 3>, 3> mat{{{-1, -1, -1}, {-1, -1, -1}, {-1, -1, -1}}};
   std::array<int, 3> euler{-1, -1, -1};  // Roll, Pitch, Yaw
+  std::array<int, 4> dq{-1, -1, -1, -1};  // dq_W, dq_X, dq_Y, dq_Z: orientation increment over one output period
+  std::array<int, 3> dv{-1, -1, -1};      // dv[1..3]: velocity increment (specific force integral), m/s
 };
 
 using text::iequals;
@@ -101,8 +103,8 @@ std::pair<std::string_view, std::string_view> xsens_name_and_unit(std::string_vi
   if (!cell.empty() && (cell.back() == ')' || cell.back() == ']')) {
     const char open = cell.back() == ')' ? '(' : '[';
     const std::size_t at = cell.rfind(open);
-    // "Mat[1][1]" and "dv[1]" keep their brackets: a unit follows a blank or an underscore-free name.
-    if (at != std::string_view::npos && at > 0 && text::is_blank(cell[at - 1]))
+    // "Mat[1][1]" and "dv[1]" keep their brackets: a [unit] follows a blank; a (unit) may follow the name directly.
+    if (at != std::string_view::npos && at > 0 && (open == '(' || text::is_blank(cell[at - 1])))
       return {text::trim(cell.substr(0, at)), text::trim(cell.substr(at + 1, cell.size() - at - 2))};
   }
   return {cell, {}};
@@ -327,6 +329,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       if (iequals(n, fmt::format("Quat_q{}", a))) col.quat[a] = ci;
       if (iequals(n, std::string("Quat_") + kWxyz[a])) col.quat[a] = ci, dot = true;  // Xsens DOT names
     }
+    for (int a = 0; a < 4; ++a)
+      if (iequals(n, std::string("dq_") + kWxyz[a]) || iequals(n, fmt::format("dq_q{}", a))) col.dq[a] = ci;
+    for (int a = 0; a < 3; ++a)
+      if (iequals(n, fmt::format("dv[{}]", a + 1)) || iequals(n, std::string("dv_") + kXyz[a])) col.dv[a] = ci;
     if (iequals(n, "PacketCounter")) col.packet_counter = ci;
     if (iequals(n, "SampleTimeFine")) col.sample_time_fine = ci;
     if (iequals(n, "Roll")) col.euler[0] = ci, kinds[c] = XsensUnit::angle;
@@ -358,7 +364,12 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   const bool any_mat = any_set(col.mat[0]) || any_set(col.mat[1]) || any_set(col.mat[2]);
   const bool all_mat = all_set(col.mat[0]) && all_set(col.mat[1]) && all_set(col.mat[2]);
   require_complete(any_mat, all_mat, "Mat[1][1]..Mat[3][3]");
+  require_complete(any_set(col.dq), all_set(col.dq), "dq_W..dq_Z");
+  require_complete(any_set(col.dv), all_set(col.dv), "dv[1]..dv[3]");
   const bool has_acc = all_set(col.acc), has_gyr = all_set(col.gyr), has_mag = all_set(col.mag);
+  // Strapdown increments stand in for a missing Gyr/Acc (Xsens DOT's default and high-fidelity modes export only
+  // them): converted once the rate is known.
+  const bool use_dq = !has_gyr && all_set(col.dq), use_dv = !has_acc && all_set(col.dv);
   enum class Orientation { none, quat, mat, euler };
   const Orientation orientation = all_set(col.quat)    ? Orientation::quat
                                   : all_mat            ? Orientation::mat
@@ -368,10 +379,11 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
                                          : orientation == Orientation::mat   ? "Mat[i][j]"
                                          : orientation == Orientation::euler ? "Roll/Pitch/Yaw (deg)"
                                                                              : "none");
-  if (!has_acc && !has_gyr) table.warnings.push_back("no Acc_* or Gyr_* columns");
+  if (!has_acc && !has_gyr && !use_dq && !use_dv) table.warnings.push_back("no Acc_* or Gyr_* columns");
 
   // Data rows.
-  std::vector<std::array<double, 3>> acc, gyr, mag;
+  std::vector<std::array<double, 3>> acc, gyr, mag, dv;
+  std::vector<Eigen::Quaterniond> dq;
   std::vector<Eigen::Quaterniond> orient;
   std::vector<std::pair<long, double>> sample_time_fine;  // (sample index, ticks)
   std::vector<long> stf_line;                             // the line of each sample_time_fine entry
@@ -381,11 +393,14 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (has_acc) acc.push_back({kNaN, kNaN, kNaN});
     if (has_gyr) gyr.push_back({kNaN, kNaN, kNaN});
     if (has_mag) mag.push_back({kNaN, kNaN, kNaN});
+    if (use_dv) dv.push_back({kNaN, kNaN, kNaN});
+    if (use_dq) dq.push_back(kNaNQuat);
     if (orientation != Orientation::none) orient.push_back(kNaNQuat);
     ++samples;
   };
   const std::size_t ncols = names.size();
   bool units_row_seen = false;
+  long counter_modulus = kPacketCounterModulus;
   long zero_acc = 0;
   // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81.
   const bool decimal_comma = delimiter == text::Delimiter::semicolon;
@@ -431,14 +446,17 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     ++rows_read;
     if (col.packet_counter >= 0) {
       const double v = num(col.packet_counter, false);
-      if (v < 0 || v >= kPacketCounterModulus || v != std::floor(v))
+      // Xsens DOT counts packets in 32 bits (its counters pass 65535 in long recordings); MT Manager in 16.
+      if (dot && v >= static_cast<double>(kPacketCounterModulus) && v < kSampleTimeFineModulus && v == std::floor(v))
+        counter_modulus = static_cast<long>(kSampleTimeFineModulus);
+      if (v < 0 || v >= static_cast<double>(counter_modulus) || v != std::floor(v))
         throw InputError(file, line.number,
                          fmt::format("column 'PacketCounter': expected an integer 0..65535, found '{}'",
                                      text::escaped(text::trim(fields[static_cast<std::size_t>(col.packet_counter)]))));
       const long packet = static_cast<long>(v);
       if (last_packet >= 0) {
         const long step =
-            ((packet - last_packet) % kPacketCounterModulus + kPacketCounterModulus) % kPacketCounterModulus;
+            ((packet - last_packet) % counter_modulus + counter_modulus) % counter_modulus;
         if (step == 0) {
           ++duplicates;
           continue;  // the same packet twice: keep the first
@@ -488,6 +506,12 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (has_acc) acc.push_back(a);
     if (has_gyr) gyr.push_back(g);
     if (has_mag) mag.push_back(vec3(col.mag));
+    if (use_dv) dv.push_back(vec3(col.dv));
+    if (use_dq) {
+      const Eigen::Quaterniond q(num(col.dq[0], true), num(col.dq[1], true), num(col.dq[2], true),
+                                 num(col.dq[3], true));
+      dq.push_back(q.coeffs().allFinite() && q.norm() > 1e-6 ? q.normalized() : kNaNQuat);
+    }
     if (orientation == Orientation::quat) {
       Eigen::Quaterniond q(num(col.quat[0], true), num(col.quat[1], true), num(col.quat[2], true),
                            num(col.quat[3], true));
@@ -601,6 +625,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       spread(gyr, gap3);
       spread(mag, gap3);
       spread(orient, kNaNQuat);
+      spread(dv, gap3);
+      spread(dq, kNaNQuat);
       samples += inserted;
       table.dropped_samples += inserted;
     }
@@ -633,6 +659,38 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       for (int a = 0; a < 3; ++a) s(static_cast<Eigen::Index>(k), a) = v[k][static_cast<std::size_t>(a)];
     return s;
   };
+  if ((use_dq || use_dv) && !(table.rate_hz > 0.0)) {
+    table.warnings.push_back("dq/dv increments but no rate: no gyroscope/accelerometer derived from them");
+  } else {
+    // omega = 2 log(dq) / T (dq over one output period T = 1 / rate, w >= 0 hemisphere); acc = dv / T.
+    if (use_dq) {
+      gyr.clear();
+      for (Eigen::Quaterniond q : dq) {
+        if (!std::isfinite(q.w())) {
+          gyr.push_back({kNaN, kNaN, kNaN});
+          continue;
+        }
+        if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+        const Eigen::Vector3d v = q.vec();
+        const double sin_half = v.norm();
+        const double factor = sin_half > 0.0 ? 2.0 * std::atan2(sin_half, q.w()) / sin_half * table.rate_hz : 0.0;
+        gyr.push_back({factor * v.x(), factor * v.y(), factor * v.z()});
+      }
+      table.info.emplace_back("gyroscope", "from dq_* increments (2 log(dq) x rate)");
+    }
+    if (use_dv) {
+      acc.clear();
+      for (const auto& d : dv) {
+        if (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0) {  // a placeholder, as an Acc of exactly (0, 0, 0)
+          acc.push_back({kNaN, kNaN, kNaN});
+          ++zero_acc;
+          continue;
+        }
+        acc.push_back({d[0] * table.rate_hz, d[1] * table.rate_hz, d[2] * table.rate_hz});
+      }
+      table.info.emplace_back("accelerometer", "from dv[*] increments (dv x rate)");
+    }
+  }
   table.acc_m_s2 = to_series(acc);
   table.gyr_rad_s = to_series(gyr);
   table.mag = to_series(mag);
