@@ -335,6 +335,15 @@ TEST(Xsens, UnitInParenthesesRightAfterTheName) {
   EXPECT_NEAR(t.acc_m_s2(0, 2), 9.80665, kExact);
 }
 
+TEST(XsensDot, APreambleLineOfOnlyDelimitersIsBlank) {
+  // A spreadsheet saves the blank line before the column header as ",,,,".
+  std::string text = dot_preamble(true);
+  text.replace(text.rfind("\n\n"), 2, "\n,,,,,,,,,,\n");
+  const ImuTable t = parse_xsens(text + "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n1,0,0,0,9.8\n", "x.csv");
+  ASSERT_EQ(t.acc_m_s2.rows(), 1);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.8);
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

@@ -211,13 +211,15 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (t.substr(0, 2) != "//") {
       // The column header is the first line naming an Xsens column; lines before it are a DOT preamble.
       text::split_fields(t, text::detect_delimiter(t), pre_fields, file, line.number);
-      bool known = false, numbers = true;
+      bool known = false, numbers = true, any = false;
       for (const auto f : pre_fields) {
         const std::string_view name = xsens_name_and_unit(f).first;
         known |= is_xsens_column(name);
         const text::NumberParse r = text::try_parse_number(text::trim(f));
         numbers &= text::trim(f).empty() || (r.ok && !std::isnan(r.value));
+        any |= !text::trim(f).empty();
       }
+      if (!any) continue;  // ",,,,": a blank line as a spreadsheet saves it
       if (known || numbers) {  // numbers: data without a header, refused below
         have_header_line = true;
         break;
