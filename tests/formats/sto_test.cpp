@@ -115,6 +115,26 @@ TEST(Sto, TabSeparatedLabelsOverBlankSeparatedRows) {
   EXPECT_TRUE(t.warnings.empty());
 }
 
+TEST(Sto, OpenSimIkHeaderWithItsExplanatoryTextLines) {
+  // OpenSim's IK writes two prose lines into the header, one of them mentioning inDegrees and '(yes)'.
+  const StoTable t = parse_sto(
+      "Coordinates\nversion=1\nnRows=1\nnColumns=2\ninDegrees=yes\n\n"
+      "Units are S.I. units (second, meters, Newtons, ...)\n"
+      "If the header above contains a line with 'inDegrees', this indicates whether rotational values are in degrees "
+      "(yes) or radians (no).\n\nendheader\ntime\tknee_angle_r\n\t0.00000000\t     -5.00000000\n",
+      "ik.mot");
+  EXPECT_EQ(t.name, "Coordinates");
+  EXPECT_TRUE(t.in_degrees);
+  ASSERT_EQ(t.rows(), 1);
+  EXPECT_DOUBLE_EQ(t.values(0, 0), -5.0);
+  EXPECT_TRUE(t.warnings.empty());
+  const StoTable u = parse_sto("endheader\n\ttime\ta\tb\n\t0\t1\t\n", "u.sto");  // leading tabs; a trailing gap
+  EXPECT_EQ(u.columns, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(u.rows(), 1);
+  EXPECT_DOUBLE_EQ(u.values(0, 0), 1.0);
+  EXPECT_TRUE(std::isnan(u.values(0, 1)));
+}
+
 TEST(Sto, QuaternionInferredPastAGapInTheFirstCell) {
   const StoTable t = parse_sto("version=3\nendheader\ntime\ta\tb\n0\tNaN\t1,0,0,0\n0.01\t0,1,0,0\t1,0,0,0\n", "a.sto");
   EXPECT_EQ(t.components, 4);

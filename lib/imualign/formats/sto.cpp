@@ -145,10 +145,16 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   if (!reader.next_nonblank(line))
     throw InputError(file, reader.line_number() + 1, "file ends before the column labels after 'endheader'");
   table.labels_line = line.number;
-  const text::Delimiter delimiter =
-      line.text.find('\t') != std::string_view::npos ? text::Delimiter::tab : text::Delimiter::whitespace;
+  // Leading blanks (tabs included) are padding: time is never empty, so "\ttime\t..." starts with time.
+  const auto unpadded = [](std::string_view l) {
+    while (!l.empty() && text::is_blank(l.front())) l.remove_prefix(1);
+    return l;
+  };
+  const text::Delimiter delimiter = unpadded(line.text).find('\t') != std::string_view::npos
+                                        ? text::Delimiter::tab
+                                        : text::Delimiter::whitespace;
   std::vector<std::string_view> fields;
-  text::split_fields(line.text, delimiter, fields, file, line.number);
+  text::split_fields(unpadded(line.text), delimiter, fields, file, line.number);
   std::vector<std::string> labels;
   for (const auto f : fields) labels.emplace_back(text::trim(f));
   while (!labels.empty() && labels.back().empty()) labels.pop_back();
@@ -178,7 +184,7 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
                                                   text::trim(line.text).find('\t') == std::string_view::npos
                                               ? text::Delimiter::whitespace
                                               : delimiter;
-    text::split_fields(line.text, row_delimiter, fields, file, line.number);
+    text::split_fields(unpadded(line.text), row_delimiter, fields, file, line.number);
     std::size_t last = fields.size();
     while (last > ncols && text::is_blank_line(fields[last - 1])) --last;
     if (last != ncols)
