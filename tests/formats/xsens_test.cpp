@@ -344,6 +344,19 @@ TEST(XsensDot, APreambleLineOfOnlyDelimitersIsBlank) {
   EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.8);
 }
 
+TEST(Xsens, RowsWithoutTheTrailingEmptyUnreadColumns) {
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tUTC_Year\tUTC_Valid\n"
+                                                "1\t0\t0\t9.8\n2\t0\t0\t9.7\t\t\n",
+                                 "x.txt");
+  ASSERT_EQ(t.samples(), 2);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.8);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(1, 2), 9.7);
+  EXPECT_EQ(t.warnings.size(), 1u);  // says so
+  // A row that lacks a column the reader reads is still truncated.
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tUTC_Year\n1\t0\t0\n", "b.txt"),
+                     "b.txt", 7, "expected 5 tab-separated fields");
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

@@ -402,6 +402,16 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   };
   const std::size_t ncols = names.size();
   bool units_row_seen = false;
+  long short_rows = 0;
+  // Columns up to the last one this reader reads: a row must have them all.
+  std::size_t read_columns = 0;
+  {
+    std::vector<int> used{col.packet_counter, col.sample_time_fine};
+    for (const auto* g : {&col.acc, &col.gyr, &col.mag, &col.euler, &col.dv}) used.insert(used.end(), g->begin(), g->end());
+    for (const auto* g : {&col.quat, &col.dq}) used.insert(used.end(), g->begin(), g->end());
+    for (const auto& r : col.mat) used.insert(used.end(), r.begin(), r.end());
+    for (const int c : used) read_columns = std::max(read_columns, static_cast<std::size_t>(c + 1));
+  }
   long counter_modulus = kPacketCounterModulus;
   long zero_acc = 0;
   // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81.
@@ -413,6 +423,11 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (delimiter == text::Delimiter::whitespace && fields.size() < ncols) {
       // A space-separated export with empty fields: one space per separator, so runs of spaces are empty fields.
       text::split_fields(text::trim(line.text), text::Delimiter::space, fields, file, line.number);
+    }
+    if (fields.size() < ncols && fields.size() >= read_columns) {
+      // Only unread columns are missing (an exporter that leaves out trailing empty fields): they are empty.
+      fields.resize(ncols, std::string_view());
+      ++short_rows;
     }
     if (fields.size() < ncols)
       throw InputError(file, line.number,
@@ -721,6 +736,10 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
                     col.packet_counter >= 0 ? "PacketCounter" : "SampleTimeFine"));
   if (duplicates > 0) table.warnings.push_back(fmt::format("{} repeated packets skipped", duplicates));
   if (bad_quat > 0) table.warnings.push_back(fmt::format("{} all-zero quaternions read as gaps", bad_quat));
+  if (short_rows > 0)
+    table.warnings.push_back(fmt::format("{} rows end before the header's last columns (columns this reader does not "
+                                         "read); read as empty",
+                                         short_rows));
   if (zero_acc > 0)
     table.warnings.push_back(fmt::format("{} samples with Acc exactly (0, 0, 0) read as gaps (placeholders)", zero_acc));
   if (mat_projected > 0)
