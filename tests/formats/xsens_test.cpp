@@ -92,12 +92,14 @@ TEST(Xsens, SemicolonExportWithDecimalCommas) {
   EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 0.25);
 }
 
-TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarns) {
+TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarnsAndTheDataWin) {
+  // redteam-imu: the header used to be kept, so every time stamp was off by 100/60 with only a warning.
   const ImuTable t = parse_xsens(old_header("60Hz") + "PacketCounter\tSampleTimeFine\n1\t0\n2\t100\n3\t200\n", "x.txt");
-  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
-  EXPECT_EQ(t.rate_source, "header");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.rate_source, "SampleTimeFine");
+  EXPECT_NEAR(t.time_s[2], 0.02, kExact);
   bool warned = false;
-  for (const auto& w : t.warnings) warned |= w.find("SampleTimeFine steps give 100 Hz") != std::string::npos;
+  for (const auto& w : t.warnings) warned |= w.find("SampleTimeFine steps give 100 Hz; using 100 Hz") != std::string::npos;
   EXPECT_TRUE(warned);
 }
 

@@ -47,7 +47,8 @@ constexpr double kSampleTimeFineModulus = 4294967296.0;
 /// Beyond 1e-2 the nine numbers are not a rotation (a wrong column, a corrupt row) and the row is refused.
 constexpr double kMatOrthonormalTolerance = 1e-2;
 /// Update Rate against the SampleTimeFine rate: the 10 kHz clock resolves 100 Hz steps to 1 %, so beyond that the
-/// two disagree (a header copied from another file, or a resampled export) and a warning says so.
+/// two disagree (a header copied from another file, or a resampled export): the SampleTimeFine rate is used, with a
+/// warning.
 constexpr double kUpdateRateAgreementRelative = 0.01;
 /// Where a file has both Quat and Mat columns they are two prints of one orientation; 6-decimal rounding keeps them
 /// within ~1e-4 deg, so 0.1 deg of disagreement means the columns are not what their names say.
@@ -651,9 +652,13 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   if (header_rate_hz) {
     table.rate_hz = *header_rate_hz;
     table.rate_source = "header";
-    if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kUpdateRateAgreementRelative * *header_rate_hz)
-      table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; header kept",
-                                           *header_rate_hz, *stf_rate_hz));
+    if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kUpdateRateAgreementRelative * *header_rate_hz) {
+      // The data win (as DataRate against an STO time column): the sensor clock says how far apart the samples are.
+      table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; using {:.6g} Hz",
+                                           *header_rate_hz, *stf_rate_hz, *stf_rate_hz));
+      table.rate_hz = *stf_rate_hz;
+      table.rate_source = "SampleTimeFine";
+    }
   } else if (stf_rate_hz) {
     table.rate_hz = *stf_rate_hz;
     table.rate_source = "SampleTimeFine";
