@@ -99,6 +99,22 @@ TEST(TextLines, ParsesNumbersGapsAndRefusesInfinities) {
   EXPECT_INPUT_ERROR(parse_number("nan", "f", 4, "Time", false), "f", 4, "NaN");
 }
 
+// redteam-imu: both threw "expected a number" / "number out of range" before.
+TEST(TextLines, OldMicrosoftNaNAndInfinitySpellings) {
+  for (const char* nan : {"1.#QNAN", "-1.#QNAN", "-1.#IND", "1.#IND00", "1.#QNAN0"})
+    EXPECT_TRUE(std::isnan(parse_number(nan, "f", 3, "Acc_X", true))) << nan;
+  EXPECT_INPUT_ERROR(parse_number("1.#INF", "f", 3, "Acc_X", true), "f", 3, "expected a finite number");
+  EXPECT_INPUT_ERROR(parse_number("-1.#IND", "f", 3, "Time", false), "f", 3, "NaN");
+  EXPECT_INPUT_ERROR(parse_number("1.#QNANx", "f", 3, "Acc_X", true), "f", 3, "expected a number");
+}
+
+TEST(TextLines, UnderflowIsZeroOverflowIsOutOfRange) {
+  EXPECT_EQ(parse_number("4.9e-400", "f", 3, "Fx", false), 0.0);
+  EXPECT_TRUE(std::signbit(parse_number("-1e-400", "f", 3, "Fx", false)));
+  EXPECT_INPUT_ERROR(parse_number("1e400", "f", 3, "Fx", true), "f", 3, "out of range");
+  EXPECT_INPUT_ERROR(parse_number("-1.5e+400", "f", 3, "Fx", true), "f", 3, "out of range");
+}
+
 TEST(TextLines, EscapesControlBytesInMessages) {
   EXPECT_EQ(escaped("a\x01\x1b[2Jb"), "a\\x01\\x1B[2Jb");
   EXPECT_EQ(escaped(std::string(50, 'x'), 4), "xxxx...");

@@ -187,9 +187,39 @@ NumberParse try_parse_number(std::string_view field) {
   std::string_view f = field;
   // from_chars takes no leading '+'; "+-1" and "++1" stay invalid.
   if (f.size() > 1 && f[0] == '+' && f[1] != '+' && f[1] != '-') f.remove_prefix(1);
+  // Microsoft's C runtime before VS 2015 printed NaN as "1.#QNAN" / "-1.#IND" and infinity as "1.#INF" (Windows
+  // exports of that era): the same gap and the same refusal as "nan" and "inf".
+  {
+    std::string_view m = f;
+    if (!m.empty() && (m[0] == '-' || m[0] == '+')) m.remove_prefix(1);
+    if (m.size() > 3 && m.substr(0, 3) == "1.#") {
+      m.remove_prefix(3);
+      while (!m.empty() && m.back() >= '0' && m.back() <= '9') m.remove_suffix(1);  // "1.#QNAN0", "1.#IND00"
+      if (m == "QNAN" || m == "SNAN" || m == "IND" || m == "NAN") {
+        r.ok = true;
+        r.value = std::numeric_limits<double>::quiet_NaN();
+        return r;
+      }
+      if (m == "INF") {
+        r.infinite = true;
+        return r;
+      }
+    }
+  }
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), value);
   if (ec == std::errc::result_out_of_range) {
+    // Underflow ("4.9e-325", below the smallest subnormal) is a number too small to hold: zero with its sign.
+    // Overflow stays out of range. A short integer part with a negative exponent tells underflow from overflow.
+    const std::size_t e = f.find_first_of("eE");
+    const std::size_t point = f.find('.');
+    const std::size_t int_digits = std::min(point, e) - (f[0] == '-' || f[0] == '+' ? 1 : 0);
+    if (ptr == f.data() + f.size() && e != std::string_view::npos && e + 1 < f.size() && f[e + 1] == '-' &&
+        int_digits <= 20) {
+      r.ok = true;
+      r.value = f[0] == '-' ? -0.0 : 0.0;
+      return r;
+    }
     r.out_of_range = true;
     return r;
   }
