@@ -103,6 +103,15 @@ TEST(Apdm, SemicolonDelimiter) {
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), 2.0);
 }
 
+TEST(Apdm, SemicolonExportWithDecimalCommas) {
+  // redteam-imu: threw "expected a number, found '0,5'" before.
+  const ImuTable t = parse_apdm("Time (s);A/Gyroscope/X;A/Gyroscope/Y;A/Gyroscope/Z\n0,00;0,5;-1,25;3\n0,01;1;2;3\n",
+                                "s.csv");
+  EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), -1.25);
+  EXPECT_NEAR(t.rate_hz, 100.0, 1e-9);
+}
+
 // ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
 
 TEST(Apdm, ATimeStepOfSeveralPeriodsIsDroppedSamplesNotAShift) {

@@ -419,6 +419,8 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   text::Line line;
   std::vector<std::string_view> fields;
   const std::string time_name = "Time";
+  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81 (as in the Xsens reader).
+  const bool decimal_comma = h.delimiter == text::Delimiter::semicolon;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     text::split_fields(line.text, h.delimiter, fields, file, line.number);
@@ -428,7 +430,8 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
       throw InputError(file, line.number,
                        fmt::format("expected {} fields (as in the header), found {}", h.columns, last));
     time.push_back(
-        text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name, false));
+        text::parse_number(fields[static_cast<std::size_t>(h.time_column)], file, line.number, time_name, false,
+                           decimal_comma));
     lines.push_back(line.number);
     for (std::size_t g = 0; g < 4; ++g) {
       if (!present[g]) continue;
@@ -439,7 +442,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
         const auto c = static_cast<std::size_t>(col[g][a]);
         const std::string column_name =
             fmt::format("{}/{}/{}", sensor.label, kGroup[g], (g == 3 ? "SXYZ" : "XYZ")[a]);
-        v[a] = text::parse_number(fields[c], file, line.number, column_name, true) * scale[g][a];
+        v[a] = text::parse_number(fields[c], file, line.number, column_name, true, decimal_comma) * scale[g][a];
         gap |= std::isnan(v[a]);
       }
       for (std::size_t a = 0; a < n; ++a) data[g].push_back(gap ? kNaN : v[a]);
