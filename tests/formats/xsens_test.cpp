@@ -359,6 +359,22 @@ TEST(Xsens, RowsWithoutTheTrailingEmptyUnreadColumns) {
                      "b.txt", 7, "expected 5 tab-separated fields");
 }
 
+TEST(Xsens, AwindaManualNamesCounterOriIncVelInc) {
+  // The MTw Awinda manual lists the export columns as Counter, OriInc_w..z and VelInc_X..Z.
+  const double half = 0.005;  // 0.01 rad about x in one 100 Hz period: 1 rad/s
+  const ImuTable t = parse_xsens(old_header() + "Counter\tOriInc_w\tOriInc_x\tOriInc_y\tOriInc_z\tVelInc_X\tVelInc_Y\t"
+                                                "VelInc_Z\n65535\t" + std::to_string(std::cos(half)) + "\t" +
+                                     std::to_string(std::sin(half)) + "\t0\t0\t0\t0\t0.0981\n1\t1\t0\t0\t0\t0\t0\t0.0981\n",
+                                 "x.txt");
+  ASSERT_EQ(t.samples(), 3);  // 65535, (0 dropped), 1
+  EXPECT_EQ(t.dropped_samples, 1);
+  ASSERT_EQ(t.gyr_rad_s.rows(), 3);
+  /// cos and sin printed with 6 decimals: 1e-6 / 0.005 relative on the rate.
+  constexpr double kSixDecimals_rad_s = 1e-3;
+  EXPECT_NEAR(t.gyr_rad_s(0, 0), 1.0, kSixDecimals_rad_s);
+  EXPECT_NEAR(t.acc_m_s2(2, 2), 9.81, 1e-9);
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

@@ -113,10 +113,11 @@ std::pair<std::string_view, std::string_view> xsens_name_and_unit(std::string_vi
 
 /// A column name MT Manager or Xsens DOT writes (so that the line holding it is the column header).
 bool is_xsens_column(std::string_view name) {
-  static constexpr std::array<const char*, 22> kPrefixes{
+  static constexpr std::array<const char*, 25> kPrefixes{
       "PacketCounter", "SampleTime", "Acc_",    "Gyr_",   "Mag_",    "Quat_", "Mat[",   "Roll",
       "Pitch",         "Yaw",        "Euler_",  "FreeAcc_", "dq_",   "dv[",   "Status", "Temperature",
-      "UTC_",          "Year",       "Pressure", "Latitude", "Vel_", "RateOfTurn"};
+      "UTC_",          "Year",       "Pressure", "Latitude", "Vel_", "RateOfTurn", "Counter", "OriInc_",
+      "VelInc_"};
   for (const char* p : kPrefixes) {
     const std::string_view prefix(p);
     if (name.size() >= prefix.size() && iequals(name.substr(0, prefix.size()), prefix)) return true;
@@ -332,11 +333,16 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       if (iequals(n, fmt::format("Quat_q{}", a))) col.quat[a] = ci;
       if (iequals(n, std::string("Quat_") + kWxyz[a])) col.quat[a] = ci, dot = true;  // Xsens DOT names
     }
+    // The MTw/Awinda manual's export names are OriInc_w..z / VelInc_X..Z and Counter (16-bit) for the same data.
     for (int a = 0; a < 4; ++a)
-      if (iequals(n, std::string("dq_") + kWxyz[a]) || iequals(n, fmt::format("dq_q{}", a))) col.dq[a] = ci;
+      if (iequals(n, std::string("dq_") + kWxyz[a]) || iequals(n, fmt::format("dq_q{}", a)) ||
+          iequals(n, std::string("OriInc_") + kWxyz[a]) || iequals(n, fmt::format("OriInc_q{}", a)))
+        col.dq[a] = ci;
     for (int a = 0; a < 3; ++a)
-      if (iequals(n, fmt::format("dv[{}]", a + 1)) || iequals(n, std::string("dv_") + kXyz[a])) col.dv[a] = ci;
-    if (iequals(n, "PacketCounter")) col.packet_counter = ci;
+      if (iequals(n, fmt::format("dv[{}]", a + 1)) || iequals(n, std::string("dv_") + kXyz[a]) ||
+          iequals(n, std::string("VelInc_") + kXyz[a]))
+        col.dv[a] = ci;
+    if (iequals(n, "PacketCounter") || iequals(n, "Counter")) col.packet_counter = ci;
     if (iequals(n, "SampleTimeFine")) col.sample_time_fine = ci;
     if (iequals(n, "Roll")) col.euler[0] = ci, kinds[c] = XsensUnit::angle;
     if (iequals(n, "Pitch")) col.euler[1] = ci, kinds[c] = XsensUnit::angle;
