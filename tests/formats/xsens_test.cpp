@@ -375,6 +375,16 @@ TEST(Xsens, AwindaManualNamesCounterOriIncVelInc) {
   EXPECT_NEAR(t.acc_m_s2(2, 2), 9.81, 1e-9);
 }
 
+TEST(Xsens, TabExportWithDecimalCommas) {
+  // A comma cannot separate fields in a tab-separated export: "9,81" is 9.81 (threw "expected a number" before).
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0,5\t-0,25\t9,81\n", "x.txt");
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 1), -0.25);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.81);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0,5,1\t0\t1\n", "b.txt"),
+                     "b.txt", 7, "column 'Acc_X': expected a number");
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

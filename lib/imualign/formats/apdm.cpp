@@ -419,8 +419,9 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   text::Line line;
   std::vector<std::string_view> fields;
   const std::string time_name = "Time";
-  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81 (as in the Xsens reader).
-  const bool decimal_comma = h.delimiter == text::Delimiter::semicolon;
+  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81 (as in the Xsens reader); in a
+  // tab- or blank-separated one a comma cannot separate fields either.
+  const bool decimal_comma = h.delimiter != text::Delimiter::comma;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     text::split_fields(line.text, h.delimiter, fields, file, line.number);

@@ -421,8 +421,9 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   }
   long counter_modulus = kPacketCounterModulus;
   long zero_acc = 0;
-  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81.
-  const bool decimal_comma = delimiter == text::Delimiter::semicolon;
+  // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81. In a tab- or blank-separated
+  // export a comma cannot separate fields either, so there too it is a decimal comma.
+  const bool decimal_comma = delimiter != text::Delimiter::comma;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
     if (text::trim(line.text).substr(0, 2) == "//") continue;  // a comment after the header
