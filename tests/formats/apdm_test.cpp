@@ -110,6 +110,8 @@ TEST(Apdm, SemicolonExportWithDecimalCommas) {
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 0), 0.5);
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), -1.25);
   EXPECT_NEAR(t.rate_hz, 100.0, 1e-9);
+  const ImuTable tab = parse_apdm("Time\tA/Gyroscope/X\tA/Gyroscope/Y\tA/Gyroscope/Z\n0\t0,5\t1\t2\n", "s.csv");
+  EXPECT_DOUBLE_EQ(tab.gyr_rad_s(0, 0), 0.5);
 }
 
 // ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------

@@ -1,10 +1,13 @@
 #include "imualign/formats/xsens.h"
 
+#include "imualign/formats/registry.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -383,6 +386,20 @@ TEST(Xsens, TabExportWithDecimalCommas) {
   EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.81);
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0,5,1\t0\t1\n", "b.txt"),
                      "b.txt", 7, "column 'Acc_X': expected a number");
+}
+
+TEST(XsensDot, ADotCsvIsDetectedAsXsens) {
+  // redteam-imu: a .csv was the study format unless APDM, so a DOT file needed `format: xsens`.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "imualign-dot-detect";
+  std::filesystem::create_directories(dir);
+  for (const std::string& first : {std::string("sep=,"), std::string("PacketCounter,SampleTimeFine,Quat_W")}) {
+    const std::filesystem::path file = dir / "dot.csv";
+    std::ofstream(file) << first << "\n";
+    EXPECT_EQ(detect_format(file, "dot.csv"), "xsens") << first;
+  }
+  std::ofstream(dir / "study.csv") << "time_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n";
+  EXPECT_EQ(detect_format(dir / "study.csv", "study.csv"), "csv");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(XsensBad, PreambleWithoutColumnHeader) {

@@ -101,6 +101,8 @@ std::string detect_format(const std::filesystem::path& path, const std::string& 
     if (first.substr(0, 7) == "Format=" || first.find("Accelerometer") != std::string_view::npos ||
         first.find("Gyroscope") != std::string_view::npos)
       return "apdm";
+    // An Xsens DOT export starts with "sep=," (or, without its preamble, with PacketCounter,SampleTimeFine,...).
+    if (first.substr(0, 4) == "sep=" || first.substr(0, 13) == "PacketCounter") return "xsens";
     return "csv";
   }
   for (const Entry& e : registry())
