@@ -134,6 +134,14 @@ TEST(Apdm, ATimeStepOfSeveralPeriodsIsDroppedSamplesNotAShift) {
   EXPECT_NEAR(t.rate_hz, 5.0 / 0.039062, 1e-9);
 }
 
+TEST(Apdm, ThreeRowsWithOneTimeJump) {
+  // Of the steps 7812 and 15625 us the period is the shorter: the upper median took 15625 and found no gap.
+  const ImuTable t =
+      parse_apdm("Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\n0,1,1,1\n7812,2,2,2\n23437,3,3,3\n", "s.csv");
+  EXPECT_EQ(t.samples(), 4);
+  EXPECT_EQ(t.dropped_samples, 1);
+}
+
 TEST(ApdmBad, TimeGoingBackOrRepeatedIsRefused) {
   const std::string head = "Time,A/Accelerometer/X,A/Accelerometer/Y,A/Accelerometer/Z\n";
   EXPECT_INPUT_ERROR(parse_apdm(head + "0,1,2,3\n10000,1,2,3\n5000,1,2,3\n", "b.csv"), "b.csv", 4,

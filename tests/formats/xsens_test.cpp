@@ -402,6 +402,28 @@ TEST(XsensDot, ADotCsvIsDetectedAsXsens) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Xsens, PacketCounterNaNFromTheFirstRowIsAnAbsentColumn) {
+  // MT Manager 2019+ writes NaN for outputs the device did not send (threw "expected a number, found NaN" before).
+  const std::string head = "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n";
+  const ImuTable t =
+      parse_xsens(old_header() + head + "NaN,0,0,0,9.8\nNaN,100,0,0,9.8\nNaN,200,0,0,9.8\nNaN,400,0,0,9.8\n", "x.txt");
+  ASSERT_EQ(t.samples(), 5);  // the SampleTimeFine step of 200 ticks is a gap
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(3, 2)));
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(4, 2), 9.8);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + head + "NaN,0,0,0,9.8\n17,100,0,0,9.8\n", "b.txt"), "b.txt", 8,
+                     "column 'PacketCounter': '17' where the first data row (line 7) had none");
+}
+
+TEST(Xsens, ThreeRowsWithOneSampleTimeFineJump) {
+  // Of the steps 100 and 200 the period is the shorter: the upper median took 200, no gap and 50 Hz.
+  const ImuTable t = parse_xsens(old_header() + "SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n0,0,0,9.8\n100,0,0,9.8\n300,0,0,9.8\n",
+                                 "x.txt");
+  EXPECT_EQ(t.samples(), 4);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";
@@ -443,8 +465,11 @@ TEST(XsensBad, TooManyFields) {
 TEST(XsensBad, PacketCounterNotAnInteger) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1.5\t0\t0\t1\n", "b.txt"), "b.txt", 7, "PacketCounter");
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "70000\t0\t0\t1\n", "b.txt"), "b.txt", 7, "0..65535");
-  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "NaN\t0\t0\t1\n", "b.txt"), "b.txt", 7, "PacketCounter");
-  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "\t0\t0\t1\n", "b.txt"), "b.txt", 7, "empty field");
+  // A counter missing after rows that had one (a PacketCounter empty from the first row on is an absent column).
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t1\nNaN\t0\t0\t1\n", "b.txt"), "b.txt", 8,
+                     "PacketCounter");
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t1\n\t0\t0\t1\n", "b.txt"), "b.txt", 8,
+                     "empty field");
 }
 TEST(XsensBad, PacketCounterGoesBack) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "100\t0\t0\t1\n99\t0\t0\t1\n", "b.txt"), "b.txt", 8,

@@ -462,8 +462,9 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
   if (time.size() >= 3) {
     std::vector<double> steps(time.size() - 1);
     for (std::size_t k = 1; k < time.size(); ++k) steps[k - 1] = time[k] - time[k - 1];
-    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
-    const double period = steps[steps.size() / 2];
+    // The lower median: of two steps, one a jump over a dropped sample, the shorter is the period.
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>((steps.size() - 1) / 2), steps.end());
+    const double period = steps[(steps.size() - 1) / 2];
     std::vector<long> before(time.size(), 0);
     long inserted = 0, odd = 0;
     for (std::size_t k = 1; k < time.size(); ++k) {

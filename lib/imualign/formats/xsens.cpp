@@ -420,6 +420,8 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     for (const int c : used) read_columns = std::max(read_columns, static_cast<std::size_t>(c + 1));
   }
   long counter_modulus = kPacketCounterModulus;
+  int empty_counter_col = -1;  // a PacketCounter column empty or NaN from the first data row on
+  long first_row_line = 0;
   long zero_acc = 0;
   // A semicolon-separated export comes from a comma-decimal locale: "9,81" is 9.81. In a tab- or blank-separated
   // export a comma cannot separate fields either, so there too it is a decimal comma.
@@ -469,6 +471,24 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       return scale[cu] * text::parse_number(fields[cu], file, line.number, names[cu], gap_allowed, decimal_comma);
     };
     ++rows_read;
+    if (empty_counter_col >= 0) {
+      // The column was empty or NaN in the first row (an MT Manager 2019+ export writes NaN for outputs the device did
+      // not send): it must stay so, or the file is damaged.
+      const std::string_view f = text::trim(fields[static_cast<std::size_t>(empty_counter_col)]);
+      if (!f.empty() && !iequals(f, "nan"))
+        throw InputError(file, line.number,
+                         fmt::format("column 'PacketCounter': '{}' where the first data row (line {}) had none",
+                                     text::escaped(f), first_row_line));
+    }
+    if (rows_read == 1) first_row_line = line.number;
+    if (rows_read == 1 && col.packet_counter >= 0) {
+      const std::string_view f = text::trim(fields[static_cast<std::size_t>(col.packet_counter)]);
+      if (f.empty() || iequals(f, "nan")) {
+        empty_counter_col = col.packet_counter;
+        col.packet_counter = -1;
+        table.warnings.push_back("PacketCounter is empty or NaN: read as absent (gaps from SampleTimeFine, if any)");
+      }
+    }
     if (col.packet_counter >= 0) {
       const double v = num(col.packet_counter, false);
       // Xsens DOT counts packets in 32 bits (its counters pass 65535 in long recordings); MT Manager in 16.
@@ -597,8 +617,9 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
       if (ds > 0 && ticks > 0) steps.push_back(ticks / static_cast<double>(ds));
     }
     if (!steps.empty()) {
-      std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
-      median_step = steps[steps.size() / 2];
+      // The lower median: of two steps, one a jump over a dropped sample, the shorter is the period.
+      std::nth_element(steps.begin(), steps.begin() + static_cast<long>((steps.size() - 1) / 2), steps.end());
+      median_step = steps[(steps.size() - 1) / 2];
       // The mean of the steps within one tick of the median (the rounding of a whole-tick clock): whole-microsecond
       // DOT steps (16667, 16666, 16667 us at 60 Hz) average to the true period, where the median alone is 2e-5 off.
       double sum = 0.0;
