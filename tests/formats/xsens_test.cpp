@@ -424,6 +424,19 @@ TEST(Xsens, ThreeRowsWithOneSampleTimeFineJump) {
   EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
 }
 
+TEST(Xsens, SampleTimeFineOfNoImuRateNeverOverridesTheHeader) {
+  // DOT data converted to the MT layout keep DOT's microsecond SampleTimeFine (16667 per 60 Hz sample): read as
+  // 10 kHz ticks that is 0.6 Hz, no IMU rate, so Update Rate stays.
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\n"
+                                                "1\t3343444552\t0\t0\t1\n2\t3343461219\t0\t0\t1\n3\t3343477886\t0\t0\t1\n",
+                                 "x.txt");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.rate_source, "header");
+  bool warned = false;
+  for (const auto& w : t.warnings) warned |= w.find("header kept") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 TEST(XsensBad, PreambleWithoutColumnHeader) {
   std::string text;
   for (int i = 0; i < 60; ++i) text += "note: nothing here\n";

@@ -50,6 +50,10 @@ constexpr double kMatOrthonormalTolerance = 1e-2;
 /// two disagree (a header copied from another file, or a resampled export): the SampleTimeFine rate is used, with a
 /// warning.
 constexpr double kUpdateRateAgreementRelative = 0.01;
+/// A SampleTimeFine rate outside 1 Hz .. 10 kHz is no IMU output rate (Xsens devices output 1-2000 Hz): the clock is in
+/// another unit (DOT microseconds in a file converted to the MT layout), so it never overrides Update Rate.
+constexpr double kMinPlausibleRate_hz = 1.0;
+constexpr double kMaxPlausibleRate_hz = 10000.0;
 /// Where a file has both Quat and Mat columns they are two prints of one orientation; 6-decimal rounding keeps them
 /// within ~1e-4 deg, so 0.1 deg of disagreement means the columns are not what their names say.
 constexpr double kQuatMatAgreementDeg = 0.1;
@@ -681,11 +685,18 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     table.rate_hz = *header_rate_hz;
     table.rate_source = "header";
     if (stf_rate_hz && std::abs(*stf_rate_hz - *header_rate_hz) > kUpdateRateAgreementRelative * *header_rate_hz) {
-      // The data win (as DataRate against an STO time column): the sensor clock says how far apart the samples are.
-      table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; using {:.6g} Hz",
-                                           *header_rate_hz, *stf_rate_hz, *stf_rate_hz));
-      table.rate_hz = *stf_rate_hz;
-      table.rate_source = "SampleTimeFine";
+      // The data win (as DataRate against an STO time column): the sensor clock says how far apart the samples are,
+      // unless its rate is no IMU's (SampleTimeFine in another unit, as DOT data converted to the MT layout).
+      if (*stf_rate_hz >= kMinPlausibleRate_hz && *stf_rate_hz <= kMaxPlausibleRate_hz) {
+        table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz; using {:.6g} Hz",
+                                             *header_rate_hz, *stf_rate_hz, *stf_rate_hz));
+        table.rate_hz = *stf_rate_hz;
+        table.rate_source = "SampleTimeFine";
+      } else {
+        table.warnings.push_back(fmt::format("Update Rate {} Hz but SampleTimeFine steps give {:.6g} Hz, no IMU rate "
+                                             "(another clock unit?); header kept",
+                                             *header_rate_hz, *stf_rate_hz));
+      }
     }
   } else if (stf_rate_hz) {
     table.rate_hz = *stf_rate_hz;
