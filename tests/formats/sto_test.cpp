@@ -100,6 +100,49 @@ TEST(Sto, CrLfAndBom) {
   EXPECT_DOUBLE_EQ(t.values(0, 1), 2.0);
 }
 
+// ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
+
+TEST(Sto, TabSeparatedLabelsOverBlankSeparatedRows) {
+  const StoTable t = parse_sto("Results\nversion=1\nnRows=2\nnColumns=3\ninDegrees=no\nendheader\n"
+                               "time\tknee_angle_r\thip_flexion_r\n"
+                               "   0.100    -12.5      3.0\n"
+                               "   0.200    -13.0      NaN   \n",
+                               "a.mot");
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_DOUBLE_EQ(t.values(0, 0), -12.5);
+  EXPECT_DOUBLE_EQ(t.values(0, 1), 3.0);
+  EXPECT_TRUE(std::isnan(t.values(1, 1)));
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Sto, OpenSimIkHeaderWithItsExplanatoryTextLines) {
+  // OpenSim's IK writes two prose lines into the header, one of them mentioning inDegrees and '(yes)'.
+  const StoTable t = parse_sto(
+      "Coordinates\nversion=1\nnRows=1\nnColumns=2\ninDegrees=yes\n\n"
+      "Units are S.I. units (second, meters, Newtons, ...)\n"
+      "If the header above contains a line with 'inDegrees', this indicates whether rotational values are in degrees "
+      "(yes) or radians (no).\n\nendheader\ntime\tknee_angle_r\n\t0.00000000\t     -5.00000000\n",
+      "ik.mot");
+  EXPECT_EQ(t.name, "Coordinates");
+  EXPECT_TRUE(t.in_degrees);
+  ASSERT_EQ(t.rows(), 1);
+  EXPECT_DOUBLE_EQ(t.values(0, 0), -5.0);
+  EXPECT_TRUE(t.warnings.empty());
+  const StoTable u = parse_sto("endheader\n\ttime\ta\tb\n\t0\t1\t\n", "u.sto");  // leading tabs; a trailing gap
+  EXPECT_EQ(u.columns, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(u.rows(), 1);
+  EXPECT_DOUBLE_EQ(u.values(0, 0), 1.0);
+  EXPECT_TRUE(std::isnan(u.values(0, 1)));
+}
+
+TEST(Sto, QuaternionInferredPastAGapInTheFirstCell) {
+  const StoTable t = parse_sto("version=3\nendheader\ntime\ta\tb\n0\tNaN\t1,0,0,0\n0.01\t0,1,0,0\t1,0,0,0\n", "a.sto");
+  EXPECT_EQ(t.components, 4);
+  ASSERT_EQ(t.values.cols(), 8);
+  EXPECT_TRUE(std::isnan(t.values(0, 0)));
+  EXPECT_DOUBLE_EQ(t.values(1, 1), 1.0);
+}
+
 // ---- broken inputs -------------------------------------------------------------------------------------------
 
 TEST(StoBad, NoEndheader) {

@@ -1,10 +1,13 @@
 #include "imualign/formats/xsens.h"
 
+#include "imualign/formats/registry.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "input_error_matchers.h"
@@ -92,12 +95,14 @@ TEST(Xsens, SemicolonExportWithDecimalCommas) {
   EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 0.25);
 }
 
-TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarns) {
+TEST(Xsens, UpdateRateDisagreeingWithSampleTimeFineWarnsAndTheDataWin) {
+  // redteam-imu: the header used to be kept, so every time stamp was off by 100/60 with only a warning.
   const ImuTable t = parse_xsens(old_header("60Hz") + "PacketCounter\tSampleTimeFine\n1\t0\n2\t100\n3\t200\n", "x.txt");
-  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
-  EXPECT_EQ(t.rate_source, "header");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.rate_source, "SampleTimeFine");
+  EXPECT_NEAR(t.time_s[2], 0.02, kExact);
   bool warned = false;
-  for (const auto& w : t.warnings) warned |= w.find("SampleTimeFine steps give 100 Hz") != std::string::npos;
+  for (const auto& w : t.warnings) warned |= w.find("SampleTimeFine steps give 100 Hz; using 100 Hz") != std::string::npos;
   EXPECT_TRUE(warned);
 }
 
@@ -198,6 +203,247 @@ TEST(Xsens, DeviceIdHeaderWinsOverFileNameWithWarning) {
   EXPECT_FALSE(t.warnings.empty());
 }
 
+// ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
+
+/// The preamble an Xsens DOT app export writes before its column header (layout of real DOT exports).
+std::string dot_preamble(bool with_rate) {
+  return std::string("sep=,\nDeviceTag:,bei,,,,\nFirmwareVersion:,1.6.0,,,,\nAppVersion:,2021.0,,,,\n") +
+         (with_rate ? "OutputRate:,60Hz,,,,\n" : "") +
+         "StartTime: ,2021-08-30_17:05:05_000 GMT+8\n\xC2\xA9 Xsens Technologies B. V. 2005-2021\n\n";
+}
+
+TEST(XsensDot, PreambleEulerAndGyroscopeInDegreesPerSecond) {
+  const std::string text = dot_preamble(true) +
+                           "PacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,Gyr_Z\n"
+                           "0,2974023062,0,0,0,0,0,0,0,0,0\n"  // the DOT placeholder row
+                           "1,2974039729,10,-20,30,0.1,0.2,-9.8,90,-180,45\n"
+                           "2,2974056396,10,-20,30,0.1,0.2,-9.8,0.5,0,0\n";
+  const ImuTable t = parse_xsens(text, "bei_D4CA6EF17860_20210830_170505.csv");
+  bool dot = false;
+  for (const auto& [k, v] : t.info) dot |= k == "header" && v == "Xsens DOT";
+  EXPECT_TRUE(dot);
+  EXPECT_EQ(t.sensor, "bei");
+  EXPECT_EQ(t.rate_source, "header");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 60.0);
+  ASSERT_EQ(t.samples(), 3);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(0, 0)));  // (0, 0, 0) is a placeholder, not a measurement
+  EXPECT_TRUE(std::isnan(t.gyr_rad_s(0, 0)));
+  EXPECT_NEAR(t.gyr_rad_s(1, 0), M_PI / 2, kExact);  // 90 deg/s
+  EXPECT_NEAR(t.gyr_rad_s(1, 1), -M_PI, kExact);
+  EXPECT_NEAR(t.acc_m_s2(1, 2), -9.8, kExact);
+  const double d = M_PI / 180.0;
+  const Eigen::Quaterniond expected = Eigen::AngleAxisd(30 * d, Eigen::Vector3d::UnitZ()) *
+                                      Eigen::AngleAxisd(-20 * d, Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(10 * d, Eigen::Vector3d::UnitX());
+  ASSERT_EQ(t.global_from_sensor.size(), 3u);
+  EXPECT_LT(t.global_from_sensor[1].angularDistance(expected), kExact);
+}
+
+TEST(XsensDot, QuaternionExportRateFromMicrosecondSampleTimeFine) {
+  const std::string text = dot_preamble(false) +
+                           "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z,FreeAcc_X,FreeAcc_Y,FreeAcc_Z\n"
+                           "65535,1000,0,0,0,1,0,0,0\n"
+                           "0,17667,0.5,0.5,0.5,0.5,0,0,0\n"
+                           "1,34333,1,0,0,0,0,0,0\n"
+                           "2,51000,1,0,0,0,0,0,0\n";
+  const ImuTable t = parse_xsens(text, "x.csv");
+  EXPECT_EQ(t.rate_source, "SampleTimeFine");
+  // 16,666.67 us median step of a 60 Hz DOT; 1/3 us rounding of the printed microseconds.
+  constexpr double kMicrosecondRounding_Hz = 1e-3;
+  EXPECT_NEAR(t.rate_hz, 60.0, kMicrosecondRounding_Hz);
+  EXPECT_EQ(t.dropped_samples, 0);  // 65535 -> 0 is the counter's wrap
+  ASSERT_EQ(t.global_from_sensor.size(), 4u);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[0].z(), 1.0);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[1].w(), 0.5);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[1].x(), 0.5);
+}
+
+TEST(Xsens, UnitsInColumnNamesAndInAUnitRowAreConverted) {
+  const ImuTable a = parse_xsens(old_header() +
+                                     "PacketCounter\tAcc_X (g)\tAcc_Y (g)\tAcc_Z (g)\tGyr_X [deg/s]\tGyr_Y [deg/s]\t"
+                                     "Gyr_Z [deg/s]\n1\t0\t0\t1\t180\t0\t-90\n",
+                                 "x.txt");
+  ASSERT_EQ(a.samples(), 1);
+  ASSERT_EQ(a.acc_m_s2.rows(), 1);  // "Acc_X (g)" is Acc_X
+  ASSERT_EQ(a.gyr_rad_s.rows(), 1);
+  EXPECT_NEAR(a.acc_m_s2(0, 2), 9.80665, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 0), M_PI, kExact);
+  EXPECT_NEAR(a.gyr_rad_s(0, 2), -M_PI / 2, kExact);
+  const ImuTable b = parse_xsens(old_header() +
+                                     "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tRoll\tPitch\tYaw\n"
+                                     "\tm/s2\tm/s2\tm/s2\tdeg/s\tdeg/s\tdeg/s\tdeg\tdeg\tdeg\n"
+                                     "1\t0\t0\t9.8\t57.29577951308232\t0\t0\t0\t0\t90\n",
+                                 "x.txt");
+  ASSERT_EQ(b.samples(), 1);
+  ASSERT_EQ(b.global_from_sensor.size(), 1u);
+  EXPECT_NEAR(b.acc_m_s2(0, 2), 9.8, kExact);
+  EXPECT_NEAR(b.gyr_rad_s(0, 0), 1.0, kExact);
+  EXPECT_NEAR(b.global_from_sensor[0].angularDistance(
+                  Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()))),
+              0.0, kExact);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n\tm/s2\tm/s2\tfurlong\n1\t0\t0\t1\n",
+                                 "b.txt"),
+                     "b.txt", 7, "column 'Acc_Z': unknown unit 'furlong'");
+}
+
+TEST(Xsens, WithoutPacketCounterASampleTimeFineJumpIsAGapNotAShift) {
+  const std::string text = old_header() +
+                           "SampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\n"
+                           "4294967196\t1\t1\t1\n"
+                           "0\t2\t2\t2\n"  // wrapped: +100 ticks
+                           "200\t3\t3\t3\n"  // +200: one sample missing
+                           "300\t4\t4\t4\n";
+  const ImuTable t = parse_xsens(text, "x.txt");
+  ASSERT_EQ(t.samples(), 5);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(2, 0)));
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(3, 0), 3.0);
+  EXPECT_NEAR(t.time_s[4], 0.04, kExact);
+}
+
+TEST(XsensDot, DeltaQuantitiesStandInForMissingGyrAndAcc) {
+  // DOT's default mode exports dq/dv, not Gyr/Acc: omega = 2 log(dq) * rate, acc = dv * rate.
+  const double half = 0.005;  // 0.01 rad about z in one 100 Hz period: 1 rad/s
+  const std::string c = std::to_string(std::cos(half)), sn = std::to_string(std::sin(half));
+  const std::string text = dot_preamble(false) +
+                           "PacketCounter,SampleTimeFine,dq_W,dq_X,dq_Y,dq_Z,dv[1],dv[2],dv[3],Status\n"
+                           "0,0,1,0,0,0,0,0,0,0\n"
+                           "1,10000," + c + ",0,0," + sn + ",0,0,0.098,0\n"
+                           "2,20000,-" + c + ",0,0,-" + sn + ",0.001,0,0.098,0\n";
+  XsensOptions o;
+  const ImuTable t = parse_xsens(text, "x.csv", o);
+  EXPECT_NEAR(t.rate_hz, 100.0, kExact);  // 10,000 us steps
+  ASSERT_EQ(t.gyr_rad_s.rows(), 3);
+  ASSERT_EQ(t.acc_m_s2.rows(), 3);
+  /// cos and sin printed by std::to_string with 6 decimals: 1e-6 / 0.005 relative on the rate.
+  constexpr double kSixDecimals_rad_s = 1e-3;
+  EXPECT_NEAR(t.gyr_rad_s(0, 2), 0.0, kExact);
+  EXPECT_NEAR(t.gyr_rad_s(1, 2), 1.0, kSixDecimals_rad_s);
+  EXPECT_NEAR(t.gyr_rad_s(2, 2), 1.0, kSixDecimals_rad_s);  // -dq is the same increment
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(0, 2)));                // dv of exactly 0: a placeholder
+  EXPECT_NEAR(t.acc_m_s2(1, 2), 9.8, kExact * 100);
+  EXPECT_NEAR(t.acc_m_s2(2, 0), 0.1, kExact * 100);
+}
+
+TEST(XsensDot, PacketCounterPast65535IsNotAnError) {
+  const ImuTable t = parse_xsens(dot_preamble(true) + "PacketCounter,SampleTimeFine,Quat_W,Quat_X,Quat_Y,Quat_Z\n"
+                                                      "65535,0,1,0,0,0\n65536,16667,1,0,0,0\n65538,50000,1,0,0,0\n",
+                                 "x.csv");
+  ASSERT_EQ(t.samples(), 4);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.global_from_sensor[2].w()));
+}
+
+TEST(Xsens, UnitInParenthesesRightAfterTheName) {
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X(g)\tAcc_Y(g)\tAcc_Z(g)\n1\t0\t0\t1\n", "x.txt");
+  ASSERT_EQ(t.acc_m_s2.rows(), 1);
+  EXPECT_NEAR(t.acc_m_s2(0, 2), 9.80665, kExact);
+}
+
+TEST(XsensDot, APreambleLineOfOnlyDelimitersIsBlank) {
+  // A spreadsheet saves the blank line before the column header as ",,,,".
+  std::string text = dot_preamble(true);
+  text.replace(text.rfind("\n\n"), 2, "\n,,,,,,,,,,\n");
+  const ImuTable t = parse_xsens(text + "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n1,0,0,0,9.8\n", "x.csv");
+  ASSERT_EQ(t.acc_m_s2.rows(), 1);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.8);
+}
+
+TEST(Xsens, RowsWithoutTheTrailingEmptyUnreadColumns) {
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tUTC_Year\tUTC_Valid\n"
+                                                "1\t0\t0\t9.8\n2\t0\t0\t9.7\t\t\n",
+                                 "x.txt");
+  ASSERT_EQ(t.samples(), 2);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.8);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(1, 2), 9.7);
+  EXPECT_EQ(t.warnings.size(), 1u);  // says so
+  // A row that lacks a column the reader reads is still truncated.
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\tUTC_Year\n1\t0\t0\n", "b.txt"),
+                     "b.txt", 7, "expected 5 tab-separated fields");
+}
+
+TEST(Xsens, AwindaManualNamesCounterOriIncVelInc) {
+  // The MTw Awinda manual lists the export columns as Counter, OriInc_w..z and VelInc_X..Z.
+  const double half = 0.005;  // 0.01 rad about x in one 100 Hz period: 1 rad/s
+  const ImuTable t = parse_xsens(old_header() + "Counter\tOriInc_w\tOriInc_x\tOriInc_y\tOriInc_z\tVelInc_X\tVelInc_Y\t"
+                                                "VelInc_Z\n65535\t" + std::to_string(std::cos(half)) + "\t" +
+                                     std::to_string(std::sin(half)) + "\t0\t0\t0\t0\t0.0981\n1\t1\t0\t0\t0\t0\t0\t0.0981\n",
+                                 "x.txt");
+  ASSERT_EQ(t.samples(), 3);  // 65535, (0 dropped), 1
+  EXPECT_EQ(t.dropped_samples, 1);
+  ASSERT_EQ(t.gyr_rad_s.rows(), 3);
+  /// cos and sin printed with 6 decimals: 1e-6 / 0.005 relative on the rate.
+  constexpr double kSixDecimals_rad_s = 1e-3;
+  EXPECT_NEAR(t.gyr_rad_s(0, 0), 1.0, kSixDecimals_rad_s);
+  EXPECT_NEAR(t.acc_m_s2(2, 2), 9.81, 1e-9);
+}
+
+TEST(Xsens, TabExportWithDecimalCommas) {
+  // A comma cannot separate fields in a tab-separated export: "9,81" is 9.81 (threw "expected a number" before).
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0,5\t-0,25\t9,81\n", "x.txt");
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 1), -0.25);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.81);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n1\t0,5,1\t0\t1\n", "b.txt"),
+                     "b.txt", 7, "column 'Acc_X': expected a number");
+}
+
+TEST(XsensDot, ADotCsvIsDetectedAsXsens) {
+  // redteam-imu: a .csv was the study format unless APDM, so a DOT file needed `format: xsens`.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "imualign-dot-detect";
+  std::filesystem::create_directories(dir);
+  for (const std::string& first : {std::string("sep=,"), std::string("PacketCounter,SampleTimeFine,Quat_W")}) {
+    const std::filesystem::path file = dir / "dot.csv";
+    std::ofstream(file) << first << "\n";
+    EXPECT_EQ(detect_format(file, "dot.csv"), "xsens") << first;
+  }
+  std::ofstream(dir / "study.csv") << "time_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n";
+  EXPECT_EQ(detect_format(dir / "study.csv", "study.csv"), "csv");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Xsens, PacketCounterNaNFromTheFirstRowIsAnAbsentColumn) {
+  // MT Manager 2019+ writes NaN for outputs the device did not send (threw "expected a number, found NaN" before).
+  const std::string head = "PacketCounter,SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n";
+  const ImuTable t =
+      parse_xsens(old_header() + head + "NaN,0,0,0,9.8\nNaN,100,0,0,9.8\nNaN,200,0,0,9.8\nNaN,400,0,0,9.8\n", "x.txt");
+  ASSERT_EQ(t.samples(), 5);  // the SampleTimeFine step of 200 ticks is a gap
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_TRUE(std::isnan(t.acc_m_s2(3, 2)));
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(4, 2), 9.8);
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + head + "NaN,0,0,0,9.8\n17,100,0,0,9.8\n", "b.txt"), "b.txt", 8,
+                     "column 'PacketCounter': '17' where the first data row (line 7) had none");
+}
+
+TEST(Xsens, ThreeRowsWithOneSampleTimeFineJump) {
+  // Of the steps 100 and 200 the period is the shorter: the upper median took 200, no gap and 50 Hz.
+  const ImuTable t = parse_xsens(old_header() + "SampleTimeFine,Acc_X,Acc_Y,Acc_Z\n0,0,0,9.8\n100,0,0,9.8\n300,0,0,9.8\n",
+                                 "x.txt");
+  EXPECT_EQ(t.samples(), 4);
+  EXPECT_EQ(t.dropped_samples, 1);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+}
+
+TEST(Xsens, SampleTimeFineOfNoImuRateNeverOverridesTheHeader) {
+  // DOT data converted to the MT layout keep DOT's microsecond SampleTimeFine (16667 per 60 Hz sample): read as
+  // 10 kHz ticks that is 0.6 Hz, no IMU rate, so Update Rate stays.
+  const ImuTable t = parse_xsens(old_header() + "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\n"
+                                                "1\t3343444552\t0\t0\t1\n2\t3343461219\t0\t0\t1\n3\t3343477886\t0\t0\t1\n",
+                                 "x.txt");
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.rate_source, "header");
+  bool warned = false;
+  for (const auto& w : t.warnings) warned |= w.find("header kept") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(XsensBad, PreambleWithoutColumnHeader) {
+  std::string text;
+  for (int i = 0; i < 60; ++i) text += "note: nothing here\n";
+  EXPECT_INPUT_ERROR(parse_xsens(text, "b.csv"), "b.csv", 51, "no column header line");
+  EXPECT_INPUT_ERROR(parse_xsens(dot_preamble(true), "b.csv"), "b.csv", 8, "no column header line");
+}
+
 // ---- broken inputs: each names the file and the line ----------------------------------------------------------
 
 constexpr const char* kHead = "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n";  // line 6 after old_header()
@@ -232,8 +478,11 @@ TEST(XsensBad, TooManyFields) {
 TEST(XsensBad, PacketCounterNotAnInteger) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1.5\t0\t0\t1\n", "b.txt"), "b.txt", 7, "PacketCounter");
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "70000\t0\t0\t1\n", "b.txt"), "b.txt", 7, "0..65535");
-  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "NaN\t0\t0\t1\n", "b.txt"), "b.txt", 7, "PacketCounter");
-  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "\t0\t0\t1\n", "b.txt"), "b.txt", 7, "empty field");
+  // A counter missing after rows that had one (a PacketCounter empty from the first row on is an absent column).
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t1\nNaN\t0\t0\t1\n", "b.txt"), "b.txt", 8,
+                     "PacketCounter");
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t1\n\t0\t0\t1\n", "b.txt"), "b.txt", 8,
+                     "empty field");
 }
 TEST(XsensBad, PacketCounterGoesBack) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "100\t0\t0\t1\n99\t0\t0\t1\n", "b.txt"), "b.txt", 8,
