@@ -770,9 +770,14 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
   }
   if (has_mag) table.info.emplace_back("mag unit", "normalised (a.u.)");
   if (first_packet >= 0) {
-    table.first_sample_counter = first_packet;
-    table.sample_counter_modulus = kPacketCounterModulus;
-    table.sample_counter_name = "PacketCounter";
+    // MT Manager's PacketCounter is one counter for every sensor of a recording (the Awinda station's, or a
+    // synchronised session's), so two exports pair by it (formats/imu_pairing.h). A DOT sensor counts its own
+    // packets (DOT recordings synchronise SampleTimeFine instead): no shared counter.
+    if (!dot) {
+      table.first_sample_counter = first_packet;
+      table.sample_counter_modulus = counter_modulus;
+      table.sample_counter_name = "PacketCounter";
+    }
     table.info.emplace_back("first packet", std::to_string(first_packet));
     table.info.emplace_back("last packet", std::to_string(last_packet));
   }
