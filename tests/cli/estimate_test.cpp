@@ -194,6 +194,33 @@ TEST(Estimate, XsensFilesThatStartAtDifferentPacketsArePairedByPacketCounter) {
   EXPECT_FALSE(fs::exists(dir.path() / "none"));
 }
 
+TEST(Estimate, AValueNoMotionImuRecordsIsAnErrorOrWithImplausibleGapACountedGap) {
+  testing::TempDir dir("estimate-limits");
+  testing::copy_sample_trials(dir.path() / "study");
+  const fs::path trial = dir.path() / "study" / "trials" / "T01";
+  // Sample 101 of the tibia file turns at 1000 rad/s (57,000 deg/s): a corrupt value.
+  testing::edit_file(trial, "imu_tibia.csv", [](std::string& t) {
+    std::size_t row = 0;
+    for (int line = 0; line < 101; ++line) row = t.find('\n', row) + 1;  // the header and 100 samples
+    const std::size_t gyr_x = t.find(',', row) + 1;
+    t.replace(gyr_x, t.find(',', gyr_x) - gyr_x, "1000");
+  });
+  const std::string args = "estimate '" + (trial / "imu_femur.csv").string() + "' '" +
+                           (trial / "imu_tibia.csv").string() + "' -o '" + (dir.path() / "out").string() +
+                           "' --windows consecutive";
+  auto r = testing::run_imualign("-q " + args);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("imu_tibia.csv"));
+  EXPECT_THAT(r.err, HasSubstr("sample 101 of 3000: angular rate 1000 rad/s is outside the plausible range"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out"));
+  r = testing::run_imualign(args + " --implausible gap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("0 femur and 1 tibia samples outside the physical limits read as gaps"));
+  const auto estimate = nlohmann::json::parse(testing::read_text(dir.path() / "out" / "estimate.json"));
+  EXPECT_EQ(estimate["implausible"]["tibia_samples"], 1);
+  EXPECT_EQ(estimate["implausible"]["on_implausible"], "gap");
+}
+
 TEST(Estimate, BadInputIsRefusedAndNothingWritten) {
   testing::TempDir dir("estimate");
   testing::copy_sample_trials(dir.path() / "study");

@@ -16,6 +16,7 @@
 #include "imualign/core/error.h"
 #include "imualign/formats/imu_pairing.h"
 #include "imualign/formats/registry.h"
+#include "imualign/io/study/plausibility.h"
 #include "imualign/io/tables/atomic_output.h"
 #include "imualign/io/tables/csv.h"
 #include "imualign/pipeline/imu_only.h"
@@ -41,6 +42,7 @@ struct EstimateOptions {
   double rate_hz = 0.0;
   int flexion_sign = 0;
   int tibia_sign = 0;
+  std::string implausible = "error";  ///< PlausibilityLimits::on_implausible for both files
 };
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : std::string(); }
@@ -160,8 +162,14 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
       throw InputError(o.out, 0, "the output is a folder that imualign estimate did not write (no estimate.json): "
                                  "refusing to replace it");
   }
-  const ImuTable femur = read_imu(o.femur, o.sensor_femur, o.rate_hz);
-  const ImuTable tibia = read_imu(o.tibia, o.sensor_tibia, o.rate_hz);
+  ImuTable femur = read_imu(o.femur, o.sensor_femur, o.rate_hz);
+  ImuTable tibia = read_imu(o.tibia, o.sensor_tibia, o.rate_hz);
+  // The study's default physical limits (docs/reliability.md): a value no motion IMU records is an error, or with
+  // --implausible gap a counted gap.
+  PlausibilityLimits limits;
+  limits.on_implausible = o.implausible == "gap" ? OnImplausible::gap : OnImplausible::error;
+  const long implausible_femur = apply_imu_limits(femur, limits);
+  const long implausible_tibia = apply_imu_limits(tibia, limits);
   if (std::abs(femur.rate_hz - tibia.rate_hz) > 1e-6 * femur.rate_hz)
     throw InputError(o.tibia, 0,
                      fmt::format("rate {} Hz differs from the femur file's {} Hz; the two IMUs must be sampled "
@@ -211,6 +219,12 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
                         {"femur_dropped_samples", pairing.femur_dropped},
                         {"tibia_dropped_samples", pairing.tibia_dropped},
                         {"text", describe(pairing, femur)}}},
+                      {"implausible",
+                       {{"on_implausible", to_string(limits.on_implausible)},
+                        {"gyroscope_rad_s", limits.gyroscope_rad_s},
+                        {"accelerometer_m_s2", limits.accelerometer_m_s2},
+                        {"femur_samples", implausible_femur},
+                        {"tibia_samples", implausible_tibia}}},
                       {"femur_warnings", femur.warnings},
                       {"tibia_warnings", tibia.warnings},
                       {"window_length", options.window_length},
@@ -262,6 +276,9 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   if (!global.quiet) {
     for (const ImuTable* file : {&femur, &tibia})
       for (const std::string& w : file->warnings) fmt::print("warning: {}: {}\n", file->source, w);
+    if (implausible_femur + implausible_tibia > 0)
+      fmt::print("{} femur and {} tibia samples outside the physical limits read as gaps\n", implausible_femur,
+                 implausible_tibia);
     if (pairing.femur_dropped > 0 || pairing.tibia_dropped > 0 || pairing.femur_first > 0 || pairing.tibia_first > 0)
       fmt::print("{}\n", describe(pairing, femur));
     fmt::print("{} {} windows of {} samples: {} identifiable, {} without motion, {} not identifiable\n",
@@ -369,6 +386,10 @@ const CommandRegistration estimate_registration{
           ->check(CLI::IsMember({-1, 0, 1}));
       sub.add_option("--rate-hz", o->rate_hz, "sample rate of files that give none (an Xsens export without Update Rate)")
           ->check(CLI::Range(0.0, 1e6));
+      sub.add_option("--implausible", o->implausible,
+                     "error (default) or gap: a gyroscope or accelerometer value beyond the physical limits "
+                     "(4000 deg/s, 32 g; docs/reliability.md) stops the run, or is read as a gap")
+          ->check(CLI::IsMember({"error", "gap"}));
       return [o, &global] { return estimate(*o, global); };
     }};
 

@@ -1,8 +1,13 @@
 #include "imualign/io/study/plausibility.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "imualign/core/error.h"
+#include "imualign/core/numeric_constants.h"
 
 namespace imualign {
 
@@ -14,5 +19,38 @@ void PlausibilityLimits::validate() const {
 }
 
 std::string to_string(OnImplausible v) { return v == OnImplausible::error ? "error" : "gap"; }
+
+long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits) {
+  constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901: the limit is shown in g
+  long gaps = 0;
+  const Eigen::Index n = std::max(imu.gyr_rad_s.rows(), imu.acc_m_s2.rows());
+  for (Eigen::Index i = 0; i < n; ++i) {
+    bool bad = false;
+    for (const auto& [series, limit, what, unit, shown, shown_unit, key] :
+         {std::tuple{&imu.gyr_rad_s, limits.gyroscope_rad_s, "angular rate", "rad/s", limits.gyroscope_rad_s / kDegToRad,
+                     "deg/s", "gyroscope"},
+          std::tuple{&imu.acc_m_s2, limits.accelerometer_m_s2, "acceleration", "m/s^2",
+                     limits.accelerometer_m_s2 / kStandardGravity_m_s2, "g", "accelerometer"}}) {
+      if (i >= series->rows()) continue;
+      for (int k = 0; k < 3; ++k) {
+        const double v = (*series)(i, k);
+        if (std::isnan(v) || std::abs(v) <= limit) continue;
+        if (limits.on_implausible == OnImplausible::error)
+          throw InputError(imu.source, 0,
+                           fmt::format("sample {} of {}: {} {:.6g} {} is outside the plausible range of +-{:g} {} "
+                                       "of a motion IMU's {} (a corrupt value, or a wrong unit); --implausible gap "
+                                       "reads such samples as gaps",
+                                       i + 1, n, what, v, unit, shown, shown_unit, key));
+        bad = true;
+      }
+    }
+    if (bad) {
+      if (i < imu.gyr_rad_s.rows()) imu.gyr_rad_s.row(i).setConstant(kNaN);
+      if (i < imu.acc_m_s2.rows()) imu.acc_m_s2.row(i).setConstant(kNaN);
+      ++gaps;
+    }
+  }
+  return gaps;
+}
 
 }  // namespace imualign

@@ -5,6 +5,8 @@
 // missing, counted per trial. Defaults cover the devices of the field (docs/reliability.md).
 #include <string>
 
+#include "imualign/formats/imu_table.h"
+
 namespace imualign {
 
 enum class OnImplausible { error, gap };
@@ -28,5 +30,11 @@ struct PlausibilityLimits {
 };
 
 std::string to_string(OnImplausible v);
+
+/// Applies the gyroscope and accelerometer limits to an IMU recording read outside a study (`imualign estimate`):
+/// a sample with a component beyond its bound is, by `limits.on_implausible`, an InputError naming the file, the
+/// sample and the value, or a gap (its gyroscope and accelerometer rows NaN, as a dropped sample). Returns the
+/// number of samples made gaps.
+long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits);
 
 }  // namespace imualign
