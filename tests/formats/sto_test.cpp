@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
 
+#include "imualign/formats/text_lines.h"
 #include "input_error_matchers.h"
 #include "support/real_data.h"
 
@@ -184,8 +186,12 @@ TEST(StoBad, MissingOrientationColumnListsThePresentOnes) {
       parse_sto("DataType=Quaternion\nendheader\ntime\tpelvis_imu\tfemur_r_imu\n0\t1,0,0,0\t1,0,0,0\n", "b.sto");
   EXPECT_INPUT_ERROR(sto_orientation(t, "tibia_r_imu"), "b.sto", 3, "columns: pelvis_imu, femur_r_imu");
 }
-TEST(StoBad, InvalidUtf8InLabels) {
-  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\t\xE2\x82\n", "b.sto"), "b.sto", 3, "invalid UTF-8");
+TEST(Sto, LabelsThatAreNotUtf8AreReadAsLatin1WithAWarning) {
+  // "\xE2\x82" is a cut UTF-8 sequence: the file is not UTF-8, so its bytes are Latin-1 (a-circumflex, U+0082).
+  const StoTable t = parse_sto("x\nendheader\ntime\tcol\xE2\x82\n0\t1\n", "b.sto");
+  ASSERT_EQ(t.columns.size(), 1u);
+  EXPECT_EQ(t.columns[0], "col\xC3\xA2\xC2\x82");
+  EXPECT_NE(std::find(t.warnings.begin(), t.warnings.end(), std::string(text::kNotUtf8Warning)), t.warnings.end());
 }
 
 // ---- real files ----------------------------------------------------------------------------------------------

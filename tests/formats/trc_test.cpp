@@ -172,9 +172,22 @@ TEST(TrcBad, MoreCoordinatesThanMarkers) {
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\t7\n", "b.trc"), "b.trc", 7,
                      "7 coordinate fields for 2 markers (2 named on line 4, NumMarkers 2)");
 }
-TEST(TrcBad, GarbageCoordinateAndInvalidUtf8) {
+TEST(TrcBad, GarbageCoordinateAndALatin1ByteInANumber) {
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5'");
-  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\xC3\n", "b.trc"), "b.trc", 7, "invalid UTF-8");
+  // Not UTF-8: read as Latin-1, where "6\xC3" is "6" and A-tilde, not a number.
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\xC3\n", "b.trc"), "b.trc", 7, "expected a number");
+}
+
+TEST(Trc, MarkerNamesInLatin1AreReadAsUtf8WithAWarning) {
+  // Windows exports write names in their code page: "Kn\xF6chel" is Knöchel.
+  const MarkerTable t = parse_trc("PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+                                  "100\t100\t1\t2\tmm\nFrame#\tTime\tKn\xF6" "chel\t\t\tH\xFC" "fte\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n"
+                                  "1\t0\t1\t2\t3\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"Kn\xC3\xB6" "chel", "H\xC3\xBC" "fte"}));
+  bool warned = false;
+  for (const auto& w : t.warnings) warned = warned || w.find("not UTF-8") != std::string::npos;
+  EXPECT_TRUE(warned);
 }
 TEST(TrcBad, TooManyEmptyCellsForTheFileSize) {
   std::string names = "Frame#\tTime";

@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "imualign/formats/text_lines.h"
 #include "input_error_matchers.h"
 #include "support/real_data.h"
 
@@ -505,8 +507,16 @@ TEST(XsensBad, MatNotARotation) {
     }
   EXPECT_INPUT_ERROR(parse_xsens(old_header() + head + "\n" + row + "\n", "b.txt"), "b.txt", 7, "not a rotation");
 }
-TEST(XsensBad, InvalidUtf8) {
-  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t\xFF\n", "b.txt"), "b.txt", 7, "invalid UTF-8");
+TEST(XsensBad, NotUtf8IsReadAsLatin1AndABadByteInANumberIsStillAnError) {
+  // A Windows export in its code page: "Filter Profile: genou (46.1)" with a Latin-1 e-acute in a comment is read,
+  // with a warning; the same byte where a number belongs is an error naming the line.
+  const ImuTable t = parse_xsens(std::string("// Start Time: Unknown\n// Update Rate: 100.0Hz\n// Filter Profile: g\xE9nou "
+                                             "(46.1)\n// Option Flags: none\n// Firmware Version: 4.0.2\n") +
+                                     kHead + "1\t0\t0\t9.8\n2\t0\t0\t9.8\n",
+                                 "b.txt");
+  EXPECT_EQ(t.samples(), 2);
+  EXPECT_NE(std::find(t.warnings.begin(), t.warnings.end(), std::string(text::kNotUtf8Warning)), t.warnings.end());
+  EXPECT_INPUT_ERROR(parse_xsens(old_header() + kHead + "1\t0\t0\t\xFF\n", "b.txt"), "b.txt", 7, "expected a number");
 }
 TEST(XsensBad, OnlyHeaderCommentsOrEmpty) {
   EXPECT_INPUT_ERROR(parse_xsens(old_header(), "b.txt"), "b.txt", 5, "no column header line");

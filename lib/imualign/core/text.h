@@ -10,6 +10,10 @@ namespace imualign {
 /// Offset of the first byte of `text` that does not start a valid UTF-8 sequence, or npos when all is valid.
 std::size_t find_invalid_utf8(std::string_view text);
 
+/// `text` read as ISO 8859-1 (Latin-1: one byte, one character U+0000..U+00FF), re-encoded as UTF-8: how a reader
+/// takes the names of a file that is not UTF-8 (old DOS and Windows writers used that code page).
+std::string latin1_to_utf8(std::string_view text);
+
 /// 1-based line of byte `offset`: 1 + the number of '\n' before it.
 long line_of_offset(std::string_view text, std::size_t offset);
 

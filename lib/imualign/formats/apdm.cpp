@@ -339,11 +339,17 @@ std::vector<std::string> sensor_names(const Header& h) {
 }  // namespace
 
 std::vector<std::string> apdm_sensors(std::string_view text, const std::string& display_name) {
+  std::string utf8_storage;
+  bool not_utf8 = false;
+  text = text::utf8_text(text, utf8_storage, not_utf8);
   text::LineReader reader(text, display_name);
   return sensor_names(read_header(reader, display_name));
 }
 
 ImuTable parse_apdm(std::string_view text, const std::string& display_name, const ApdmOptions& options) {
+  std::string utf8_storage;  // the text re-encoded when it is not UTF-8
+  bool not_utf8 = false;
+  text = text::utf8_text(text, utf8_storage, not_utf8);
   const std::string& file = display_name;
   text::LineReader reader(text, file);
   const Header h = read_header(reader, file);
@@ -405,6 +411,7 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
 
   ImuTable table;
   table.source = file;
+  if (not_utf8) table.warnings.push_back(text::kNotUtf8Warning);
   table.format = "apdm";
   table.sensor = sensor.label;
   table.info.emplace_back("header", h.form);

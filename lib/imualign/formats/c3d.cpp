@@ -180,17 +180,7 @@ std::string as_utf8(std::string s, bool& converted) {
   converted = false;
   if (find_invalid_utf8(s) == std::string::npos) return s;
   converted = true;
-  std::string out;
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u < 0x80) {
-      out += c;
-    } else {
-      out += static_cast<char>(0xC0 | (u >> 6));
-      out += static_cast<char>(0x80 | (u & 0x3F));
-    }
-  }
-  return out;
+  return latin1_to_utf8(s);
 }
 
 /// Walks the chain of groups and parameters (User Guide, "Parameter section"): each record is a signed name

@@ -55,6 +55,13 @@ LineReader::LineReader(std::string_view text, std::string file) : text_(text), f
   if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
 }
 
+std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted) {
+  converted = find_invalid_utf8(text) != std::string_view::npos;
+  if (!converted) return text;
+  storage = latin1_to_utf8(text);
+  return storage;
+}
+
 bool LineReader::next(Line& line) {
   if (pos_ >= text_.size()) return false;
   ++line_;

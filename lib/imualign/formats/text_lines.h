@@ -24,6 +24,12 @@ struct Line {
   long number = 0;        ///< 1-based line number in the file
 };
 
+/// The text of a file as UTF-8: `text` itself when it is valid UTF-8, else its bytes read as ISO 8859-1 (Latin-1,
+/// the code page of the Windows exports of the field) re-encoded into `storage`, and `converted` set (the reader
+/// then warns with kNotUtf8Warning). Numbers are ASCII either way; only names and comments change.
+std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted);
+inline constexpr const char* kNotUtf8Warning = "the file is not UTF-8: its names were read as ISO 8859-1 (Latin-1)";
+
 /// Iterates over the lines of `text`; checks each line's length and UTF-8 validity as it is reached.
 class LineReader {
  public:

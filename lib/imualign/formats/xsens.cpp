@@ -179,10 +179,14 @@ void XsensOptions::validate() const {
 }
 
 ImuTable parse_xsens(std::string_view text, const std::string& display_name, const XsensOptions& options) {
+  std::string utf8_storage;  // the text re-encoded when it is not UTF-8
+  bool not_utf8 = false;
+  text = text::utf8_text(text, utf8_storage, not_utf8);
   options.validate();
   const std::string& file = display_name;
   ImuTable table;
   table.source = file;
+  if (not_utf8) table.warnings.push_back(text::kNotUtf8Warning);
   table.format = "xsens";
 
   text::LineReader reader(text, file);
