@@ -89,6 +89,10 @@ struct SynthC3d {
   std::optional<float> point_rate_param;    // POINT:RATE when it differs from rate_hz (the header's)
   std::optional<float> point_scale_param;   // POINT:SCALE when it differs from scale (the header's)
   std::optional<std::pair<long, long>> header_analog;  // header words 3 and 10 when they differ from the data
+  /// An empty group record whose offset word is -1 (c3d.org sample 18): 1 = after the last parameter, 2 = first.
+  int bad_offset_group = 0;
+  /// Blocks of a ROTATION data section after the frames (0: no ROTATION group); ROTATION:DATA_START points there.
+  int rotation_blocks = 0;
 };
 
 struct Built {
@@ -187,16 +191,20 @@ Built build(const SynthC3d& c) {
     params.push_back(int_param(e, "TRIAL", "ACTUAL_START_FIELD", {s & 0xFFFF, s >> 16}, false));
     params.push_back(int_param(e, "TRIAL", "ACTUAL_END_FIELD", {t & 0xFFFF, t >> 16}, false));
   }
+  if (c.rotation_blocks > 0) {
+    params.push_back(int_param(e, "ROTATION", "DATA_START", {0}, true));
+    params.push_back(int_param(e, "ROTATION", "USED", {1}, true));
+  }
   for (const auto& p : c.extra) params.push_back(p);
 
-  const std::vector<std::string> groups = {"POINT", "ANALOG", "TRIAL", "EXTRA"};
+  const std::vector<std::string> groups = {"POINT", "ANALOG", "TRIAL", "EXTRA", "ROTATION"};
   const auto group_id = [&](const std::string& g) {
     for (std::size_t i = 0; i < groups.size(); ++i)
       if (groups[i] == g) return static_cast<int>(i) + 1;
     return 99;
   };
   std::vector<unsigned char> section = {1, 0x50, 0, static_cast<unsigned char>(c.processor)};
-  std::size_t first_offset_at = 0, data_start_at = 0;
+  std::size_t first_offset_at = 0, data_start_at = 0, rotation_start_at = 0;
   const auto put_record = [&](const std::string& name, int id, const std::vector<unsigned char>& body) {
     const int len = static_cast<int>(name.size());
     section.push_back(static_cast<unsigned char>(c.locked ? -len : len));
@@ -223,12 +231,24 @@ Built build(const SynthC3d& c) {
     put_record(p.name, group_id(p.group), body);
     if (p.group == "POINT" && p.name == "DATA_START")
       data_start_at = record_begin + 2 + p.name.size() + 2 + data_in_body;
+    if (p.group == "ROTATION" && p.name == "DATA_START")
+      rotation_start_at = record_begin + 2 + p.name.size() + 2 + data_in_body;
   };
+  const auto put_bad_offset_group = [&] {
+    const std::string name = "TERMINATE";  // 9 characters, no description: the record is cut off by its offset
+    section.push_back(static_cast<unsigned char>(name.size()));
+    section.push_back(static_cast<unsigned char>(static_cast<signed char>(-9)));
+    section.insert(section.end(), name.begin(), name.end());
+    if (first_offset_at == 0) first_offset_at = section.size();
+    e.i16(section, -1);
+  };
+  if (c.bad_offset_group == 2) put_bad_offset_group();
   if (!c.params_before_groups)
     for (const auto& g : groups) put_group(g);
   for (const auto& p : params) put_param(p);
   if (c.params_before_groups)
     for (const auto& g : groups) put_group(g);
+  if (c.bad_offset_group == 1) put_bad_offset_group();
   section.push_back(0);  // name length 0 ends the chain
   const std::size_t blocks = (section.size() + kBlock - 1) / kBlock;
   section.resize(blocks * kBlock, 0);
@@ -240,6 +260,17 @@ Built build(const SynthC3d& c) {
     e.i16(v, c.data_start_param.value_or(data_block));
     section[data_start_at] = v[0];
     section[data_start_at + 1] = v[1];
+  }
+  const long point_bytes = float_storage ? 16 : 8;
+  const long word_bytes = float_storage ? 4 : 2;
+  const long data_bytes =
+      n_frames * (n_points * point_bytes + c.analog_channels * c.analog_per_channel * word_bytes);
+  const long rotation_block = data_block + (data_bytes + static_cast<long>(kBlock) - 1) / static_cast<long>(kBlock);
+  if (c.rotation_blocks > 0) {
+    std::vector<unsigned char> v;
+    e.i16(v, rotation_block);
+    section[rotation_start_at] = v[0];
+    section[rotation_start_at + 1] = v[1];
   }
 
   std::vector<unsigned char> header;
@@ -284,6 +315,11 @@ Built build(const SynthC3d& c) {
   out.data_begin = file.size();
   file.insert(file.end(), data.begin(), data.end());
   file.resize((file.size() + kBlock - 1) / kBlock * kBlock, 0);
+  // Rotation samples are not zero, so that a reader taking them for frames reads non-zero coordinates.
+  if (c.rotation_blocks > 0) {
+    EXPECT_EQ(file.size(), (static_cast<std::size_t>(rotation_block) - 1) * kBlock);
+    file.resize(file.size() + static_cast<std::size_t>(c.rotation_blocks) * kBlock, 0x41);
+  }
   out.bytes.assign(file.begin(), file.end());
   return out;
 }
@@ -910,6 +946,89 @@ TEST(C3d, AnalogFloatSamplesFollowFloatPoints) {
   ASSERT_EQ(t.frames(), 6);
   const double x_m = (100.3 + 50.0 + 1.7 * 5) * 1e-3;
   EXPECT_NEAR(t.positions_m[1](5, 0), x_m, kFloatRel * x_m);
+}
+
+// ------------------------------------------------------------------------------------------------------------
+// Layouts of the c3d.org sample suite (each test names the sample whose quirk it reproduces).
+
+TEST(C3dSamples, EmptyGroupWithOffsetMinusOneEndsTheChain) {
+  // Sample 18 (bad_parameter_section.c3d): after the last parameter, a group of name length 9 with no
+  // description and an offset word of -1, where a name length of 0 should end the chain.
+  for (const int processor : {kIntel, kDec, kMips}) {
+    SynthC3d c = moving_markers(processor, 0.25);
+    c.bad_offset_group = 1;
+    const MarkerTable t = parse(c);
+    ASSERT_EQ(t.labels, c.labels) << processor;
+    ASSERT_EQ(t.frames(), 5);
+    EXPECT_NEAR(t.positions_m[2](4, 0), (200.3 + 1.7 * 4) * 1e-3, kHalfQuarterMmCountM);
+    ASSERT_EQ(t.warnings.size(), 1u) << t.warnings.front();
+    EXPECT_THAT(t.warnings.front(), HasSubstr("parameter offset -1 (record 'TERMINATE') points before its record"));
+  }
+}
+
+TEST(C3dSamples, BrokenChainBeforeThePointParametersIsRefused) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.bad_offset_group = 2;  // the first record: nothing of the file's parameters is read
+  const Built b = build(c);
+  const std::string message = input_error(b.bytes);
+  EXPECT_THAT(message, HasSubstr("byte " + std::to_string(b.first_offset_at) + ": parameter offset -1"));
+  EXPECT_THAT(message, HasSubstr("lack POINT:USED, POINT:SCALE, POINT:RATE, POINT:LABELS"));
+}
+
+TEST(C3dSamples, ParameterSectionWithoutRecordsFallsBackToTheHeader) {
+  // Sample 20 (phasespace_sample.c3d): "a 3D data block but no parameters to describe the data"; BTK reads it as
+  // 40 points, 701 frames at 30 Hz from the header.
+  const SynthC3d c = moving_markers(kIntel, -0.25, 3, 5);
+  Built b = build(c);
+  std::fill(b.bytes.begin() + static_cast<std::ptrdiff_t>(b.parameter_begin + 4),
+            b.bytes.begin() + static_cast<std::ptrdiff_t>(b.data_begin), '\0');
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels, (std::vector<std::string>{"POINT1", "POINT2", "POINT3"}));
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.units, "mm");
+  const double x_m = (200.3 + 1.7 * 4) * 1e-3;
+  EXPECT_NEAR(t.positions_m[2](4, 0), x_m, kFloatRel * x_m);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("no POINT:USED; header word 2 gives 3 points")));
+}
+
+TEST(C3dSamples, AnalogOnlyFloatFileBeyond32767FramesReadsUnsigned) {
+  // Sample 19 (sample19.c3d): 34672 frames of 2 analog channels x 18 samples, PC-Real, no points; header word 5
+  // and POINT:FRAMES exceed 32767 and must be read unsigned.
+  for (const bool write_frames : {true, false}) {
+    SynthC3d c;
+    c.scale = -1.0;
+    c.rate_hz = 60.0;
+    c.analog_channels = 2;
+    c.analog_per_channel = 18;
+    c.used = 0;
+    c.write_frames = write_frames;
+    c.frames.assign(34672, {});
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.frames(), 34672) << write_frames;
+    EXPECT_EQ(info(t, "analog_rate_hz"), "1080");
+  }
+}
+
+TEST(C3dSamples, DataStartZeroAndStringsOfLengthZero) {
+  // Sample 13 (Dance.c3d, golfswing.c3d): POINT:DATA_START is 0 and the DESCRIPTIONS strings have length 0.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.data_start_param = 0;
+  c.extra.push_back(RawParam{"ANALOG", "DESCRIPTIONS", -1, {0, 8}, {}});
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.labels, c.labels);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:DATA_START (block 0) is not usable")));
+}
+
+TEST(C3dSamples, DataStartBeyondBlock127) {
+  // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
+  SynthC3d c = moving_markers(kMips, 0.25);
+  c.blocks_between_params_and_data = 200;
+  const MarkerTable t = parse(c);
+  EXPECT_GT(std::stol(info(t, "data_start_block")), 127);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
 }
 
 // ------------------------------------------------------------------------------------------------------------

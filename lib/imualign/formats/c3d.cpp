@@ -159,6 +159,10 @@ struct ParameterSection {
   int blocks = 0;
   std::map<int, std::string> group_names;   // by positive group id
   std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
+  /// Set when the chain ended at a record whose offset word leads nowhere valid: what was wrong, and the byte of
+  /// that offset word. The records before it were read; those after it, if any, are lost.
+  std::string chain_break;
+  std::uint64_t chain_break_at = 0;
 };
 
 std::string upper(std::string s) {
@@ -279,19 +283,25 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     }
 
     if (offset == 0) break;
-    std::uint64_t next = offset_at + static_cast<std::uint64_t>(static_cast<std::int64_t>(offset));
-    if (offset < 0) {
-      // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
-      next = offset_at + static_cast<std::uint16_t>(offset);
-      if (next > section.end) in.fail(offset_at, fmt::format("parameter offset {} points before its record", offset));
+    // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
+    const std::uint64_t next = offset_at + static_cast<std::uint16_t>(offset);
+    if (next > section.end) {
+      // An offset leading out of the section (a c3d.org sample ends its chain with an empty group whose offset is
+      // -1) ends the chain here: the records read so far stand, and the caller refuses the file if the POINT
+      // parameters it needs were not among them.
+      section.chain_break =
+          offset < 0 ? fmt::format("parameter offset {} (record '{}') points before its record", offset, name)
+                     : fmt::format("parameter offset {} (record '{}') points to byte {}, outside the parameter "
+                                   "section (bytes {}..{})",
+                                   offset, name, next, section.begin, section.end);
+      section.chain_break_at = offset_at;
+      warnings.push_back(fmt::format("byte {}: {}; the parameter chain is taken to end there", offset_at,
+                                     section.chain_break));
+      break;
+    }
+    if (offset < 0)
       warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
                                      static_cast<std::uint16_t>(offset)));
-    }
-    if (next > section.end)
-      in.fail(offset_at, fmt::format("parameter offset {} points to byte {}, outside the parameter section "
-                                     "(bytes {}..{})",
-                                     offset, next, section.begin, section.end));
-    if (next <= offset_at) in.fail(offset_at, fmt::format("parameter offset {} does not advance", offset));
     pos = next;
   }
 
@@ -466,6 +476,22 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const ParameterSection section =
       read_parameter_section(in, parameter_begin, parameter_blocks, header_data_begin, table.warnings);
   const Parameters params(in, section);
+  if (!section.chain_break.empty()) {
+    // A broken chain is accepted only when the records before the break hold the point parameters: taking the
+    // header's copies for parameters that may have been lost after it would be a guess.
+    std::string missing;
+    const auto require_point = [&](const char* name) {
+      if (params.find("POINT", name) == nullptr) missing += fmt::format("{}POINT:{}", missing.empty() ? "" : ", ", name);
+    };
+    require_point("USED");
+    require_point("SCALE");
+    require_point("RATE");
+    const auto used = params.number("POINT", "USED", true);
+    if (used ? *used > 0 : header_points > 0) require_point("LABELS");
+    if (!missing.empty())
+      in.fail(section.chain_break_at,
+              fmt::format("{}, and the records before it lack {}", section.chain_break, missing));
+  }
   const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
 
   // Number of points: POINT:USED (header word 2 is its copy).
