@@ -975,6 +975,28 @@ TEST(C3dSamples, BrokenChainBeforeThePointParametersIsRefused) {
   EXPECT_THAT(message, HasSubstr("lack POINT:USED, POINT:SCALE, POINT:RATE, POINT:LABELS"));
 }
 
+TEST(C3dSamples, RotationSectionAfterTheFramesIsNotData) {
+  // Sample 37 (ART) style 6-DOF files: ROTATION:DATA_START points to a rotation section after the frames.
+  SynthC3d c = moving_markers(kIntel, -0.25, 2, 5);
+  c.rotation_blocks = 3;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  // 5 frames of 2 float points are 160 bytes: one block of data, then the rotation section.
+  EXPECT_EQ(info(t, "rotation_data_start_block"), std::to_string(std::stol(info(t, "data_start_block")) + 1));
+}
+
+TEST(C3dSamples, SaturatedCountsStopAtTheRotationSection) {
+  // 70000 frames whose every count is 65535: the file's length gives the count, but only up to the rotation
+  // section (whose non-zero bytes would otherwise be read as 128 more frames of markers).
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  c.rotation_blocks = 4;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+}
+
 TEST(C3dSamples, ParameterSectionWithoutRecordsFallsBackToTheHeader) {
   // Sample 20 (phasespace_sample.c3d): "a 3D data block but no parameters to describe the data"; BTK reads it as
   // 40 points, 701 frames at 30 Hz from the header.

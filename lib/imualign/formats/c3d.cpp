@@ -634,7 +634,23 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const auto frame_bytes_for = [&](std::uint64_t analog) {
     return (4 * static_cast<std::uint64_t>(points) + analog) * word_bytes;
   };
-  const std::uint64_t data_available = in.size() - data_begin;
+  // The 3-D and analog frames run to the end of the file, or to the rotation section of the ROTATION group
+  // (C-Motion's 6-DOF extension; ezc3d reads it) whose own DATA_START block follows them.
+  std::uint64_t data_limit = in.size();
+  long rotation_start_block = 0;
+  if (const Parameter* rotation_start = params.find("ROTATION", "DATA_START")) {
+    const long block = count_value(params.number(rotation_start, 0, true)).value_or(0);
+    const std::uint64_t at = block >= 1 ? (static_cast<std::uint64_t>(block) - 1) * kBlockBytes : 0;
+    if (at > data_begin && at <= in.size()) {
+      data_limit = at;
+      rotation_start_block = block;
+    } else {
+      table.warnings.push_back(fmt::format("ROTATION:DATA_START (block {}) is not after the data start block {} "
+                                           "inside the file; ignored",
+                                           block, data_start_block));
+    }
+  }
+  const std::uint64_t data_available = data_limit - data_begin;
   const auto fits = [&](std::int64_t count, std::uint64_t bytes_per_frame) {
     return count == 0 || (count > 0 && bytes_per_frame <= data_available / static_cast<std::uint64_t>(count));
   };
@@ -761,8 +777,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
                         frames, frame_bytes, points, analog_total, float_storage ? "float" : "int16",
                         static_cast<double>(frames) * static_cast<double>(frame_bytes), data_begin, data_available));
   const std::uint64_t data_end = data_begin + frames * frame_bytes;
-  if (frame_bytes > 0 && in.size() - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
-    table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data", in.size() - data_end, frames));
+  if (frame_bytes > 0 && data_limit - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
+    table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data{}", data_limit - data_end, frames,
+                                         rotation_start_block > 0 ? " before the rotation section" : ""));
 
   // Units.
   const Parameter* units_param = params.find("POINT", "UNITS");
@@ -894,6 +911,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       {"analog_rate_hz", fmt_number(analog_channels > 0 ? analog_rate_hz : 0.0)},
       {"max_interpolation_gap", fmt::format("{}", header_max_gap)},
   };
+  if (rotation_start_block > 0)
+    table.info.emplace_back("rotation_data_start_block", fmt::format("{}", rotation_start_block));
   return table;
 }
 
