@@ -997,6 +997,24 @@ TEST(C3dSamples, SaturatedCountsStopAtTheRotationSection) {
   EXPECT_EQ(t.frames(), 70000);
 }
 
+TEST(C3dSamples, MotionAnalysisOcclusionValueIsAGap) {
+  // Sample 00 (Motion Analysis Corporation) and other Cortex files: an occluded marker is X = Y = Z = 9999999
+  // (mm) with a residual of 0, not a negative residual; 9999.999 m is inside the 10 km plausibility bound.
+  for (const int processor : {kIntel, kDec, kMips}) {
+    SynthC3d c = moving_markers(processor, -1.0, 2, 4);
+    c.frames[2][1] = {9999999.0, 9999999.0, 9999999.0, 0.0};
+    c.frames[3][0] = {9999999.0, 12.0, 9999999.0, 0.0};  // one coordinate differs: a (far) sample, not the value
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.gap_frames[1], 1) << processor;
+    EXPECT_TRUE(t.positions_m[1].row(2).array().isNaN().all());
+    EXPECT_EQ(t.gap_frames[0], 0);
+    EXPECT_NEAR(t.positions_m[0](3, 1), 0.012, kFloatRel * 0.012);
+    ASSERT_EQ(t.warnings.size(), 1u);
+    EXPECT_THAT(t.warnings.front(), HasSubstr("1 samples at (9999999, 9999999, 9999999)"));
+    EXPECT_THAT(t.warnings.front(), HasSubstr("point 2 ('M2'), frame 3"));
+  }
+}
+
 TEST(C3dSamples, ParameterSectionWithoutRecordsFallsBackToTheHeader) {
   // Sample 20 (phasespace_sample.c3d): "a 3D data block but no parameters to describe the data"; BTK reads it as
   // 40 points, 701 frames at 30 Hz from the header.

@@ -46,6 +46,11 @@ constexpr double kMaxFrameNumber = 4294967295.0;
 /// floor(residual float) at or above this cannot be a 16-bit residual word stored as a float; such a sample is
 /// taken as invalid (as is a negative float, whatever its low 16 bits).
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
+/// Motion Analysis Cortex (2.1 at least) writes an occluded marker of a float file as X = Y = Z = 9999999 in
+/// POINT:UNITS with a residual that need not be negative (BTK, btkC3DFileIO.cpp, reads such samples as invalid).
+/// 9999999 mm is 9999.999 m, just inside kMaxPlausibleMarkerCoordinateM, so without this it would be a valid
+/// sample 10 km away.
+constexpr float kOcclusionSentinel = 9999999.0f;
 
 enum class Processor { kIntel, kDec, kMips };
 
@@ -832,7 +837,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
   // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
-  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning.
+  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning;
+  // so is a float sample at Motion Analysis's occlusion value (kOcclusionSentinel), whatever its residual.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
   table.labels = labels;
@@ -840,8 +846,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   table.gap_frames.assign(n_points, 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
-  std::uint64_t implausible = 0;
-  std::string implausible_at;
+  std::uint64_t implausible = 0, sentinels = 0;
+  std::string implausible_at, sentinel_at;
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
@@ -849,7 +855,20 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       double xyz[3];
       bool valid = true;
       if (float_storage) {
-        for (int c = 0; c < 3; ++c) xyz[c] = static_cast<double>(in.f32_unchecked(s + 4 * c)) * unit_m;
+        float raw[3];
+        for (int c = 0; c < 3; ++c) {
+          raw[c] = in.f32_unchecked(s + 4 * c);
+          xyz[c] = static_cast<double>(raw[c]) * unit_m;
+        }
+        if (raw[0] == kOcclusionSentinel && raw[1] == kOcclusionSentinel && raw[2] == kOcclusionSentinel) {
+          if (sentinels++ == 0)
+            sentinel_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
+                                      data_begin + f * frame_bytes + p * 4 * word_bytes);
+          auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+          row.setConstant(nan);
+          ++table.gap_frames[p];
+          continue;
+        }
         const double residual = in.f32_unchecked(s + 12);
         if (!std::isfinite(residual) || residual < 0 || std::floor(residual) >= kMaxResidualFloat) {
           valid = false;
@@ -883,6 +902,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  if (sentinels > 0)
+    table.warnings.push_back(fmt::format("{} samples at ({}, {}, {}), the occluded-marker value of Motion Analysis "
+                                         "(Cortex) files, are gaps; the first: {}",
+                                         sentinels, kOcclusionSentinel, kOcclusionSentinel, kOcclusionSentinel,
+                                         sentinel_at));
   if (implausible > 0) {
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
                                          implausible, kMaxPlausibleMarkerCoordinateM, implausible_at));
