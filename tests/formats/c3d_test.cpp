@@ -1061,6 +1061,29 @@ TEST(C3dSamples, DataStartZeroAndStringsOfLengthZero) {
   EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:DATA_START (block 0) is not usable")));
 }
 
+TEST(C3dSamples, FillerBlocksOf0xFFBeforeAndAfterTheParameterSection) {
+  // Sample 08 (TESTBPI, TESTCPI): the parameter section moved to block 11 behind blocks of 0xFF, or followed by
+  // 9 blocks of 0xFF, with the data at block 20; the header's pointers give the locations.
+  for (const bool before : {true, false}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.parameter_block = before ? 11 : 2;
+    c.blocks_between_params_and_data = before ? 0 : 9;
+    Built b = build(c);
+    const std::size_t section_end =
+        b.parameter_begin + static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]) * kBlock;
+    if (before)
+      std::fill(b.bytes.begin() + kBlock, b.bytes.begin() + static_cast<std::ptrdiff_t>(b.parameter_begin), '\xFF');
+    else
+      std::fill(b.bytes.begin() + static_cast<std::ptrdiff_t>(section_end),
+                b.bytes.begin() + static_cast<std::ptrdiff_t>(b.data_begin), '\xFF');
+    const MarkerTable t = parse_c3d(b.bytes, kName);
+    ASSERT_EQ(t.frames(), 5) << before;
+    EXPECT_EQ(t.labels, c.labels);
+    EXPECT_NEAR(t.positions_m[2](4, 0), (200.3 + 1.7 * 4) * 1e-3, kHalfQuarterMmCountM);
+    EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  }
+}
+
 TEST(C3dSamples, DataStartBeyondBlock127) {
   // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
   SynthC3d c = moving_markers(kMips, 0.25);
