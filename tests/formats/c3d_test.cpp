@@ -765,6 +765,23 @@ TEST(C3d, CountsSaturatedAt65535GiveWayToTheFileLength) {
   EXPECT_NEAR(t.positions_m[1](69999, 0), last_x_m, kFloatRel * last_x_m);
 }
 
+TEST(C3d, SixteenBitCountsThatWrappedPast65535GiveWayToTheFileLength) {
+  // 70000 frames written as 70000 mod 65536 = 4464 in POINT:FRAMES and header word 5, no long count.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 70000 & 0xFFFF;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 70000);
+  const double last_x_m = (100.3 + 1.7 * 69999) * 1e-3;
+  EXPECT_NEAR(t.positions_m[0](69999, 0), last_x_m, kFloatRel * last_x_m);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("frame count 4464 (POINT:FRAMES) looks wrapped")));
+  // 4464 frames followed by bytes that are not a whole number of 65536 more frames: the count stands.
+  SynthC3d d = moving_markers(kIntel, 0.25, 1, 4464 + 65536 + 200);
+  d.point_frames_float = 4464.0f;
+  d.header_last_frame = 4464;
+  const MarkerTable u = parse(d);
+  EXPECT_EQ(u.frames(), 4464);
+}
+
 TEST(C3d, ExactlyOneBlockOf65535FramesIsNotExtended) {
   SynthC3d c = moving_markers(kIntel, -1.0, 1, 65535);
   c.header_last_frame = 65535;

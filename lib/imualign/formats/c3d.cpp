@@ -772,6 +772,24 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
                                          n));
     frame_count = static_cast<std::int64_t>(n);
   }
+  // A 16-bit count that wrapped past 65535 (N mod 65536 written for N frames, in POINT:FRAMES and the header alike)
+  // with no long count: taken as N only when exactly N = count + k * 65536 frames end in the file's last block, a
+  // length that a file of `count` frames followed by other bytes would match only by coincidence.
+  if (frame_count < static_cast<std::int64_t>(kMaxCount) && frame_bytes > 0 &&
+      !ends_in_last_block(frame_count, frame_bytes)) {
+    constexpr std::uint64_t kWrap = 65536;
+    const std::uint64_t whole = data_available / frame_bytes;
+    const auto count = static_cast<std::uint64_t>(frame_count);
+    if (whole >= count + kWrap) {
+      const auto unwrapped = static_cast<std::int64_t>(count + (whole - count) / kWrap * kWrap);
+      if (ends_in_last_block(unwrapped, frame_bytes)) {
+        table.warnings.push_back(fmt::format("frame count {} ({}) looks wrapped past 65535: the file holds {} frames "
+                                             "(the count plus a multiple of 65536), which are used",
+                                             frame_count, counts[chosen].source, unwrapped));
+        frame_count = unwrapped;
+      }
+    }
+  }
   const auto frames = static_cast<std::uint64_t>(frame_count);
   if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
     in.fail(6, fmt::format("{} frames with no point or analog data", frames));
