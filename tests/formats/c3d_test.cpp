@@ -989,7 +989,36 @@ TEST(C3dSamples, BrokenChainBeforeThePointParametersIsRefused) {
   const Built b = build(c);
   const std::string message = input_error(b.bytes);
   EXPECT_THAT(message, HasSubstr("byte " + std::to_string(b.first_offset_at) + ": parameter offset -1"));
-  EXPECT_THAT(message, HasSubstr("lack POINT:USED, POINT:SCALE, POINT:RATE, POINT:LABELS"));
+  EXPECT_THAT(message, HasSubstr("lack POINT:USED, POINT:SCALE, POINT:RATE, POINT:LABELS, POINT:UNITS"));
+}
+
+TEST(C3dSamples, RecordCutOffByTheSectionEndEndsTheChain) {
+  // A last record whose dimensions multiply past the parameter section: the records before it stand.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.extra.push_back(RawParam{"EXTRA", "HUGE", 4, {255, 255, 255}, {0, 0, 0, 0}});
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.frames(), 5);
+  ASSERT_EQ(t.warnings.size(), 1u) << t.warnings.front();
+  EXPECT_THAT(t.warnings.front(), HasSubstr("dimensions of parameter HUGE multiply past"));
+  EXPECT_THAT(t.warnings.front(), HasSubstr("the parameter chain is taken to end before that record"));
+}
+
+TEST(C3dSamples, BrokenChainBeforeLabels2IsRefused) {
+  // 300 points: LABELS holds 255 names, LABELS2 (lost behind a bad offset) the rest; naming them POINT256...
+  // would be a guess.
+  SynthC3d c = moving_markers(kIntel, -1.0, 300, 1);
+  c.labels_split = 255;
+  Built b = build(c);
+  // The offset word of the LABELS2 record: find the record by its name.
+  const std::string key = std::string(1, '\x07') + std::string(1, '\x01') + "LABELS2";
+  const std::size_t at = b.bytes.find(key, b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t labels_offset_at = b.bytes.rfind(std::string(1, '\x06') + std::string(1, '\x01') + "LABELS", at);
+  ASSERT_NE(labels_offset_at, std::string::npos);
+  b.bytes[labels_offset_at + 8] = '\xFF';  // LABELS's offset word: -1
+  b.bytes[labels_offset_at + 9] = '\xFF';
+  EXPECT_THAT(input_error(b.bytes), HasSubstr("the labels before it name 255 of 300 points"));
 }
 
 TEST(C3dSamples, RotationSectionAfterTheFramesIsNotData) {
@@ -1154,9 +1183,18 @@ TEST(C3dBadInput, OffsetPointingOutsideTheSection) {
 }
 
 TEST(C3dBadInput, DimensionsMultiplyPastTheSection) {
+  // Before the POINT parameters (a last record of this kind ends the chain, RecordCutOffByTheSectionEndEndsTheChain).
   SynthC3d c = moving_markers(kIntel, 0.25);
-  c.extra.push_back(RawParam{"EXTRA", "HUGE", 4, {255, 255, 255}, {0, 0, 0, 0}});
-  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("multiply past"));
+  c.params_before_groups = true;
+  Built b = build(c);
+  // The first record is POINT:USED (type 2, no dims): give it 3 dims of 255 and an element size of 4.
+  const std::size_t body = b.first_offset_at + 2;
+  b.bytes[body] = 4;
+  b.bytes[body + 1] = 3;
+  b.bytes[body + 2] = b.bytes[body + 3] = b.bytes[body + 4] = '\xFF';
+  const std::string message = input_error(b.bytes);
+  EXPECT_THAT(message, HasSubstr("multiply past"));
+  EXPECT_THAT(message, HasSubstr("the records before it lack POINT:USED"));
 }
 
 TEST(C3dBadInput, ZeroOrNegativeRate) {

@@ -164,10 +164,9 @@ struct ParameterSection {
   int blocks = 0;
   std::map<int, std::string> group_names;   // by positive group id
   std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
-  /// Set when the chain ended at a record whose offset word leads nowhere valid: what was wrong, and the byte of
-  /// that offset word. The records before it were read; those after it, if any, are lost.
+  /// Set when the chain ended at a record that is cut off by the section's end or whose offset word leads out of
+  /// the section: what was wrong, starting "byte N: ". The records before it were read; those after it are lost.
   std::string chain_break;
-  std::uint64_t chain_break_at = 0;
 };
 
 std::string upper(std::string s) {
@@ -241,73 +240,81 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     const int name_length = in.i8(pos, "parameter name length");
     const int id = in.i8(pos + 1, "parameter group id");
     if (name_length == 0) break;
-    const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
-    need_in_section(pos + 2, n + 2, "parameter name and offset");
-    // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
-    const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
-    const std::uint64_t offset_at = pos + 2 + n;
-    const std::int16_t offset = in.i16(offset_at, "parameter offset");
-    const std::uint64_t body = offset_at + 2;
+    try {
+      const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
+      need_in_section(pos + 2, n + 2, "parameter name and offset");
+      // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
+      const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
+      const std::uint64_t offset_at = pos + 2 + n;
+      const std::int16_t offset = in.i16(offset_at, "parameter offset");
+      const std::uint64_t body = offset_at + 2;
 
-    section.records_end = std::max(section.records_end, body);
-    if (id < 0) {
-      section.group_names.emplace(-id, name);
-      extent(body);
-    } else if (id > 0) {
-      need_in_section(body, 2, "parameter type and dimension count");
-      Parameter p;
-      p.group_id = id;
-      p.name = name;
-      p.type = in.i8(body, "parameter type");
-      const int ndims = in.u8(body + 1, "parameter dimension count");
-      need_in_section(body + 2, static_cast<std::uint64_t>(ndims), "parameter dimensions");
-      p.count = 1;
-      const std::uint64_t room = section.end - (body + 2 + static_cast<std::uint64_t>(ndims));
-      for (int d = 0; d < ndims; ++d) {
-        const std::uint64_t dim = in.u8(body + 2 + static_cast<std::uint64_t>(d), "parameter dimension");
-        p.dims.push_back(dim);
-        p.count *= dim;
-        if (p.count > room)  // dims are at most 255 each, so this check before the next product avoids overflow
-          in.fail(body + 2,
-                  fmt::format("dimensions of parameter {} multiply past the end of the parameter section", name));
-      }
-      p.data_at = body + 2 + static_cast<std::uint64_t>(ndims);
-      const int element_bytes = std::abs(p.type);
-      if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
-        need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
-        extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
-        // Parameters may precede their group; the group name is resolved after the whole chain is read.
-        const auto key = fmt::format("{}:{}", p.group_id, p.name);
-        if (!section.by_key.emplace(key, std::move(p)).second)
-          warnings.push_back(fmt::format("parameter {} of group {} appears twice; the first is used", name, id));
+      section.records_end = std::max(section.records_end, body);
+      if (id < 0) {
+        section.group_names.emplace(-id, name);
+        extent(body);
+      } else if (id > 0) {
+        need_in_section(body, 2, "parameter type and dimension count");
+        Parameter p;
+        p.group_id = id;
+        p.name = name;
+        p.type = in.i8(body, "parameter type");
+        const int ndims = in.u8(body + 1, "parameter dimension count");
+        need_in_section(body + 2, static_cast<std::uint64_t>(ndims), "parameter dimensions");
+        p.count = 1;
+        const std::uint64_t room = section.end - (body + 2 + static_cast<std::uint64_t>(ndims));
+        for (int d = 0; d < ndims; ++d) {
+          const std::uint64_t dim = in.u8(body + 2 + static_cast<std::uint64_t>(d), "parameter dimension");
+          p.dims.push_back(dim);
+          p.count *= dim;
+          if (p.count > room)  // dims are at most 255 each, so this check before the next product avoids overflow
+            in.fail(body + 2,
+                    fmt::format("dimensions of parameter {} multiply past the end of the parameter section", name));
+        }
+        p.data_at = body + 2 + static_cast<std::uint64_t>(ndims);
+        const int element_bytes = std::abs(p.type);
+        if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
+          need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
+          extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
+          // Parameters may precede their group; the group name is resolved after the whole chain is read.
+          const auto key = fmt::format("{}:{}", p.group_id, p.name);
+          if (!section.by_key.emplace(key, std::move(p)).second)
+            warnings.push_back(fmt::format("parameter {} of group {} appears twice; the first is used", name, id));
+        } else {
+          warnings.push_back(fmt::format("byte {}: parameter {} has unknown type {}; ignored", body, name, p.type));
+        }
       } else {
-        warnings.push_back(fmt::format("byte {}: parameter {} has unknown type {}; ignored", body, name, p.type));
+        warnings.push_back(fmt::format("byte {}: record {} has group id 0; ignored", pos, name));
       }
-    } else {
-      warnings.push_back(fmt::format("byte {}: record {} has group id 0; ignored", pos, name));
-    }
 
-    if (offset == 0) break;
-    // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
-    const std::uint64_t next = offset_at + static_cast<std::uint16_t>(offset);
-    if (next > section.end) {
-      // An offset leading out of the section (a c3d.org sample ends its chain with an empty group whose offset is
-      // -1) ends the chain here: the records read so far stand, and the caller refuses the file if the POINT
-      // parameters it needs were not among them.
-      section.chain_break =
-          offset < 0 ? fmt::format("parameter offset {} (record '{}') points before its record", offset, name)
-                     : fmt::format("parameter offset {} (record '{}') points to byte {}, outside the parameter "
-                                   "section (bytes {}..{})",
-                                   offset, name, next, section.begin, section.end);
-      section.chain_break_at = offset_at;
-      warnings.push_back(fmt::format("byte {}: {}; the parameter chain is taken to end there", offset_at,
-                                     section.chain_break));
+      if (offset == 0) break;
+      // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
+      const std::uint64_t next = offset_at + static_cast<std::uint16_t>(offset);
+      if (next > section.end) {
+        // An offset leading out of the section (a c3d.org sample ends its chain with an empty group whose offset is
+        // -1) ends the chain here: the records read so far stand, and the caller refuses the file if the POINT
+        // parameters it needs were not among them.
+        section.chain_break =
+            offset < 0 ? fmt::format("byte {}: parameter offset {} (record '{}') points before its record", offset_at,
+                                     offset, name)
+                       : fmt::format("byte {}: parameter offset {} (record '{}') points to byte {}, outside the "
+                                     "parameter section (bytes {}..{})",
+                                     offset_at, offset, name, next, section.begin, section.end);
+        warnings.push_back(section.chain_break + "; the parameter chain is taken to end there");
+        break;
+      }
+      if (offset < 0)
+        warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
+                                       static_cast<std::uint16_t>(offset)));
+      pos = next;
+    } catch (const InputError& e) {
+      // A record cut off by the end of the section (or whose dimensions multiply past it) ends the chain like an
+      // offset leading out of it; its message keeps the byte of the offending item.
+      section.chain_break = e.message();
+      warnings.push_back(fmt::format("{}; the parameter chain is taken to end before that record (byte {})",
+                                     e.message(), pos));
       break;
     }
-    if (offset < 0)
-      warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
-                                     static_cast<std::uint16_t>(offset)));
-    pos = next;
   }
 
   if (section.records_end > claimed_end)
@@ -486,16 +493,20 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     // header's copies for parameters that may have been lost after it would be a guess.
     std::string missing;
     const auto require_point = [&](const char* name) {
-      if (params.find("POINT", name) == nullptr) missing += fmt::format("{}POINT:{}", missing.empty() ? "" : ", ", name);
+      if (params.find("POINT", name) == nullptr)
+        missing += fmt::format("{}POINT:{}", missing.empty() ? "" : ", ", name);
     };
     require_point("USED");
     require_point("SCALE");
     require_point("RATE");
     const auto used = params.number("POINT", "USED", true);
-    if (used ? *used > 0 : header_points > 0) require_point("LABELS");
+    if (used ? *used > 0 : header_points > 0) {
+      require_point("LABELS");
+      require_point("UNITS");
+    }
     if (!missing.empty())
-      in.fail(section.chain_break_at,
-              fmt::format("{}, and the records before it lack {}", section.chain_break, missing));
+      throw InputError(display_name, 0,
+                       fmt::format("{}, and the records before it lack {}", section.chain_break, missing));
   }
   const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
 
@@ -834,6 +845,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (converted)
       table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
   }
+  if (!section.chain_break.empty() && labels.size() < static_cast<std::size_t>(points))
+    throw InputError(display_name, 0,
+                     fmt::format("{}, and the labels before it name {} of {} points", section.chain_break,
+                                 labels.size(), points));
   if (labels.size() < static_cast<std::size_t>(points))
     table.warnings.push_back(
         fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
