@@ -1130,6 +1130,52 @@ TEST(C3dSamples, FillerBlocksOf0xFFBeforeAndAfterTheParameterSection) {
   }
 }
 
+TEST(C3dSamples, LabelsContinueThroughLabels3) {
+  // Sample 12 (364 points in LABELS and LABELS2) and larger: 600 points in LABELS, LABELS2 and LABELS3.
+  SynthC3d c = moving_markers(kIntel, -1.0, 600, 2);
+  const std::vector<std::string> all = c.labels;
+  c.labels.resize(510);
+  c.labels_split = 255;
+  c.extra.push_back(string_param("POINT", "LABELS3", {all.begin() + 510, all.end()}, 8));
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.labels, all);
+  EXPECT_EQ(info(t, "labels_in_file"), "600");
+  const double x_m = (100.3 + 50.0 * 599 + 1.7) * 1e-3;
+  EXPECT_NEAR(t.positions_m[599](1, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3dSamples, RecordWithGroupIdZeroIsSkipped) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.extra.push_back(int_param(Encoder(kIntel), "EXTRA", "ZEROID", {7}, true));
+  Built b = build(c);
+  const std::size_t at = b.bytes.find("\x06\x04ZEROID", b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  b.bytes[at + 1] = 0;
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_THAT(t.warnings.front(), HasSubstr("record ZEROID has group id 0; ignored"));
+}
+
+TEST(C3dSamples, AnalogRateNotAMultipleOfThePointRateFallsBackToHeaderWord10) {
+  // ANALOG:RATE 350 Hz at 100 Hz (3.5 samples per frame); header word 10 gives the 4 the data hold.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 6);
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  Built b = build(c);
+  const std::size_t at = b.bytes.find("\x04\x02RATE", b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  std::vector<unsigned char> v;
+  Encoder(kIntel).f32(v, 350.0f);
+  std::copy(v.begin(), v.end(), b.bytes.begin() + static_cast<std::ptrdiff_t>(at + 10));
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.frames(), 6);
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+  EXPECT_NEAR(t.positions_m[1](5, 0), (150.3 + 1.7 * 5) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("ANALOG:RATE / POINT:RATE = 3.5 is not an integer")));
+}
+
 TEST(C3dSamples, DataStartBeyondBlock127) {
   // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
   SynthC3d c = moving_markers(kMips, 0.25);
