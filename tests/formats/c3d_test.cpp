@@ -1176,6 +1176,23 @@ TEST(C3dSamples, AnalogRateNotAMultipleOfThePointRateFallsBackToHeaderWord10) {
   EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("ANALOG:RATE / POINT:RATE = 3.5 is not an integer")));
 }
 
+TEST(C3dSamples, HeaderPointCountWinsWhenOnlyItMatchesTheFileLength) {
+  // BTK trusts the header over the parameters for files of Motion Analysis Cortex whose parameters are corrupt:
+  // here POINT:USED says 2 points, header word 2 and the data 3.
+  SynthC3d c = moving_markers(kIntel, 0.25, 3, 200);
+  c.used = 2;
+  Built b = build(c);
+  std::vector<unsigned char> v;
+  Encoder(kIntel).i16(v, 3);
+  b.bytes[2] = static_cast<char>(v[0]);
+  b.bytes[3] = static_cast<char>(v[1]);
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.frames(), 200);
+  EXPECT_NEAR(t.positions_m[2](199, 0), (200.3 + 1.7 * 199) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:USED (2) does not match the file's length")));
+}
+
 TEST(C3dSamples, DataStartBeyondBlock127) {
   // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
   SynthC3d c = moving_markers(kMips, 0.25);

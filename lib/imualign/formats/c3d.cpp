@@ -765,6 +765,19 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
+  // POINT:USED against header word 2, as for the analog counts: the header's number of points is taken when only
+  // its frames end in the file's last block (a POINT:USED that disagrees with the data would otherwise read every
+  // frame at the wrong stride).
+  if (header_points != points && frame_count > 0 && (header_points == 0 || scale != 0)) {
+    const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(header_points) + analog_total) * word_bytes;
+    if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
+      table.warnings.push_back(fmt::format("POINT:USED ({}) does not match the file's length; header word 2 ({}) "
+                                           "is used",
+                                           points, header_points));
+      points = header_points;
+      frame_bytes = frame_bytes_for(analog_total);
+    }
+  }
   // Every count saturated at 65535 (the 16-bit limit) while the file holds more frames: a file of more than 65535
   // frames whose long count is missing or unusable. The file's length gives the count then, less the trailing
   // frames that are all zero bytes within the last block (the writer's padding, not samples).
