@@ -1193,6 +1193,20 @@ TEST(C3dSamples, HeaderPointCountWinsWhenOnlyItMatchesTheFileLength) {
   EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:USED (2) does not match the file's length")));
 }
 
+TEST(C3dSamples, HeaderScaleSignWinsWhenOnlyItMatchesTheFileLength) {
+  // POINT:SCALE says int16 (+0.25) where header words 7-8 and the data are float (-0.25), and the reverse.
+  for (const double file_scale : {-0.25, 0.25}) {
+    SynthC3d c = moving_markers(kIntel, file_scale, 3, 200);
+    c.point_scale_param = static_cast<float>(-file_scale);
+    const MarkerTable t = parse(c);
+    ASSERT_EQ(t.frames(), 200) << file_scale;
+    EXPECT_EQ(info(t, "storage"), file_scale < 0 ? "float" : "int16");
+    const double x_m = (200.3 + 1.7 * 199) * 1e-3;
+    EXPECT_NEAR(t.positions_m[2](199, 0), x_m, file_scale < 0 ? kFloatRel * x_m : kHalfQuarterMmCountM);
+    EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("does not match the file's length; header words 7-8")));
+  }
+}
+
 TEST(C3dSamples, DataStartBeyondBlock127) {
   // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
   SynthC3d c = moving_markers(kMips, 0.25);

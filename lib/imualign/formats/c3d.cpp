@@ -538,10 +538,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
   if (!std::isfinite(scale)) in.fail(position_of(scale_param, 12), fmt::format("point scale is {}", scale));
-  const bool float_storage = scale < 0;
+  bool float_storage = scale < 0;
   if (scale == 0 && points > 0)
     in.fail(position_of(scale_param, 12), "point scale is 0, so integer coordinates cannot be scaled");
-  const std::uint64_t word_bytes = float_storage ? 4 : 2;
+  std::uint64_t word_bytes = float_storage ? 4 : 2;
 
   // Frame rate: POINT:RATE (header words 11-12 are its copy).
   double rate_hz = header_rate;
@@ -775,6 +775,21 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
                                            "is used",
                                            points, header_points));
       points = header_points;
+      frame_bytes = frame_bytes_for(analog_total);
+    }
+  }
+  // The sign of POINT:SCALE against that of header words 7-8 (the storage, int16 or float): the header's is taken
+  // when only its frames end in the file's last block.
+  if (std::isfinite(header_scale) && header_scale != 0 && (header_scale < 0) != float_storage && frame_count > 0) {
+    const std::uint64_t header_word_bytes = header_scale < 0 ? 4 : 2;
+    const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(points) + analog_total) * header_word_bytes;
+    if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
+      table.warnings.push_back(fmt::format("POINT:SCALE ({}) does not match the file's length; header words 7-8 ({}) "
+                                           "are used",
+                                           scale, header_scale));
+      scale = header_scale;
+      float_storage = scale < 0;
+      word_bytes = header_word_bytes;
       frame_bytes = frame_bytes_for(analog_total);
     }
   }
