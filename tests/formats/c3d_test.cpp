@@ -89,6 +89,10 @@ struct SynthC3d {
   std::optional<float> point_rate_param;    // POINT:RATE when it differs from rate_hz (the header's)
   std::optional<float> point_scale_param;   // POINT:SCALE when it differs from scale (the header's)
   std::optional<std::pair<long, long>> header_analog;  // header words 3 and 10 when they differ from the data
+  /// An empty group record whose offset word is -1 (c3d.org sample 18): 1 = after the last parameter, 2 = first.
+  int bad_offset_group = 0;
+  /// Blocks of a ROTATION data section after the frames (0: no ROTATION group); ROTATION:DATA_START points there.
+  int rotation_blocks = 0;
 };
 
 struct Built {
@@ -187,16 +191,20 @@ Built build(const SynthC3d& c) {
     params.push_back(int_param(e, "TRIAL", "ACTUAL_START_FIELD", {s & 0xFFFF, s >> 16}, false));
     params.push_back(int_param(e, "TRIAL", "ACTUAL_END_FIELD", {t & 0xFFFF, t >> 16}, false));
   }
+  if (c.rotation_blocks > 0) {
+    params.push_back(int_param(e, "ROTATION", "DATA_START", {0}, true));
+    params.push_back(int_param(e, "ROTATION", "USED", {1}, true));
+  }
   for (const auto& p : c.extra) params.push_back(p);
 
-  const std::vector<std::string> groups = {"POINT", "ANALOG", "TRIAL", "EXTRA"};
+  const std::vector<std::string> groups = {"POINT", "ANALOG", "TRIAL", "EXTRA", "ROTATION"};
   const auto group_id = [&](const std::string& g) {
     for (std::size_t i = 0; i < groups.size(); ++i)
       if (groups[i] == g) return static_cast<int>(i) + 1;
     return 99;
   };
   std::vector<unsigned char> section = {1, 0x50, 0, static_cast<unsigned char>(c.processor)};
-  std::size_t first_offset_at = 0, data_start_at = 0;
+  std::size_t first_offset_at = 0, data_start_at = 0, rotation_start_at = 0;
   const auto put_record = [&](const std::string& name, int id, const std::vector<unsigned char>& body) {
     const int len = static_cast<int>(name.size());
     section.push_back(static_cast<unsigned char>(c.locked ? -len : len));
@@ -223,12 +231,24 @@ Built build(const SynthC3d& c) {
     put_record(p.name, group_id(p.group), body);
     if (p.group == "POINT" && p.name == "DATA_START")
       data_start_at = record_begin + 2 + p.name.size() + 2 + data_in_body;
+    if (p.group == "ROTATION" && p.name == "DATA_START")
+      rotation_start_at = record_begin + 2 + p.name.size() + 2 + data_in_body;
   };
+  const auto put_bad_offset_group = [&] {
+    const std::string name = "TERMINATE";  // 9 characters, no description: the record is cut off by its offset
+    section.push_back(static_cast<unsigned char>(name.size()));
+    section.push_back(static_cast<unsigned char>(static_cast<signed char>(-9)));
+    section.insert(section.end(), name.begin(), name.end());
+    if (first_offset_at == 0) first_offset_at = section.size();
+    e.i16(section, -1);
+  };
+  if (c.bad_offset_group == 2) put_bad_offset_group();
   if (!c.params_before_groups)
     for (const auto& g : groups) put_group(g);
   for (const auto& p : params) put_param(p);
   if (c.params_before_groups)
     for (const auto& g : groups) put_group(g);
+  if (c.bad_offset_group == 1) put_bad_offset_group();
   section.push_back(0);  // name length 0 ends the chain
   const std::size_t blocks = (section.size() + kBlock - 1) / kBlock;
   section.resize(blocks * kBlock, 0);
@@ -240,6 +260,17 @@ Built build(const SynthC3d& c) {
     e.i16(v, c.data_start_param.value_or(data_block));
     section[data_start_at] = v[0];
     section[data_start_at + 1] = v[1];
+  }
+  const long point_bytes = float_storage ? 16 : 8;
+  const long word_bytes = float_storage ? 4 : 2;
+  const long data_bytes =
+      n_frames * (n_points * point_bytes + c.analog_channels * c.analog_per_channel * word_bytes);
+  const long rotation_block = data_block + (data_bytes + static_cast<long>(kBlock) - 1) / static_cast<long>(kBlock);
+  if (c.rotation_blocks > 0) {
+    std::vector<unsigned char> v;
+    e.i16(v, rotation_block);
+    section[rotation_start_at] = v[0];
+    section[rotation_start_at + 1] = v[1];
   }
 
   std::vector<unsigned char> header;
@@ -284,6 +315,11 @@ Built build(const SynthC3d& c) {
   out.data_begin = file.size();
   file.insert(file.end(), data.begin(), data.end());
   file.resize((file.size() + kBlock - 1) / kBlock * kBlock, 0);
+  // Rotation samples are not zero, so that a reader taking them for frames reads non-zero coordinates.
+  if (c.rotation_blocks > 0) {
+    EXPECT_EQ(file.size(), (static_cast<std::size_t>(rotation_block) - 1) * kBlock);
+    file.resize(file.size() + static_cast<std::size_t>(c.rotation_blocks) * kBlock, 0x41);
+  }
   out.bytes.assign(file.begin(), file.end());
   return out;
 }
@@ -729,6 +765,23 @@ TEST(C3d, CountsSaturatedAt65535GiveWayToTheFileLength) {
   EXPECT_NEAR(t.positions_m[1](69999, 0), last_x_m, kFloatRel * last_x_m);
 }
 
+TEST(C3d, SixteenBitCountsThatWrappedPast65535GiveWayToTheFileLength) {
+  // 70000 frames written as 70000 mod 65536 = 4464 in POINT:FRAMES and header word 5, no long count.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 70000 & 0xFFFF;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 70000);
+  const double last_x_m = (100.3 + 1.7 * 69999) * 1e-3;
+  EXPECT_NEAR(t.positions_m[0](69999, 0), last_x_m, kFloatRel * last_x_m);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("frame count 4464 (POINT:FRAMES) looks wrapped")));
+  // 4464 frames followed by bytes that are not a whole number of 65536 more frames: the count stands.
+  SynthC3d d = moving_markers(kIntel, 0.25, 1, 4464 + 65536 + 200);
+  d.point_frames_float = 4464.0f;
+  d.header_last_frame = 4464;
+  const MarkerTable u = parse(d);
+  EXPECT_EQ(u.frames(), 4464);
+}
+
 TEST(C3d, ExactlyOneBlockOf65535FramesIsNotExtended) {
   SynthC3d c = moving_markers(kIntel, -1.0, 1, 65535);
   c.header_last_frame = 65535;
@@ -913,6 +966,258 @@ TEST(C3d, AnalogFloatSamplesFollowFloatPoints) {
 }
 
 // ------------------------------------------------------------------------------------------------------------
+// Layouts of the c3d.org sample suite (each test names the sample whose quirk it reproduces).
+
+TEST(C3dSamples, EmptyGroupWithOffsetMinusOneEndsTheChain) {
+  // Sample 18 (bad_parameter_section.c3d): after the last parameter, a group of name length 9 with no
+  // description and an offset word of -1, where a name length of 0 should end the chain.
+  for (const int processor : {kIntel, kDec, kMips}) {
+    SynthC3d c = moving_markers(processor, 0.25);
+    c.bad_offset_group = 1;
+    const MarkerTable t = parse(c);
+    ASSERT_EQ(t.labels, c.labels) << processor;
+    ASSERT_EQ(t.frames(), 5);
+    EXPECT_NEAR(t.positions_m[2](4, 0), (200.3 + 1.7 * 4) * 1e-3, kHalfQuarterMmCountM);
+    ASSERT_EQ(t.warnings.size(), 1u) << t.warnings.front();
+    EXPECT_THAT(t.warnings.front(), HasSubstr("parameter offset -1 (record 'TERMINATE') points before its record"));
+  }
+}
+
+TEST(C3dSamples, BrokenChainBeforeThePointParametersIsRefused) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.bad_offset_group = 2;  // the first record: nothing of the file's parameters is read
+  const Built b = build(c);
+  const std::string message = input_error(b.bytes);
+  EXPECT_THAT(message, HasSubstr("byte " + std::to_string(b.first_offset_at) + ": parameter offset -1"));
+  EXPECT_THAT(message, HasSubstr("lack POINT:USED, POINT:SCALE, POINT:RATE, POINT:LABELS, POINT:UNITS"));
+}
+
+TEST(C3dSamples, RecordCutOffByTheSectionEndEndsTheChain) {
+  // A last record whose dimensions multiply past the parameter section: the records before it stand.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.extra.push_back(RawParam{"EXTRA", "HUGE", 4, {255, 255, 255}, {0, 0, 0, 0}});
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.frames(), 5);
+  ASSERT_EQ(t.warnings.size(), 1u) << t.warnings.front();
+  EXPECT_THAT(t.warnings.front(), HasSubstr("dimensions of parameter HUGE multiply past"));
+  EXPECT_THAT(t.warnings.front(), HasSubstr("the parameter chain is taken to end before that record"));
+}
+
+TEST(C3dSamples, BrokenChainBeforeLabels2IsRefused) {
+  // 300 points: LABELS holds 255 names, LABELS2 (lost behind a bad offset) the rest; naming them POINT256...
+  // would be a guess.
+  SynthC3d c = moving_markers(kIntel, -1.0, 300, 1);
+  c.labels_split = 255;
+  Built b = build(c);
+  // The offset word of the LABELS2 record: find the record by its name.
+  const std::string key = std::string(1, '\x07') + std::string(1, '\x01') + "LABELS2";
+  const std::size_t at = b.bytes.find(key, b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t labels_offset_at = b.bytes.rfind(std::string(1, '\x06') + std::string(1, '\x01') + "LABELS", at);
+  ASSERT_NE(labels_offset_at, std::string::npos);
+  b.bytes[labels_offset_at + 8] = '\xFF';  // LABELS's offset word: -1
+  b.bytes[labels_offset_at + 9] = '\xFF';
+  EXPECT_THAT(input_error(b.bytes), HasSubstr("the labels before it name 255 of 300 points"));
+}
+
+TEST(C3dSamples, RotationSectionAfterTheFramesIsNotData) {
+  // Sample 37 (ART) style 6-DOF files: ROTATION:DATA_START points to a rotation section after the frames.
+  SynthC3d c = moving_markers(kIntel, -0.25, 2, 5);
+  c.rotation_blocks = 3;
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  // 5 frames of 2 float points are 160 bytes: one block of data, then the rotation section.
+  EXPECT_EQ(info(t, "rotation_data_start_block"), std::to_string(std::stol(info(t, "data_start_block")) + 1));
+}
+
+TEST(C3dSamples, SaturatedCountsStopAtTheRotationSection) {
+  // 70000 frames whose every count is 65535: the file's length gives the count, but only up to the rotation
+  // section (whose non-zero bytes would otherwise be read as 128 more frames of markers).
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 70000);
+  c.header_last_frame = 65535;
+  c.point_frames_float = 65535.0f;
+  c.rotation_blocks = 4;
+  const MarkerTable t = parse(c);
+  EXPECT_EQ(t.frames(), 70000);
+}
+
+TEST(C3dSamples, MotionAnalysisOcclusionValueIsAGap) {
+  // Sample 00 (Motion Analysis Corporation) and other Cortex files: an occluded marker is X = Y = Z = 9999999
+  // (mm) with a residual of 0, not a negative residual; 9999.999 m is inside the 10 km plausibility bound.
+  for (const int processor : {kIntel, kDec, kMips}) {
+    SynthC3d c = moving_markers(processor, -1.0, 2, 4);
+    c.frames[2][1] = {9999999.0, 9999999.0, 9999999.0, 0.0};
+    c.frames[3][0] = {9999999.0, 12.0, 9999999.0, 0.0};  // one coordinate differs: a (far) sample, not the value
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.gap_frames[1], 1) << processor;
+    EXPECT_TRUE(t.positions_m[1].row(2).array().isNaN().all());
+    EXPECT_EQ(t.gap_frames[0], 0);
+    EXPECT_NEAR(t.positions_m[0](3, 1), 0.012, kFloatRel * 0.012);
+    ASSERT_EQ(t.warnings.size(), 1u);
+    EXPECT_THAT(t.warnings.front(), HasSubstr("1 samples at (9999999, 9999999, 9999999)"));
+    EXPECT_THAT(t.warnings.front(), HasSubstr("point 2 ('M2'), frame 3"));
+  }
+}
+
+TEST(C3dSamples, ParameterSectionWithoutRecordsFallsBackToTheHeader) {
+  // Sample 20 (phasespace_sample.c3d): "a 3D data block but no parameters to describe the data"; BTK reads it as
+  // 40 points, 701 frames at 30 Hz from the header.
+  const SynthC3d c = moving_markers(kIntel, -0.25, 3, 5);
+  Built b = build(c);
+  std::fill(b.bytes.begin() + static_cast<std::ptrdiff_t>(b.parameter_begin + 4),
+            b.bytes.begin() + static_cast<std::ptrdiff_t>(b.data_begin), '\0');
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels, (std::vector<std::string>{"POINT1", "POINT2", "POINT3"}));
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_EQ(t.units, "mm");
+  const double x_m = (200.3 + 1.7 * 4) * 1e-3;
+  EXPECT_NEAR(t.positions_m[2](4, 0), x_m, kFloatRel * x_m);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("no POINT:USED; header word 2 gives 3 points")));
+}
+
+TEST(C3dSamples, AnalogOnlyFloatFileBeyond32767FramesReadsUnsigned) {
+  // Sample 19 (sample19.c3d): 34672 frames of 2 analog channels x 18 samples, PC-Real, no points; header word 5
+  // and POINT:FRAMES exceed 32767 and must be read unsigned.
+  for (const bool write_frames : {true, false}) {
+    SynthC3d c;
+    c.scale = -1.0;
+    c.rate_hz = 60.0;
+    c.analog_channels = 2;
+    c.analog_per_channel = 18;
+    c.used = 0;
+    c.write_frames = write_frames;
+    c.frames.assign(34672, {});
+    const MarkerTable t = parse(c);
+    EXPECT_EQ(t.frames(), 34672) << write_frames;
+    EXPECT_EQ(info(t, "analog_rate_hz"), "1080");
+  }
+}
+
+TEST(C3dSamples, DataStartZeroAndStringsOfLengthZero) {
+  // Sample 13 (Dance.c3d, golfswing.c3d): POINT:DATA_START is 0 and the DESCRIPTIONS strings have length 0.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.data_start_param = 0;
+  c.extra.push_back(RawParam{"ANALOG", "DESCRIPTIONS", -1, {0, 8}, {}});
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.labels, c.labels);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:DATA_START (block 0) is not usable")));
+}
+
+TEST(C3dSamples, FillerBlocksOf0xFFBeforeAndAfterTheParameterSection) {
+  // Sample 08 (TESTBPI, TESTCPI): the parameter section moved to block 11 behind blocks of 0xFF, or followed by
+  // 9 blocks of 0xFF, with the data at block 20; the header's pointers give the locations.
+  for (const bool before : {true, false}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.parameter_block = before ? 11 : 2;
+    c.blocks_between_params_and_data = before ? 0 : 9;
+    Built b = build(c);
+    const std::size_t section_end =
+        b.parameter_begin + static_cast<unsigned char>(b.bytes[b.parameter_begin + 2]) * kBlock;
+    if (before)
+      std::fill(b.bytes.begin() + kBlock, b.bytes.begin() + static_cast<std::ptrdiff_t>(b.parameter_begin), '\xFF');
+    else
+      std::fill(b.bytes.begin() + static_cast<std::ptrdiff_t>(section_end),
+                b.bytes.begin() + static_cast<std::ptrdiff_t>(b.data_begin), '\xFF');
+    const MarkerTable t = parse_c3d(b.bytes, kName);
+    ASSERT_EQ(t.frames(), 5) << before;
+    EXPECT_EQ(t.labels, c.labels);
+    EXPECT_NEAR(t.positions_m[2](4, 0), (200.3 + 1.7 * 4) * 1e-3, kHalfQuarterMmCountM);
+    EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+  }
+}
+
+TEST(C3dSamples, LabelsContinueThroughLabels3) {
+  // Sample 12 (364 points in LABELS and LABELS2) and larger: 600 points in LABELS, LABELS2 and LABELS3.
+  SynthC3d c = moving_markers(kIntel, -1.0, 600, 2);
+  const std::vector<std::string> all = c.labels;
+  c.labels.resize(510);
+  c.labels_split = 255;
+  c.extra.push_back(string_param("POINT", "LABELS3", {all.begin() + 510, all.end()}, 8));
+  const MarkerTable t = parse(c);
+  ASSERT_EQ(t.labels, all);
+  EXPECT_EQ(info(t, "labels_in_file"), "600");
+  const double x_m = (100.3 + 50.0 * 599 + 1.7) * 1e-3;
+  EXPECT_NEAR(t.positions_m[599](1, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3dSamples, RecordWithGroupIdZeroIsSkipped) {
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.extra.push_back(int_param(Encoder(kIntel), "EXTRA", "ZEROID", {7}, true));
+  Built b = build(c);
+  const std::size_t at = b.bytes.find("\x06\x04ZEROID", b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  b.bytes[at + 1] = 0;
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_THAT(t.warnings.front(), HasSubstr("record ZEROID has group id 0; ignored"));
+}
+
+TEST(C3dSamples, AnalogRateNotAMultipleOfThePointRateFallsBackToHeaderWord10) {
+  // ANALOG:RATE 350 Hz at 100 Hz (3.5 samples per frame); header word 10 gives the 4 the data hold.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2, 6);
+  c.analog_channels = 3;
+  c.analog_per_channel = 4;
+  Built b = build(c);
+  const std::size_t at = b.bytes.find("\x04\x02RATE", b.parameter_begin);
+  ASSERT_NE(at, std::string::npos);
+  std::vector<unsigned char> v;
+  Encoder(kIntel).f32(v, 350.0f);
+  std::copy(v.begin(), v.end(), b.bytes.begin() + static_cast<std::ptrdiff_t>(at + 10));
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.frames(), 6);
+  EXPECT_EQ(info(t, "analog_samples_per_frame"), "12");
+  EXPECT_NEAR(t.positions_m[1](5, 0), (150.3 + 1.7 * 5) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("ANALOG:RATE / POINT:RATE = 3.5 is not an integer")));
+}
+
+TEST(C3dSamples, HeaderPointCountWinsWhenOnlyItMatchesTheFileLength) {
+  // BTK trusts the header over the parameters for files of Motion Analysis Cortex whose parameters are corrupt:
+  // here POINT:USED says 2 points, header word 2 and the data 3.
+  SynthC3d c = moving_markers(kIntel, 0.25, 3, 200);
+  c.used = 2;
+  Built b = build(c);
+  std::vector<unsigned char> v;
+  Encoder(kIntel).i16(v, 3);
+  b.bytes[2] = static_cast<char>(v[0]);
+  b.bytes[3] = static_cast<char>(v[1]);
+  const MarkerTable t = parse_c3d(b.bytes, kName);
+  ASSERT_EQ(t.labels, c.labels);
+  ASSERT_EQ(t.frames(), 200);
+  EXPECT_NEAR(t.positions_m[2](199, 0), (200.3 + 1.7 * 199) * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:USED (2) does not match the file's length")));
+}
+
+TEST(C3dSamples, HeaderScaleSignWinsWhenOnlyItMatchesTheFileLength) {
+  // POINT:SCALE says int16 (+0.25) where header words 7-8 and the data are float (-0.25), and the reverse.
+  for (const double file_scale : {-0.25, 0.25}) {
+    SynthC3d c = moving_markers(kIntel, file_scale, 3, 200);
+    c.point_scale_param = static_cast<float>(-file_scale);
+    const MarkerTable t = parse(c);
+    ASSERT_EQ(t.frames(), 200) << file_scale;
+    EXPECT_EQ(info(t, "storage"), file_scale < 0 ? "float" : "int16");
+    const double x_m = (200.3 + 1.7 * 199) * 1e-3;
+    EXPECT_NEAR(t.positions_m[2](199, 0), x_m, file_scale < 0 ? kFloatRel * x_m : kHalfQuarterMmCountM);
+    EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("does not match the file's length; header words 7-8")));
+  }
+}
+
+TEST(C3dSamples, DataStartBeyondBlock127) {
+  // Sample 33 (bigparlove.c3d): DATA_START 188, beyond what a signed byte holds.
+  SynthC3d c = moving_markers(kMips, 0.25);
+  c.blocks_between_params_and_data = 200;
+  const MarkerTable t = parse(c);
+  EXPECT_GT(std::stol(info(t, "data_start_block")), 127);
+  ASSERT_EQ(t.frames(), 5);
+  EXPECT_TRUE(t.warnings.empty()) << t.warnings.front();
+}
+
+// ------------------------------------------------------------------------------------------------------------
 // Bad input: InputError naming the file and a byte offset.
 
 TEST(C3dBadInput, TruncatedData) {
@@ -955,9 +1260,18 @@ TEST(C3dBadInput, OffsetPointingOutsideTheSection) {
 }
 
 TEST(C3dBadInput, DimensionsMultiplyPastTheSection) {
+  // Before the POINT parameters (a last record of this kind ends the chain, RecordCutOffByTheSectionEndEndsTheChain).
   SynthC3d c = moving_markers(kIntel, 0.25);
-  c.extra.push_back(RawParam{"EXTRA", "HUGE", 4, {255, 255, 255}, {0, 0, 0, 0}});
-  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("multiply past"));
+  c.params_before_groups = true;
+  Built b = build(c);
+  // The first record is POINT:USED (type 2, no dims): give it 3 dims of 255 and an element size of 4.
+  const std::size_t body = b.first_offset_at + 2;
+  b.bytes[body] = 4;
+  b.bytes[body + 1] = 3;
+  b.bytes[body + 2] = b.bytes[body + 3] = b.bytes[body + 4] = '\xFF';
+  const std::string message = input_error(b.bytes);
+  EXPECT_THAT(message, HasSubstr("multiply past"));
+  EXPECT_THAT(message, HasSubstr("the records before it lack POINT:USED"));
 }
 
 TEST(C3dBadInput, ZeroOrNegativeRate) {

@@ -46,6 +46,11 @@ constexpr double kMaxFrameNumber = 4294967295.0;
 /// floor(residual float) at or above this cannot be a 16-bit residual word stored as a float; such a sample is
 /// taken as invalid (as is a negative float, whatever its low 16 bits).
 constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
+/// Motion Analysis Cortex (2.1 at least) writes an occluded marker of a float file as X = Y = Z = 9999999 in
+/// POINT:UNITS with a residual that need not be negative (BTK, btkC3DFileIO.cpp, reads such samples as invalid).
+/// 9999999 mm is 9999.999 m, just inside kMaxPlausibleMarkerCoordinateM, so without this it would be a valid
+/// sample 10 km away.
+constexpr float kOcclusionSentinel = 9999999.0f;
 
 enum class Processor { kIntel, kDec, kMips };
 
@@ -159,6 +164,9 @@ struct ParameterSection {
   int blocks = 0;
   std::map<int, std::string> group_names;   // by positive group id
   std::map<std::string, Parameter> by_key;  // "GROUP:NAME"
+  /// Set when the chain ended at a record that is cut off by the section's end or whose offset word leads out of
+  /// the section: what was wrong, starting "byte N: ". The records before it were read; those after it are lost.
+  std::string chain_break;
 };
 
 std::string upper(std::string s) {
@@ -222,67 +230,81 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
     const int name_length = in.i8(pos, "parameter name length");
     const int id = in.i8(pos + 1, "parameter group id");
     if (name_length == 0) break;
-    const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
-    need_in_section(pos + 2, n + 2, "parameter name and offset");
-    // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
-    const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
-    const std::uint64_t offset_at = pos + 2 + n;
-    const std::int16_t offset = in.i16(offset_at, "parameter offset");
-    const std::uint64_t body = offset_at + 2;
+    try {
+      const std::uint64_t n = static_cast<std::uint64_t>(std::abs(name_length));
+      need_in_section(pos + 2, n + 2, "parameter name and offset");
+      // Names are upper-cased and trimmed: some writers pad them with spaces or NULs.
+      const std::string name = upper(trim(std::string_view(reinterpret_cast<const char*>(in.ptr(pos + 2)), n)));
+      const std::uint64_t offset_at = pos + 2 + n;
+      const std::int16_t offset = in.i16(offset_at, "parameter offset");
+      const std::uint64_t body = offset_at + 2;
 
-    section.records_end = std::max(section.records_end, body);
-    if (id < 0) {
-      section.group_names.emplace(-id, name);
-      extent(body);
-    } else if (id > 0) {
-      need_in_section(body, 2, "parameter type and dimension count");
-      Parameter p;
-      p.group_id = id;
-      p.name = name;
-      p.type = in.i8(body, "parameter type");
-      const int ndims = in.u8(body + 1, "parameter dimension count");
-      need_in_section(body + 2, static_cast<std::uint64_t>(ndims), "parameter dimensions");
-      p.count = 1;
-      const std::uint64_t room = section.end - (body + 2 + static_cast<std::uint64_t>(ndims));
-      for (int d = 0; d < ndims; ++d) {
-        const std::uint64_t dim = in.u8(body + 2 + static_cast<std::uint64_t>(d), "parameter dimension");
-        p.dims.push_back(dim);
-        p.count *= dim;
-        if (p.count > room)  // dims are at most 255 each, so this check before the next product avoids overflow
-          in.fail(body + 2,
-                  fmt::format("dimensions of parameter {} multiply past the end of the parameter section", name));
-      }
-      p.data_at = body + 2 + static_cast<std::uint64_t>(ndims);
-      const int element_bytes = std::abs(p.type);
-      if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
-        need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
-        extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
-        // Parameters may precede their group; the group name is resolved after the whole chain is read.
-        const auto key = fmt::format("{}:{}", p.group_id, p.name);
-        if (!section.by_key.emplace(key, std::move(p)).second)
-          warnings.push_back(fmt::format("parameter {} of group {} appears twice; the first is used", name, id));
+      section.records_end = std::max(section.records_end, body);
+      if (id < 0) {
+        section.group_names.emplace(-id, name);
+        extent(body);
+      } else if (id > 0) {
+        need_in_section(body, 2, "parameter type and dimension count");
+        Parameter p;
+        p.group_id = id;
+        p.name = name;
+        p.type = in.i8(body, "parameter type");
+        const int ndims = in.u8(body + 1, "parameter dimension count");
+        need_in_section(body + 2, static_cast<std::uint64_t>(ndims), "parameter dimensions");
+        p.count = 1;
+        const std::uint64_t room = section.end - (body + 2 + static_cast<std::uint64_t>(ndims));
+        for (int d = 0; d < ndims; ++d) {
+          const std::uint64_t dim = in.u8(body + 2 + static_cast<std::uint64_t>(d), "parameter dimension");
+          p.dims.push_back(dim);
+          p.count *= dim;
+          if (p.count > room)  // dims are at most 255 each, so this check before the next product avoids overflow
+            in.fail(body + 2,
+                    fmt::format("dimensions of parameter {} multiply past the end of the parameter section", name));
+        }
+        p.data_at = body + 2 + static_cast<std::uint64_t>(ndims);
+        const int element_bytes = std::abs(p.type);
+        if (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4) {
+          need_in_section(p.data_at, p.count * static_cast<std::uint64_t>(element_bytes), "parameter data");
+          extent(p.data_at + p.count * static_cast<std::uint64_t>(element_bytes));
+          // Parameters may precede their group; the group name is resolved after the whole chain is read.
+          const auto key = fmt::format("{}:{}", p.group_id, p.name);
+          if (!section.by_key.emplace(key, std::move(p)).second)
+            warnings.push_back(fmt::format("parameter {} of group {} appears twice; the first is used", name, id));
+        } else {
+          warnings.push_back(fmt::format("byte {}: parameter {} has unknown type {}; ignored", body, name, p.type));
+        }
       } else {
-        warnings.push_back(fmt::format("byte {}: parameter {} has unknown type {}; ignored", body, name, p.type));
+        warnings.push_back(fmt::format("byte {}: record {} has group id 0; ignored", pos, name));
       }
-    } else {
-      warnings.push_back(fmt::format("byte {}: record {} has group id 0; ignored", pos, name));
-    }
 
-    if (offset == 0) break;
-    std::uint64_t next = offset_at + static_cast<std::uint64_t>(static_cast<std::int64_t>(offset));
-    if (offset < 0) {
+      if (offset == 0) break;
       // A record longer than 32767 bytes only fits if the offset word is read as unsigned.
-      next = offset_at + static_cast<std::uint16_t>(offset);
-      if (next > section.end) in.fail(offset_at, fmt::format("parameter offset {} points before its record", offset));
-      warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
-                                     static_cast<std::uint16_t>(offset)));
+      const std::uint64_t next = offset_at + static_cast<std::uint16_t>(offset);
+      if (next > section.end) {
+        // An offset leading out of the section (a c3d.org sample ends its chain with an empty group whose offset is
+        // -1) ends the chain here: the records read so far stand, and the caller refuses the file if the POINT
+        // parameters it needs were not among them.
+        section.chain_break =
+            offset < 0 ? fmt::format("byte {}: parameter offset {} (record '{}') points before its record", offset_at,
+                                     offset, name)
+                       : fmt::format("byte {}: parameter offset {} (record '{}') points to byte {}, outside the "
+                                     "parameter section (bytes {}..{})",
+                                     offset_at, offset, name, next, section.begin, section.end);
+        warnings.push_back(section.chain_break + "; the parameter chain is taken to end there");
+        break;
+      }
+      if (offset < 0)
+        warnings.push_back(fmt::format("byte {}: parameter offset read as unsigned ({})", offset_at,
+                                       static_cast<std::uint16_t>(offset)));
+      pos = next;
+    } catch (const InputError& e) {
+      // A record cut off by the end of the section (or whose dimensions multiply past it) ends the chain like an
+      // offset leading out of it; its message keeps the byte of the offending item.
+      section.chain_break = e.message();
+      warnings.push_back(fmt::format("{}; the parameter chain is taken to end before that record (byte {})",
+                                     e.message(), pos));
+      break;
     }
-    if (next > section.end)
-      in.fail(offset_at, fmt::format("parameter offset {} points to byte {}, outside the parameter section "
-                                     "(bytes {}..{})",
-                                     offset, next, section.begin, section.end));
-    if (next <= offset_at) in.fail(offset_at, fmt::format("parameter offset {} does not advance", offset));
-    pos = next;
   }
 
   if (section.records_end > claimed_end)
@@ -456,6 +478,26 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const ParameterSection section =
       read_parameter_section(in, parameter_begin, parameter_blocks, header_data_begin, table.warnings);
   const Parameters params(in, section);
+  if (!section.chain_break.empty()) {
+    // A broken chain is accepted only when the records before the break hold the point parameters: taking the
+    // header's copies for parameters that may have been lost after it would be a guess.
+    std::string missing;
+    const auto require_point = [&](const char* name) {
+      if (params.find("POINT", name) == nullptr)
+        missing += fmt::format("{}POINT:{}", missing.empty() ? "" : ", ", name);
+    };
+    require_point("USED");
+    require_point("SCALE");
+    require_point("RATE");
+    const auto used = params.number("POINT", "USED", true);
+    if (used ? *used > 0 : header_points > 0) {
+      require_point("LABELS");
+      require_point("UNITS");
+    }
+    if (!missing.empty())
+      throw InputError(display_name, 0,
+                       fmt::format("{}, and the records before it lack {}", section.chain_break, missing));
+  }
   const auto position_of = [](const Parameter* p, std::uint64_t fallback) { return p ? p->data_at : fallback; };
 
   // Number of points: POINT:USED (header word 2 is its copy).
@@ -486,10 +528,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
   if (!std::isfinite(scale)) in.fail(position_of(scale_param, 12), fmt::format("point scale is {}", scale));
-  const bool float_storage = scale < 0;
+  bool float_storage = scale < 0;
   if (scale == 0 && points > 0)
     in.fail(position_of(scale_param, 12), "point scale is 0, so integer coordinates cannot be scaled");
-  const std::uint64_t word_bytes = float_storage ? 4 : 2;
+  std::uint64_t word_bytes = float_storage ? 4 : 2;
 
   // Frame rate: POINT:RATE (header words 11-12 are its copy).
   double rate_hz = header_rate;
@@ -598,7 +640,23 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const auto frame_bytes_for = [&](std::uint64_t analog) {
     return (4 * static_cast<std::uint64_t>(points) + analog) * word_bytes;
   };
-  const std::uint64_t data_available = in.size() - data_begin;
+  // The 3-D and analog frames run to the end of the file, or to the rotation section of the ROTATION group
+  // (C-Motion's 6-DOF extension; ezc3d reads it) whose own DATA_START block follows them.
+  std::uint64_t data_limit = in.size();
+  long rotation_start_block = 0;
+  if (const Parameter* rotation_start = params.find("ROTATION", "DATA_START")) {
+    const long block = count_value(params.number(rotation_start, 0, true)).value_or(0);
+    const std::uint64_t at = block >= 1 ? (static_cast<std::uint64_t>(block) - 1) * kBlockBytes : 0;
+    if (at > data_begin && at <= in.size()) {
+      data_limit = at;
+      rotation_start_block = block;
+    } else {
+      table.warnings.push_back(fmt::format("ROTATION:DATA_START (block {}) is not after the data start block {} "
+                                           "inside the file; ignored",
+                                           block, data_start_block));
+    }
+  }
+  const std::uint64_t data_available = data_limit - data_begin;
   const auto fits = [&](std::int64_t count, std::uint64_t bytes_per_frame) {
     return count == 0 || (count > 0 && bytes_per_frame <= data_available / static_cast<std::uint64_t>(count));
   };
@@ -697,6 +755,34 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     analog_total = *header_analog_fallback;
     frame_bytes = frame_bytes_for(analog_total);
   }
+  // POINT:USED against header word 2, as for the analog counts: the header's number of points is taken when only
+  // its frames end in the file's last block (a POINT:USED that disagrees with the data would otherwise read every
+  // frame at the wrong stride).
+  if (header_points != points && frame_count > 0 && (header_points == 0 || scale != 0)) {
+    const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(header_points) + analog_total) * word_bytes;
+    if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
+      table.warnings.push_back(fmt::format("POINT:USED ({}) does not match the file's length; header word 2 ({}) "
+                                           "is used",
+                                           points, header_points));
+      points = header_points;
+      frame_bytes = frame_bytes_for(analog_total);
+    }
+  }
+  // The sign of POINT:SCALE against that of header words 7-8 (the storage, int16 or float): the header's is taken
+  // when only its frames end in the file's last block.
+  if (std::isfinite(header_scale) && header_scale != 0 && (header_scale < 0) != float_storage && frame_count > 0) {
+    const std::uint64_t header_word_bytes = header_scale < 0 ? 4 : 2;
+    const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(points) + analog_total) * header_word_bytes;
+    if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
+      table.warnings.push_back(fmt::format("POINT:SCALE ({}) does not match the file's length; header words 7-8 ({}) "
+                                           "are used",
+                                           scale, header_scale));
+      scale = header_scale;
+      float_storage = scale < 0;
+      word_bytes = header_word_bytes;
+      frame_bytes = frame_bytes_for(analog_total);
+    }
+  }
   // Every count saturated at 65535 (the 16-bit limit) while the file holds more frames: a file of more than 65535
   // frames whose long count is missing or unusable. The file's length gives the count then, less the trailing
   // frames that are all zero bytes within the last block (the writer's padding, not samples).
@@ -715,6 +801,24 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
                                          n));
     frame_count = static_cast<std::int64_t>(n);
   }
+  // A 16-bit count that wrapped past 65535 (N mod 65536 written for N frames, in POINT:FRAMES and the header alike)
+  // with no long count: taken as N only when exactly N = count + k * 65536 frames end in the file's last block, a
+  // length that a file of `count` frames followed by other bytes would match only by coincidence.
+  if (frame_count < static_cast<std::int64_t>(kMaxCount) && frame_bytes > 0 &&
+      !ends_in_last_block(frame_count, frame_bytes)) {
+    constexpr std::uint64_t kWrap = 65536;
+    const std::uint64_t whole = data_available / frame_bytes;
+    const auto count = static_cast<std::uint64_t>(frame_count);
+    if (whole >= count + kWrap) {
+      const auto unwrapped = static_cast<std::int64_t>(count + (whole - count) / kWrap * kWrap);
+      if (ends_in_last_block(unwrapped, frame_bytes)) {
+        table.warnings.push_back(fmt::format("frame count {} ({}) looks wrapped past 65535: the file holds {} frames "
+                                             "(the count plus a multiple of 65536), which are used",
+                                             frame_count, counts[chosen].source, unwrapped));
+        frame_count = unwrapped;
+      }
+    }
+  }
   const auto frames = static_cast<std::uint64_t>(frame_count);
   if (frame_bytes == 0 && frames > kMaxFramesWithoutData)
     in.fail(6, fmt::format("{} frames with no point or analog data", frames));
@@ -725,8 +829,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
                         frames, frame_bytes, points, analog_total, float_storage ? "float" : "int16",
                         static_cast<double>(frames) * static_cast<double>(frame_bytes), data_begin, data_available));
   const std::uint64_t data_end = data_begin + frames * frame_bytes;
-  if (frame_bytes > 0 && in.size() - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
-    table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data", in.size() - data_end, frames));
+  if (frame_bytes > 0 && data_limit - data_end > std::max<std::uint64_t>(kBlockBytes, frame_bytes))
+    table.warnings.push_back(fmt::format("{} bytes follow the {} frames of data{}", data_limit - data_end, frames,
+                                         rotation_start_block > 0 ? " before the rotation section" : ""));
 
   // Units.
   const Parameter* units_param = params.find("POINT", "UNITS");
@@ -758,6 +863,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (converted)
       table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
   }
+  if (!section.chain_break.empty() && labels.size() < static_cast<std::size_t>(points))
+    throw InputError(display_name, 0,
+                     fmt::format("{}, and the labels before it name {} of {} points", section.chain_break,
+                                 labels.size(), points));
   if (labels.size() < static_cast<std::size_t>(points))
     table.warnings.push_back(
         fmt::format("POINT:LABELS names {} of {} points; the others are named POINT<n>", labels.size(), points));
@@ -779,7 +888,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
   // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
-  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning.
+  // in the high byte is ignored. A coordinate beyond kMaxPlausibleMarkerCoordinateM is a gap, counted in a warning;
+  // so is a float sample at Motion Analysis's occlusion value (kOcclusionSentinel), whatever its residual.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
   table.labels = labels;
@@ -787,8 +897,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   table.gap_frames.assign(n_points, 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
-  std::uint64_t implausible = 0;
-  std::string implausible_at;
+  std::uint64_t implausible = 0, sentinels = 0;
+  std::string implausible_at, sentinel_at;
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
@@ -796,7 +906,20 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       double xyz[3];
       bool valid = true;
       if (float_storage) {
-        for (int c = 0; c < 3; ++c) xyz[c] = static_cast<double>(in.f32_unchecked(s + 4 * c)) * unit_m;
+        float raw[3];
+        for (int c = 0; c < 3; ++c) {
+          raw[c] = in.f32_unchecked(s + 4 * c);
+          xyz[c] = static_cast<double>(raw[c]) * unit_m;
+        }
+        if (raw[0] == kOcclusionSentinel && raw[1] == kOcclusionSentinel && raw[2] == kOcclusionSentinel) {
+          if (sentinels++ == 0)
+            sentinel_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
+                                      data_begin + f * frame_bytes + p * 4 * word_bytes);
+          auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+          row.setConstant(nan);
+          ++table.gap_frames[p];
+          continue;
+        }
         const double residual = in.f32_unchecked(s + 12);
         if (!std::isfinite(residual) || residual < 0 || std::floor(residual) >= kMaxResidualFloat) {
           valid = false;
@@ -830,6 +953,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  if (sentinels > 0)
+    table.warnings.push_back(fmt::format("{} samples at ({}, {}, {}), the occluded-marker value of Motion Analysis "
+                                         "(Cortex) files, are gaps; the first: {}",
+                                         sentinels, kOcclusionSentinel, kOcclusionSentinel, kOcclusionSentinel,
+                                         sentinel_at));
   if (implausible > 0) {
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first: {}",
                                          implausible, kMaxPlausibleMarkerCoordinateM, implausible_at));
@@ -858,6 +986,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       {"analog_rate_hz", fmt_number(analog_channels > 0 ? analog_rate_hz : 0.0)},
       {"max_interpolation_gap", fmt::format("{}", header_max_gap)},
   };
+  if (rotation_start_block > 0)
+    table.info.emplace_back("rotation_data_start_block", fmt::format("{}", rotation_start_block));
   return table;
 }
 
