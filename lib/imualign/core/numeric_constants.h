@@ -10,5 +10,7 @@ namespace imualign {
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Degrees to radians, pi / 180.
 inline constexpr double kDegToRad = std::numbers::pi / 180.0;
+/// Standard gravity g, m/s^2 (CGPM 1901): the unit "g" of accelerometers and of the limits shown in g.
+inline constexpr double kStandardGravity_m_s2 = 9.80665;
 
 }  // namespace imualign

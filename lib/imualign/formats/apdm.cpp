@@ -19,7 +19,6 @@ namespace imualign {
 namespace {
 
 /// Standard gravity (CGPM 1901), m/s^2 per g.
-constexpr double kStandardGravity_m_s2 = 9.80665;
 
 /// A time step of k median steps (k >= 2, within this fraction of a step of a whole number) is k - 1 dropped
 /// samples; other steps longer than 1 + this fraction are counted in a warning.

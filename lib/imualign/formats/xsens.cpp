@@ -35,8 +35,6 @@ constexpr double kSampleTimeFineHz = 10000.0;
 /// Xsens DOT exports count SampleTimeFine in microseconds (Xsens DOT user manual, "SampleTimeFine"; 8333 us steps
 /// at 120 Hz in real DOT files), not in 10 kHz ticks.
 constexpr double kDotSampleTimeFineHz = 1e6;
-/// Standard gravity (CGPM 1901), m/s^2 per g: a unit row or column unit of `g`.
-constexpr double kXsensGravity_m_s2 = 9.80665;
 /// At most this many non-comment lines before the column header (an Xsens DOT export has ~10 "Key:,value" lines).
 constexpr int kMaxPreambleLines = 50;
 /// Without PacketCounter, a SampleTimeFine step of k median steps (k >= 2, within this fraction of a step of a
@@ -146,7 +144,7 @@ double xsens_unit_scale(XsensUnit kind, std::string_view unit, double fallback, 
     case XsensUnit::acc:
       if (iequals(unit, "m/s^2") || iequals(unit, "m/s2") || unit == "m/s\xC2\xB2" || iequals(unit, "m/s/s"))
         return 1.0;
-      if (iequals(unit, "g")) return kXsensGravity_m_s2;
+      if (iequals(unit, "g")) return kStandardGravity_m_s2;
       return unknown("m/s^2 or g");
     case XsensUnit::gyr:
       if (iequals(unit, "rad/s")) return 1.0;

@@ -21,7 +21,6 @@ void PlausibilityLimits::validate() const {
 std::string to_string(OnImplausible v) { return v == OnImplausible::error ? "error" : "gap"; }
 
 long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits) {
-  constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901: the limit is shown in g
   long gaps = 0;
   const Eigen::Index n = std::max(imu.gyr_rad_s.rows(), imu.acc_m_s2.rows());
   for (Eigen::Index i = 0; i < n; ++i) {

@@ -5,6 +5,7 @@
 // missing, counted per trial. Defaults cover the devices of the field (docs/reliability.md).
 #include <string>
 
+#include "imualign/core/numeric_constants.h"
 #include "imualign/formats/imu_table.h"
 
 namespace imualign {
@@ -16,7 +17,7 @@ struct PlausibilityLimits {
   /// the usual motion IMUs (Xsens MTw, APDM Opal, Delsys, Noraxon), the top of the ranges sold for sport IMUs.
   double gyroscope_rad_s = 4000.0 * 3.14159265358979323846 / 180.0;
   /// |each accelerometer component| <= this, m/s^2; default 32 g (313.8 m/s^2): twice the 16 g class of motion IMUs.
-  double accelerometer_m_s2 = 32.0 * 9.80665;
+  double accelerometer_m_s2 = 32.0 * kStandardGravity_m_s2;
   /// |each marker coordinate| <= this, metres from the lab origin; default 50 m: well beyond any capture volume
   /// (the largest are tens of metres), well below a value that overflows later stages.
   double marker_m = 50.0;

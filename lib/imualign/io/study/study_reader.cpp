@@ -30,7 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kStandardGravity_m_s2 = 9.80665;  // g, CGPM 1901
 
 const std::vector<std::string> kImuHeader = {"time_s", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z"};
 const std::vector<std::string> kFemurLandmarks = {"FHC", "FMCC", "FLCC"};
