@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 #include "imualign/formats/imu_pairing.h"
+#include "imualign/formats/xsens.h"
+#include "support/real_data.h"
 
 namespace imualign {
 namespace {
@@ -134,6 +136,29 @@ TEST(ImuPairing, SlicingKeepsEveryChannelAndTheOrientationAndRefusesOutsideSpans
   EXPECT_TRUE(s.global_from_sensor[19].isApprox(t.global_from_sensor[29]));
   EXPECT_THROW(imu_samples(t, 40, 11), std::out_of_range);
   EXPECT_THROW(imu_samples(t, -1, 5), std::out_of_range);
+}
+
+TEST(ImuPairingReal, TheOpenSenseThighAndShankExportsShareTheirPacketsFrom472) {
+  // ../shared/real-data/README.md: thigh packets 472-2945 (2474 samples), shank 472-2976 (2505), no dropped packets.
+  IMUALIGN_REAL_DATA_OR_SKIP(thigh, "xsens/opensim-opensense-walk/MT_012005D6_009-001_00B4227C.txt");
+  IMUALIGN_REAL_DATA_OR_SKIP(shank, "xsens/opensim-opensense-walk/MT_012005D6_009-001_00B4227D.txt");
+  const ImuTable femur = read_xsens(thigh), tibia = read_xsens(shank);
+  EXPECT_EQ(femur.first_sample_counter, 472);
+  EXPECT_EQ(tibia.first_sample_counter, 472);
+  const ImuPairing p = pair_imu_recordings(femur, tibia);
+  EXPECT_EQ(p.rule, "sample counter");
+  EXPECT_EQ(p.femur_first, 0);
+  EXPECT_EQ(p.tibia_first, 0);
+  EXPECT_EQ(p.samples, 2474);
+  EXPECT_EQ(p.tibia_dropped, 31);  // packets 2946-2976
+  // The shank export cut to start at its packet 572 pairs with the thigh's sample 100.
+  const ImuTable late = imu_samples(tibia, 100, tibia.samples() - 100);
+  const ImuPairing q = pair_imu_recordings(femur, late);
+  EXPECT_EQ(q.femur_first, 100);
+  EXPECT_EQ(q.tibia_first, 0);
+  EXPECT_EQ(q.first_counter, 572);
+  EXPECT_EQ(q.samples, 2374);
+  EXPECT_EQ(q.femur_dropped, 100);
 }
 
 }  // namespace
