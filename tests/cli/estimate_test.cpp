@@ -252,6 +252,49 @@ TEST(Estimate, AnAccelerometerInAnotherUnitIsAnError) {
   EXPECT_FALSE(fs::exists(dir.path() / "out"));
 }
 
+// Rewrites a study IMU CSV cell by cell: time_s times `time_factor`, the gyroscope times `gyr_factor`.
+void rescale_imu_csv(std::string& t, double time_factor, double gyr_factor) {
+  std::istringstream in(t);
+  std::string line, out;
+  std::getline(in, line);
+  out = line + "\n";
+  while (std::getline(in, line)) {
+    std::istringstream cells(line);
+    std::string cell;
+    for (int c = 0; std::getline(cells, cell, ','); ++c) {
+      const double factor = c == 0 ? time_factor : c <= 3 ? gyr_factor : 1.0;
+      out += (c ? "," : "") + (factor == 1.0 ? cell : fmt::format("{:.9g}", std::stod(cell) * factor));
+    }
+    out += "\n";
+  }
+  t = out;
+}
+
+TEST(Estimate, AGyroscopeInALargerUnitIsAnError) {
+  testing::TempDir dir("estimate-gyro-unit");
+  testing::copy_sample_trials(dir.path() / "study");
+  const fs::path trial = dir.path() / "study" / "trials" / "T01";
+  // The same motion three times slower (every sample 0.03 s apart, the rates a third), so that at 57.3 times
+  // (deg/s declared rad/s) the tibia gyroscope stays inside the 4000 deg/s range: peak 1.9 / 3 * 57.3 = 36 rad/s.
+  const double slower = 3.0;
+  for (const char* file : {"imu_femur.csv", "imu_tibia.csv"})
+    testing::edit_file(trial, file, [&](std::string& t) { rescale_imu_csv(t, slower, 1.0 / slower); });
+  const std::string args = "-q estimate '" + (trial / "imu_femur.csv").string() + "' '" +
+                           (trial / "imu_tibia.csv").string() + "' -o '" + (dir.path() / "out").string() +
+                           "' --windows consecutive";
+  // Slowed, in the right unit: accepted.
+  auto r = testing::run_imualign(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  fs::remove_all(dir.path() / "out");
+  testing::edit_file(trial, "imu_tibia.csv", [](std::string& t) { rescale_imu_csv(t, 1.0, 57.29577951308232); });
+  r = testing::run_imualign(args);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("imu_tibia.csv"));
+  EXPECT_THAT(r.err, HasSubstr("turned by the gyroscope, gravity's direction misses where the accelerometer finds it"));
+  EXPECT_THAT(r.err, HasSubstr("deg/s read as rad/s is 57.3 times too large"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out"));
+}
+
 TEST(Estimate, BadInputIsRefusedAndNothingWritten) {
   testing::TempDir dir("estimate");
   testing::copy_sample_trials(dir.path() / "study");

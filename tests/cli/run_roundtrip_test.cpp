@@ -57,7 +57,8 @@ TEST(RunRoundTrip, SimulateCheckRunWritesTablesMatchingTheInMemoryPipeline) {
   // The plausibility figures beside their limits (a simulated study in the right units: well inside them).
   EXPECT_THAT(r.out, ::testing::HasSubstr("plausibility per trial, femur / tibia (limits: cluster fit <= 5 mm; "
                                           "median |acc| 3.27 to 29.4 m/s^2; gyroscope turn / accelerometer tilt "
-                                          ">= 0.333; - = not judged)"));
+                                          ">= 0.333; gravity turned by the gyroscope misses by <= 2 x the tilt; - = "
+                                          "not judged)"));
 
   r = run_imualign(fmt::format("--quiet run '{}' --no-report", (study_dir / "study.yaml").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -71,6 +72,10 @@ TEST(RunRoundTrip, SimulateCheckRunWritesTablesMatchingTheInMemoryPipeline) {
     for (int b = 0; b < 2; ++b) {
       EXPECT_LT(p["cluster_fit_mm"][b].get<double>(), kPhantomClusterFitMaxMm) << trial["id"];
       EXPECT_NEAR(p["acc_median_m_s2"][b].get<double>(), 9.81, kPhantomAccMedianTol_m_s2) << trial["id"];
+      // Judged where the trial has 10 quasi-static lags with tilt, and then within the limit.
+      if (!p["gyro_gravity_misfit"][b].is_null()) {
+        EXPECT_LE(p["gyro_gravity_misfit"][b].get<double>(), kMaxGyroGravityMisfit) << trial["id"];
+      }
     }
   }
   for (const auto& t : run_json["tracking"]) {

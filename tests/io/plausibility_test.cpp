@@ -27,6 +27,11 @@ constexpr double kRadPerDeg = 0.017453292519943295;
 // quasi-static lags (the others have none: no ratio, nothing judged). The bound lies between them and the error
 // threshold (1/3).
 constexpr double kMinPlausibleGyroTiltRatio = 0.5;
+// Gravity turned by the gyroscope, against the accelerometer (gyro_gravity_fit). The right unit: 0.19-1.03 over
+// the sample study's recordings and 0.84 / 1.25 over the two real walking exports with enough lags (measured),
+// below 1.3; a gyroscope 57.3 times too large: 2.4-8.2 on the sample study, above the error threshold (2).
+constexpr double kMaxRightUnitMisfit = 1.3;
+constexpr double kDegPerRad = 57.29577951308232;
 
 TEST(Plausibility, SampleStudyGyroscopesTurnAtLeastAsFarAsGravityTilts) {
   const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
@@ -61,6 +66,15 @@ TEST(Plausibility, RealWalkingExportsPassBothChecks) {
       EXPECT_GE(r.ratio, kMinPlausibleGyroTiltRatio) << file;
     }
     std::printf("%s: gyroscope / tilt ratio %.3f over %ld lags\n", file, r.ratio, r.lags);
+    const GyroGravityFit f = gyro_gravity_fit(t.gyr_rad_s, t.acc_m_s2, t.rate_hz);
+    if (std::isfinite(f.misfit)) {
+      EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << file;
+      // The same recording 57.3 times too large (deg/s declared rad/s) is refused.
+      EXPECT_THAT(gyro_gravity_problem(t.gyr_rad_s * kDegPerRad, t.acc_m_s2, t.rate_hz),
+                  HasSubstr("57.3 times too large"))
+          << file;
+    }
+    std::printf("%s: gyroscope-gravity misfit %.3f over %ld lags\n", file, f.misfit, f.lags);
   }
 }
 
@@ -82,6 +96,73 @@ TEST(Plausibility, ARotationAboutGravityAloneIsNotJudged) {
   EXPECT_EQ(gyro_gravity_problem(gyr, acc, 100.0), "");
 }
 
+
+TEST(Plausibility, SampleStudyGyroscopesPredictGravitysTurn) {
+  const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
+  double lo = 1e9, hi = 0.0;
+  for (const Trial& trial : loaded.study.trials)
+    for (const ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
+      const GyroGravityFit f = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      ASSERT_TRUE(std::isfinite(f.misfit)) << trial.info.id << ": " << f.lags << " lags";
+      EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << trial.info.id;
+      EXPECT_FALSE(std::isfinite(f.best_scale)) << trial.info.id << ": scanned although the unit fits";
+      EXPECT_EQ(gyro_gravity_problem(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz), "");
+      lo = std::min(lo, f.misfit);
+      hi = std::max(hi, f.misfit);
+    }
+  std::printf("sample study: gyroscope-gravity misfit %.3f-%.3f\n", lo, hi);
+}
+
+TEST(Plausibility, AGyroscopeInALargerUnitIsTold) {
+  // deg/s data declared rad/s, every recording of the sample study (slow and fast trials alike).
+  const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
+  double lo = 1e9;
+  for (const Trial& trial : loaded.study.trials)
+    for (const ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
+      const Series3 rad_read_as_deg = imu->gyr_rad_s * kDegPerRad;
+      const GyroGravityFit f = gyro_gravity_fit(rad_read_as_deg, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      EXPECT_GT(f.misfit, kMaxGyroGravityMisfit) << trial.info.id;
+      // The best scale is 1/57.3 where the accelerometer's tilt is mostly rotation, else near 0 (not turning at
+      // all fits as well): below 1 either way.
+      EXPECT_LT(f.best_scale, 1.0 / 3.0) << trial.info.id;
+      EXPECT_LT(f.best_misfit, f.misfit) << trial.info.id;
+      lo = std::min(lo, f.misfit);
+      const std::string problem = gyro_gravity_problem(rad_read_as_deg, imu->acc_m_s2, 100.0);
+      EXPECT_THAT(problem, HasSubstr("deg/s read as rad/s is 57.3 times too large")) << trial.info.id;
+    }
+  std::printf("sample study, gyroscope x 57.3: misfit from %.3f\n", lo);
+}
+
+// A sensor turning at a constant rate about a horizontal axis, its accelerometer exactly gravity: the gyroscope
+// predicts the accelerometer to rounding, and ten times the gyroscope fits best at a tenth.
+TEST(Plausibility, GyroscopeGravityMisfitIsExactOnAnExactRecording) {
+  constexpr double kRate = 100.0;
+  constexpr int kSamples = 2000;
+  const Eigen::Vector3d omega(0.6, 0.0, 0.2);  // rad/s, sensor frame
+  Series3 gyr(kSamples, 3), acc(kSamples, 3);
+  Eigen::Quaterniond world_from_sensor = Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond step(Eigen::AngleAxisd(omega.norm() / kRate, omega.normalized()));
+  for (int i = 0; i < kSamples; ++i) {
+    gyr.row(i) = omega.transpose();
+    // The accelerometer at rest reads +g along the world's up, in sensor axes.
+    acc.row(i) = (world_from_sensor.conjugate() * Eigen::Vector3d(0.0, 0.0, 9.80665)).transpose();
+    world_from_sensor = world_from_sensor * step;
+  }
+  // Rounding of 50 rotations per lag, and the unit normalisation of the accelerometer rows.
+  constexpr double kExactMisfit = 1e-9;
+  const GyroGravityFit f = gyro_gravity_fit(gyr, acc, kRate);
+  ASSERT_GE(f.lags, 10);
+  EXPECT_LT(f.misfit, kExactMisfit);
+  EXPECT_EQ(gyro_gravity_problem(gyr, acc, kRate), "");
+  const GyroGravityFit ten = gyro_gravity_fit(gyr * 10.0, acc, kRate);
+  EXPECT_GT(ten.misfit, kMaxGyroGravityMisfit);
+  EXPECT_NEAR(ten.best_scale, 0.1, 1e-12);  // a point of the grid (10^(-40/40))
+  EXPECT_LT(ten.best_misfit, kExactMisfit);
+  // The reversed gyroscope turns gravity the other way: twice the tilt off for small angles.
+  const GyroGravityFit reversed = gyro_gravity_fit(-gyr, acc, kRate);
+  EXPECT_NEAR(reversed.misfit, 2.0, 0.05);
+}
+
 TEST(Plausibility, AccelerometerMedianAgainstGravity) {
   Series3 acc = Series3::Zero(100, 3);
   EXPECT_EQ(gravity_problem(acc), "");  // not recorded
@@ -95,3 +176,4 @@ TEST(Plausibility, AccelerometerMedianAgainstGravity) {
 
 }  // namespace
 }  // namespace imualign
+

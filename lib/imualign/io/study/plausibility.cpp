@@ -22,19 +22,33 @@ void PlausibilityLimits::validate() const {
 
 std::string to_string(OnImplausible v) { return v == OnImplausible::error ? "error" : "gap"; }
 
-GyroTiltRatio gyro_to_tilt_ratio(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz) {
+namespace {
+
+// A lag of gyro_to_tilt_ratio and gyro_gravity_fit: samples [begin, begin + lag) of the gyroscope, between two
+// quasi-static accelerometer samples whose gravity directions (unit vectors) are `from` and `to`, `tilt` apart.
+struct GravityLag {
+  Eigen::Index begin = 0;
+  Eigen::Vector3d from, to;
+  double tilt = 0.0;
+  Eigen::Vector3d turn;  ///< sum of omega dt over the lag, rad
+};
+
+constexpr long kMinGravityLags = 10;
+
+// The lags of 0.5 s (half overlapping) that both checks judge: |a| within 20 % of g at both ends, gravity turned by
+// at least 0.1 rad, every gyroscope sample in between finite.
+std::vector<GravityLag> gravity_lags(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz,
+                                     Eigen::Index& lag) {
   constexpr double kQuasiStatic = 0.2, kMinTilt_rad = 0.1;
-  constexpr long kMinLags = 10;
-  GyroTiltRatio out;
-  if (!(sample_rate_hz > 0.0)) return out;
-  const auto lag = static_cast<Eigen::Index>(std::max(1.0, std::round(kGyroTiltLag_s * sample_rate_hz)));
+  std::vector<GravityLag> lags;
+  lag = 0;
+  if (!(sample_rate_hz > 0.0)) return lags;
+  lag = static_cast<Eigen::Index>(std::max(1.0, std::round(kGyroTiltLag_s * sample_rate_hz)));
   const Eigen::Index n = std::min(gyr_rad_s.rows(), acc_m_s2.rows());
   const auto quasi_static = [&](Eigen::Index k) {
     return acc_m_s2.row(k).allFinite() &&
            std::abs(acc_m_s2.row(k).norm() - kStandardGravity_m_s2) <= kQuasiStatic * kStandardGravity_m_s2;
   };
-  double turned = 0.0, tilted = 0.0;
-  long lags = 0;
   for (Eigen::Index t = 0; t + lag < n; t += std::max<Eigen::Index>(1, lag / 2)) {
     if (!quasi_static(t) || !quasi_static(t + lag)) continue;
     const Eigen::Vector3d a0 = acc_m_s2.row(t).transpose().normalized();
@@ -43,22 +57,101 @@ GyroTiltRatio gyro_to_tilt_ratio(const Series3& gyr_rad_s, const Series3& acc_m_
     if (tilt < kMinTilt_rad) continue;
     const std::optional<Eigen::Vector3d> sum = summed_rows(gyr_rad_s, t, t + lag);
     if (!sum) continue;
-    turned += (*sum / sample_rate_hz).squaredNorm();
-    tilted += tilt * tilt;
-    ++lags;
+    lags.push_back({t, a0, a1, tilt, *sum / sample_rate_hz});
   }
-  out.lags = lags;
-  if (lags >= kMinLags) out.ratio = std::sqrt(turned / tilted);
+  return lags;
+}
+
+// The squared angle between gravity's direction at the lag's end and its direction at the start turned by the
+// gyroscope times `scale`: each sample turns the sensor frame by phi = scale * omega dt, so a fixed direction turns
+// by -phi in it, sample after sample in time order (Rodrigues' formula, exact for any angle). Integrating sample by
+// sample matters: one rotation by the summed vector ignores that the axis moves, and a gyroscope 57 times too
+// large then wraps around to near the right direction often enough to look half plausible.
+double squared_prediction_error(const Series3& gyr_rad_s, const GravityLag& g, Eigen::Index lag, double scale_dt) {
+  Eigen::Vector3d v = g.from;
+  for (Eigen::Index k = g.begin; k < g.begin + lag; ++k) {
+    const Eigen::Vector3d phi = scale_dt * gyr_rad_s.row(k).transpose();
+    const double angle = phi.norm();
+    if (!(angle > 0.0)) continue;
+    const Eigen::Vector3d axis = phi / angle;
+    const double c = std::cos(angle), s = std::sin(angle);
+    v = c * v - s * axis.cross(v) + (1.0 - c) * axis.dot(v) * axis;
+  }
+  const double e = std::atan2(v.cross(g.to).norm(), v.dot(g.to));
+  return e * e;
+}
+
+}  // namespace
+
+GyroTiltRatio gyro_to_tilt_ratio(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz) {
+  GyroTiltRatio out;
+  Eigen::Index lag = 0;
+  const std::vector<GravityLag> lags = gravity_lags(gyr_rad_s, acc_m_s2, sample_rate_hz, lag);
+  double turned = 0.0, tilted = 0.0;
+  for (const GravityLag& g : lags) {
+    turned += g.turn.squaredNorm();
+    tilted += g.tilt * g.tilt;
+  }
+  out.lags = static_cast<long>(lags.size());
+  if (out.lags >= kMinGravityLags) out.ratio = std::sqrt(turned / tilted);
+  return out;
+}
+
+GyroGravityFit gyro_gravity_fit(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz) {
+  GyroGravityFit out;
+  Eigen::Index lag = 0;
+  const std::vector<GravityLag> lags = gravity_lags(gyr_rad_s, acc_m_s2, sample_rate_hz, lag);
+  out.lags = static_cast<long>(lags.size());
+  if (out.lags < kMinGravityLags) return out;
+  const auto misfit = [&](const std::vector<GravityLag>& over, double scale) {
+    double err = 0.0, tilted = 0.0;
+    for (const GravityLag& g : over) {
+      err += squared_prediction_error(gyr_rad_s, g, lag, scale / sample_rate_hz);
+      tilted += g.tilt * g.tilt;
+    }
+    return std::sqrt(err / tilted);
+  };
+  out.misfit = misfit(lags, 1.0);
+  if (!(out.misfit > kMaxGyroGravityMisfit)) return out;
+  // The scan uses at most this many lags, spread evenly over the recording (an hour has ~14,000), so that it costs
+  // at most 161 x 400 lags' rotations.
+  constexpr std::size_t kMaxScanLags = 400;
+  std::vector<GravityLag> scan;
+  for (std::size_t i = 0; i < std::min(kMaxScanLags, lags.size()); ++i)
+    scan.push_back(lags[i * lags.size() / std::min(kMaxScanLags, lags.size())]);
+  // Scales 10^(k/40), k = -80..80: 0.01 to 100 in steps of 6 %, so that a unit factor within the range (57.3,
+  // 1/57.3, 9.81, ...) falls within 3 % of a grid point.
+  out.best_misfit = std::numeric_limits<double>::infinity();
+  for (int k = -80; k <= 80; ++k) {
+    const double scale = std::pow(10.0, k / 40.0);
+    const double m = misfit(scan, scale);
+    if (m < out.best_misfit) {
+      out.best_misfit = m;
+      out.best_scale = scale;
+    }
+  }
   return out;
 }
 
 std::string gyro_gravity_problem(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz) {
-  const GyroTiltRatio r = gyro_to_tilt_ratio(gyr_rad_s, acc_m_s2, sample_rate_hz);
-  if (!std::isfinite(r.ratio) || r.ratio >= kMinGyroToTiltRatio) return "";
-  return fmt::format("the gyroscope turns {:.3g} times as far as gravity turns in the accelerometer (RMS over {} "
-                     "lags of {:g} s), but a rotation tilts the sensor by at most its own angle (expected 1 or more, "
-                     "at least {:.3g}): check the gyroscope's unit (rad/s read as deg/s gives 0.0175)",
-                     r.ratio, r.lags, kGyroTiltLag_s, kMinGyroToTiltRatio);
+  return gyro_gravity_problem(gyro_to_tilt_ratio(gyr_rad_s, acc_m_s2, sample_rate_hz),
+                              gyro_gravity_fit(gyr_rad_s, acc_m_s2, sample_rate_hz));
+}
+
+std::string gyro_gravity_problem(const GyroTiltRatio& r, const GyroGravityFit& f) {
+  if (std::isfinite(r.ratio) && r.ratio < kMinGyroToTiltRatio)
+    return fmt::format("the gyroscope turns {:.3g} times as far as gravity turns in the accelerometer (RMS over {} "
+                       "lags of {:g} s), but a rotation tilts the sensor by at most its own angle (expected 1 or "
+                       "more, at least {:.3g}): check the gyroscope's unit (rad/s read as deg/s gives 0.0175)",
+                       r.ratio, r.lags, kGyroTiltLag_s, kMinGyroToTiltRatio);
+  if (!(f.misfit > kMaxGyroGravityMisfit)) return "";
+  return fmt::format("turned by the gyroscope, gravity's direction misses where the accelerometer finds it {:.3g} "
+                     "times as far as it tilts (RMS over {} lags of {:g} s), where a gyroscope in the right unit "
+                     "misses by less than the tilt (at most {:g} times it) and not turning at all misses by exactly "
+                     "the tilt; the gyroscope fits best at {:.3g} times its values (misfit {:.3g}): check the "
+                     "gyroscope's unit (deg/s read as rad/s is 57.3 times too large), and that its axes are the "
+                     "accelerometer's",
+                     f.misfit, f.lags, kGyroTiltLag_s, kMaxGyroGravityMisfit, f.best_scale, f.best_misfit);
 }
 
 double median_acceleration_norm(const Series3& acc_m_s2) {

@@ -56,19 +56,48 @@ constexpr double kMaxGravityRatio = 3.0;
 /// the RMS of the tilt change (ratio >= 1 without noise; the limb's accelerations lower it: 0.66-2.59 over the
 /// sample study's recordings, 1.6-1.75 over real walking exports; tests/io/plausibility_test.cpp).
 /// Below 1/3 the gyroscope is in a smaller unit than declared (rad/s read as deg/s gives 0.0175), which would
-/// make every window "no motion". The reverse (a gyroscope 57 times too large) cannot be told from the
-/// accelerometer, since a rotation about gravity tilts nothing; the range limit catches its fast motions. Returns
-/// the problem or "" (also with fewer than 10 such lags: too little tilt to judge).
-std::string gyro_gravity_problem(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
+/// make every window "no motion". The reverse (a gyroscope 57 times too large) cannot be told from this ratio,
+/// since a rotation about gravity tilts nothing, but it can from where the gyroscope turns gravity
+/// (gyro_gravity_fit below); gyro_gravity_problem applies both.
 constexpr double kMinGyroToTiltRatio = 1.0 / 3.0;
 constexpr double kGyroTiltLag_s = 0.5;
 
-/// The ratio gyro_gravity_problem judges, and the number of lags it is over (ratio NaN below 10 lags).
+/// The ratio above, and the number of lags it is over (ratio NaN below 10 lags).
 struct GyroTiltRatio {
   double ratio = std::numeric_limits<double>::quiet_NaN();
   long lags = 0;
 };
 GyroTiltRatio gyro_to_tilt_ratio(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
+
+/// How well the gyroscope predicts the turn of gravity in the accelerometer. Over the lags of gyro_to_tilt_ratio,
+/// gravity's direction at the lag's start is turned by the gyroscope (each sample's rotation exactly, in time
+/// order: the sensor frame turns by omega dt, so a fixed direction turns by -omega dt in it) and compared with
+/// the recorded direction at the lag's end. The misfit is the RMS of those angles over the RMS tilt: not turning
+/// at all gives exactly 1, a perfect gyroscope 0, a right one with the limb's own accelerations in the
+/// accelerometer up to about 1 (0.19-1.03 over the sample study's 36 recordings, 0.84 and 1.25 over two real
+/// walking exports), and a gyroscope 57 times too large 2.4-8.2 on the sample study: it turns gravity the wrong
+/// way and too far. This sees what the ratio of angles cannot (a gyroscope too large, the reverse of
+/// kMinGyroToTiltRatio's case). Where the misfit exceeds kMaxGyroGravityMisfit, the scales 0.01-100 (6 % steps)
+/// are also tried, and the best is reported with its misfit (a hint for the message; the verdict is the
+/// declared unit's misfit alone). A rotation about gravity predicts no tilt at any scale, neither helping nor
+/// hurting. misfit is NaN below 10 lags.
+struct GyroGravityFit {
+  double misfit = std::numeric_limits<double>::quiet_NaN();       ///< at the declared unit
+  double best_scale = std::numeric_limits<double>::quiet_NaN();   ///< only when misfit > kMaxGyroGravityMisfit
+  double best_misfit = std::numeric_limits<double>::quiet_NaN();  ///< the misfit at best_scale
+  long lags = 0;
+};
+GyroGravityFit gyro_gravity_fit(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
+/// Twice as far off as not turning at all: between the right unit's figures above (at most 1.25) and a gyroscope
+/// 57 times too large (at least 2.4).
+constexpr double kMaxGyroGravityMisfit = 2.0;
+
+/// The gyroscope against the accelerometer: the ratio below kMinGyroToTiltRatio (a gyroscope too small) or the
+/// misfit above kMaxGyroGravityMisfit (too large, or turning gravity the wrong way). Returns the first problem, with
+/// the figures and the likely cause, or "" (also with fewer than 10 lags: too little tilt to judge).
+std::string gyro_gravity_problem(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
+/// The same from figures already computed (the study reader keeps them for `check` and run.json).
+std::string gyro_gravity_problem(const GyroTiltRatio& ratio, const GyroGravityFit& fit);
 
 /// Applies the gyroscope and accelerometer limits to an IMU recording read outside a study (`imualign estimate`):
 /// a sample with a component beyond its bound is, by `limits.on_implausible`, an InputError naming the file, the

@@ -1118,13 +1118,16 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                                        std::pair{&trial.imu_tibia, static_cast<const std::string*>(&tibia_spec.display)}}) {
       const std::size_t b = imu == &trial.imu_femur ? 0 : 1;
       inventory.acc_median_m_s2[b] = median_acceleration_norm(imu->acc_m_s2);
-      inventory.gyro_tilt_ratio[b] = gyro_to_tilt_ratio(imu->gyr_rad_s, imu->acc_m_s2, study.sample_rate_hz).ratio;
+      const GyroTiltRatio tilt_ratio = gyro_to_tilt_ratio(imu->gyr_rad_s, imu->acc_m_s2, study.sample_rate_hz);
+      const GyroGravityFit gravity_fit = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, study.sample_rate_hz);
+      inventory.gyro_tilt_ratio[b] = tilt_ratio.ratio;
+      inventory.gyro_gravity_misfit[b] = gravity_fit.misfit;
       const std::string problem = gravity_problem(imu->acc_m_s2);
       if (!problem.empty())
         throw InputError(*display, 0,
                          fmt::format("{}: {}; units.accelerometer in study.yaml, or the file's own", trial_what,
                                      problem));
-      const std::string gyro = gyro_gravity_problem(imu->gyr_rad_s, imu->acc_m_s2, study.sample_rate_hz);
+      const std::string gyro = gyro_gravity_problem(tilt_ratio, gravity_fit);
       if (!gyro.empty())
         throw InputError(*display, 0,
                          fmt::format("{}: {}; units.gyroscope in study.yaml, or the file's own", trial_what, gyro));

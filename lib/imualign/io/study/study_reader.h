@@ -79,6 +79,7 @@ struct TrialInventory {
   std::array<double, 2> cluster_fit_mm{kNoFigure, kNoFigure};  ///< median rigid-fit RMS of the pin cluster
   std::array<double, 2> acc_median_m_s2{kNoFigure, kNoFigure};  ///< median |acceleration|
   std::array<double, 2> gyro_tilt_ratio{kNoFigure, kNoFigure};  ///< gyroscope turn over accelerometer tilt
+  std::array<double, 2> gyro_gravity_misfit{kNoFigure, kNoFigure};  ///< gravity turned by the gyroscope: miss / tilt
   static constexpr double kNoFigure = std::numeric_limits<double>::quiet_NaN();
 };
 
