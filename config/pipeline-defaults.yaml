@@ -4,6 +4,7 @@ pipeline:
   tracking:
     max_gap_samples: 10                 # longest marker gap bridged by interpolation, samples; 0 disables (default 10)
     interpolation: cubic                # gap filling: none | linear | cubic (natural cubic through 2 samples each side) (default cubic)
+    max_fit_rms_mm: 10                  # a frame whose cluster fit RMS exceeds this, mm, is fitted without its worst marker (4+ markers) or left out; 0 disables (default 10)
   alignment: pooled                     # pooled: one ct_from_sensor per bone from all trials (bias still per trial) | per_trial: each trial alone (default pooled)
   alignment_options:
     cutoff_hz: 10                       # f_c, Hz: zero-phase Butterworth low-pass on gyroscope and optical rates before the fit (default 10)

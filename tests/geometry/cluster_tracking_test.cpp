@@ -1,6 +1,7 @@
 #include "imualign/geometry/cluster_tracking.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "imualign/core/error.h"
 #include "imualign/geometry/rotation.h"
@@ -103,6 +104,70 @@ TEST(ClusterTracking, GapsAreBridgedUpToMaxLengthAndFramesWithTooFewMarkersAreIn
   // Without interpolation the 6-frame gap also invalidates its frames.
   const ClusterTrack raw = track_cluster(rec, cluster, TrackingOptions{0, GapInterpolation::cubic});
   for (int t = 40; t < 46; ++t) EXPECT_FALSE(raw.valid[t]);
+}
+
+// Frames that are not a rigid pose of the cluster (tracking.max_fit_rms_mm): a marker 200 mm off in frames 60-64.
+constexpr double kOutlierM = 0.2;
+
+TEST(ClusterTracking, AFrameBeyondTheFitLimitIsFittedWithoutItsWorstMarkerOrLeftOut) {
+  constexpr int kN = 120;
+  const auto cluster = cluster_in_ct();
+  MarkerRecording rec = record(cluster, kN, Eigen::Isometry3d::Identity());
+  rec.positions_in_lab[2].middleRows(60, 5).col(0).array() += kOutlierM;  // P2
+  for (const RigidSolver solver : {RigidSolver::quaternion, RigidSolver::svd}) {
+    TrackingOptions options;
+    options.solver = solver;
+    // Four markers: the frames are fitted on the other three, exactly.
+    const ClusterTrack track = track_cluster(rec, cluster, options);
+    EXPECT_EQ(track.rejected_frames, 0);
+    EXPECT_EQ(track.outlier_samples, (std::vector<int>{0, 5, 0, 0}));
+    for (int t = 0; t < kN; ++t) {
+      ASSERT_TRUE(track.valid[t]) << t;
+      EXPECT_THAT(track.lab_from_ct_rotation[t], RotationNearDeg(Trajectory::rotation(t / kFs), kExactRotDeg)) << t;
+      EXPECT_LT(track.fit_rms_m[t], kExactTransM) << t;
+    }
+    // Three markers (P4 gone for the whole trial): nothing to leave out, the frames are invalid.
+    MarkerRecording three = rec;
+    three.positions_in_lab[4].setConstant(std::nan(""));
+    const ClusterTrack track3 = track_cluster(three, cluster, options);
+    EXPECT_EQ(track3.rejected_frames, 5);
+    for (int t = 0; t < kN; ++t) {
+      EXPECT_EQ(track3.valid[t] != 0, t < 60 || t >= 65) << t;
+      if (track3.valid[t]) {
+        EXPECT_THAT(track3.lab_from_ct_rotation[t], RotationNearDeg(Trajectory::rotation(t / kFs), kExactRotDeg));
+      }
+    }
+    // Disabled (0): the distorted poses are kept, with their residual.
+    options.max_fit_rms_mm = 0.0;
+    const ClusterTrack kept = track_cluster(three, cluster, options);
+    EXPECT_EQ(kept.rejected_frames, 0);
+    for (int t = 60; t < 65; ++t) {
+      EXPECT_TRUE(kept.valid[t]);
+      EXPECT_GT(kept.fit_rms_m[t], 10e-3) << t;
+    }
+  }
+}
+
+TEST(ClusterTracking, TheFitLimitIsTheFrameRms) {
+  // One marker of three moved by d: the fit RMS grows with d (printed for the options' documentation), and a frame
+  // is left out exactly when it exceeds the limit.
+  constexpr int kN = 10;
+  auto cluster = cluster_in_ct();
+  cluster.pop_back();
+  for (const double d_mm : {5.0, 10.0, 20.0, 30.0, 50.0}) {
+    MarkerRecording rec = record(cluster, kN, Eigen::Isometry3d::Identity());
+    rec.positions_in_lab[1].row(4) += Eigen::RowVector3d(0.0, 0.0, d_mm * 1e-3);
+    TrackingOptions off;
+    off.max_fit_rms_mm = 0.0;
+    const double rms_mm = track_cluster(rec, cluster, off).fit_rms_m[4] * 1e3;
+    std::printf("one of 3 markers %.0f mm off along z: fit RMS %.2f mm\n", d_mm, rms_mm);
+    const ClusterTrack gated = track_cluster(rec, cluster, TrackingOptions{});
+    EXPECT_EQ(gated.valid[4] == 0, rms_mm > TrackingOptions{}.max_fit_rms_mm) << d_mm;
+    EXPECT_EQ(gated.rejected_frames, gated.valid[4] == 0 ? 1 : 0);
+  }
+  TrackingOptions bad;
+  bad.max_fit_rms_mm = -1.0;
+  EXPECT_THROW(track_cluster(record(cluster, kN, Eigen::Isometry3d::Identity()), cluster, bad), InputError);
 }
 
 TEST(ClusterTracking, MissingMarkerThrows) {

@@ -203,6 +203,43 @@ TEST(Pipeline, TrialTooShortForItsWindowsIsAnInputErrorNamingIt) {
   }
 }
 
+// A femur marker 200 mm off for 20 frames (a swap or a ghost): those frames are left out of the femur's track,
+// counted in the trial's tracking record and flagged; the other trials are untouched.
+TEST(MarkerOutliers, FramesThatAreNoRigidPoseAreLeftOutCountedAndFlagged) {
+  const PhantomStudy phantom = short_paper_study(7, 2);
+  const PipelineResult clean = run_pipeline(phantom.study, PipelineOptions{}, PipelineRunOptions{});
+  PhantomStudy spiked = phantom;
+  MarkerRecording& markers = spiked.study.trials[0].markers;
+  const int index = markers.index_of(spiked.study.specimen.femur.cluster.front().name);
+  ASSERT_GE(index, 0);
+  markers.positions_in_lab[static_cast<std::size_t>(index)].middleRows(600, 20).col(0).array() += 0.2;
+  const PipelineResult r = run_pipeline(spiked.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_EQ(r.tracking[0].rejected_frames_femur, 20);
+  EXPECT_EQ(r.tracking[0].rejected_frames_tibia, 0);
+  EXPECT_EQ(r.tracking[0].invalid_femur, clean.tracking[0].invalid_femur + 20);
+  EXPECT_EQ(r.tracking[1].rejected_frames_femur, 0);
+  const auto flag = std::find_if(r.flagged.begin(), r.flagged.end(), [&](const FlaggedWindow& f) {
+    return f.trial == spiked.study.trials[0].info.id && f.reason.find("max_fit_rms_mm") != std::string::npos;
+  });
+  ASSERT_NE(flag, r.flagged.end());
+  EXPECT_THAT(flag->reason, ::testing::HasSubstr("20 femur and 0 tibia frames left out"));
+  // The frames are exactly missing ones: the run equals one where the marker is absent from them (3-marker
+  // clusters, a 20-frame gap is not bridged), to rounding: the rejected frames' fits still warm-start the next
+  // frame's Newton iteration on the quaternion quartic, which converges to the same root; the tracks' rounding
+  // differences (~1e-15 rad) then pass through the alignment's and the models' iterations, which stop at their
+  // tolerances (measured up to 1e-8 deg).
+  constexpr double kSameToRoundingDeg = 1e-6;
+  PhantomStudy missing = phantom;
+  missing.study.trials[0].markers.positions_in_lab[static_cast<std::size_t>(index)].middleRows(600, 20).setConstant(
+      std::nan(""));
+  const PipelineResult gap = run_pipeline(missing.study, PipelineOptions{}, PipelineRunOptions{});
+  ASSERT_EQ(r.windows.size(), gap.windows.size());
+  for (std::size_t k = 0; k < r.windows.size(); ++k) {
+    EXPECT_NEAR(r.windows[k].error.err_deg, gap.windows[k].error.err_deg, kSameToRoundingDeg) << k;
+    EXPECT_EQ(r.windows[k].invalid_frames, gap.windows[k].invalid_frames) << k;
+  }
+}
+
 // A gyroscope in another unit than declared: the alignment (a rotation) and the models (scale-invariant axes)
 // would take it; the turn check does not.
 constexpr double kDegPerRad = 57.29577951308232;

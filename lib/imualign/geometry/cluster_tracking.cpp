@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "imualign/core/error.h"
 #include "imualign/geometry/rigid_registration.h"
@@ -71,6 +72,8 @@ std::vector<GapFill> gap_fills(const Series3& trajectory, const TrackingOptions&
 
 void TrackingOptions::validate() const {
   require(max_gap_samples >= 0, "tracking: max_gap_samples must be >= 0, got " + std::to_string(max_gap_samples));
+  require(std::isfinite(max_fit_rms_mm) && max_fit_rms_mm >= 0.0,
+          "tracking: max_fit_rms_mm must be >= 0 (0 disables), got " + std::to_string(max_fit_rms_mm));
 }
 
 int interpolate_gaps(Series3& trajectory, const TrackingOptions& options) {
@@ -131,25 +134,56 @@ ClusterTrack track_cluster(const MarkerRecording& markers, const std::vector<Nam
       target.col(static_cast<Eigen::Index>(m)) = x;
     }
   };
-  if (options.solver == RigidSolver::svd) {
-    for (Eigen::Index t = 0; t < n; ++t) {
-      gather(t);
+  // One frame's fit by the chosen solver, as rotation, translation and RMS.
+  struct FrameFit {
+    bool ok = false;
+    Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+    double rms_m = kNaN;
+  };
+  std::optional<ClusterRegistration> registration;  // centred CT cluster once per trial; Newton warm-started
+  if (options.solver == RigidSolver::quaternion) registration.emplace(source);
+  auto fit_frame = [&]() {
+    FrameFit f;
+    if (registration) {
+      const QuatRigidFit fit = registration->fit(target);
+      f = {fit.ok, fit.target_from_source_rotation, fit.target_from_source_translation_m, fit.rms_m};
+    } else {
       const RigidFit fit = fit_rigid_svd(source, target);
-      if (!fit.ok) continue;
-      track.lab_from_ct_rotation[t] = Eigen::Quaterniond(fit.target_from_source.linear()).normalized();
-      track.lab_from_ct_translation.row(t) = fit.target_from_source.translation().transpose();
-      track.fit_rms_m[t] = fit.rms_m;
-      track.valid[t] = 1;
+      f = {fit.ok, Eigen::Quaterniond(fit.target_from_source.linear()).normalized(),
+           fit.target_from_source.translation(), fit.rms_m};
     }
-    return track;
-  }
-  ClusterRegistration registration(source);  // centred CT cluster once per trial; Newton warm-started frame to frame
+    return f;
+  };
+  const double max_rms_m = options.max_fit_rms_mm * 1e-3;
+  track.outlier_samples.assign(markers_used, 0);
   for (Eigen::Index t = 0; t < n; ++t) {
     gather(t);
-    const QuatRigidFit fit = registration.fit(target);
+    FrameFit fit = fit_frame();
     if (!fit.ok) continue;
-    track.lab_from_ct_rotation[t] = fit.target_from_source_rotation;
-    track.lab_from_ct_translation.row(t) = fit.target_from_source_translation_m.transpose();
+    if (max_rms_m > 0.0 && fit.rms_m > max_rms_m) {
+      // Not a rigid pose: without the marker that fits worst, if 3 or more usable markers remain.
+      Eigen::Index worst = -1, usable = 0;
+      double worst_residual = -1.0;
+      for (Eigen::Index m = 0; m < target.cols(); ++m) {
+        if (!target.col(m).allFinite()) continue;
+        ++usable;
+        const double r = (fit.rotation * source.col(m) + fit.translation - target.col(m)).norm();
+        if (r > worst_residual) worst_residual = r, worst = m;
+      }
+      fit = FrameFit{};
+      if (usable >= 4) {
+        target.col(worst).setConstant(kNaN);
+        fit = fit_frame();
+      }
+      if (!fit.ok || !(fit.rms_m <= max_rms_m)) {
+        ++track.rejected_frames;
+        continue;
+      }
+      ++track.outlier_samples[static_cast<std::size_t>(worst)];
+    }
+    track.lab_from_ct_rotation[t] = fit.rotation;
+    track.lab_from_ct_translation.row(t) = fit.translation.transpose();
     track.fit_rms_m[t] = fit.rms_m;
     track.valid[t] = 1;
   }

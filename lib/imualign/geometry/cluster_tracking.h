@@ -19,6 +19,15 @@ struct TrackingOptions {
   /// default cubic: the cubic polynomial through 2 seen samples each side of a gap (linear where fewer are seen)
   GapInterpolation interpolation = GapInterpolation::cubic;
   RigidSolver solver = RigidSolver::quaternion;  ///< per-frame fit; default quaternion (same least-squares problem)
+  /// A frame whose rigid-fit RMS residual exceeds this (mm) is not a rigid pose of the cluster: a marker swapped with
+  /// another, a ghost marker, a mislabelled or jumping trajectory. It is fitted again without the marker of the
+  /// largest residual when 4 or more markers are usable, and kept if that fit is within the limit; otherwise the
+  /// frame is invalid (a counted gap, like a frame with fewer than 3 markers). Default 10 mm: twice the per-trial
+  /// median a study allows (`limits.cluster_fit_mm`) and ~30 times the fit of pin clusters (0.3 mm), so a trial
+  /// within that limit loses only frames that stand out. One marker of three moved by d fits at about 0.42 d RMS
+  /// (tests/geometry/cluster_tracking_test.cpp), so a marker 24 mm or more off its place, and any swap of markers
+  /// some centimetres apart, is caught. 0 disables.
+  double max_fit_rms_mm = 10.0;
   void validate() const;
 };
 
@@ -28,6 +37,9 @@ struct ClusterTrack {
   ValidMask valid;                      ///< 1 where >= 3 usable markers gave a proper fit
   Eigen::VectorXd fit_rms_m;            ///< per-frame RMS residual; NaN where invalid
   std::vector<int> interpolated_samples;  ///< per marker: number of samples filled by interpolation
+  /// per marker: frames fitted without it because the fit with it exceeded TrackingOptions::max_fit_rms_mm
+  std::vector<int> outlier_samples;
+  int rejected_frames = 0;  ///< frames made invalid by max_fit_rms_mm (no fit within it, even without one marker)
 };
 
 /// Tracks one bone. Markers of `cluster` are looked up by name in `markers`; throws InputError when absent.

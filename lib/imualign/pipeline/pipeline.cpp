@@ -692,6 +692,18 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
     tt.fit_rms_tibia_mm = median_mm(tracked[i].tibia.fit_rms_m);
     for (int c : tracked[i].femur.interpolated_samples) tt.interpolated_samples += c;
     for (int c : tracked[i].tibia.interpolated_samples) tt.interpolated_samples += c;
+    for (int c : tracked[i].femur.outlier_samples) tt.outlier_marker_samples += c;
+    for (int c : tracked[i].tibia.outlier_samples) tt.outlier_marker_samples += c;
+    tt.rejected_frames_femur = tracked[i].femur.rejected_frames;
+    tt.rejected_frames_tibia = tracked[i].tibia.rejected_frames;
+    if (tt.outlier_marker_samples > 0 || tt.rejected_frames_femur > 0 || tt.rejected_frames_tibia > 0)
+      result.flagged.push_back(
+          {tt.trial, 0, "", "",
+           fmt::format("cluster fits beyond tracking.max_fit_rms_mm ({:g} mm): {} femur and {} tibia frames left out "
+                       "(invalid), {} marker samples left out of frames fitted without them (a swapped, ghost or "
+                       "jumping marker)",
+                       options.tracking.max_fit_rms_mm, tt.rejected_frames_femur, tt.rejected_frames_tibia,
+                       tt.outlier_marker_samples)});
     tt.turn_ratio_femur = imu_to_cluster_rate_ratio(study.trials[i].imu_femur.gyr_rad_s,
                                                     tracked[i].femur.lab_from_ct_rotation, tracked[i].femur.valid,
                                                     study.sample_rate_hz);

@@ -75,6 +75,11 @@ struct TrialTracking {
   double fit_rms_femur_mm = 0.0;  ///< median per-frame marker fit RMS
   double fit_rms_tibia_mm = 0.0;
   int interpolated_samples = 0;   ///< marker samples filled by gap interpolation, both bones
+  /// Frames whose cluster fit exceeded tracking.max_fit_rms_mm: fitted without their worst marker (marker samples
+  /// left out, both bones' markers), or made invalid when no fit was within the limit (per bone).
+  int outlier_marker_samples = 0;
+  int rejected_frames_femur = 0;
+  int rejected_frames_tibia = 0;
   /// How far each IMU turns against its cluster: RMS over 0.5-s lags of |sum omega dt| over the cluster's rotation
   /// angle (~1 for an IMU on that bone; a unit mistake gives 57.3 or 0.0175); NaN without enough motion.
   double turn_ratio_femur = std::numeric_limits<double>::quiet_NaN();

@@ -78,6 +78,10 @@ const std::vector<Field>& fields() {
        [](O& o) -> FieldRef { return &o.tracking.max_gap_samples; }},
       {"tracking", "interpolation", "gap filling: none | linear | cubic (natural cubic through 2 samples each side)",
        [](O& o) -> FieldRef { return &o.tracking.interpolation; }},
+      {"tracking", "max_fit_rms_mm",
+       "a frame whose cluster fit RMS exceeds this, mm, is fitted without its worst marker (4+ markers) or left out; "
+       "0 disables",
+       [](O& o) -> FieldRef { return &o.tracking.max_fit_rms_mm; }},
       {"", "alignment",
        "pooled: one ct_from_sensor per bone from all trials (bias still per trial) | per_trial: each trial alone",
        [](O& o) -> FieldRef { return &o.alignment_mode; }},

@@ -2,7 +2,7 @@
 // The `pipeline:` node of study.yaml <-> PipelineOptions. One table of keys drives parsing, the YAML dump
 // (config/pipeline-defaults.yaml) and the JSON dump (run.json), so the three cannot drift apart.
 //   pipeline:
-//     tracking: {max_gap_samples, interpolation: none|linear|cubic}
+//     tracking: {max_gap_samples, interpolation: none|linear|cubic, max_fit_rms_mm}
 //     alignment: pooled | per_trial
 //     alignment_options: {cutoff_hz, order, estimate_bias, max_iterations, tolerance_rad, min_rate_rad_s}
 //     remove_bias: true | false
