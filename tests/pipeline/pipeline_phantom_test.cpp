@@ -203,6 +203,32 @@ TEST(Pipeline, TrialTooShortForItsWindowsIsAnInputErrorNamingIt) {
   }
 }
 
+// The femur and tibia IMU files of one trial swapped: with `alignment: pooled` the trial's own alignment lies far
+// from the pooled one, an error naming the trial; `alignment: per_trial` (sensors remounted) accepts it.
+TEST(Mounting, ATrialWhoseIMUsAreSwappedIsAnErrorUnderPooledAlignment) {
+  const PhantomStudy phantom = short_paper_study(8, 4);
+  const PipelineResult ok = run_pipeline(phantom.study, PipelineOptions{}, PipelineRunOptions{});
+  PhantomStudy swapped = phantom;
+  std::swap(swapped.study.trials[2].imu_femur, swapped.study.trials[2].imu_tibia);
+  try {
+    (void)run_pipeline(swapped.study, PipelineOptions{}, PipelineRunOptions{});
+    ADD_FAILURE() << "swapped IMU files were accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("trial " + swapped.study.trials[2].info.id +
+                                                            ": the femur IMU's own sensor-to-cluster rotation is "));
+    EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("use `alignment: per_trial`"));
+  }
+  PipelineOptions per_trial;
+  per_trial.alignment_mode = AlignmentMode::per_trial;
+  EXPECT_NO_THROW((void)run_pipeline(swapped.study, per_trial, PipelineRunOptions{}));
+  PipelineRunOptions unchecked;
+  unchecked.check_plausibility = false;
+  EXPECT_NO_THROW((void)run_pipeline(swapped.study, PipelineOptions{}, unchecked));
+  // The right files: every trial's own fit within a degree of the pooled one (the phantom's pins are rigid).
+  constexpr double kMountedSpreadDeg = 1.0;
+  for (const AlignmentRecord& a : ok.alignments) EXPECT_LT(a.angle_to_pooled_deg, kMountedSpreadDeg) << a.label;
+}
+
 // A femur marker 200 mm off for 20 frames (a swap or a ghost): those frames are left out of the femur's track,
 // counted in the trial's tracking record and flagged; the other trials are untouched.
 TEST(MarkerOutliers, FramesThatAreNoRigidPoseAreLeftOutCountedAndFlagged) {
@@ -268,7 +294,7 @@ TEST(RateUnits, AGyroscopeInAnotherUnitIsAnErrorNamingTheTrialAndBone) {
     }
     // A sweep (simulated units, right by construction) runs without the check.
     PipelineRunOptions unchecked;
-    unchecked.check_rate_units = false;
+    unchecked.check_plausibility = false;
     const PipelineResult r = run_pipeline(wrong.study, PipelineOptions{}, unchecked);
     EXPECT_NEAR(r.tracking[1].turn_ratio_tibia, factor, kTurnRatioTol * factor);
   }

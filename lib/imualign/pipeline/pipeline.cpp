@@ -99,6 +99,13 @@ TrackedTrial track_trial(const Trial& trial, const Specimen& specimen, const Pip
 // motion's, against ~0.07 rad over 0.5 s for 0.35-1 rad of motion). Measured on the sample study: 0.993-1.005.
 constexpr double kMaxImuToClusterRateRatio = 3.0;
 constexpr double kRateCheckLag_s = 0.5;
+
+// Sensors that stay mounted have one sensor-to-cluster rotation for the whole study: each trial's own fit lies within
+// a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits). A trial whose own fit
+// lies further than this from the pooled rotation holds an IMU file of another bone or trial (the femur and tibia
+// files of one trial swapped: 172 deg on the sample study), or sensors that were remounted, which `alignment:
+// pooled` cannot describe; either way the pooled rotation of every trial would take it in.
+constexpr double kMaxTrialToPooledAlignmentDeg = 10.0;
 // Less motion than this RMS angle over the lag (rad), or fewer lags than kRateCheckMinLags: no ratio (a trial
 // without motion says so in its windows).
 constexpr double kRateCheckMinAngle_rad = 0.05;
@@ -711,7 +718,7 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
                                                     tracked[i].tibia.lab_from_ct_rotation, tracked[i].tibia.valid,
                                                     study.sample_rate_hz);
     for (const auto& [bone, ratio] : {std::pair{"femur", tt.turn_ratio_femur}, std::pair{"tibia", tt.turn_ratio_tibia}})
-      if (run.check_rate_units && std::isfinite(ratio) &&
+      if (run.check_plausibility && std::isfinite(ratio) &&
           !(ratio <= kMaxImuToClusterRateRatio && ratio >= 1.0 / kMaxImuToClusterRateRatio))
         throw InputError(fmt::format(
             "trial {}: the {} IMU turns {:.3g} times as far as its cluster (RMS over {:g}-s lags of its rate times "
@@ -757,6 +764,29 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
                                   "per-trial sensor-to-cluster alignment: " + a.termination});
     }
   }
+  if (run.check_plausibility && options.alignment_mode == AlignmentMode::pooled && study.trials.size() > 1)
+    for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
+      const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
+      std::size_t worst = 0;
+      double worst_deg = -1.0;
+      std::vector<double> angles;
+      for (std::size_t i = 0; i < study.trials.size(); ++i) {
+        const AlignmentResult& a = bone_alignment->per_trial[i];
+        if (!a.converged || !a.identifiable) continue;  // too little motion to place this trial's own fit
+        const double deg = rotation_angle_between_deg(a.ct_from_sensor, bone_alignment->pooled.ct_from_sensor);
+        angles.push_back(deg);
+        if (deg > worst_deg) worst_deg = deg, worst = i;
+      }
+      if (!(worst_deg > kMaxTrialToPooledAlignmentDeg)) continue;
+      std::nth_element(angles.begin(), angles.begin() + static_cast<long>(angles.size() / 2), angles.end());
+      throw InputError(fmt::format(
+          "trial {}: the {} IMU's own sensor-to-cluster rotation is {:.1f} deg from the pooled one of the study's {} "
+          "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted: check "
+          "that the trial's IMU files are this trial's and this bone's (the femur and tibia files swapped give about "
+          "170 deg), or, if the sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
+          study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(),
+          angles[angles.size() / 2], kMaxTrialToPooledAlignmentDeg));
+    }
   std::vector<AlignedTrial> aligned(study.trials.size());
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
     const bool pooled = options.alignment_mode == AlignmentMode::pooled;

@@ -10,10 +10,12 @@ namespace imualign {
 
 struct PipelineRunOptions {
   int jobs = 1;  ///< worker threads for the model stage; results are identical for every value
-  /// Each trial's IMU must turn as far as its cluster (within 3x either way; pipeline.cpp, "imu_to_cluster_rate_
-  /// ratio"), else InputError: a gyroscope in another unit than declared. A sweep of simulated studies, whose units
-  /// are right by construction, turns it off so that extreme swept marker noise does not stop it.
-  bool check_rate_units = true;
+  /// The marker study's input checks that need the tracked clusters (pipeline.cpp): each trial's IMU must turn as far
+  /// as its cluster (within 3x either way, "imu_to_cluster_rate_ratio"), else InputError: a gyroscope in another
+  /// unit than declared; and with `alignment: pooled`, each trial's own sensor-to-cluster rotation must lie within
+  /// 10 deg of the pooled one (the sensors stay mounted), else InputError: IMU files of another bone or trial. A
+  /// sweep of simulated studies, right by construction, turns them off so that extreme swept noise does not stop it.
+  bool check_plausibility = true;
 };
 
 /// Runs every stage. Throws InputError for a study that cannot be processed (a trial too short for its

@@ -28,7 +28,8 @@ SweepUnitOutput run_sweep_unit(const SweepUnitSetup& setup, const SweepUnit& uni
   // A sweep reads only the axes: the knee-angle stage would cost a VQF and heading pass per trial per unit.
   PipelineOptions pipeline = setup.pipeline;
   pipeline.angles.enabled = false;
-  out.result = run_pipeline_releasing_markers(study, pipeline, PipelineRunOptions{.jobs = 1, .check_rate_units = false});
+  out.result =
+      run_pipeline_releasing_markers(study, pipeline, PipelineRunOptions{.jobs = 1, .check_plausibility = false});
   return out;
 }
 
