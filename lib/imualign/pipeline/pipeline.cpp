@@ -103,8 +103,9 @@ constexpr double kRateCheckLag_s = 0.5;
 // Sensors that stay mounted have one sensor-to-cluster rotation for the whole study: each trial's own fit lies within
 // a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits). A trial whose own fit
 // lies further than this from the pooled rotation holds an IMU file of another bone or trial (the femur and tibia
-// files of one trial swapped: 172 deg on the sample study), or sensors that were remounted, which `alignment:
-// pooled` cannot describe; either way the pooled rotation of every trial would take it in.
+// files of one trial swapped: 172 deg on the sample study), IMU and marker recordings out of step (0.3 s: 174 deg;
+// 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were remounted, which `alignment:
+// pooled` cannot describe; in every case the pooled rotation of every trial would take it in.
 constexpr double kMaxTrialToPooledAlignmentDeg = 10.0;
 // Less motion than this RMS angle over the lag (rad), or fewer lags than kRateCheckMinLags: no ratio (a trial
 // without motion says so in its windows).
@@ -783,7 +784,8 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
           "trial {}: the {} IMU's own sensor-to-cluster rotation is {:.1f} deg from the pooled one of the study's {} "
           "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted: check "
           "that the trial's IMU files are this trial's and this bone's (the femur and tibia files swapped give about "
-          "170 deg), or, if the sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
+          "170 deg) and that they are synchronised with its markers (0.3 s apart give about 170 deg too), or, if the "
+          "sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
           study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(),
           angles[angles.size() / 2], kMaxTrialToPooledAlignmentDeg));
     }
