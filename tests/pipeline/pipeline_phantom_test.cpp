@@ -229,6 +229,29 @@ TEST(Mounting, ATrialWhoseIMUsAreSwappedIsAnErrorUnderPooledAlignment) {
   for (const AlignmentRecord& a : ok.alignments) EXPECT_LT(a.angle_to_pooled_deg, kMountedSpreadDeg) << a.label;
 }
 
+// A trial whose IMUs are 0.05 s ahead of its markers: its alignment residual stands out from the other trials' and the
+// trial is flagged; no trial of the clean study is.
+TEST(Mounting, ATrialOutOfStepWithItsMarkersIsFlagged) {
+  const auto out_of_step_flags = [](const PipelineResult& r) {
+    std::vector<std::string> trials;
+    for (const FlaggedWindow& f : r.flagged)
+      if (f.reason.find("out of step") != std::string::npos) trials.push_back(f.trial + " " + f.axis);
+    return trials;
+  };
+  const PhantomStudy phantom = short_paper_study(9, 5);
+  EXPECT_TRUE(out_of_step_flags(run_pipeline(phantom.study, PipelineOptions{}, PipelineRunOptions{})).empty());
+  PhantomStudy shifted = phantom;
+  constexpr Eigen::Index kShift = 5;  // samples at 100 Hz: 0.05 s
+  for (ImuRecording* imu : {&shifted.study.trials[3].imu_femur, &shifted.study.trials[3].imu_tibia}) {
+    const Eigen::Index n = imu->gyr_rad_s.rows();
+    imu->gyr_rad_s.topRows(n - kShift) = Series3(imu->gyr_rad_s.bottomRows(n - kShift));
+    imu->acc_m_s2.topRows(n - kShift) = Series3(imu->acc_m_s2.bottomRows(n - kShift));
+  }
+  const std::string id = shifted.study.trials[3].info.id;
+  EXPECT_EQ(out_of_step_flags(run_pipeline(shifted.study, PipelineOptions{}, PipelineRunOptions{})),
+            (std::vector<std::string>{id + " femur", id + " tibia"}));
+}
+
 // A femur marker 200 mm off for 20 frames (a swap or a ghost): those frames are left out of the femur's track,
 // counted in the trial's tracking record and flagged; the other trials are untouched.
 TEST(MarkerOutliers, FramesThatAreNoRigidPoseAreLeftOutCountedAndFlagged) {

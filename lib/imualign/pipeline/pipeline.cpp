@@ -107,6 +107,10 @@ constexpr double kRateCheckLag_s = 0.5;
 // 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were remounted, which `alignment:
 // pooled` cannot describe; in every case the pooled rotation of every trial would take it in.
 constexpr double kMaxTrialToPooledAlignmentDeg = 10.0;
+// The alignment residual (gyroscope against the optical rate after the fit) is much the same in every trial of a
+// study: optical differentiation noise and mounting, 0.153-0.168 rad/s over the sample study's femur fits. A trial
+// beyond this multiple of the study's median is flagged: IMU and marker recordings 0.1 s out of step give 2.8 times.
+constexpr double kMaxAlignmentResidualToMedian = 2.0;
 // Less motion than this RMS angle over the lag (rad), or fewer lags than kRateCheckMinLags: no ratio (a trial
 // without motion says so in its windows).
 constexpr double kRateCheckMinAngle_rad = 0.05;
@@ -788,6 +792,27 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
           "sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
           study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(),
           angles[angles.size() / 2], kMaxTrialToPooledAlignmentDeg));
+    }
+  if (study.trials.size() > 2)
+    for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
+      std::vector<double> residuals;
+      for (const AlignmentResult& a : bone_alignment->per_trial)
+        if (a.converged && a.identifiable) residuals.push_back(a.residual_rms_rad_s);
+      if (residuals.size() < 3) continue;
+      std::nth_element(residuals.begin(), residuals.begin() + static_cast<long>(residuals.size() / 2), residuals.end());
+      const double median = residuals[residuals.size() / 2];
+      for (std::size_t i = 0; i < study.trials.size(); ++i) {
+        const AlignmentResult& a = bone_alignment->per_trial[i];
+        if (!a.converged || !a.identifiable || !(a.residual_rms_rad_s > kMaxAlignmentResidualToMedian * median))
+          continue;
+        const std::string bone = to_string(bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia);
+        result.flagged.push_back(
+            {study.trials[i].info.id, 0, "", bone,
+             fmt::format("the {} IMU's own sensor-to-cluster fit leaves {:.3g} rad/s RMS, {:.2g} times the study's "
+                         "median ({:.3g} rad/s): its IMU and marker recordings may be out of step (0.1 s gives about "
+                         "3 times), or the IMU file may not be this trial's",
+                         bone, a.residual_rms_rad_s, a.residual_rms_rad_s / median, median)});
+      }
     }
   std::vector<AlignedTrial> aligned(study.trials.size());
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
