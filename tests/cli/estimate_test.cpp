@@ -224,36 +224,8 @@ TEST(Estimate, AValueNoMotionImuRecordsIsAnErrorOrWithImplausibleGapACountedGap)
   EXPECT_EQ(estimate["implausible"]["on_implausible"], "gap");
 }
 
-TEST(Estimate, AnAccelerometerInAnotherUnitIsAnError) {
-  testing::TempDir dir("estimate-gravity");
-  testing::copy_sample_trials(dir.path() / "study");
-  const fs::path trial = dir.path() / "study" / "trials" / "T01";
-  // The femur file's accelerometer columns in g (the study CSV declares m/s^2): median |a| about 1.
-  testing::edit_file(trial, "imu_femur.csv", [](std::string& t) {
-    std::istringstream in(t);
-    std::string line, out;
-    std::getline(in, line);
-    out = line + "\n";
-    while (std::getline(in, line)) {
-      std::istringstream cells(line);
-      std::string cell;
-      for (int c = 0; std::getline(cells, cell, ','); ++c)
-        out += (c ? "," : "") + (c >= 4 ? fmt::format("{:.9g}", std::stod(cell) / 9.80665) : cell);
-      out += "\n";
-    }
-    t = out;
-  });
-  const auto r = testing::run_imualign("-q estimate '" + (trial / "imu_femur.csv").string() + "' '" +
-                                       (trial / "imu_tibia.csv").string() + "' -o '" + (dir.path() / "out").string() +
-                                       "'");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.err, HasSubstr("imu_femur.csv"));
-  EXPECT_THAT(r.err, HasSubstr("the median |acceleration| over the recording is 0.999 m/s^2, expected about gravity"));
-  EXPECT_FALSE(fs::exists(dir.path() / "out"));
-}
-
-// Rewrites a study IMU CSV cell by cell: time_s times `time_factor`, the gyroscope times `gyr_factor`.
-void rescale_imu_csv(std::string& t, double time_factor, double gyr_factor) {
+// Rewrites a study IMU CSV (time_s, gyr_x..z, acc_x..z) cell by cell, each column group times its factor.
+void rescale_imu_csv(std::string& t, double time_factor, double gyr_factor, double acc_factor) {
   std::istringstream in(t);
   std::string line, out;
   std::getline(in, line);
@@ -262,12 +234,27 @@ void rescale_imu_csv(std::string& t, double time_factor, double gyr_factor) {
     std::istringstream cells(line);
     std::string cell;
     for (int c = 0; std::getline(cells, cell, ','); ++c) {
-      const double factor = c == 0 ? time_factor : c <= 3 ? gyr_factor : 1.0;
+      const double factor = c == 0 ? time_factor : c <= 3 ? gyr_factor : acc_factor;
       out += (c ? "," : "") + (factor == 1.0 ? cell : fmt::format("{:.9g}", std::stod(cell) * factor));
     }
     out += "\n";
   }
   t = out;
+}
+
+TEST(Estimate, AnAccelerometerInAnotherUnitIsAnError) {
+  testing::TempDir dir("estimate-gravity");
+  testing::copy_sample_trials(dir.path() / "study");
+  const fs::path trial = dir.path() / "study" / "trials" / "T01";
+  // The femur file's accelerometer columns in g (the study CSV declares m/s^2): median |a| about 1.
+  testing::edit_file(trial, "imu_femur.csv", [](std::string& t) { rescale_imu_csv(t, 1.0, 1.0, 1.0 / 9.80665); });
+  const auto r = testing::run_imualign("-q estimate '" + (trial / "imu_femur.csv").string() + "' '" +
+                                       (trial / "imu_tibia.csv").string() + "' -o '" + (dir.path() / "out").string() +
+                                       "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("imu_femur.csv"));
+  EXPECT_THAT(r.err, HasSubstr("the median |acceleration| over the recording is 0.999 m/s^2, expected about gravity"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out"));
 }
 
 TEST(Estimate, AGyroscopeInALargerUnitIsAnError) {
@@ -278,7 +265,7 @@ TEST(Estimate, AGyroscopeInALargerUnitIsAnError) {
   // (deg/s declared rad/s) the tibia gyroscope stays inside the 4000 deg/s range: peak 1.9 / 3 * 57.3 = 36 rad/s.
   const double slower = 3.0;
   for (const char* file : {"imu_femur.csv", "imu_tibia.csv"})
-    testing::edit_file(trial, file, [&](std::string& t) { rescale_imu_csv(t, slower, 1.0 / slower); });
+    testing::edit_file(trial, file, [&](std::string& t) { rescale_imu_csv(t, slower, 1.0 / slower, 1.0); });
   const std::string args = "-q estimate '" + (trial / "imu_femur.csv").string() + "' '" +
                            (trial / "imu_tibia.csv").string() + "' -o '" + (dir.path() / "out").string() +
                            "' --windows consecutive";
@@ -286,7 +273,7 @@ TEST(Estimate, AGyroscopeInALargerUnitIsAnError) {
   auto r = testing::run_imualign(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   fs::remove_all(dir.path() / "out");
-  testing::edit_file(trial, "imu_tibia.csv", [](std::string& t) { rescale_imu_csv(t, 1.0, 57.29577951308232); });
+  testing::edit_file(trial, "imu_tibia.csv", [](std::string& t) { rescale_imu_csv(t, 1.0, 57.29577951308232, 1.0); });
   r = testing::run_imualign(args);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("imu_tibia.csv"));

@@ -33,9 +33,9 @@ constexpr double kMinPlausibleGyroTiltRatio = 0.5;
 constexpr double kMaxRightUnitMisfit = 1.3;
 constexpr double kDegPerRad = 57.29577951308232;
 
-TEST(Plausibility, SampleStudyGyroscopesTurnAtLeastAsFarAsGravityTilts) {
+TEST(Plausibility, SampleStudyGyroscopesTurnAsFarAsGravityTiltsAndPredictItsTurn) {
   const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
-  double lo = 1e9, hi = 0.0;
+  double lo = 1e9, hi = 0.0, misfit_lo = 1e9, misfit_hi = 0.0;
   for (const Trial& trial : loaded.study.trials)
     for (const ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
       const GyroTiltRatio r = gyro_to_tilt_ratio(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz);
@@ -44,8 +44,16 @@ TEST(Plausibility, SampleStudyGyroscopesTurnAtLeastAsFarAsGravityTilts) {
       lo = std::min(lo, r.ratio);
       hi = std::max(hi, r.ratio);
       EXPECT_EQ(gravity_problem(imu->acc_m_s2), "") << trial.info.id;
+      const GyroGravityFit f = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      ASSERT_TRUE(std::isfinite(f.misfit)) << trial.info.id << ": " << f.lags << " lags";
+      EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << trial.info.id;
+      EXPECT_FALSE(std::isfinite(f.best_scale)) << trial.info.id << ": scanned although the unit fits";
+      EXPECT_EQ(gyro_gravity_problem(r, f), "") << trial.info.id;
+      misfit_lo = std::min(misfit_lo, f.misfit);
+      misfit_hi = std::max(misfit_hi, f.misfit);
     }
-  std::printf("sample study: gyroscope / tilt ratio %.3f-%.3f\n", lo, hi);
+  std::printf("sample study: gyroscope / tilt ratio %.3f-%.3f, gyroscope-gravity misfit %.3f-%.3f\n", lo, hi,
+              misfit_lo, misfit_hi);
 }
 
 TEST(Plausibility, RealWalkingExportsPassBothChecks) {
@@ -94,23 +102,6 @@ TEST(Plausibility, ARotationAboutGravityAloneIsNotJudged) {
   acc.col(2).setConstant(9.80665);
   EXPECT_FALSE(std::isfinite(gyro_to_tilt_ratio(gyr, acc, 100.0).ratio));
   EXPECT_EQ(gyro_gravity_problem(gyr, acc, 100.0), "");
-}
-
-
-TEST(Plausibility, SampleStudyGyroscopesPredictGravitysTurn) {
-  const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
-  double lo = 1e9, hi = 0.0;
-  for (const Trial& trial : loaded.study.trials)
-    for (const ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
-      const GyroGravityFit f = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz);
-      ASSERT_TRUE(std::isfinite(f.misfit)) << trial.info.id << ": " << f.lags << " lags";
-      EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << trial.info.id;
-      EXPECT_FALSE(std::isfinite(f.best_scale)) << trial.info.id << ": scanned although the unit fits";
-      EXPECT_EQ(gyro_gravity_problem(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz), "");
-      lo = std::min(lo, f.misfit);
-      hi = std::max(hi, f.misfit);
-    }
-  std::printf("sample study: gyroscope-gravity misfit %.3f-%.3f\n", lo, hi);
 }
 
 TEST(Plausibility, AGyroscopeInALargerUnitIsTold) {
