@@ -161,6 +161,8 @@ TEST(Plausibility, AccelerometerMedianAgainstGravity) {
   EXPECT_THAT(gravity_problem(acc), HasSubstr("the median |acceleration| over the recording is 1 m/s^2"));
   acc.col(0).setConstant(96.2);  // m/s^2 read as g
   EXPECT_THAT(gravity_problem(acc), HasSubstr("is 96.2 m/s^2"));
+  acc.col(0).setConstant(0.4);  // a free acceleration (gravity removed) in the accelerometer's columns
+  EXPECT_THAT(gravity_problem(acc), HasSubstr("not a free acceleration with gravity removed"));
   acc.col(0).setConstant(9.7);
   EXPECT_EQ(gravity_problem(acc), "");
 }

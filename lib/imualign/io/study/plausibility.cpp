@@ -173,7 +173,8 @@ std::string gravity_problem(const Series3& acc_m_s2) {
     return "";
   return fmt::format("the median |acceleration| over the recording is {:.3g} m/s^2, expected about gravity's 9.81 "
                      "(at most {:g} times either way) of an IMU on a limb: check the accelerometer's unit (g read as "
-                     "m/s^2 gives about 1, m/s^2 read as g about 96)",
+                     "m/s^2 gives about 1, m/s^2 read as g about 96), and that the columns are the accelerometer's own "
+                     "reading with gravity, not a free acceleration with gravity removed",
                      median, kMaxGravityRatio);
 }
 
