@@ -114,6 +114,9 @@ std::vector<BadInput> cases() {
   c.push_back({"limits-cluster-fit", "cluster_fit_mm of 0",
                [](const fs::path& d) { add_to_study(d, "limits: {cluster_fit_mm: 0}\n"); }, 2,
                "limits.cluster_fit_mm: expected a positive number, found 0"});
+  c.push_back({"limits-alignment-spread", "alignment_spread_deg of 0",
+               [](const fs::path& d) { add_to_study(d, "limits: {alignment_spread_deg: 0}\n"); }, 2,
+               "limits.alignment_spread_deg: expected a positive number, found 0"});
   c.push_back({"limits-rate-tol", "rate_tolerance of 2 (200 %)",
                [](const fs::path& d) { add_to_study(d, "limits: {rate_tolerance: 2}\n"); }, 2,
                "limits.rate_tolerance: expected a fraction in (0, 0.5), found 2"});
@@ -326,6 +329,27 @@ INSTANTIATE_TEST_SUITE_P(Cases, BadInputTest, ::testing::ValuesIn(cases()),
                              if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return name;
                          });
+
+// The femur and tibia IMU files of one trial swapped: well-formed, in the right units, turning as far as the clusters
+// they are paired with, so only the mounting check (pipeline stage) sees it: an error naming the trial, nothing
+// written. A study that declares its own fits may scatter (limits.alignment_spread_deg) runs.
+TEST(SwappedImuFiles, AreAnErrorOfTheRunUnlessTheStudyAllowsTheSpread) {
+  testing::TempDir dir("swapped-imus");
+  testing::copy_sample_trials(dir.path());
+  const fs::path trial = dir.path() / "trials" / "T05";
+  fs::rename(trial / "imu_femur.csv", trial / "swap.csv");
+  fs::rename(trial / "imu_tibia.csv", trial / "imu_femur.csv");
+  fs::rename(trial / "swap.csv", trial / "imu_tibia.csv");
+  const std::string run = "-q run '" + (dir.path() / "study.yaml").string() + "' --no-report";
+  auto r = testing::run_imualign(run);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("trial T05: the femur IMU's own sensor-to-cluster rotation is "));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("(limits.alignment_spread_deg)"));
+  EXPECT_FALSE(fs::exists(dir.path() / "results"));
+  add_to_study(dir.path(), "limits: {alignment_spread_deg: 180}\n");
+  r = testing::run_imualign(run);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
 
 /// One row of the table in docs/reliability.md.
 std::string table_row(const BadInput& b) {

@@ -58,6 +58,7 @@ int run(const RunOptions& o, const GlobalOptions& global) {
 
   PipelineRunOptions run_options;
   run_options.jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  run_options.max_trial_alignment_spread_deg = loaded.limits.alignment_spread_deg;
   fault_point("pipeline");
   // Nothing after the pipeline reads the markers (the outputs use the trials' ids and factors): release them as
   // soon as each trial is tracked, for the memory of a large study.

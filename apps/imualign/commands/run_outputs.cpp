@@ -112,6 +112,7 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
                                  {"markers_m", lim.marker_m},
                                  {"specimen_m", lim.specimen_m},
                                  {"cluster_fit_m", lim.cluster_fit_m},
+                                 {"alignment_spread_deg", lim.alignment_spread_deg},
                                  {"rate_tolerance", lim.rate_tolerance},
                                  {"on_implausible", to_string(lim.on_implausible)}};
   nlohmann::json models = nlohmann::json::array();

@@ -101,12 +101,13 @@ constexpr double kMaxImuToClusterRateRatio = 3.0;
 constexpr double kRateCheckLag_s = 0.5;
 
 // Sensors that stay mounted have one sensor-to-cluster rotation for the whole study: each trial's own fit lies within
-// a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits). A trial whose own fit
-// lies further than this from the pooled rotation holds an IMU file of another bone or trial (the femur and tibia
-// files of one trial swapped: 172 deg on the sample study), IMU and marker recordings out of step (0.3 s: 174 deg;
-// 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were remounted, which `alignment:
-// pooled` cannot describe; in every case the pooled rotation of every trial would take it in.
-constexpr double kMaxTrialToPooledAlignmentDeg = 10.0;
+// a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits, also with rates
+// spread as little as sigma_2 / sigma_1 = 0.008). A trial whose own fit lies further than
+// PipelineRunOptions::max_trial_alignment_spread_deg from the pooled rotation holds an IMU file of another bone or
+// trial (the femur and tibia files of one trial swapped: 172 deg on the sample study), IMU and marker recordings out
+// of step (0.3 s: 174 deg; 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were
+// remounted, which `alignment: pooled` cannot describe; in every case the pooled rotation of every trial would take
+// it in.
 // The alignment residual (gyroscope against the optical rate after the fit) is much the same in every trial of a
 // study: optical differentiation noise and mounting, 0.153-0.168 rad/s over the sample study's femur fits. A trial
 // beyond this multiple of the study's median is flagged: IMU and marker recordings 0.1 s out of step give 2.8 times.
@@ -782,16 +783,17 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
         angles.push_back(deg);
         if (deg > worst_deg) worst_deg = deg, worst = i;
       }
-      if (!(worst_deg > kMaxTrialToPooledAlignmentDeg)) continue;
+      if (!(worst_deg > run.max_trial_alignment_spread_deg)) continue;
       std::nth_element(angles.begin(), angles.begin() + static_cast<long>(angles.size() / 2), angles.end());
       throw InputError(fmt::format(
           "trial {}: the {} IMU's own sensor-to-cluster rotation is {:.1f} deg from the pooled one of the study's {} "
-          "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted: check "
+          "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted "
+          "(limits.alignment_spread_deg): check "
           "that the trial's IMU files are this trial's and this bone's (the femur and tibia files swapped give about "
           "170 deg) and that they are synchronised with its markers (0.3 s apart give about 170 deg too), or, if the "
           "sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
           study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(),
-          angles[angles.size() / 2], kMaxTrialToPooledAlignmentDeg));
+          angles[angles.size() / 2], run.max_trial_alignment_spread_deg));
     }
   if (study.trials.size() > 2)
     for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {

@@ -13,9 +13,12 @@ struct PipelineRunOptions {
   /// The marker study's input checks that need the tracked clusters (pipeline.cpp): each trial's IMU must turn as far
   /// as its cluster (within 3x either way, "imu_to_cluster_rate_ratio"), else InputError: a gyroscope in another
   /// unit than declared; and with `alignment: pooled`, each trial's own sensor-to-cluster rotation must lie within
-  /// 10 deg of the pooled one (the sensors stay mounted), else InputError: IMU files of another bone or trial. A
+  /// max_trial_alignment_spread_deg of the pooled one (the sensors stay mounted), else InputError: IMU files of
+  /// another bone or trial, or out of step with the markers. A
   /// sweep of simulated studies, right by construction, turns them off so that extreme swept noise does not stop it.
   bool check_plausibility = true;
+  /// The mounting check's bound, degrees (study.yaml `limits.alignment_spread_deg`).
+  double max_trial_alignment_spread_deg = 10.0;
 };
 
 /// Runs every stage. Throws InputError for a study that cannot be processed (a trial too short for its

@@ -30,6 +30,11 @@ struct PlausibilityLimits {
   /// noise, ~0.3 mm each), so a trial beyond it is not a recording of this cluster: markers in another unit (the
   /// rotation of a scaled cluster still fits, so nothing else would notice), swapped labels, another specimen's CT.
   double cluster_fit_m = 0.005;
+  /// With `alignment: pooled`, each trial's own sensor-to-cluster rotation may lie at most this far from the pooled
+  /// one, degrees; default 10. Sensors that stay mounted fit within 0.37 deg on the sample study; IMU files of
+  /// another bone, or recordings 0.3 s out of step, give ~170 deg. Checked by the pipeline (pipeline.h,
+  /// PipelineRunOptions::max_trial_alignment_spread_deg).
+  double alignment_spread_deg = 10.0;
   /// A recorded time step and the declared sample rate may differ by this fraction overall; default 1 %.
   double rate_tolerance = 0.01;
   OnImplausible on_implausible = OnImplausible::error;

@@ -577,7 +577,7 @@ std::optional<std::string> prefetchable_csv(const YAML::Node& entry) {
 
 PlausibilityLimits parse_limits(const YamlDocument& doc, const YAML::Node& node) {
   doc.check_keys(node, {"gyroscope_deg_s", "accelerometer_g", "markers_m", "specimen_m", "cluster_fit_mm",
-                        "rate_tolerance", "on_implausible"},
+                        "alignment_spread_deg", "rate_tolerance", "on_implausible"},
                  "limits");
   PlausibilityLimits limits;
   const auto positive = [&](const char* key, double& value, double factor) {
@@ -592,6 +592,7 @@ PlausibilityLimits parse_limits(const YamlDocument& doc, const YAML::Node& node)
   positive("markers_m", limits.marker_m, 1.0);
   positive("specimen_m", limits.specimen_m, 1.0);
   positive("cluster_fit_mm", limits.cluster_fit_m, 1e-3);
+  positive("alignment_spread_deg", limits.alignment_spread_deg, 1.0);
   if (const auto n = doc.optional(node, "rate_tolerance")) {
     limits.rate_tolerance = doc.get_double(*n, "limits.rate_tolerance");
     if (!(limits.rate_tolerance > 0.0 && limits.rate_tolerance < 0.5))
