@@ -69,6 +69,7 @@ struct SynthC3d {
   long first_frame = 1;
   int parameter_block = 2;
   std::vector<std::string> labels;
+  std::vector<std::string> descriptions;  // POINT:DESCRIPTIONS; empty = "marker" for every label
   int labels_split = 0;  // > 0: LABELS holds this many, LABELS2 the rest
   long used = -1;        // POINT:USED; -1 = number of samples per frame
   std::vector<std::vector<Sample>> frames;
@@ -183,7 +184,10 @@ Built build(const SynthC3d& c) {
   } else if (!c.labels.empty()) {
     params.push_back(string_param("POINT", "LABELS", c.labels, 8));
   }
-  params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
+  if (c.descriptions.empty())
+    params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
+  else
+    params.push_back(string_param("POINT", "DESCRIPTIONS", c.descriptions, 16));
   params.push_back(int_param(e, "ANALOG", "USED", {c.analog_channels}, true));
   params.push_back(float_param(e, "ANALOG", "RATE", static_cast<float>(c.rate_hz * c.analog_per_channel)));
   if (c.trial_fields) {
@@ -892,6 +896,18 @@ TEST(C3d, ZeroPointRateFallsBackToTheHeaderWithAWarning) {
   EXPECT_DOUBLE_EQ(t.time_s[1], 0.01);
 }
 
+TEST(C3d, ImplausiblePointRateFallsBackToTheHeaderWithAWarning) {
+  // 1e-30 Hz and 1e30 Hz are what a float of the wrong byte order or format reads as, not frame rates.
+  for (float bad : {1e-30f, 1e30f}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.point_rate_param = bad;
+    const MarkerTable t = parse(c);
+    EXPECT_DOUBLE_EQ(t.rate_hz, 100.0) << bad;
+    EXPECT_DOUBLE_EQ(t.time_s[4], 0.04) << bad;
+    EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("Hz, not usable; header words 11-12 (100 Hz) are used")));
+  }
+}
+
 TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
   SynthC3d c = moving_markers(kIntel, -0.1);  // header: float storage
   c.point_scale_param = 0.0f;
@@ -937,6 +953,72 @@ TEST(C3d, LowercaseLabelsWithTrailingSpacesAndNuls) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.labels[0], "r.knee");
   EXPECT_EQ(t.labels[1], "LASI");
+}
+
+TEST(C3d, LabelsAndUnitsEndAtTheirFirstNul) {
+  // C-string writers end a name with a NUL and leave whatever was in their buffer after it.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {std::string("RKNE\0xy", 7), std::string("LASI\0\x01\x02", 7)};
+  c.units = std::string("mm\0?", 4);
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("RKNE", "LASI"));
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("label of point 1 ends at a NUL; 2 bytes after it are "
+                                                        "ignored")));
+  EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, kHalfQuarterMmCountM);  // mm, not an unknown unit
+}
+
+TEST(C3d, GenericLabelsBesideNamesInDescriptionsAreWarned) {
+  // Labels such as M001 (Motion Analysis) or *12 (Vicon's unlabelled trajectories) with the marker names in
+  // POINT:DESCRIPTIONS: the labels stay the names (the guide's), and a warning points at the descriptions.
+  SynthC3d c = moving_markers(kIntel, 0.25, 3);
+  c.labels = {"M001", "*2", "POINT3"};
+  c.descriptions = {"LKNE", "RKNE", "LASI"};
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("M001", "*2", "POINT3"));
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("every point label is a generic name ('M001', '*2', "
+                                                        "'POINT3') while POINT:DESCRIPTIONS holds distinct names "
+                                                        "('LKNE', 'RKNE', 'LASI')")));
+  // Descriptions that are not distinct names are no such hint (the round trip's labels M1..M3 and "marker"),
+  // and neither are generic descriptions beside one label.
+  c.labels = {"M001"};
+  c.frames = {{c.frames[0][0]}};
+  c.descriptions = {"Marker"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+  c = moving_markers(kIntel, 0.25, 3);
+  c.labels = {"M001", "*2", "POINT3"};
+  c.descriptions = {"LKNE", "LKNE", "LASI"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+  c.descriptions = {"LKNE", "RKNE", "LASI"};
+  c.labels = {"M001", "KNEE", "POINT3"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+}
+
+TEST(C3d, GroupNameDefinedTwiceIsWarnedAndTheFirstParameterIsUsed) {
+  // Two groups named POINT (ids 1 and 4), both with a USED: the guide requires unique group names.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.extra.push_back(int_param(Encoder(kIntel), "EXTRA", "USED", {7}, true));
+  std::string bytes = build(c).bytes;
+  const auto at = bytes.find(std::string("\x05\xFC" "EXTRA", 7));  // the group record of id -4
+  ASSERT_NE(at, std::string::npos);
+  bytes.replace(at + 2, 5, "POINT");
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("parameter POINT:USED is in two groups named POINT (ids 1 "
+                                                        "and 4); the first in the file is used")));
+}
+
+TEST(C3d, GroupIdDefinedTwiceIsWarned) {
+  // A second group record with id -1 (POINT's) under another name: its name is ignored, and said so.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  std::string bytes = build(c).bytes;
+  const auto at = bytes.find(std::string("\x05\xFC" "EXTRA", 7));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 1] = static_cast<char>(0xFF);
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("group id 1 is defined twice, as POINT and as EXTRA; "
+                                                        "POINT is used")));
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -1279,6 +1361,14 @@ TEST(C3dBadInput, ZeroOrNegativeRate) {
     SynthC3d c = moving_markers(kIntel, 0.25);
     c.rate_hz = rate;
     EXPECT_THAT(input_error(build(c).bytes), HasSubstr("it must be positive"));
+  }
+}
+
+TEST(C3dBadInput, ImplausibleRate) {
+  for (double rate : {1e-30, 1e30}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.rate_hz = rate;
+    EXPECT_THAT(input_error(build(c).bytes), HasSubstr("Hz, outside the plausible 0.001 to 1000000 Hz")) << rate;
   }
 }
 

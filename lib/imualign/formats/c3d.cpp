@@ -51,6 +51,13 @@ constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
 /// 9999999 mm is 9999.999 m, just inside kMaxPlausibleMarkerCoordinateM, so without this it would be a valid
 /// sample 10 km away.
 constexpr float kOcclusionSentinel = 9999999.0f;
+/// Frame rates outside [kMinPlausibleFrameRateHz, kMaxPlausibleFrameRateHz] are corrupt numbers (a float of the
+/// wrong byte order or format reads as 1e-30 or 1e30), not measurements: the bounds are one frame per 17 minutes
+/// and 100 times the fastest optical motion-capture systems (about 10 kHz).
+constexpr double kMinPlausibleFrameRateHz = 1e-3;
+constexpr double kMaxPlausibleFrameRateHz = 1e6;
+/// Number of labels quoted in the warning about generic labels.
+constexpr std::size_t kQuotedLabels = 3;
 
 enum class Processor { kIntel, kDec, kMips };
 
@@ -182,6 +189,39 @@ std::string trim(std::string_view s) {
   return std::string(s.substr(b, e - b));
 }
 
+/// A string parameter's text up to its first NUL, trimmed: C-string writers end a name there and may leave other
+/// bytes of their buffer after it. `dropped` is the number of bytes after the NUL (0 when there is none).
+std::string before_nul(const std::string& s, std::size_t& dropped) {
+  const std::size_t nul = s.find('\0');
+  dropped = nul == std::string::npos ? 0 : s.size() - nul - 1;
+  return nul == std::string::npos ? s : trim(std::string_view(s).substr(0, nul));
+}
+
+/// A label of no marker's name: empty, a number alone or after "*" (Vicon's unlabelled trajectories) or "M"
+/// (Motion Analysis), or "MARKER", "POINT" (this reader's name for a missing label), "UNLABELED" or "UNNAMED"
+/// with or without a number, in any case, with an optional '_', '-' or space before the number.
+bool generic_label(const std::string& label) {
+  std::size_t digits = label.size();
+  while (digits > 0 && label[digits - 1] >= '0' && label[digits - 1] <= '9') --digits;
+  std::string prefix = upper(label.substr(0, digits));
+  const bool numbered = digits < label.size();
+  if (numbered && !prefix.empty() && (prefix.back() == '_' || prefix.back() == '-' || prefix.back() == ' '))
+    prefix.pop_back();
+  if (prefix == "MARKER" || prefix == "POINT" || prefix == "UNLABELED" || prefix == "UNLABELLED" ||
+      prefix == "UNNAMED")
+    return true;
+  return numbered ? prefix.empty() || prefix == "*" || prefix == "M" : label.empty();
+}
+
+/// 'a', 'b', 'c', ... : the first kQuotedLabels of `names`.
+std::string quoted_list(const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < kQuotedLabels; ++i)
+    out += fmt::format("{}'{}'", i == 0 ? "" : ", ", names[i]);
+  if (names.size() > kQuotedLabels) out += ", ...";
+  return out;
+}
+
 /// A label or unit as UTF-8: kept when it is valid UTF-8, else read as ISO 8859-1 (Latin-1, the code page of the
 /// old DOS and Windows writers), one byte per character. `converted` is set when the bytes were re-encoded.
 std::string as_utf8(std::string s, bool& converted) {
@@ -241,7 +281,11 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
 
       section.records_end = std::max(section.records_end, body);
       if (id < 0) {
-        section.group_names.emplace(-id, name);
+        // The guide requires unique group ids and names; a second definition of an id does not rename it.
+        const auto [group, inserted] = section.group_names.emplace(-id, name);
+        if (!inserted && group->second != name)
+          warnings.push_back(fmt::format("byte {}: group id {} is defined twice, as {} and as {}; {} is used", pos,
+                                         -id, group->second, name, group->second));
         extent(body);
       } else if (id > 0) {
         need_in_section(body, 2, "parameter type and dimension count");
@@ -323,7 +367,16 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
           fmt::format("parameter {} belongs to group {}, which is not defined; ignored", p.name, p.group_id));
       continue;
     }
-    by_name.emplace(g->second + ":" + p.name, std::move(p));
+    // Two groups of one name (ids differ) holding a parameter of one name: the one earlier in the file is used.
+    const std::string name_key = g->second + ":" + p.name;
+    const auto [it, inserted] = by_name.emplace(name_key, p);
+    if (!inserted) {
+      warnings.push_back(fmt::format("parameter {} is in two groups named {} (ids {} and {}); the first in the file "
+                                     "is used",
+                                     name_key, g->second, std::min(it->second.group_id, p.group_id),
+                                     std::max(it->second.group_id, p.group_id)));
+      if (p.data_at < it->second.data_at) it->second = std::move(p);
+    }
   }
   section.by_key = std::move(by_name);
   return section;
@@ -535,9 +588,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   // Frame rate: POINT:RATE (header words 11-12 are its copy).
   double rate_hz = header_rate;
+  const auto rate_usable = [](double r) {
+    return std::isfinite(r) && r >= kMinPlausibleFrameRateHz && r <= kMaxPlausibleFrameRateHz;
+  };
   const Parameter* rate_param = params.find("POINT", "RATE");
   if (const auto r = params.number(rate_param)) {
-    if (!(*r > 0 && std::isfinite(*r)) && header_rate > 0 && std::isfinite(header_rate)) {
+    if (!rate_usable(*r) && rate_usable(header_rate)) {
       table.warnings.push_back(
           fmt::format("POINT:RATE is {} Hz, not usable; header words 11-12 ({} Hz) are used", *r, header_rate));
     } else {
@@ -549,6 +605,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz))
     in.fail(position_of(rate_param, 20), fmt::format("frame rate is {} Hz; it must be positive", rate_hz));
+  if (!rate_usable(rate_hz))
+    in.fail(position_of(rate_param, 20),
+            fmt::format("frame rate is {} Hz, outside the plausible {} to {} Hz (a corrupt number, or one read in "
+                        "the wrong byte order or format)",
+                        rate_hz, kMinPlausibleFrameRateHz, kMaxPlausibleFrameRateHz));
 
   // Data start. The guide ("3D data section"; "Notes for programmers - C3D header", note 4) says the data
   // section starts at the block given by POINT:DATA_START, read as unsigned 16-bit, and that header word 9 is a
@@ -842,7 +903,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
     bool converted = false;
-    table.units = as_utf8(unit_strings.front(), converted);
+    std::size_t dropped = 0;
+    table.units = as_utf8(before_nul(unit_strings.front(), dropped), converted);
+    if (dropped > 0)
+      table.warnings.push_back(fmt::format("POINT:UNITS ends at a NUL; {} bytes after it are ignored", dropped));
     const auto m = metres_per_point_unit(table.units);
     if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
     unit_m = *m;
@@ -859,7 +923,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const std::size_t labels_in_file = labels.size();
   for (std::size_t i = 0; i < labels.size() && i < static_cast<std::size_t>(points); ++i) {
     bool converted = false;
-    labels[i] = as_utf8(std::move(labels[i]), converted);
+    std::size_t dropped = 0;
+    labels[i] = as_utf8(before_nul(labels[i], dropped), converted);
+    if (dropped > 0)
+      table.warnings.push_back(
+          fmt::format("label of point {} ends at a NUL; {} bytes after it are ignored", i + 1, dropped));
     if (converted)
       table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
   }
@@ -882,6 +950,27 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       (void)first_use.add(labels[i], i);
     } else if (const std::optional<std::size_t> first = first_use.add(labels[i], i)) {
       table.warnings.push_back(fmt::format("points {} and {} are both labelled '{}'", *first + 1, i + 1, labels[i]));
+    }
+  }
+
+  // Labels that name no marker (M001, *12, POINT3) beside distinct names in POINT:DESCRIPTIONS, as some writers
+  // store them: the labels stay the names (the guide's POINT:LABELS), and a warning says where names may be.
+  if (points > 0 && std::all_of(labels.begin(), labels.end(), generic_label)) {
+    std::vector<std::string> descriptions = params.strings(params.find("POINT", "DESCRIPTIONS"));
+    if (descriptions.size() >= labels.size()) {
+      descriptions.resize(labels.size());
+      std::map<std::string, int> seen;
+      bool names = true;
+      for (std::string& d : descriptions) {
+        std::size_t dropped = 0;
+        bool converted = false;
+        d = as_utf8(before_nul(d, dropped), converted);
+        names = names && !generic_label(d) && ++seen[d] == 1;
+      }
+      if (names)
+        table.warnings.push_back(fmt::format("every point label is a generic name ({}) while POINT:DESCRIPTIONS "
+                                             "holds distinct names ({}); the labels are used",
+                                             quoted_list(labels), quoted_list(descriptions)));
     }
   }
 
