@@ -717,6 +717,23 @@ TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfPaddingBytes) {
   EXPECT_EQ(t.gap_frames[0], 0);
 }
 
+TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfAnAppendedZeroBlock) {
+  // 10 frames of 16 bytes, then a whole block of zeros appended: the header's 50 frames end in that block, but
+  // its 40 extra "frames" are zero bytes, never valid samples at the origin.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.header_last_frame = 50;
+  std::string bytes = build(c).bytes;
+  bytes.append(kBlock, '\0');
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.gap_frames[0], 0);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:FRAMES is used")));
+  // Non-zero bytes there are frames: the header's count, which ends in the last block, is used.
+  const std::size_t tenth_frame = build(c).data_begin + 10 * 16;
+  for (std::size_t i = tenth_frame; i < tenth_frame + 40 * 16; ++i) bytes[i] = bytes[i - 10 * 16];
+  EXPECT_EQ(parse_c3d(bytes, kName).frames(), 50);
+}
+
 TEST(C3d, TrialFieldsAreIgnoredWhenPointFramesIsNot65535) {
   // TRIAL gives frames 1..65535 (as a file with a corrupt ACTUAL_END_FIELD does), POINT:FRAMES and the header
   // the 10 stored frames.
@@ -915,6 +932,20 @@ TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
   EXPECT_EQ(info(t, "storage"), "float");
   const double x_m = 100.3e-3;
   EXPECT_NEAR(t.positions_m[0](0, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3d, ImplausibleIntegerScaleFallsBackToTheHeaderWithAWarning) {
+  // 1e-30 mm per count (a float of the wrong byte order or format) would put every marker within 1e-26 m of the
+  // origin, as valid samples.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.point_scale_param = 1e-30f;
+  const MarkerTable t = parse(c);
+  EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("not usable; header words 7-8 (0.25) are used")));
+  c.scale = 1e-30;  // and the header's copy alike
+  c.point_scale_param.reset();
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("point scale is 1.0000000031710769e-30, below the "
+                                                     "plausible 1e-06 units per count"));
 }
 
 TEST(C3d, AnalogParametersWinOverZeroHeaderWords) {

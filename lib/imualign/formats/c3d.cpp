@@ -56,6 +56,11 @@ constexpr float kOcclusionSentinel = 9999999.0f;
 /// and 100 times the fastest optical motion-capture systems (about 10 kHz).
 constexpr double kMinPlausibleFrameRateHz = 1e-3;
 constexpr double kMaxPlausibleFrameRateHz = 1e6;
+/// An int16 scale (POINT:SCALE > 0, POINT:UNITS per count) below kMinPlausibleIntScale is a corrupt number: 1e-6 m
+/// per count spans 3.3 cm with the whole int16 range, and a smaller one puts every marker near the origin, where no
+/// plausibility bound sees it (a huge scale gives coordinates beyond kMaxPlausibleMarkerCoordinateM, gaps counted
+/// in a warning). A float scale (< 0) only scales the residual, so its size is not checked.
+constexpr double kMinPlausibleIntScale = 1e-6;
 /// Number of labels quoted in the warning about generic labels.
 constexpr std::size_t kQuotedLabels = 3;
 
@@ -568,9 +573,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   // Storage: a negative POINT:SCALE means 32-bit floats already in POINT:UNITS, else int16 x scale.
   double scale = header_scale;
+  const auto scale_usable = [](double s) {
+    return std::isfinite(s) && s != 0 && (s < 0 || s >= kMinPlausibleIntScale);
+  };
   const Parameter* scale_param = params.find("POINT", "SCALE");
   if (const auto s = params.number(scale_param)) {
-    if ((*s == 0 || !std::isfinite(*s)) && header_scale != 0 && std::isfinite(header_scale)) {
+    if (!scale_usable(*s) && scale_usable(header_scale)) {
       table.warnings.push_back(
           fmt::format("POINT:SCALE is {}, not usable; header words 7-8 ({}) are used", *s, header_scale));
     } else {
@@ -584,6 +592,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   bool float_storage = scale < 0;
   if (scale == 0 && points > 0)
     in.fail(position_of(scale_param, 12), "point scale is 0, so integer coordinates cannot be scaled");
+  if (!scale_usable(scale) && scale != 0 && points > 0)
+    in.fail(position_of(scale_param, 12),
+            fmt::format("point scale is {}, below the plausible {} units per count of integer storage (a corrupt "
+                        "number, or one read in the wrong byte order or format)",
+                        scale, kMinPlausibleIntScale));
   std::uint64_t word_bytes = float_storage ? 4 : 2;
 
   // Frame rate: POINT:RATE (header words 11-12 are its copy).
@@ -787,7 +800,16 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
         if (ok(counts[k].count)) return k;
       return std::size_t{0};
     };
-    chosen = first_where([&](std::int64_t n) { return ends_in_last_block(n, frame_bytes); });
+    // A longer count is not taken when the frames it adds to a preferred count that fits are all zero bytes: they
+    // are padding (an appended block), and would read as valid samples at the origin.
+    const auto zeros_after_preferred = [&](std::int64_t n) {
+      if (n <= counts[0].count || !fits(counts[0].count, frame_bytes)) return false;
+      const unsigned char* b = in.ptr(data_begin + static_cast<std::uint64_t>(counts[0].count) * frame_bytes);
+      const std::uint64_t extra = static_cast<std::uint64_t>(n - counts[0].count) * frame_bytes;
+      return std::all_of(b, b + extra, [](unsigned char x) { return x == 0; });
+    };
+    chosen = first_where(
+        [&](std::int64_t n) { return ends_in_last_block(n, frame_bytes) && !zeros_after_preferred(n); });
     if (chosen == 0 && !fits(counts[0].count, frame_bytes))
       chosen = first_where([&](std::int64_t n) { return fits(n, frame_bytes); });
   }
@@ -831,7 +853,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   }
   // The sign of POINT:SCALE against that of header words 7-8 (the storage, int16 or float): the header's is taken
   // when only its frames end in the file's last block.
-  if (std::isfinite(header_scale) && header_scale != 0 && (header_scale < 0) != float_storage && frame_count > 0) {
+  if (scale_usable(header_scale) && (header_scale < 0) != float_storage && frame_count > 0) {
     const std::uint64_t header_word_bytes = header_scale < 0 ? 4 : 2;
     const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(points) + analog_total) * header_word_bytes;
     if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
