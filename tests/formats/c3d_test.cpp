@@ -1464,6 +1464,23 @@ TEST(C3dBadInput, CorruptionsNeverCrash) {
     }
 }
 
+TEST(C3dBadInput, EveryTruncationBeforeTheDataEndIsAnInputError) {
+  // A file cut anywhere before the end of its last frame (in the header, the parameter section or a frame, at a
+  // block boundary or not) is refused, never read with fewer or shifted frames.
+  for (const int processor : {kIntel, kMips})
+    for (const double scale : {0.25, -0.25}) {
+      SynthC3d c = moving_markers(processor, scale, 10, 30);
+      c.analog_channels = 2;
+      c.analog_per_channel = 2;
+      const Built b = build(c);
+      const std::size_t word = scale < 0 ? 4 : 2;
+      const std::size_t data_end = b.data_begin + 30 * (10 * 4 + 2 * 2) * word;
+      for (std::size_t n = 0; n < data_end; ++n)
+        EXPECT_THROW(parse_c3d(b.bytes.substr(0, n), kName), InputError) << processor << " " << scale << " " << n;
+      EXPECT_EQ(parse_c3d(b.bytes.substr(0, data_end), kName).frames(), 30);  // the padding is not needed
+    }
+}
+
 // ------------------------------------------------------------------------------------------------------------
 // Real files (../shared/real-data/c3d, described in its README).
 
