@@ -177,12 +177,14 @@ Built build(const SynthC3d& c) {
   else if (c.write_frames)
     params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
   if (c.write_units) params.push_back(string_param("POINT", "UNITS", {c.units}, static_cast<int>(c.units.size())));
+  int label_length = 8;  // or the longest label's
+  for (const auto& l : c.labels) label_length = std::max(label_length, static_cast<int>(l.size()));
   if (c.labels_split > 0) {
     const auto split = c.labels.begin() + c.labels_split;
-    params.push_back(string_param("POINT", "LABELS", {c.labels.begin(), split}, 8));
-    params.push_back(string_param("POINT", "LABELS2", {split, c.labels.end()}, 8));
+    params.push_back(string_param("POINT", "LABELS", {c.labels.begin(), split}, label_length));
+    params.push_back(string_param("POINT", "LABELS2", {split, c.labels.end()}, label_length));
   } else if (!c.labels.empty()) {
-    params.push_back(string_param("POINT", "LABELS", c.labels, 8));
+    params.push_back(string_param("POINT", "LABELS", c.labels, label_length));
   }
   if (c.descriptions.empty())
     params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
@@ -1023,6 +1025,27 @@ TEST(C3d, GenericLabelsBesideNamesInDescriptionsAreWarned) {
   c.descriptions = {"LKNE", "RKNE", "LASI"};
   c.labels = {"M001", "KNEE", "POINT3"};
   EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+}
+
+TEST(C3d, ModelOutputPointsAreLeftOut) {
+  // Vicon stores model outputs (joint angles in degrees, moments, ...) as points and lists their labels in
+  // POINT:ANGLES, POINT:MOMENTS, ...: they are not positions in POINT:UNITS, so they are no markers of the table.
+  SynthC3d c = moving_markers(kIntel, 0.25, 4);
+  c.labels = {"LKNE", "LKneeAngles", "RKNE", "LHipMoment"};
+  for (auto& frame : c.frames) frame[1] = {8000.0, 0, 0, 1};  // 8000 "mm": an angle of 8000 degrees
+  c.extra.push_back(string_param("POINT", "ANGLES", {"LKneeAngles", "RKneeAngles"}, 12));
+  c.extra.push_back(string_param("POINT", "MOMENTS", {std::string("LHipMoment\0x", 12)}, 12));
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("LKNE", "RKNE"));
+  ASSERT_EQ(t.positions_m.size(), 2u);
+  ASSERT_EQ(t.gap_frames.size(), 2u);
+  const Sample& rkne = c.frames[3][2];
+  EXPECT_NEAR(t.positions_m[1](3, 1), rkne.y * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_EQ(info(t, "points"), "4");
+  EXPECT_EQ(info(t, "points_left_out"), "2");
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("2 points are model outputs listed in POINT:ANGLES, "
+                                                        "POINT:MOMENTS ('LKneeAngles', 'LHipMoment'), not marker "
+                                                        "positions; they are left out")));
 }
 
 TEST(C3d, GroupNameDefinedTwiceIsWarnedAndTheFirstParameterIsUsed) {

@@ -975,12 +975,48 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  // Points that are not markers: Vicon stores model outputs (joint angles in degrees, forces, moments, powers,
+  // scalars, reactions) as points and lists their labels in POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS and
+  // REACTIONS. They are not positions in POINT:UNITS, so they are left out of the table (OpenSim's C3D adapter
+  // likewise keeps only the markers).
+  std::vector<bool> is_marker(labels.size(), true);
+  {
+    std::map<std::string, std::string> listed_in;  // label -> the parameter that lists it
+    for (const char* list : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"})
+      for (const std::string& s : params.strings(params.find("POINT", list))) {
+        std::size_t dropped = 0;
+        bool converted = false;
+        std::string label = as_utf8(before_nul(s, dropped), converted);
+        if (!label.empty()) listed_in.emplace(std::move(label), fmt::format("POINT:{}", list));
+      }
+    std::vector<std::string> left_out, lists;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      const auto it = listed_in.find(labels[i]);
+      if (it == listed_in.end()) continue;
+      is_marker[i] = false;
+      left_out.push_back(labels[i]);
+      if (std::find(lists.begin(), lists.end(), it->second) == lists.end()) lists.push_back(it->second);
+    }
+    if (!left_out.empty()) {
+      std::string list_names;
+      for (const std::string& l : lists) list_names += (list_names.empty() ? "" : ", ") + l;
+      table.warnings.push_back(fmt::format("{} points are model outputs listed in {} ({}), not marker positions; "
+                                           "they are left out",
+                                           left_out.size(), list_names, quoted_list(left_out)));
+    }
+  }
+  std::vector<std::string> marker_labels;
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    if (is_marker[i]) marker_labels.push_back(labels[i]);
+
   // Labels that name no marker (M001, *12, POINT3) beside distinct names in POINT:DESCRIPTIONS, as some writers
   // store them: the labels stay the names (the guide's POINT:LABELS), and a warning says where names may be.
-  if (points > 0 && std::all_of(labels.begin(), labels.end(), generic_label)) {
-    std::vector<std::string> descriptions = params.strings(params.find("POINT", "DESCRIPTIONS"));
-    if (descriptions.size() >= labels.size()) {
-      descriptions.resize(labels.size());
+  if (!marker_labels.empty() && std::all_of(marker_labels.begin(), marker_labels.end(), generic_label)) {
+    const std::vector<std::string> all_descriptions = params.strings(params.find("POINT", "DESCRIPTIONS"));
+    if (all_descriptions.size() >= labels.size()) {
+      std::vector<std::string> descriptions;
+      for (std::size_t i = 0; i < labels.size(); ++i)
+        if (is_marker[i]) descriptions.push_back(all_descriptions[i]);
       std::map<std::string, int> seen;
       bool names = true;
       for (std::string& d : descriptions) {
@@ -992,7 +1028,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       if (names)
         table.warnings.push_back(fmt::format("every point label is a generic name ({}) while POINT:DESCRIPTIONS "
                                              "holds distinct names ({}); the labels are used",
-                                             quoted_list(labels), quoted_list(descriptions)));
+                                             quoted_list(marker_labels), quoted_list(descriptions)));
     }
   }
 
@@ -1003,9 +1039,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // so is a float sample at Motion Analysis's occlusion value (kOcclusionSentinel), whatever its residual.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
-  table.labels = labels;
-  table.positions_m.assign(n_points, Series3(n_frames, 3));
-  table.gap_frames.assign(n_points, 0);
+  std::vector<std::size_t> column(n_points, 0);  // a file point's index in the table (markers only)
+  for (std::size_t p = 0, q = 0; p < n_points; ++p)
+    if (is_marker[p]) column[p] = q++;
+  table.labels = marker_labels;
+  table.positions_m.assign(marker_labels.size(), Series3(n_frames, 3));
+  table.gap_frames.assign(marker_labels.size(), 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
   std::uint64_t implausible = 0, sentinels = 0;
@@ -1013,6 +1052,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
+      if (!is_marker[p]) continue;
+      const std::size_t q = column[p];
       const unsigned char* s = frame + p * 4 * word_bytes;
       double xyz[3];
       bool valid = true;
@@ -1026,9 +1067,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           if (sentinels++ == 0)
             sentinel_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
                                       data_begin + f * frame_bytes + p * 4 * word_bytes);
-          auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+          auto row = table.positions_m[q].row(static_cast<Eigen::Index>(f));
           row.setConstant(nan);
-          ++table.gap_frames[p];
+          ++table.gap_frames[q];
           continue;
         }
         const double residual = in.f32_unchecked(s + 12);
@@ -1052,14 +1093,14 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
                                        data_begin + f * frame_bytes + p * 4 * word_bytes);
         if (table.implausible_frames.empty()) table.implausible_frames.assign(table.positions_m.size(), 0);
-        ++table.implausible_frames[p];
+        ++table.implausible_frames[q];
       }
-      auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+      auto row = table.positions_m[q].row(static_cast<Eigen::Index>(f));
       if (valid) {
         row << xyz[0], xyz[1], xyz[2];
       } else {
         row.setConstant(nan);
-        ++table.gap_frames[p];
+        ++table.gap_frames[q];
       }
     }
   }
@@ -1097,6 +1138,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       {"analog_rate_hz", fmt_number(analog_channels > 0 ? analog_rate_hz : 0.0)},
       {"max_interpolation_gap", fmt::format("{}", header_max_gap)},
   };
+  if (marker_labels.size() < n_points)
+    table.info.emplace_back("points_left_out", fmt::format("{}", n_points - marker_labels.size()));
   if (rotation_start_block > 0)
     table.info.emplace_back("rotation_data_start_block", fmt::format("{}", rotation_start_block));
   return table;
