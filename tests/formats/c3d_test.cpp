@@ -69,6 +69,7 @@ struct SynthC3d {
   long first_frame = 1;
   int parameter_block = 2;
   std::vector<std::string> labels;
+  std::vector<std::string> descriptions;  // POINT:DESCRIPTIONS; empty = "marker" for every label
   int labels_split = 0;  // > 0: LABELS holds this many, LABELS2 the rest
   long used = -1;        // POINT:USED; -1 = number of samples per frame
   std::vector<std::vector<Sample>> frames;
@@ -176,14 +177,19 @@ Built build(const SynthC3d& c) {
   else if (c.write_frames)
     params.push_back(int_param(e, "POINT", "FRAMES", {n_frames}, true));
   if (c.write_units) params.push_back(string_param("POINT", "UNITS", {c.units}, static_cast<int>(c.units.size())));
+  int label_length = 8;  // or the longest label's
+  for (const auto& l : c.labels) label_length = std::max(label_length, static_cast<int>(l.size()));
   if (c.labels_split > 0) {
     const auto split = c.labels.begin() + c.labels_split;
-    params.push_back(string_param("POINT", "LABELS", {c.labels.begin(), split}, 8));
-    params.push_back(string_param("POINT", "LABELS2", {split, c.labels.end()}, 8));
+    params.push_back(string_param("POINT", "LABELS", {c.labels.begin(), split}, label_length));
+    params.push_back(string_param("POINT", "LABELS2", {split, c.labels.end()}, label_length));
   } else if (!c.labels.empty()) {
-    params.push_back(string_param("POINT", "LABELS", c.labels, 8));
+    params.push_back(string_param("POINT", "LABELS", c.labels, label_length));
   }
-  params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
+  if (c.descriptions.empty())
+    params.push_back(string_param("POINT", "DESCRIPTIONS", std::vector<std::string>(c.labels.size(), "marker"), 6));
+  else
+    params.push_back(string_param("POINT", "DESCRIPTIONS", c.descriptions, 16));
   params.push_back(int_param(e, "ANALOG", "USED", {c.analog_channels}, true));
   params.push_back(float_param(e, "ANALOG", "RATE", static_cast<float>(c.rate_hz * c.analog_per_channel)));
   if (c.trial_fields) {
@@ -713,6 +719,23 @@ TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfPaddingBytes) {
   EXPECT_EQ(t.gap_frames[0], 0);
 }
 
+TEST(C3d, PointFramesWinsOverALongerHeaderRangeOfAnAppendedZeroBlock) {
+  // 10 frames of 16 bytes, then a whole block of zeros appended: the header's 50 frames end in that block, but
+  // its 40 extra "frames" are zero bytes, never valid samples at the origin.
+  SynthC3d c = moving_markers(kIntel, -1.0, 1, 10);
+  c.header_last_frame = 50;
+  std::string bytes = build(c).bytes;
+  bytes.append(kBlock, '\0');
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.frames(), 10);
+  EXPECT_EQ(t.gap_frames[0], 0);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("POINT:FRAMES is used")));
+  // Non-zero bytes there are frames: the header's count, which ends in the last block, is used.
+  const std::size_t tenth_frame = build(c).data_begin + 10 * 16;
+  for (std::size_t i = tenth_frame; i < tenth_frame + 40 * 16; ++i) bytes[i] = bytes[i - 10 * 16];
+  EXPECT_EQ(parse_c3d(bytes, kName).frames(), 50);
+}
+
 TEST(C3d, TrialFieldsAreIgnoredWhenPointFramesIsNot65535) {
   // TRIAL gives frames 1..65535 (as a file with a corrupt ACTUAL_END_FIELD does), POINT:FRAMES and the header
   // the 10 stored frames.
@@ -892,6 +915,18 @@ TEST(C3d, ZeroPointRateFallsBackToTheHeaderWithAWarning) {
   EXPECT_DOUBLE_EQ(t.time_s[1], 0.01);
 }
 
+TEST(C3d, ImplausiblePointRateFallsBackToTheHeaderWithAWarning) {
+  // 1e-30 Hz and 1e30 Hz are what a float of the wrong byte order or format reads as, not frame rates.
+  for (float bad : {1e-30f, 1e30f}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.point_rate_param = bad;
+    const MarkerTable t = parse(c);
+    EXPECT_DOUBLE_EQ(t.rate_hz, 100.0) << bad;
+    EXPECT_DOUBLE_EQ(t.time_s[4], 0.04) << bad;
+    EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("Hz, not usable; header words 11-12 (100 Hz) are used")));
+  }
+}
+
 TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
   SynthC3d c = moving_markers(kIntel, -0.1);  // header: float storage
   c.point_scale_param = 0.0f;
@@ -899,6 +934,20 @@ TEST(C3d, ZeroPointScaleFallsBackToTheHeaderWithAWarning) {
   EXPECT_EQ(info(t, "storage"), "float");
   const double x_m = 100.3e-3;
   EXPECT_NEAR(t.positions_m[0](0, 0), x_m, kFloatRel * x_m);
+}
+
+TEST(C3d, ImplausibleIntegerScaleFallsBackToTheHeaderWithAWarning) {
+  // 1e-30 mm per count (a float of the wrong byte order or format) would put every marker within 1e-26 m of the
+  // origin, as valid samples.
+  SynthC3d c = moving_markers(kIntel, 0.25);
+  c.point_scale_param = 1e-30f;
+  const MarkerTable t = parse(c);
+  EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, kHalfQuarterMmCountM);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("not usable; header words 7-8 (0.25) are used")));
+  c.scale = 1e-30;  // and the header's copy alike
+  c.point_scale_param.reset();
+  EXPECT_THAT(input_error(build(c).bytes), HasSubstr("point scale is 1.0000000031710769e-30, below the "
+                                                     "plausible 1e-06 units per count"));
 }
 
 TEST(C3d, AnalogParametersWinOverZeroHeaderWords) {
@@ -937,6 +986,93 @@ TEST(C3d, LowercaseLabelsWithTrailingSpacesAndNuls) {
   const MarkerTable t = parse(c);
   EXPECT_EQ(t.labels[0], "r.knee");
   EXPECT_EQ(t.labels[1], "LASI");
+}
+
+TEST(C3d, LabelsAndUnitsEndAtTheirFirstNul) {
+  // C-string writers end a name with a NUL and leave whatever was in their buffer after it.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.labels = {std::string("RKNE\0xy", 7), std::string("LASI\0\x01\x02", 7)};
+  c.units = std::string("mm\0?", 4);
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("RKNE", "LASI"));
+  EXPECT_EQ(t.units, "mm");
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("label of point 1 ends at a NUL; 2 bytes after it are "
+                                                        "ignored")));
+  EXPECT_NEAR(t.positions_m[0](0, 0), 100.3e-3, kHalfQuarterMmCountM);  // mm, not an unknown unit
+}
+
+TEST(C3d, GenericLabelsBesideNamesInDescriptionsAreWarned) {
+  // Labels such as M001 (Motion Analysis) or *12 (Vicon's unlabelled trajectories) with the marker names in
+  // POINT:DESCRIPTIONS: the labels stay the names (the guide's), and a warning points at the descriptions.
+  SynthC3d c = moving_markers(kIntel, 0.25, 3);
+  c.labels = {"M001", "*2", "POINT3"};
+  c.descriptions = {"LKNE", "RKNE", "LASI"};
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("M001", "*2", "POINT3"));
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("every point label is a generic name ('M001', '*2', "
+                                                        "'POINT3') while POINT:DESCRIPTIONS holds distinct names "
+                                                        "('LKNE', 'RKNE', 'LASI')")));
+  // Descriptions that are not distinct names are no such hint (the round trip's labels M1..M3 and "marker"),
+  // and neither are generic descriptions beside one label.
+  c.labels = {"M001"};
+  c.frames = {{c.frames[0][0]}};
+  c.descriptions = {"Marker"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+  c = moving_markers(kIntel, 0.25, 3);
+  c.labels = {"M001", "*2", "POINT3"};
+  c.descriptions = {"LKNE", "LKNE", "LASI"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+  c.descriptions = {"LKNE", "RKNE", "LASI"};
+  c.labels = {"M001", "KNEE", "POINT3"};
+  EXPECT_THAT(parse(c).warnings, ::testing::Not(::testing::Contains(HasSubstr("generic"))));
+}
+
+TEST(C3d, ModelOutputPointsAreLeftOut) {
+  // Vicon stores model outputs (joint angles in degrees, moments, ...) as points and lists their labels in
+  // POINT:ANGLES, POINT:MOMENTS, ...: they are not positions in POINT:UNITS, so they are no markers of the table.
+  SynthC3d c = moving_markers(kIntel, 0.25, 4);
+  c.labels = {"LKNE", "LKneeAngles", "RKNE", "LHipMoment"};
+  for (auto& frame : c.frames) frame[1] = {8000.0, 0, 0, 1};  // 8000 "mm": an angle of 8000 degrees
+  c.extra.push_back(string_param("POINT", "ANGLES", {"LKneeAngles", "RKneeAngles"}, 12));
+  c.extra.push_back(string_param("POINT", "MOMENTS", {std::string("LHipMoment\0x", 12)}, 12));
+  const MarkerTable t = parse(c);
+  EXPECT_THAT(t.labels, ::testing::ElementsAre("LKNE", "RKNE"));
+  ASSERT_EQ(t.positions_m.size(), 2u);
+  ASSERT_EQ(t.gap_frames.size(), 2u);
+  const Sample& rkne = c.frames[3][2];
+  EXPECT_NEAR(t.positions_m[1](3, 1), rkne.y * 1e-3, kHalfQuarterMmCountM);
+  EXPECT_EQ(info(t, "points"), "4");
+  EXPECT_EQ(info(t, "points_left_out"), "2");
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("2 points are model outputs listed in POINT:ANGLES, "
+                                                        "POINT:MOMENTS ('LKneeAngles', 'LHipMoment'), not marker "
+                                                        "positions; they are left out")));
+}
+
+TEST(C3d, GroupNameDefinedTwiceIsWarnedAndTheFirstParameterIsUsed) {
+  // Two groups named POINT (ids 1 and 4), both with a USED: the guide requires unique group names.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  c.extra.push_back(int_param(Encoder(kIntel), "EXTRA", "USED", {7}, true));
+  std::string bytes = build(c).bytes;
+  const auto at = bytes.find(std::string("\x05\xFC" "EXTRA", 7));  // the group record of id -4
+  ASSERT_NE(at, std::string::npos);
+  bytes.replace(at + 2, 5, "POINT");
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("parameter POINT:USED is in two groups named POINT (ids 1 "
+                                                        "and 4); the first in the file is used")));
+}
+
+TEST(C3d, GroupIdDefinedTwiceIsWarned) {
+  // A second group record with id -1 (POINT's) under another name: its name is ignored, and said so.
+  SynthC3d c = moving_markers(kIntel, 0.25, 2);
+  std::string bytes = build(c).bytes;
+  const auto at = bytes.find(std::string("\x05\xFC" "EXTRA", 7));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 1] = static_cast<char>(0xFF);
+  const MarkerTable t = parse_c3d(bytes, kName);
+  EXPECT_EQ(t.labels.size(), 2u);
+  EXPECT_THAT(t.warnings, ::testing::Contains(HasSubstr("group id 1 is defined twice, as POINT and as EXTRA; "
+                                                        "POINT is used")));
 }
 
 // ------------------------------------------------------------------------------------------------------------
@@ -1282,6 +1418,14 @@ TEST(C3dBadInput, ZeroOrNegativeRate) {
   }
 }
 
+TEST(C3dBadInput, ImplausibleRate) {
+  for (double rate : {1e-30, 1e30}) {
+    SynthC3d c = moving_markers(kIntel, 0.25);
+    c.rate_hz = rate;
+    EXPECT_THAT(input_error(build(c).bytes), HasSubstr("Hz, outside the plausible 0.001 to 1000000 Hz")) << rate;
+  }
+}
+
 TEST(C3dBadInput, NegativeFrameCount) {
   SynthC3d c = moving_markers(kIntel, 0.25);
   c.first_frame = 10;
@@ -1340,6 +1484,23 @@ TEST(C3dBadInput, CorruptionsNeverCrash) {
       std::string bad = good;
       bad[i] = static_cast<char>(v);
       try_parse(bad);
+    }
+}
+
+TEST(C3dBadInput, EveryTruncationBeforeTheDataEndIsAnInputError) {
+  // A file cut anywhere before the end of its last frame (in the header, the parameter section or a frame, at a
+  // block boundary or not) is refused, never read with fewer or shifted frames.
+  for (const int processor : {kIntel, kMips})
+    for (const double scale : {0.25, -0.25}) {
+      SynthC3d c = moving_markers(processor, scale, 10, 30);
+      c.analog_channels = 2;
+      c.analog_per_channel = 2;
+      const Built b = build(c);
+      const std::size_t word = scale < 0 ? 4 : 2;
+      const std::size_t data_end = b.data_begin + 30 * (10 * 4 + 2 * 2) * word;
+      for (std::size_t n = 0; n < data_end; ++n)
+        EXPECT_THROW(parse_c3d(b.bytes.substr(0, n), kName), InputError) << processor << " " << scale << " " << n;
+      EXPECT_EQ(parse_c3d(b.bytes.substr(0, data_end), kName).frames(), 30);  // the padding is not needed
     }
 }
 

@@ -51,6 +51,18 @@ constexpr double kMaxResidualFloat = 4294967296.0;  // 2^32
 /// 9999999 mm is 9999.999 m, just inside kMaxPlausibleMarkerCoordinateM, so without this it would be a valid
 /// sample 10 km away.
 constexpr float kOcclusionSentinel = 9999999.0f;
+/// Frame rates outside [kMinPlausibleFrameRateHz, kMaxPlausibleFrameRateHz] are corrupt numbers (a float of the
+/// wrong byte order or format reads as 1e-30 or 1e30), not measurements: the bounds are one frame per 17 minutes
+/// and 100 times the fastest optical motion-capture systems (about 10 kHz).
+constexpr double kMinPlausibleFrameRateHz = 1e-3;
+constexpr double kMaxPlausibleFrameRateHz = 1e6;
+/// An int16 scale (POINT:SCALE > 0, POINT:UNITS per count) below kMinPlausibleIntScale is a corrupt number: 1e-6 m
+/// per count spans 3.3 cm with the whole int16 range, and a smaller one puts every marker near the origin, where no
+/// plausibility bound sees it (a huge scale gives coordinates beyond kMaxPlausibleMarkerCoordinateM, gaps counted
+/// in a warning). A float scale (< 0) only scales the residual, so its size is not checked.
+constexpr double kMinPlausibleIntScale = 1e-6;
+/// Number of labels quoted in the warning about generic labels.
+constexpr std::size_t kQuotedLabels = 3;
 
 enum class Processor { kIntel, kDec, kMips };
 
@@ -182,6 +194,39 @@ std::string trim(std::string_view s) {
   return std::string(s.substr(b, e - b));
 }
 
+/// A string parameter's text up to its first NUL, trimmed: C-string writers end a name there and may leave other
+/// bytes of their buffer after it. `dropped` is the number of bytes after the NUL (0 when there is none).
+std::string before_nul(const std::string& s, std::size_t& dropped) {
+  const std::size_t nul = s.find('\0');
+  dropped = nul == std::string::npos ? 0 : s.size() - nul - 1;
+  return nul == std::string::npos ? s : trim(std::string_view(s).substr(0, nul));
+}
+
+/// A label of no marker's name: empty, a number alone or after "*" (Vicon's unlabelled trajectories) or "M"
+/// (Motion Analysis), or "MARKER", "POINT" (this reader's name for a missing label), "UNLABELED" or "UNNAMED"
+/// with or without a number, in any case, with an optional '_', '-' or space before the number.
+bool generic_label(const std::string& label) {
+  std::size_t digits = label.size();
+  while (digits > 0 && label[digits - 1] >= '0' && label[digits - 1] <= '9') --digits;
+  std::string prefix = upper(label.substr(0, digits));
+  const bool numbered = digits < label.size();
+  if (numbered && !prefix.empty() && (prefix.back() == '_' || prefix.back() == '-' || prefix.back() == ' '))
+    prefix.pop_back();
+  if (prefix == "MARKER" || prefix == "POINT" || prefix == "UNLABELED" || prefix == "UNLABELLED" ||
+      prefix == "UNNAMED")
+    return true;
+  return numbered ? prefix.empty() || prefix == "*" || prefix == "M" : label.empty();
+}
+
+/// 'a', 'b', 'c', ... : the first kQuotedLabels of `names`.
+std::string quoted_list(const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t i = 0; i < names.size() && i < kQuotedLabels; ++i)
+    out += fmt::format("{}'{}'", i == 0 ? "" : ", ", names[i]);
+  if (names.size() > kQuotedLabels) out += ", ...";
+  return out;
+}
+
 /// A label or unit as UTF-8: kept when it is valid UTF-8, else read as ISO 8859-1 (Latin-1, the code page of the
 /// old DOS and Windows writers), one byte per character. `converted` is set when the bytes were re-encoded.
 std::string as_utf8(std::string s, bool& converted) {
@@ -241,7 +286,11 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
 
       section.records_end = std::max(section.records_end, body);
       if (id < 0) {
-        section.group_names.emplace(-id, name);
+        // The guide requires unique group ids and names; a second definition of an id does not rename it.
+        const auto [group, inserted] = section.group_names.emplace(-id, name);
+        if (!inserted && group->second != name)
+          warnings.push_back(fmt::format("byte {}: group id {} is defined twice, as {} and as {}; {} is used", pos,
+                                         -id, group->second, name, group->second));
         extent(body);
       } else if (id > 0) {
         need_in_section(body, 2, "parameter type and dimension count");
@@ -323,7 +372,16 @@ ParameterSection read_parameter_section(const Bytes& in, std::uint64_t begin, in
           fmt::format("parameter {} belongs to group {}, which is not defined; ignored", p.name, p.group_id));
       continue;
     }
-    by_name.emplace(g->second + ":" + p.name, std::move(p));
+    // Two groups of one name (ids differ) holding a parameter of one name: the one earlier in the file is used.
+    const std::string name_key = g->second + ":" + p.name;
+    const auto [it, inserted] = by_name.emplace(name_key, p);
+    if (!inserted) {
+      warnings.push_back(fmt::format("parameter {} is in two groups named {} (ids {} and {}); the first in the file "
+                                     "is used",
+                                     name_key, g->second, std::min(it->second.group_id, p.group_id),
+                                     std::max(it->second.group_id, p.group_id)));
+      if (p.data_at < it->second.data_at) it->second = std::move(p);
+    }
   }
   section.by_key = std::move(by_name);
   return section;
@@ -515,9 +573,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
 
   // Storage: a negative POINT:SCALE means 32-bit floats already in POINT:UNITS, else int16 x scale.
   double scale = header_scale;
+  const auto scale_usable = [](double s) {
+    return std::isfinite(s) && s != 0 && (s < 0 || s >= kMinPlausibleIntScale);
+  };
   const Parameter* scale_param = params.find("POINT", "SCALE");
   if (const auto s = params.number(scale_param)) {
-    if ((*s == 0 || !std::isfinite(*s)) && header_scale != 0 && std::isfinite(header_scale)) {
+    if (!scale_usable(*s) && scale_usable(header_scale)) {
       table.warnings.push_back(
           fmt::format("POINT:SCALE is {}, not usable; header words 7-8 ({}) are used", *s, header_scale));
     } else {
@@ -531,13 +592,21 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   bool float_storage = scale < 0;
   if (scale == 0 && points > 0)
     in.fail(position_of(scale_param, 12), "point scale is 0, so integer coordinates cannot be scaled");
+  if (!scale_usable(scale) && scale != 0 && points > 0)
+    in.fail(position_of(scale_param, 12),
+            fmt::format("point scale is {}, below the plausible {} units per count of integer storage (a corrupt "
+                        "number, or one read in the wrong byte order or format)",
+                        scale, kMinPlausibleIntScale));
   std::uint64_t word_bytes = float_storage ? 4 : 2;
 
   // Frame rate: POINT:RATE (header words 11-12 are its copy).
   double rate_hz = header_rate;
+  const auto rate_usable = [](double r) {
+    return std::isfinite(r) && r >= kMinPlausibleFrameRateHz && r <= kMaxPlausibleFrameRateHz;
+  };
   const Parameter* rate_param = params.find("POINT", "RATE");
   if (const auto r = params.number(rate_param)) {
-    if (!(*r > 0 && std::isfinite(*r)) && header_rate > 0 && std::isfinite(header_rate)) {
+    if (!rate_usable(*r) && rate_usable(header_rate)) {
       table.warnings.push_back(
           fmt::format("POINT:RATE is {} Hz, not usable; header words 11-12 ({} Hz) are used", *r, header_rate));
     } else {
@@ -549,6 +618,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz))
     in.fail(position_of(rate_param, 20), fmt::format("frame rate is {} Hz; it must be positive", rate_hz));
+  if (!rate_usable(rate_hz))
+    in.fail(position_of(rate_param, 20),
+            fmt::format("frame rate is {} Hz, outside the plausible {} to {} Hz (a corrupt number, or one read in "
+                        "the wrong byte order or format)",
+                        rate_hz, kMinPlausibleFrameRateHz, kMaxPlausibleFrameRateHz));
 
   // Data start. The guide ("3D data section"; "Notes for programmers - C3D header", note 4) says the data
   // section starts at the block given by POINT:DATA_START, read as unsigned 16-bit, and that header word 9 is a
@@ -726,7 +800,16 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
         if (ok(counts[k].count)) return k;
       return std::size_t{0};
     };
-    chosen = first_where([&](std::int64_t n) { return ends_in_last_block(n, frame_bytes); });
+    // A longer count is not taken when the frames it adds to a preferred count that fits are all zero bytes: they
+    // are padding (an appended block), and would read as valid samples at the origin.
+    const auto zeros_after_preferred = [&](std::int64_t n) {
+      if (n <= counts[0].count || !fits(counts[0].count, frame_bytes)) return false;
+      const unsigned char* b = in.ptr(data_begin + static_cast<std::uint64_t>(counts[0].count) * frame_bytes);
+      const std::uint64_t extra = static_cast<std::uint64_t>(n - counts[0].count) * frame_bytes;
+      return std::all_of(b, b + extra, [](unsigned char x) { return x == 0; });
+    };
+    chosen = first_where(
+        [&](std::int64_t n) { return ends_in_last_block(n, frame_bytes) && !zeros_after_preferred(n); });
     if (chosen == 0 && !fits(counts[0].count, frame_bytes))
       chosen = first_where([&](std::int64_t n) { return fits(n, frame_bytes); });
   }
@@ -770,7 +853,7 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   }
   // The sign of POINT:SCALE against that of header words 7-8 (the storage, int16 or float): the header's is taken
   // when only its frames end in the file's last block.
-  if (std::isfinite(header_scale) && header_scale != 0 && (header_scale < 0) != float_storage && frame_count > 0) {
+  if (scale_usable(header_scale) && (header_scale < 0) != float_storage && frame_count > 0) {
     const std::uint64_t header_word_bytes = header_scale < 0 ? 4 : 2;
     const std::uint64_t header_bytes = (4 * static_cast<std::uint64_t>(points) + analog_total) * header_word_bytes;
     if (!ends_in_last_block(frame_count, frame_bytes) && ends_in_last_block(frame_count, header_bytes)) {
@@ -842,7 +925,10 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     if (points > 0) table.warnings.push_back("no or empty POINT:UNITS; mm assumed");
   } else {
     bool converted = false;
-    table.units = as_utf8(unit_strings.front(), converted);
+    std::size_t dropped = 0;
+    table.units = as_utf8(before_nul(unit_strings.front(), dropped), converted);
+    if (dropped > 0)
+      table.warnings.push_back(fmt::format("POINT:UNITS ends at a NUL; {} bytes after it are ignored", dropped));
     const auto m = metres_per_point_unit(table.units);
     if (!m) in.fail(units_param->data_at, fmt::format("unknown POINT:UNITS '{}' (mm, cm or m expected)", table.units));
     unit_m = *m;
@@ -859,7 +945,11 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   const std::size_t labels_in_file = labels.size();
   for (std::size_t i = 0; i < labels.size() && i < static_cast<std::size_t>(points); ++i) {
     bool converted = false;
-    labels[i] = as_utf8(std::move(labels[i]), converted);
+    std::size_t dropped = 0;
+    labels[i] = as_utf8(before_nul(labels[i], dropped), converted);
+    if (dropped > 0)
+      table.warnings.push_back(
+          fmt::format("label of point {} ends at a NUL; {} bytes after it are ignored", i + 1, dropped));
     if (converted)
       table.warnings.push_back(fmt::format("label of point {} is not UTF-8; read as Latin-1: '{}'", i + 1, labels[i]));
   }
@@ -885,6 +975,63 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
     }
   }
 
+  // Points that are not markers: Vicon stores model outputs (joint angles in degrees, forces, moments, powers,
+  // scalars, reactions) as points and lists their labels in POINT:ANGLES, FORCES, MOMENTS, POWERS, SCALARS and
+  // REACTIONS. They are not positions in POINT:UNITS, so they are left out of the table (OpenSim's C3D adapter
+  // likewise keeps only the markers).
+  std::vector<bool> is_marker(labels.size(), true);
+  {
+    std::map<std::string, std::string> listed_in;  // label -> the parameter that lists it
+    for (const char* list : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"})
+      for (const std::string& s : params.strings(params.find("POINT", list))) {
+        std::size_t dropped = 0;
+        bool converted = false;
+        std::string label = as_utf8(before_nul(s, dropped), converted);
+        if (!label.empty()) listed_in.emplace(std::move(label), fmt::format("POINT:{}", list));
+      }
+    std::vector<std::string> left_out, lists;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      const auto it = listed_in.find(labels[i]);
+      if (it == listed_in.end()) continue;
+      is_marker[i] = false;
+      left_out.push_back(labels[i]);
+      if (std::find(lists.begin(), lists.end(), it->second) == lists.end()) lists.push_back(it->second);
+    }
+    if (!left_out.empty()) {
+      std::string list_names;
+      for (const std::string& l : lists) list_names += (list_names.empty() ? "" : ", ") + l;
+      table.warnings.push_back(fmt::format("{} points are model outputs listed in {} ({}), not marker positions; "
+                                           "they are left out",
+                                           left_out.size(), list_names, quoted_list(left_out)));
+    }
+  }
+  std::vector<std::string> marker_labels;
+  for (std::size_t i = 0; i < labels.size(); ++i)
+    if (is_marker[i]) marker_labels.push_back(labels[i]);
+
+  // Labels that name no marker (M001, *12, POINT3) beside distinct names in POINT:DESCRIPTIONS, as some writers
+  // store them: the labels stay the names (the guide's POINT:LABELS), and a warning says where names may be.
+  if (!marker_labels.empty() && std::all_of(marker_labels.begin(), marker_labels.end(), generic_label)) {
+    const std::vector<std::string> all_descriptions = params.strings(params.find("POINT", "DESCRIPTIONS"));
+    if (all_descriptions.size() >= labels.size()) {
+      std::vector<std::string> descriptions;
+      for (std::size_t i = 0; i < labels.size(); ++i)
+        if (is_marker[i]) descriptions.push_back(all_descriptions[i]);
+      std::map<std::string, int> seen;
+      bool names = true;
+      for (std::string& d : descriptions) {
+        std::size_t dropped = 0;
+        bool converted = false;
+        d = as_utf8(before_nul(d, dropped), converted);
+        names = names && !generic_label(d) && ++seen[d] == 1;
+      }
+      if (names)
+        table.warnings.push_back(fmt::format("every point label is a generic name ({}) while POINT:DESCRIPTIONS "
+                                             "holds distinct names ({}); the labels are used",
+                                             quoted_list(marker_labels), quoted_list(descriptions)));
+    }
+  }
+
   // Point data. Each sample is X, Y, Z and a residual word whose sign marks validity (guide, "3D point data"):
   // negative = invalid. In float storage the residual float holds that 16-bit word, so it is converted to an
   // integer and its low 16 bits are read as signed (65535.0 -> -1); a negative float is invalid too. The camera mask
@@ -892,9 +1039,12 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   // so is a float sample at Motion Analysis's occlusion value (kOcclusionSentinel), whatever its residual.
   const auto n_points = static_cast<std::size_t>(points);
   const auto n_frames = static_cast<Eigen::Index>(frames);
-  table.labels = labels;
-  table.positions_m.assign(n_points, Series3(n_frames, 3));
-  table.gap_frames.assign(n_points, 0);
+  std::vector<std::size_t> column(n_points, 0);  // a file point's index in the table (markers only)
+  for (std::size_t p = 0, q = 0; p < n_points; ++p)
+    if (is_marker[p]) column[p] = q++;
+  table.labels = marker_labels;
+  table.positions_m.assign(marker_labels.size(), Series3(n_frames, 3));
+  table.gap_frames.assign(marker_labels.size(), 0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double int_to_m = scale * unit_m;
   std::uint64_t implausible = 0, sentinels = 0;
@@ -902,6 +1052,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
   for (std::uint64_t f = 0; f < frames; ++f) {
     const unsigned char* frame = in.ptr(data_begin + f * frame_bytes);
     for (std::size_t p = 0; p < n_points; ++p) {
+      if (!is_marker[p]) continue;
+      const std::size_t q = column[p];
       const unsigned char* s = frame + p * 4 * word_bytes;
       double xyz[3];
       bool valid = true;
@@ -915,9 +1067,9 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           if (sentinels++ == 0)
             sentinel_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
                                       data_begin + f * frame_bytes + p * 4 * word_bytes);
-          auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+          auto row = table.positions_m[q].row(static_cast<Eigen::Index>(f));
           row.setConstant(nan);
-          ++table.gap_frames[p];
+          ++table.gap_frames[q];
           continue;
         }
         const double residual = in.f32_unchecked(s + 12);
@@ -941,14 +1093,14 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
           implausible_at = fmt::format("point {} ('{}'), frame {}, byte {}", p + 1, labels[p], f + 1,
                                        data_begin + f * frame_bytes + p * 4 * word_bytes);
         if (table.implausible_frames.empty()) table.implausible_frames.assign(table.positions_m.size(), 0);
-        ++table.implausible_frames[p];
+        ++table.implausible_frames[q];
       }
-      auto row = table.positions_m[p].row(static_cast<Eigen::Index>(f));
+      auto row = table.positions_m[q].row(static_cast<Eigen::Index>(f));
       if (valid) {
         row << xyz[0], xyz[1], xyz[2];
       } else {
         row.setConstant(nan);
-        ++table.gap_frames[p];
+        ++table.gap_frames[q];
       }
     }
   }
@@ -986,6 +1138,8 @@ MarkerTable parse_c3d(std::string_view bytes, const std::string& display_name, c
       {"analog_rate_hz", fmt_number(analog_channels > 0 ? analog_rate_hz : 0.0)},
       {"max_interpolation_gap", fmt::format("{}", header_max_gap)},
   };
+  if (marker_labels.size() < n_points)
+    table.info.emplace_back("points_left_out", fmt::format("{}", n_points - marker_labels.size()));
   if (rotation_start_block > 0)
     table.info.emplace_back("rotation_data_start_block", fmt::format("{}", rotation_start_block));
   return table;
