@@ -100,14 +100,6 @@ TrackedTrial track_trial(const Trial& trial, const Specimen& specimen, const Pip
 constexpr double kMaxImuToClusterRateRatio = 3.0;
 constexpr double kRateCheckLag_s = 0.5;
 
-// Sensors that stay mounted have one sensor-to-cluster rotation for the whole study: each trial's own fit lies within
-// a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits, also with rates
-// spread as little as sigma_2 / sigma_1 = 0.008). A trial whose own fit lies further than
-// PipelineRunOptions::max_trial_alignment_spread_deg from the pooled rotation holds an IMU file of another bone or
-// trial (the femur and tibia files of one trial swapped: 172 deg on the sample study), IMU and marker recordings out
-// of step (0.3 s: 174 deg; 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were
-// remounted, which `alignment: pooled` cannot describe; in every case the pooled rotation of every trial would take
-// it in.
 // The alignment residual (gyroscope against the optical rate after the fit) is much the same in every trial of a
 // study: optical differentiation noise and mounting, 0.153-0.168 rad/s over the sample study's femur fits. A trial
 // beyond this multiple of the study's median is flagged: IMU and marker recordings 0.1 s out of step give 2.8 times.
@@ -165,6 +157,62 @@ BoneAlignment align_bone(const Study& study, const std::vector<TrackedTrial>& tr
   PooledAndEachAlignment fits =
       estimate_sensor_alignment_pooled_and_each(segments, study.sample_rate_hz, options.alignment);
   return {std::move(fits.pooled), std::move(fits.each)};
+}
+
+// Sensors that stay mounted have one sensor-to-cluster rotation for the whole study: each trial's own fit lies within
+// a fraction of a degree of the pooled one (at most 0.37 deg over the sample study's 36 fits, also with rates
+// spread as little as sigma_2 / sigma_1 = 0.008). A trial whose own fit lies further than
+// `max_spread_deg` (limits.alignment_spread_deg) from the pooled rotation holds an IMU file of another bone or
+// trial (the femur and tibia files of one trial swapped: 172 deg on the sample study), IMU and marker recordings out
+// of step (0.3 s: 174 deg; 0.1 s moves the fit only 3 deg but triples its residual), or sensors that were
+// remounted, which `alignment: pooled` cannot describe; in every case the pooled rotation of every trial would take
+// it in.
+// So under `alignment: pooled` a trial beyond it is an InputError naming the trial furthest from the pooled rotation.
+// Trials whose own fit is not identifiable (too little motion to place it) are not judged.
+void check_mounting(const Study& study, const BoneAlignment& alignment, Bone bone, double max_spread_deg) {
+  if (study.trials.size() < 2) return;
+  std::size_t worst = 0;
+  double worst_deg = -1.0;
+  std::vector<double> angles;
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const AlignmentResult& a = alignment.per_trial[i];
+    if (!a.converged || !a.identifiable) continue;
+    const double deg = rotation_angle_between_deg(a.ct_from_sensor, alignment.pooled.ct_from_sensor);
+    angles.push_back(deg);
+    if (deg > worst_deg) worst_deg = deg, worst = i;
+  }
+  if (!(worst_deg > max_spread_deg)) return;
+  std::nth_element(angles.begin(), angles.begin() + static_cast<long>(angles.size() / 2), angles.end());
+  throw InputError(fmt::format(
+      "trial {}: the {} IMU's own sensor-to-cluster rotation is {:.1f} deg from the pooled one of the study's {} "
+      "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted "
+      "(limits.alignment_spread_deg): check that the trial's IMU files are this trial's and this bone's (the femur "
+      "and tibia files swapped give about 170 deg) and that they are synchronised with its markers (0.3 s apart give "
+      "about 170 deg too), or, if the sensors were remounted between trials, use `alignment: per_trial` in "
+      "study.yaml",
+      study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(), angles[angles.size() / 2],
+      max_spread_deg));
+}
+
+// Flags each trial whose own fit leaves more than kMaxAlignmentResidualToMedian times the study's median residual
+// (over at least 3 trials with an identifiable fit).
+void flag_alignment_residuals(const Study& study, const BoneAlignment& alignment, Bone bone,
+                              std::vector<FlaggedWindow>& flagged) {
+  std::vector<double> residuals;
+  for (const AlignmentResult& a : alignment.per_trial)
+    if (a.converged && a.identifiable) residuals.push_back(a.residual_rms_rad_s);
+  if (residuals.size() < 3) return;
+  std::nth_element(residuals.begin(), residuals.begin() + static_cast<long>(residuals.size() / 2), residuals.end());
+  const double median = residuals[residuals.size() / 2];
+  for (std::size_t i = 0; i < study.trials.size(); ++i) {
+    const AlignmentResult& a = alignment.per_trial[i];
+    if (!a.converged || !a.identifiable || !(a.residual_rms_rad_s > kMaxAlignmentResidualToMedian * median)) continue;
+    flagged.push_back({study.trials[i].info.id, 0, "", to_string(bone),
+                       fmt::format("the {} IMU's own sensor-to-cluster fit leaves {:.3g} rad/s RMS, {:.2g} times the "
+                                   "study's median ({:.3g} rad/s): its IMU and marker recordings may be out of step "
+                                   "(0.1 s gives about 3 times), or the IMU file may not be this trial's",
+                                   to_string(bone), a.residual_rms_rad_s, a.residual_rms_rad_s / median, median)});
+  }
 }
 
 // Everything the models need for one trial, after alignment.
@@ -770,52 +818,12 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
                                   "per-trial sensor-to-cluster alignment: " + a.termination});
     }
   }
-  if (run.check_plausibility && options.alignment_mode == AlignmentMode::pooled && study.trials.size() > 1)
-    for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
-      const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
-      std::size_t worst = 0;
-      double worst_deg = -1.0;
-      std::vector<double> angles;
-      for (std::size_t i = 0; i < study.trials.size(); ++i) {
-        const AlignmentResult& a = bone_alignment->per_trial[i];
-        if (!a.converged || !a.identifiable) continue;  // too little motion to place this trial's own fit
-        const double deg = rotation_angle_between_deg(a.ct_from_sensor, bone_alignment->pooled.ct_from_sensor);
-        angles.push_back(deg);
-        if (deg > worst_deg) worst_deg = deg, worst = i;
-      }
-      if (!(worst_deg > run.max_trial_alignment_spread_deg)) continue;
-      std::nth_element(angles.begin(), angles.begin() + static_cast<long>(angles.size() / 2), angles.end());
-      throw InputError(fmt::format(
-          "trial {}: the {} IMU's own sensor-to-cluster rotation is {:.1f} deg from the pooled one of the study's {} "
-          "trials (median over the trials {:.2f} deg), more than the {:g} deg of sensors that stay mounted "
-          "(limits.alignment_spread_deg): check "
-          "that the trial's IMU files are this trial's and this bone's (the femur and tibia files swapped give about "
-          "170 deg) and that they are synchronised with its markers (0.3 s apart give about 170 deg too), or, if the "
-          "sensors were remounted between trials, use `alignment: per_trial` in study.yaml",
-          study.trials[worst].info.id, to_string(bone), worst_deg, study.trials.size(),
-          angles[angles.size() / 2], run.max_trial_alignment_spread_deg));
-    }
-  if (study.trials.size() > 2)
-    for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
-      std::vector<double> residuals;
-      for (const AlignmentResult& a : bone_alignment->per_trial)
-        if (a.converged && a.identifiable) residuals.push_back(a.residual_rms_rad_s);
-      if (residuals.size() < 3) continue;
-      std::nth_element(residuals.begin(), residuals.begin() + static_cast<long>(residuals.size() / 2), residuals.end());
-      const double median = residuals[residuals.size() / 2];
-      for (std::size_t i = 0; i < study.trials.size(); ++i) {
-        const AlignmentResult& a = bone_alignment->per_trial[i];
-        if (!a.converged || !a.identifiable || !(a.residual_rms_rad_s > kMaxAlignmentResidualToMedian * median))
-          continue;
-        const std::string bone = to_string(bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia);
-        result.flagged.push_back(
-            {study.trials[i].info.id, 0, "", bone,
-             fmt::format("the {} IMU's own sensor-to-cluster fit leaves {:.3g} rad/s RMS, {:.2g} times the study's "
-                         "median ({:.3g} rad/s): its IMU and marker recordings may be out of step (0.1 s gives about "
-                         "3 times), or the IMU file may not be this trial's",
-                         bone, a.residual_rms_rad_s, a.residual_rms_rad_s / median, median)});
-      }
-    }
+  for (const auto* bone_alignment : {&femur_alignment, &tibia_alignment}) {
+    const Bone bone = bone_alignment == &femur_alignment ? Bone::femur : Bone::tibia;
+    if (run.check_plausibility && options.alignment_mode == AlignmentMode::pooled)
+      check_mounting(study, *bone_alignment, bone, run.max_trial_alignment_spread_deg);
+    flag_alignment_residuals(study, *bone_alignment, bone, result.flagged);
+  }
   std::vector<AlignedTrial> aligned(study.trials.size());
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
     const bool pooled = options.alignment_mode == AlignmentMode::pooled;
