@@ -114,6 +114,22 @@ TEST(Apdm, SemicolonExportWithDecimalCommas) {
   EXPECT_DOUBLE_EQ(tab.gyr_rad_s(0, 0), 0.5);
 }
 
+TEST(Apdm, ADelimiterAtTheEndOfEveryLineIsNoExtraColumn) {
+  // Spreadsheet tools end every line with a delimiter: the three header rows then end in an empty column, which is
+  // no channel (it was read as an Orientation axis named '' and refused).
+  const auto with_trailing_comma = [](const std::string& text) {
+    std::string out;
+    for (const char c : text) out += c == '\n' ? std::string(",\n") : std::string(1, c);
+    return out;
+  };
+  const ImuTable t = parse_apdm(with_trailing_comma(format7(kRow1 + kRow2)), "a.csv", {"Right Ankle"});
+  ASSERT_EQ(t.samples(), 2);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 0), 4.0);
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[1].z(), 1.0);
+  const ImuTable single = parse_apdm("Time,A/Gyroscope/X,A/Gyroscope/Y,A/Gyroscope/Z,\n0,1,2,3\n", "s.csv");
+  EXPECT_DOUBLE_EQ(single.gyr_rad_s(0, 2), 3.0);
+}
+
 // ---- found by adversarial review (redteam-imu): each failed before its fix ------------------------------------
 
 TEST(Apdm, ATimeStepOfSeveralPeriodsIsDroppedSamplesNotAShift) {

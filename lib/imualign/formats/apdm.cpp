@@ -215,7 +215,14 @@ Header read_header(text::LineReader& reader, const std::string& file) {
     const long line3 = line.number;
     const std::vector<std::string> row3 = trimmed_fields(line.text, h.delimiter, file, line.number);
     h.last_line = line3;
-    h.columns = std::max({row1.size(), row2.size(), row3.size()});
+    // A delimiter at the end of every line (as spreadsheet tools write) adds an empty column to all three rows: the
+    // table ends at its last named cell.
+    const auto named_width = [](const std::vector<std::string>& r) {
+      std::size_t n = r.size();
+      while (n > 0 && r[n - 1].empty()) --n;
+      return n;
+    };
+    h.columns = std::max({named_width(row1), named_width(row2), named_width(row3)});
     const auto cell = [&](const std::vector<std::string>& r, std::size_t c) -> std::string_view {
       return c < r.size() ? std::string_view(r[c]) : std::string_view();
     };
@@ -281,6 +288,7 @@ Header read_header(text::LineReader& reader, const std::string& file) {
     h.form = "single-row header";
     h.last_line = line1;
     h.columns = row1.size();
+    while (h.columns > 0 && row1[h.columns - 1].empty()) --h.columns;  // a delimiter at the end of the line
     FirstUse first_use;
     for (std::size_t c = 0; c < row1.size(); ++c) {
       const auto [name, unit] = name_and_unit(row1[c]);
