@@ -297,6 +297,27 @@ TEST(Trc, WhitespaceSeparatedFile) {
   EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
 }
 
+TEST(Trc, AMarkerNameWithABlankInAFileWithoutTabsIsRefused) {
+  // "R Knee" split at its blank gave three names for two markers: "R" took R Knee's coordinates, "Knee" LKNE's,
+  // and LKNE became an empty marker, with only a NumMarkers warning.
+  const std::string tail =
+      "X1 Y1 Z1 X2 Y2 Z2\n"
+      "1 0.0 1 2 3 4 5 6\n";
+  const std::string head =
+      "PathFileType 4 (X/Y/Z) x.trc\n"
+      "DataRate CameraRate NumFrames NumMarkers Units\n"
+      "120 120 1 2 mm\n";
+  EXPECT_INPUT_ERROR(parse_trc(head + "Frame# Time R Knee LKNE\n" + tail, "a.trc"), "a.trc", 4,
+                     "3 marker names on this line but line 5 numbers coordinates for 2 markers");
+  // With tabs the same name is one name.
+  const MarkerTable t = parse_trc(
+      "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n120\t120\t1\t2\tmm\n"
+      "Frame#\tTime\tR Knee\t\t\tLKNE\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n1\t0.0\t1\t2\t3\t4\t5\t6\n",
+      "a.trc");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"R Knee", "LKNE"}));
+  EXPECT_NEAR(t.positions_m[1](0, 0), 0.004, kExact);
+}
+
 TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {
   const MarkerTable t = parse_trc(std::string("PathFileType\t4\t(X/Y/Z)\tx.trc\n"
                                       "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"

@@ -181,6 +181,29 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     if (!t.empty() && t.front() != 'X' && t.front() != 'x')
       throw InputError(file, line.number,
                        fmt::format("expected the X1 Y1 Z1 coordinate line, found '{}'", text::escaped(t)));
+    // Without tabs the names are split at blanks, so a name that holds one ("R Knee") becomes two and every later
+    // name lands on the wrong coordinates. Line 5 numbers the markers (X1 .. Zk): more names than that is refused.
+    if (names_delimiter == text::Delimiter::whitespace) {
+      text::split_fields(t, text::Delimiter::whitespace, fields, file, line.number);
+      long coordinate_markers = 0;
+      bool all_coordinates = !fields.empty();
+      for (const auto f : fields) {
+        const char axis = f.empty() ? '\0' : static_cast<char>(std::toupper(static_cast<unsigned char>(f[0])));
+        const text::NumberParse k = f.size() > 1 ? text::try_parse_number(f.substr(1)) : text::NumberParse{};
+        if ((axis != 'X' && axis != 'Y' && axis != 'Z') || !k.ok || !(k.value >= 1) || k.value != std::floor(k.value) ||
+            k.value > 1e9) {
+          all_coordinates = false;
+          break;
+        }
+        coordinate_markers = std::max(coordinate_markers, static_cast<long>(k.value));
+      }
+      if (all_coordinates && static_cast<long>(named) > coordinate_markers)
+        throw InputError(file, names_line,
+                         fmt::format("{} marker names on this line but line {} numbers coordinates for {} markers "
+                                     "(X1 .. Z{}): in a file without tabs, names are split at blanks, so a name "
+                                     "holding a blank cannot be told apart (write the file tab-separated)",
+                                     named, line.number, coordinate_markers, coordinate_markers));
+    }
   }
 
   // Data rows.
