@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "input_error_matchers.h"
+#include "support/utf16.h"
 
 namespace imualign::text {
 namespace {
@@ -51,6 +52,28 @@ TEST(TextLines, RejectsInvalidUtf8WithLineAndEscapedBytes) {
   EXPECT_INPUT_ERROR(overlong.next(line), "f.txt", 1, "invalid UTF-8");
   LineReader fine("\xC2\xB5T \xE2\x82\xAC \xF0\x9F\x98\x80", "f.txt");  // µT, euro sign, emoji
   EXPECT_TRUE(fine.next(line));
+}
+
+TEST(TextLines, Utf16WithOrWithoutByteOrderMarkIsReadAsUtf8) {
+  // UTF-16 was read as Latin-1: every other byte a NUL, so no reader found its header.
+  const std::string utf8 = "Frame#\tTime\tKn\xC3\xB6" "chel\r\n1\t0.5\n";
+  for (const bool big_endian : {false, true})
+    for (const bool bom : {true, false}) {
+      std::string storage;
+      bool latin1 = true;
+      const std::string utf16 = testing::to_utf16(utf8, big_endian, bom);
+      EXPECT_EQ(utf8_text(utf16, storage, latin1, "f.txt"), utf8) << big_endian << bom;
+      EXPECT_FALSE(latin1);
+    }
+  std::string storage;
+  bool latin1 = false;
+  EXPECT_EQ(utf8_text(utf8, storage, latin1, "f.txt"), utf8);  // UTF-8 as it is
+  // A surrogate pair (U+1F600) and the damaged forms.
+  EXPECT_EQ(utf16_to_utf8(std::string("\x3D\xD8\x00\xDE", 4), Utf16::little_endian, "f.txt"), "\xF0\x9F\x98\x80");
+  EXPECT_INPUT_ERROR(utf8_text(testing::to_utf16("a\nb\n") + "\x3D\xD8" + "c", storage, latin1, "f.txt"), "f.txt", 3,
+                     "unpaired surrogate 0xD83D");
+  EXPECT_INPUT_ERROR(utf8_text(testing::to_utf16("a\nb") + "x", storage, latin1, "f.txt"), "f.txt", 2,
+                     "odd number of bytes");
 }
 
 TEST(TextLines, CapsLineLength) {

@@ -14,6 +14,7 @@
 #include "imualign/formats/text_lines.h"
 #include "input_error_matchers.h"
 #include "support/real_data.h"
+#include "support/utf16.h"
 
 namespace imualign {
 namespace {
@@ -401,6 +402,31 @@ TEST(XsensDot, ADotCsvIsDetectedAsXsens) {
   }
   std::ofstream(dir / "study.csv") << "time_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n";
   EXPECT_EQ(detect_format(dir / "study.csv", "study.csv"), "csv");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Xsens, AUtf16ExportIsReadAsItsUtf8Text) {
+  // Re-saved as "Unicode text" on Windows: refused before with "no column header line", its bytes read as Latin-1.
+  const std::string utf8 = old_header() + "PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\r\n7\t0.5\t-0.25\t9.81\r\n";
+  const ImuTable t = parse_xsens(testing::to_utf16(utf8), "x.txt");
+  ASSERT_EQ(t.samples(), 1);
+  EXPECT_DOUBLE_EQ(t.acc_m_s2(0, 2), 9.81);
+  EXPECT_EQ(t.first_sample_counter, 7);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Xsens, AnMtManagerExportSavedAsCsvOrInUtf16IsDetected) {
+  // A .csv starting with the MT Manager "//" header was taken for the study CSV; a UTF-16 one for the study CSV too.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "imualign-mt-detect";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "mt.csv";
+  std::ofstream(file, std::ios::binary) << "// General information:\n//  MT Manager version: 2022.2.0\n";
+  EXPECT_EQ(detect_format(file, "mt.csv"), "xsens");
+  std::ofstream(file, std::ios::binary) << testing::to_utf16("PacketCounter,SampleTimeFine,Acc_X\r\n1,2,3\r\n");
+  EXPECT_EQ(detect_format(file, "mt.csv"), "xsens");
+  std::ofstream(file, std::ios::binary) << testing::to_utf16("Format=7,5718,,,Lumbar\r\nTime,Accelerometer\r\n");
+  EXPECT_EQ(detect_format(file, "mt.csv"), "apdm");
   std::filesystem::remove_all(dir);
 }
 

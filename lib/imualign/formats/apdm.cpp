@@ -362,7 +362,7 @@ std::vector<std::string> sensor_names(const Header& h) {
 std::vector<std::string> apdm_sensors(std::string_view text, const std::string& display_name) {
   std::string utf8_storage;
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   text::LineReader reader(text, display_name);
   return sensor_names(read_header(reader, display_name));
 }
@@ -370,7 +370,7 @@ std::vector<std::string> apdm_sensors(std::string_view text, const std::string& 
 ImuTable parse_apdm(std::string_view text, const std::string& display_name, const ApdmOptions& options) {
   std::string utf8_storage;  // the text re-encoded when it is not UTF-8
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   const std::string& file = display_name;
   text::LineReader reader(text, file);
   const Header h = read_header(reader, file);

@@ -9,6 +9,7 @@
 #include "imualign/core/file_read.h"
 #include "imualign/formats/apdm.h"
 #include "imualign/formats/c3d.h"
+#include "imualign/formats/text_lines.h"
 #include "imualign/formats/sto.h"
 #include "imualign/formats/trc.h"
 #include "imualign/formats/xsens.h"
@@ -92,7 +93,16 @@ std::string detect_format(const std::filesystem::path& path, const std::string& 
   if (ext == ".csv") {
     // An APDM export announces itself in its first line; anything else is the study format's CSV.
     // The first 64 KiB hold the first line of any APDM export (its sensor labels); the file is read whole later.
-    const std::string text = read_text_head(path, display_name, std::size_t{1} << 16);
+    std::string text = read_text_head(path, display_name, std::size_t{1} << 16);
+    if (const text::Utf16 order = text::utf16_byte_order(text); order != text::Utf16::none) {
+      // UTF-16: its first line (cut at the first line feed code unit, so that the head never ends inside a
+      // character) as UTF-8.
+      std::size_t end = 0;
+      while (end + 1 < text.size() && !(order == text::Utf16::little_endian ? text[end] == '\n' && text[end + 1] == 0
+                                                                              : text[end] == 0 && text[end + 1] == '\n'))
+        end += 2;
+      text = text::utf16_to_utf8(std::string_view(text).substr(0, end), order, display_name);
+    }
     std::string_view first(text);
     if (first.substr(0, 3) == "\xEF\xBB\xBF") first.remove_prefix(3);
     first = first.substr(0, first.find('\n'));
@@ -102,7 +112,9 @@ std::string detect_format(const std::filesystem::path& path, const std::string& 
         first.find("Gyroscope") != std::string_view::npos)
       return "apdm";
     // An Xsens DOT export starts with "sep=," (or, without its preamble, with PacketCounter,SampleTimeFine,...).
-    if (first.substr(0, 4) == "sep=" || first.substr(0, 13) == "PacketCounter") return "xsens";
+    // An MT Manager export saved as .csv starts with its "// General information:" or "// Start Time:" header.
+    if (first.substr(0, 4) == "sep=" || first.substr(0, 13) == "PacketCounter" || first.substr(0, 2) == "//")
+      return "xsens";
     return "csv";
   }
   for (const Entry& e : registry())

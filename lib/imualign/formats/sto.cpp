@@ -42,7 +42,7 @@ int StoTable::column(std::string_view label) const {
 StoTable parse_sto(std::string_view text, const std::string& display_name) {
   std::string utf8_storage;  // the text re-encoded when it is not UTF-8
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   const std::string& file = display_name;
   StoTable table;
   table.source = file;

@@ -55,7 +55,70 @@ LineReader::LineReader(std::string_view text, std::string file) : text_(text), f
   if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
 }
 
-std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted) {
+Utf16 utf16_byte_order(std::string_view text) {
+  if (text.size() < 2) return Utf16::none;
+  const auto b0 = static_cast<unsigned char>(text[0]), b1 = static_cast<unsigned char>(text[1]);
+  if (b0 == 0xFF && b1 == 0xFE) return Utf16::little_endian;
+  if (b0 == 0xFE && b1 == 0xFF) return Utf16::big_endian;
+  if (b0 != 0 && b0 < 0x80 && b1 == 0) return Utf16::little_endian;
+  if (b0 == 0 && b1 != 0 && b1 < 0x80) return Utf16::big_endian;
+  return Utf16::none;
+}
+
+std::string utf16_to_utf8(std::string_view text, Utf16 order, const std::string& file) {
+  const auto unit = [&](std::size_t i) {
+    const auto a = static_cast<unsigned char>(text[i]), b = static_cast<unsigned char>(text[i + 1]);
+    return order == Utf16::little_endian ? static_cast<unsigned>(a | (b << 8)) : static_cast<unsigned>((a << 8) | b);
+  };
+  std::string out;
+  out.reserve(text.size() / 2);
+  long line = 1;
+  std::size_t i = 0;
+  if (text.size() >= 2 && unit(0) == 0xFEFF) i = 2;
+  for (; i + 1 < text.size(); i += 2) {
+    unsigned cp = unit(i);
+    if (cp >= 0xD800 && cp <= 0xDBFF) {
+      const unsigned low = i + 3 < text.size() ? unit(i + 2) : 0;
+      if (low < 0xDC00 || low > 0xDFFF)
+        throw InputError(file, line,
+                         fmt::format("UTF-16 file: unpaired surrogate 0x{:04X} at byte {} (a damaged file?)", cp, i));
+      cp = 0x10000 + ((cp - 0xD800) << 10) + (low - 0xDC00);
+      i += 2;
+    } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
+      throw InputError(file, line,
+                       fmt::format("UTF-16 file: unpaired surrogate 0x{:04X} at byte {} (a damaged file?)", cp, i));
+    }
+    if (cp == '\n') ++line;
+    if (cp < 0x80) {
+      out += static_cast<char>(cp);
+    } else if (cp < 0x800) {
+      out += static_cast<char>(0xC0 | (cp >> 6));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+      out += static_cast<char>(0xE0 | (cp >> 12));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else {
+      out += static_cast<char>(0xF0 | (cp >> 18));
+      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    }
+  }
+  if (text.size() % 2 != 0)
+    throw InputError(file, line,
+                     fmt::format("UTF-16 file with an odd number of bytes ({}): it ends inside a character "
+                                 "(truncated?)",
+                                 text.size()));
+  return out;
+}
+
+std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted, const std::string& file) {
+  converted = false;
+  if (const Utf16 order = utf16_byte_order(text); order != Utf16::none) {
+    storage = utf16_to_utf8(text, order, file);
+    return storage;
+  }
   converted = find_invalid_utf8(text) != std::string_view::npos;
   if (!converted) return text;
   storage = latin1_to_utf8(text);

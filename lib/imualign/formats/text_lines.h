@@ -24,11 +24,20 @@ struct Line {
   long number = 0;        ///< 1-based line number in the file
 };
 
-/// The text of a file as UTF-8: `text` itself when it is valid UTF-8, else its bytes read as ISO 8859-1 (Latin-1,
-/// the code page of the Windows exports of the field) re-encoded into `storage`, and `converted` set (the reader
-/// then warns with kNotUtf8Warning). Numbers are ASCII either way; only names and comments change.
-std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted);
+/// The text of a file as UTF-8: `text` itself when it is valid UTF-8; UTF-16 (see utf16_byte_order) transcoded into
+/// `storage`; else its bytes read as ISO 8859-1 (Latin-1, the code page of the Windows exports of the field)
+/// re-encoded into `storage`, and `converted` set (the reader then warns with kNotUtf8Warning). Numbers are ASCII
+/// either way; only names and comments change. Throws InputError(file, line) on UTF-16 that is cut inside a
+/// character or holds an unpaired surrogate.
+std::string_view utf8_text(std::string_view text, std::string& storage, bool& converted, const std::string& file);
 inline constexpr const char* kNotUtf8Warning = "the file is not UTF-8: its names were read as ISO 8859-1 (Latin-1)";
+
+enum class Utf16 { none, little_endian, big_endian };
+/// UTF-16 as Windows tools write it ("Unicode text" in Excel, PowerShell redirection): a byte-order mark FF FE or
+/// FE FF, or none and an ASCII first character, whose other byte is then NUL ("P\0a\0..." or "\0P\0a...").
+Utf16 utf16_byte_order(std::string_view text);
+/// UTF-16 text (without or with its byte-order mark) as UTF-8. Throws InputError(file, line) as utf8_text.
+std::string utf16_to_utf8(std::string_view text, Utf16 order, const std::string& file);
 
 /// Iterates over the lines of `text`; checks each line's length and UTF-8 validity as it is reached.
 class LineReader {

@@ -59,7 +59,7 @@ double printed_resolution(std::string_view number) {
 MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   std::string utf8_storage;  // the text re-encoded when it is not UTF-8
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   const std::string& file = display_name;
   MarkerTable table;
   table.source = file;

@@ -179,7 +179,7 @@ void XsensOptions::validate() const {
 ImuTable parse_xsens(std::string_view text, const std::string& display_name, const XsensOptions& options) {
   std::string utf8_storage;  // the text re-encoded when it is not UTF-8
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   options.validate();
   const std::string& file = display_name;
   ImuTable table;
