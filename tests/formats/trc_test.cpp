@@ -318,6 +318,26 @@ TEST(Trc, AMarkerNameWithABlankInAFileWithoutTabsIsRefused) {
   EXPECT_NEAR(t.positions_m[1](0, 0), 0.004, kExact);
 }
 
+TEST(Trc, CommaSeparatedFile) {
+  // Saved from a spreadsheet: every line comma-separated, empty cells as ",,". Refused before as "not a TRC file".
+  const MarkerTable t = parse_trc(
+      "PathFileType,4,(X/Y/Z),x.trc\r\n"
+      "DataRate,CameraRate,NumFrames,NumMarkers,Units\r\n"
+      "100,100,2,2,mm\r\n"
+      "Frame#,Time,LKNE,,,RKNE,,\r\n"
+      ",,X1,Y1,Z1,X2,Y2,Z2\r\n"
+      ",,,,,,,\r\n"
+      "1,0.00,1,2,3,4,5,6\r\n"
+      "2,0.01,1,2,3,,,\r\n",
+      "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"LKNE", "RKNE"}));
+  EXPECT_NEAR(t.positions_m[1](0, 2), 0.006, kExact);
+  EXPECT_NEAR(t.time_s[1], 0.01, kExact);
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
+  EXPECT_TRUE(t.warnings.empty());
+}
+
 TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {
   const MarkerTable t = parse_trc(std::string("PathFileType\t4\t(X/Y/Z)\tx.trc\n"
                                       "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"

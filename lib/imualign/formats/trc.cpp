@@ -27,8 +27,11 @@ constexpr double kMaxGapCellsBeyondText = 4e6;
 
 using text::iequals;
 
-text::Delimiter line_delimiter(std::string_view line) {
-  return line.find('\t') != std::string_view::npos ? text::Delimiter::tab : text::Delimiter::whitespace;
+/// A line's delimiter: tab when it has one; else comma in a comma-separated file (line 1 "PathFileType,4,..."), else
+/// runs of blanks.
+text::Delimiter line_delimiter(std::string_view line, bool comma_file) {
+  if (line.find('\t') != std::string_view::npos) return text::Delimiter::tab;
+  return comma_file ? text::Delimiter::comma : text::Delimiter::whitespace;
 }
 
 /// Metres per file unit, or nullopt for a unit this reader does not know.
@@ -75,7 +78,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
 
   // Line 1: "PathFileType<TAB>4<TAB>(X/Y/Z)<TAB>path".
   next_header_line("PathFileType");
-  text::split_fields(line.text, text::Delimiter::whitespace, fields, file, line.number);
+  // Spreadsheet tools and some scripts write the whole file comma-separated (empty cells as ",,").
+  const std::string_view line1 = text::trim(line.text);
+  const bool comma_file = line1.find('\t') == std::string_view::npos && line1.size() > 13 &&
+                          iequals(line1.substr(0, 13), "PathFileType,");
+  if (comma_file) table.info.emplace_back("delimiter", "comma");
+  text::split_fields(line.text, comma_file ? text::Delimiter::comma : text::Delimiter::whitespace, fields, file,
+                     line.number);
   if (fields.empty() || !iequals(fields[0], "PathFileType"))
     throw InputError(file, line.number,
                      fmt::format("not a TRC file: expected 'PathFileType' first, found '{}'",
@@ -86,13 +95,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Lines 2-3: keys and values.
   next_header_line("header key");
   const long key_line = line.number;
-  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
   std::vector<std::string> keys;
   for (const auto f : fields) keys.emplace_back(text::trim(f));
   while (!keys.empty() && keys.back().empty()) keys.pop_back();
   next_header_line("header value");
   const long value_line = line.number;
-  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
   std::vector<std::string_view> values;
   for (const auto f : fields) values.push_back(text::trim(f));
   while (!values.empty() && values.back().empty()) values.pop_back();
@@ -133,7 +142,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Line 4: "Frame#<TAB>Time<TAB>name<TAB><TAB><TAB>name...": a name every third column.
   next_header_line("marker name");
   const long names_line = line.number;
-  const text::Delimiter names_delimiter = line_delimiter(line.text);
+  const text::Delimiter names_delimiter = line_delimiter(line.text, comma_file);
   text::split_fields(line.text, names_delimiter, fields, file, line.number);
   std::vector<std::string_view> cells;
   for (const auto f : fields) cells.push_back(text::trim(f));
@@ -145,7 +154,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   const bool consecutive_names =
       cells.size() > 3 && std::all_of(cells.begin() + 2, cells.end(), [](std::string_view c) { return !c.empty(); });
   if (consecutive_names) table.info.emplace_back("marker-name line", "one name per column");
-  if (names_delimiter == text::Delimiter::tab && !consecutive_names) {
+  if (names_delimiter != text::Delimiter::whitespace && !consecutive_names) {
     for (std::size_t c = 2; c < cells.size(); ++c) {
       const bool name_column = (c - 2) % 3 == 0;
       if (name_column && cells[c].empty())
@@ -177,7 +186,8 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Line 5: "<TAB><TAB>X1<TAB>Y1<TAB>Z1...".
   next_header_line("X1/Y1/Z1");
   {
-    const std::string_view t = text::trim(line.text);
+    std::string_view t = text::trim(line.text);
+    while (comma_file && !t.empty() && (t.front() == ',' || text::is_blank(t.front()))) t.remove_prefix(1);
     if (!t.empty() && t.front() != 'X' && t.front() != 'x')
       throw InputError(file, line.number,
                        fmt::format("expected the X1 Y1 Z1 coordinate line, found '{}'", text::escaped(t)));
@@ -221,7 +231,9 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   std::string_view last_time_field;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
-    text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+    text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
+    if (std::all_of(fields.begin(), fields.end(), [](std::string_view f) { return text::is_blank_line(f); }))
+      continue;  // ",,,,": a blank line as a spreadsheet saves it
     if (fields.size() < 2)
       throw InputError(file, line.number, "data row without Time: expected Frame#, Time and coordinates");
     const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false);
