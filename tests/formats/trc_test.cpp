@@ -173,7 +173,8 @@ TEST(TrcBad, MoreCoordinatesThanMarkers) {
                      "7 coordinate fields for 2 markers (2 named on line 4, NumMarkers 2)");
 }
 TEST(TrcBad, GarbageCoordinateAndALatin1ByteInANumber) {
-  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5'");
+  // One comma is a decimal comma (DecimalCommasInATabSeparatedFile); two are no number.
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5,5'");
   // Not UTF-8: read as Latin-1, where "6\xC3" is "6" and A-tilde, not a number.
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\xC3\n", "b.trc"), "b.trc", 7, "expected a number");
 }
@@ -336,6 +337,21 @@ TEST(Trc, CommaSeparatedFile) {
   EXPECT_NEAR(t.time_s[1], 0.01, kExact);
   EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
   EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Trc, DecimalCommasInATabSeparatedFile) {
+  // Re-saved by a spreadsheet in a comma-decimal locale; refused before ("expected a number, found '12,5'").
+  const MarkerTable t = parse_trc(header("mm", "2", "100,0") +
+                                      "1\t0,00\t12,5\t-3,25\t1000\t4\t5\t6\n"
+                                      "2\t0,01\t12,5\t-3,25\t1000\t4\t5\t6\n",
+                                  "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_NEAR(t.positions_m[0](0, 0), 0.0125, kExact);
+  EXPECT_NEAR(t.positions_m[0](1, 1), -0.00325, kExact);
+  EXPECT_NEAR(t.time_s[1], 0.01, kExact);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1,2,3\t4\t5\t6\t7\t8\n", "b.trc"), "b.trc", 7,
+                     "column 'R.Knee': expected a number, found '1,2,3'");
 }
 
 TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {

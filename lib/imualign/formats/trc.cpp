@@ -83,6 +83,9 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   const bool comma_file = line1.find('\t') == std::string_view::npos && line1.size() > 13 &&
                           iequals(line1.substr(0, 13), "PathFileType,");
   if (comma_file) table.info.emplace_back("delimiter", "comma");
+  // In a tab- or blank-separated file a comma separates no fields: "12,5" is 12.5 (a comma-decimal locale's
+  // spreadsheet saved it), as in the Xsens and APDM readers.
+  const bool decimal_comma = !comma_file;
   text::split_fields(line.text, comma_file ? text::Delimiter::comma : text::Delimiter::whitespace, fields, file,
                      line.number);
   if (fields.empty() || !iequals(fields[0], "PathFileType"))
@@ -115,13 +118,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
                      fmt::format("header key '{}' missing (keys found: {})", key, text::join_names(keys)));
   };
   const auto positive_number = [&](const char* key) {
-    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    const double v = text::parse_number(value_of(key), file, value_line, key, false, decimal_comma);
     if (!(v > 0.0))
       throw InputError(file, value_line, fmt::format("column '{}': expected a positive number, found {}", key, v));
     return v;
   };
   const auto count = [&](const char* key) {
-    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    const double v = text::parse_number(value_of(key), file, value_line, key, false, decimal_comma);
     if (v < 0 || v != std::floor(v) || v > 1e12)
       throw InputError(file, value_line, fmt::format("column '{}': expected a whole count, found {}", key, v));
     return static_cast<long>(v);
@@ -236,12 +239,12 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       continue;  // ",,,,": a blank line as a spreadsheet saves it
     if (fields.size() < 2)
       throw InputError(file, line.number, "data row without Time: expected Frame#, Time and coordinates");
-    const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false);
+    const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false, decimal_comma);
     if (frame != std::floor(frame) || std::abs(frame) > 1e12)
       throw InputError(
           file, line.number,
           fmt::format("column 'Frame#': expected a whole number, found '{}'", text::escaped(text::trim(fields[0]))));
-    const double t = text::parse_number(fields[1], file, line.number, "Time", false);
+    const double t = text::parse_number(fields[1], file, line.number, "Time", false, decimal_comma);
     last_time_field = text::trim(fields[1]);
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
@@ -295,7 +298,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       bool gap = false;
       for (std::size_t a = 0; a < 3; ++a) {
         const std::size_t c = 2 + 3 * m + a;
-        p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true) : kNaN;
+        p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true, decimal_comma) : kNaN;
         gap |= std::isnan(p[a]);
       }
       if (!gap && !(std::abs(p[0] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
