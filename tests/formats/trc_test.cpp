@@ -173,7 +173,8 @@ TEST(TrcBad, MoreCoordinatesThanMarkers) {
                      "7 coordinate fields for 2 markers (2 named on line 4, NumMarkers 2)");
 }
 TEST(TrcBad, GarbageCoordinateAndALatin1ByteInANumber) {
-  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5'");
+  // One comma is a decimal comma (DecimalCommasInATabSeparatedFile); two are no number.
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5,5,5\t6\n", "b.trc"), "b.trc", 7, "'5,5,5'");
   // Not UTF-8: read as Latin-1, where "6\xC3" is "6" and A-tilde, not a number.
   EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1\t2\t3\t4\t5\t6\xC3\n", "b.trc"), "b.trc", 7, "expected a number");
 }
@@ -295,6 +296,62 @@ TEST(Trc, WhitespaceSeparatedFile) {
   EXPECT_EQ(t.labels, (std::vector<std::string>{"LKNE", "RKNE"}));
   EXPECT_NEAR(t.positions_m[1](0, 2), 0.06, kExact);
   EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
+}
+
+TEST(Trc, AMarkerNameWithABlankInAFileWithoutTabsIsRefused) {
+  // "R Knee" split at its blank gave three names for two markers: "R" took R Knee's coordinates, "Knee" LKNE's,
+  // and LKNE became an empty marker, with only a NumMarkers warning.
+  const std::string tail =
+      "X1 Y1 Z1 X2 Y2 Z2\n"
+      "1 0.0 1 2 3 4 5 6\n";
+  const std::string head =
+      "PathFileType 4 (X/Y/Z) x.trc\n"
+      "DataRate CameraRate NumFrames NumMarkers Units\n"
+      "120 120 1 2 mm\n";
+  EXPECT_INPUT_ERROR(parse_trc(head + "Frame# Time R Knee LKNE\n" + tail, "a.trc"), "a.trc", 4,
+                     "3 marker names on this line but line 5 numbers coordinates for 2 markers");
+  // With tabs the same name is one name.
+  const MarkerTable t = parse_trc(
+      "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n120\t120\t1\t2\tmm\n"
+      "Frame#\tTime\tR Knee\t\t\tLKNE\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n1\t0.0\t1\t2\t3\t4\t5\t6\n",
+      "a.trc");
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"R Knee", "LKNE"}));
+  EXPECT_NEAR(t.positions_m[1](0, 0), 0.004, kExact);
+}
+
+TEST(Trc, CommaSeparatedFile) {
+  // Saved from a spreadsheet: every line comma-separated, empty cells as ",,". Refused before as "not a TRC file".
+  const MarkerTable t = parse_trc(
+      "PathFileType,4,(X/Y/Z),x.trc\r\n"
+      "DataRate,CameraRate,NumFrames,NumMarkers,Units\r\n"
+      "100,100,2,2,mm\r\n"
+      "Frame#,Time,LKNE,,,RKNE,,\r\n"
+      ",,X1,Y1,Z1,X2,Y2,Z2\r\n"
+      ",,,,,,,\r\n"
+      "1,0.00,1,2,3,4,5,6\r\n"
+      "2,0.01,1,2,3,,,\r\n",
+      "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_EQ(t.labels, (std::vector<std::string>{"LKNE", "RKNE"}));
+  EXPECT_NEAR(t.positions_m[1](0, 2), 0.006, kExact);
+  EXPECT_NEAR(t.time_s[1], 0.01, kExact);
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{0, 1}));
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(Trc, DecimalCommasInATabSeparatedFile) {
+  // Re-saved by a spreadsheet in a comma-decimal locale; refused before ("expected a number, found '12,5'").
+  const MarkerTable t = parse_trc(header("mm", "2", "100,0") +
+                                      "1\t0,00\t12,5\t-3,25\t1000\t4\t5\t6\n"
+                                      "2\t0,01\t12,5\t-3,25\t1000\t4\t5\t6\n",
+                                  "a.trc");
+  ASSERT_EQ(t.frames(), 2);
+  EXPECT_NEAR(t.positions_m[0](0, 0), 0.0125, kExact);
+  EXPECT_NEAR(t.positions_m[0](1, 1), -0.00325, kExact);
+  EXPECT_NEAR(t.time_s[1], 0.01, kExact);
+  EXPECT_DOUBLE_EQ(t.rate_hz, 100.0);
+  EXPECT_INPUT_ERROR(parse_trc(header() + "1\t0\t1,2,3\t4\t5\t6\t7\t8\n", "b.trc"), "b.trc", 7,
+                     "column 'R.Knee': expected a number, found '1,2,3'");
 }
 
 TEST(Trc, MissingMarkersAsEmptyFieldsMidRowAndAbsentAtRowEnd) {

@@ -27,8 +27,11 @@ constexpr double kMaxGapCellsBeyondText = 4e6;
 
 using text::iequals;
 
-text::Delimiter line_delimiter(std::string_view line) {
-  return line.find('\t') != std::string_view::npos ? text::Delimiter::tab : text::Delimiter::whitespace;
+/// A line's delimiter: tab when it has one; else comma in a comma-separated file (line 1 "PathFileType,4,..."), else
+/// runs of blanks.
+text::Delimiter line_delimiter(std::string_view line, bool comma_file) {
+  if (line.find('\t') != std::string_view::npos) return text::Delimiter::tab;
+  return comma_file ? text::Delimiter::comma : text::Delimiter::whitespace;
 }
 
 /// Metres per file unit, or nullopt for a unit this reader does not know.
@@ -59,7 +62,7 @@ double printed_resolution(std::string_view number) {
 MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   std::string utf8_storage;  // the text re-encoded when it is not UTF-8
   bool not_utf8 = false;
-  text = text::utf8_text(text, utf8_storage, not_utf8);
+  text = text::utf8_text(text, utf8_storage, not_utf8, display_name);
   const std::string& file = display_name;
   MarkerTable table;
   table.source = file;
@@ -75,7 +78,16 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
 
   // Line 1: "PathFileType<TAB>4<TAB>(X/Y/Z)<TAB>path".
   next_header_line("PathFileType");
-  text::split_fields(line.text, text::Delimiter::whitespace, fields, file, line.number);
+  // Spreadsheet tools and some scripts write the whole file comma-separated (empty cells as ",,").
+  const std::string_view line1 = text::trim(line.text);
+  const bool comma_file = line1.find('\t') == std::string_view::npos && line1.size() > 13 &&
+                          iequals(line1.substr(0, 13), "PathFileType,");
+  if (comma_file) table.info.emplace_back("delimiter", "comma");
+  // In a tab- or blank-separated file a comma separates no fields: "12,5" is 12.5 (a comma-decimal locale's
+  // spreadsheet saved it), as in the Xsens and APDM readers.
+  const bool decimal_comma = !comma_file;
+  text::split_fields(line.text, comma_file ? text::Delimiter::comma : text::Delimiter::whitespace, fields, file,
+                     line.number);
   if (fields.empty() || !iequals(fields[0], "PathFileType"))
     throw InputError(file, line.number,
                      fmt::format("not a TRC file: expected 'PathFileType' first, found '{}'",
@@ -86,13 +98,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Lines 2-3: keys and values.
   next_header_line("header key");
   const long key_line = line.number;
-  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
   std::vector<std::string> keys;
   for (const auto f : fields) keys.emplace_back(text::trim(f));
   while (!keys.empty() && keys.back().empty()) keys.pop_back();
   next_header_line("header value");
   const long value_line = line.number;
-  text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+  text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
   std::vector<std::string_view> values;
   for (const auto f : fields) values.push_back(text::trim(f));
   while (!values.empty() && values.back().empty()) values.pop_back();
@@ -106,13 +118,13 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
                      fmt::format("header key '{}' missing (keys found: {})", key, text::join_names(keys)));
   };
   const auto positive_number = [&](const char* key) {
-    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    const double v = text::parse_number(value_of(key), file, value_line, key, false, decimal_comma);
     if (!(v > 0.0))
       throw InputError(file, value_line, fmt::format("column '{}': expected a positive number, found {}", key, v));
     return v;
   };
   const auto count = [&](const char* key) {
-    const double v = text::parse_number(value_of(key), file, value_line, key, false);
+    const double v = text::parse_number(value_of(key), file, value_line, key, false, decimal_comma);
     if (v < 0 || v != std::floor(v) || v > 1e12)
       throw InputError(file, value_line, fmt::format("column '{}': expected a whole count, found {}", key, v));
     return static_cast<long>(v);
@@ -133,7 +145,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Line 4: "Frame#<TAB>Time<TAB>name<TAB><TAB><TAB>name...": a name every third column.
   next_header_line("marker name");
   const long names_line = line.number;
-  const text::Delimiter names_delimiter = line_delimiter(line.text);
+  const text::Delimiter names_delimiter = line_delimiter(line.text, comma_file);
   text::split_fields(line.text, names_delimiter, fields, file, line.number);
   std::vector<std::string_view> cells;
   for (const auto f : fields) cells.push_back(text::trim(f));
@@ -145,7 +157,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   const bool consecutive_names =
       cells.size() > 3 && std::all_of(cells.begin() + 2, cells.end(), [](std::string_view c) { return !c.empty(); });
   if (consecutive_names) table.info.emplace_back("marker-name line", "one name per column");
-  if (names_delimiter == text::Delimiter::tab && !consecutive_names) {
+  if (names_delimiter != text::Delimiter::whitespace && !consecutive_names) {
     for (std::size_t c = 2; c < cells.size(); ++c) {
       const bool name_column = (c - 2) % 3 == 0;
       if (name_column && cells[c].empty())
@@ -177,10 +189,34 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   // Line 5: "<TAB><TAB>X1<TAB>Y1<TAB>Z1...".
   next_header_line("X1/Y1/Z1");
   {
-    const std::string_view t = text::trim(line.text);
+    std::string_view t = text::trim(line.text);
+    while (comma_file && !t.empty() && (t.front() == ',' || text::is_blank(t.front()))) t.remove_prefix(1);
     if (!t.empty() && t.front() != 'X' && t.front() != 'x')
       throw InputError(file, line.number,
                        fmt::format("expected the X1 Y1 Z1 coordinate line, found '{}'", text::escaped(t)));
+    // Without tabs the names are split at blanks, so a name that holds one ("R Knee") becomes two and every later
+    // name lands on the wrong coordinates. Line 5 numbers the markers (X1 .. Zk): more names than that is refused.
+    if (names_delimiter == text::Delimiter::whitespace) {
+      text::split_fields(t, text::Delimiter::whitespace, fields, file, line.number);
+      long coordinate_markers = 0;
+      bool all_coordinates = !fields.empty();
+      for (const auto f : fields) {
+        const char axis = f.empty() ? '\0' : static_cast<char>(std::toupper(static_cast<unsigned char>(f[0])));
+        const text::NumberParse k = f.size() > 1 ? text::try_parse_number(f.substr(1)) : text::NumberParse{};
+        if ((axis != 'X' && axis != 'Y' && axis != 'Z') || !k.ok || !(k.value >= 1) || k.value != std::floor(k.value) ||
+            k.value > 1e9) {
+          all_coordinates = false;
+          break;
+        }
+        coordinate_markers = std::max(coordinate_markers, static_cast<long>(k.value));
+      }
+      if (all_coordinates && static_cast<long>(named) > coordinate_markers)
+        throw InputError(file, names_line,
+                         fmt::format("{} marker names on this line but line {} numbers coordinates for {} markers "
+                                     "(X1 .. Z{}): in a file without tabs, names are split at blanks, so a name "
+                                     "holding a blank cannot be told apart (write the file tab-separated)",
+                                     named, line.number, coordinate_markers, coordinate_markers));
+    }
   }
 
   // Data rows.
@@ -198,15 +234,17 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   std::string_view last_time_field;
   while (reader.next(line)) {
     if (text::is_blank_line(line.text)) continue;
-    text::split_fields(line.text, line_delimiter(line.text), fields, file, line.number);
+    text::split_fields(line.text, line_delimiter(line.text, comma_file), fields, file, line.number);
+    if (std::all_of(fields.begin(), fields.end(), [](std::string_view f) { return text::is_blank_line(f); }))
+      continue;  // ",,,,": a blank line as a spreadsheet saves it
     if (fields.size() < 2)
       throw InputError(file, line.number, "data row without Time: expected Frame#, Time and coordinates");
-    const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false);
+    const double frame = text::parse_number(fields[0], file, line.number, "Frame#", false, decimal_comma);
     if (frame != std::floor(frame) || std::abs(frame) > 1e12)
       throw InputError(
           file, line.number,
           fmt::format("column 'Frame#': expected a whole number, found '{}'", text::escaped(text::trim(fields[0]))));
-    const double t = text::parse_number(fields[1], file, line.number, "Time", false);
+    const double t = text::parse_number(fields[1], file, line.number, "Time", false, decimal_comma);
     last_time_field = text::trim(fields[1]);
     std::size_t last = fields.size();
     while (last > 2 && text::is_blank_line(fields[last - 1])) --last;
@@ -260,7 +298,7 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
       bool gap = false;
       for (std::size_t a = 0; a < 3; ++a) {
         const std::size_t c = 2 + 3 * m + a;
-        p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true) : kNaN;
+        p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true, decimal_comma) : kNaN;
         gap |= std::isnan(p[a]);
       }
       if (!gap && !(std::abs(p[0] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
