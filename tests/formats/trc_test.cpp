@@ -63,6 +63,24 @@ TEST(Trc, GapsFromBlanksNaNAndShortRows) {
   EXPECT_EQ(t.gap_frames, (std::vector<long>{2, 1}));
 }
 
+TEST(Trc, ExactlyZeroSamplesAreGapsCountedInAWarning) {
+  // Marker 1 written as 0, 0, 0 (an exporter's missing marker) in frames 1 and 3; one zero coordinate is a position.
+  const MarkerTable t = parse_trc(header() +
+                                      "1\t0\t0.000\t0.000\t0.000\t4\t5\t6\n"
+                                      "2\t0.01\t1\t0\t3\t0\t0\t6\n"
+                                      "3\t0.02\t-0\t0\t0\t4\t5\t6\n",
+                                  "a.trc");
+  EXPECT_TRUE(std::isnan(t.positions_m[0](0, 0)));
+  EXPECT_TRUE(std::isnan(t.positions_m[0](2, 1)));
+  EXPECT_NEAR(t.positions_m[0](1, 0), 1e-3, kExact);
+  EXPECT_EQ(t.positions_m[0](1, 1), 0.0);
+  EXPECT_NEAR(t.positions_m[1](1, 2), 6e-3, kExact);
+  EXPECT_EQ(t.gap_frames, (std::vector<long>{2, 0}));
+  ASSERT_EQ(t.warnings.size(), 1u);
+  EXPECT_EQ(t.warnings[0], "2 samples at exactly (0, 0, 0) are read as gaps (how some exporters write a missing "
+                           "marker); the first on line 7");
+}
+
 TEST(Trc, SpacesInHeaderAndPaddedValuesCrLf) {
   std::string text =
       "PathFileType  4\t(X/Y/Z) C:\\run\\x.trc\r\n"

@@ -229,6 +229,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
   bool frames_consecutive = true;
   bool frames_increasing = true;
   long implausible = 0, first_implausible_line = 0;
+  // Samples written as exactly (0, 0, 0): how some exporters write a missing marker (C3D marks its invalid samples
+  // the same way). A real marker sits at the lab origin to all printed digits of all three coordinates practically
+  // never, so they are gaps, counted in a warning.
+  long zero_samples = 0, first_zero_line = 0;
   std::vector<long> implausible_of;  // per marker, once one is found
   long skipped_frames = 0, first_skip_line = 0;
   std::string_view last_time_field;
@@ -300,6 +304,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
         const std::size_t c = 2 + 3 * m + a;
         p[a] = c < last ? text::parse_number(fields[c], file, line.number, table.labels[m], true, decimal_comma) : kNaN;
         gap |= std::isnan(p[a]);
+      }
+      if (!gap && p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0) {
+        gap = true;
+        if (zero_samples++ == 0) first_zero_line = line.number;
       }
       if (!gap && !(std::abs(p[0] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
                     std::abs(p[1] * *scale) <= kMaxPlausibleMarkerCoordinateM &&
@@ -386,6 +394,10 @@ MarkerTable parse_trc(std::string_view text, const std::string& display_name) {
     table.implausible_frames = implausible_of;
     table.first_implausible = fmt::format("line {}", first_implausible_line);
   }
+  if (zero_samples > 0)
+    table.warnings.push_back(fmt::format("{} samples at exactly (0, 0, 0) are read as gaps (how some exporters write a "
+                                         "missing marker); the first on line {}",
+                                         zero_samples, first_zero_line));
   if (implausible > 0)
     table.warnings.push_back(fmt::format("{} samples with a coordinate beyond {} m (implausible) are gaps; the first "
                                          "on line {}",
