@@ -25,6 +25,14 @@ TEST(Utf8, ValidTextHasNoInvalidByte) {
   EXPECT_EQ(find_invalid_utf8("\xF4\x8F\xBF\xBF"), npos);  // U+10FFFF, the last code point
 }
 
+TEST(Utf8, AppendEncodesOneToFourBytes) {
+  std::string out;
+  for (const char32_t cp : {U'A', U'\u00E9', U'\u20AC', U'\U0001F600', U'\U0010FFFF'}) append_utf8(out, cp);
+  EXPECT_EQ(out, "A\xC3\xA9\xE2\x82\xAC\xF0\x9F\x98\x80\xF4\x8F\xBF\xBF");
+  EXPECT_EQ(find_invalid_utf8(out), std::string::npos);
+  EXPECT_EQ(latin1_to_utf8("caf\xE9"), "caf\xC3\xA9");
+}
+
 TEST(Utf8, FindsTheFirstInvalidByte) {
   EXPECT_EQ(find_invalid_utf8("abc\xFF"), 3u);
   EXPECT_EQ(find_invalid_utf8("0123456789\x80"), 10u);   // lone continuation byte after the fast path

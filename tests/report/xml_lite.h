@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "imualign/core/text.h"
+
 namespace imualign::testing {
 
 struct XmlElement {
@@ -125,23 +127,6 @@ class XmlParser {
     if (pos_ == start) fail("expected a name");
     return s_.substr(start, pos_ - start);
   }
-  static void append_utf8(std::string& out, unsigned long cp) {
-    if (cp < 0x80)
-      out += static_cast<char>(cp);
-    else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
   void entity(std::string& out) {
     expect("&");
     const std::size_t semi = s_.find(';', pos_);
@@ -160,7 +145,9 @@ class XmlParser {
       out += '\'';
     else if (e.size() > 1 && e[0] == '#') {
       const bool hex = e[1] == 'x';
-      append_utf8(out, std::stoul(e.substr(hex ? 2 : 1), nullptr, hex ? 16 : 10));
+      const unsigned long cp = std::stoul(e.substr(hex ? 2 : 1), nullptr, hex ? 16 : 10);
+      if (cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) fail("invalid character reference &" + e + ";");
+      imualign::append_utf8(out, static_cast<char32_t>(cp));
     } else
       fail("undefined entity &" + e + ";");
   }

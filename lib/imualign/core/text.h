@@ -10,6 +10,9 @@ namespace imualign {
 /// Offset of the first byte of `text` that does not start a valid UTF-8 sequence, or npos when all is valid.
 std::size_t find_invalid_utf8(std::string_view text);
 
+/// Appends code point `cp` (U+0000..U+10FFFF, not a surrogate: the caller's to ensure) to `out` as UTF-8, 1-4 bytes.
+void append_utf8(std::string& out, char32_t cp);
+
 /// `text` read as ISO 8859-1 (Latin-1: one byte, one character U+0000..U+00FF), re-encoded as UTF-8: how a reader
 /// takes the names of a file that is not UTF-8 (old DOS and Windows writers used that code page).
 std::string latin1_to_utf8(std::string_view text);
