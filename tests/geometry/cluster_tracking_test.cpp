@@ -143,7 +143,7 @@ TEST(ClusterTracking, AFrameBeyondTheFitLimitIsFittedWithoutItsWorstMarkerOrLeft
     EXPECT_EQ(kept.rejected_frames, 0);
     for (int t = 60; t < 65; ++t) {
       EXPECT_TRUE(kept.valid[t]);
-      EXPECT_GT(kept.fit_rms_m[t], 10e-3) << t;
+      EXPECT_GT(kept.fit_rms_m[t], TrackingOptions{}.max_fit_rms_mm * 1e-3) << t;
     }
   }
 }

@@ -141,17 +141,22 @@ TEST(Plausibility, GyroscopeGravityMisfitIsExactOnAnExactRecording) {
   }
   // Rounding of 50 rotations per lag, and the unit normalisation of the accelerometer rows.
   constexpr double kExactMisfit = 1e-9;
+  // The grid's scale 10^(-40/40) is std::pow's rounding of 0.1.
+  constexpr double kGridPointTol = 1e-12;
+  // A reversed gyroscope turns gravity by -theta where it turned by theta: a miss of twice the tilt for an axis
+  // normal to gravity; measured 1.997 here, where the axis is 18 deg off that normal.
+  constexpr double kReversedMisfitTol = 0.05;
   const GyroGravityFit f = gyro_gravity_fit(gyr, acc, kRate);
   ASSERT_GE(f.lags, 10);
   EXPECT_LT(f.misfit, kExactMisfit);
   EXPECT_EQ(gyro_gravity_problem(gyr, acc, kRate), "");
   const GyroGravityFit ten = gyro_gravity_fit(gyr * 10.0, acc, kRate);
   EXPECT_GT(ten.misfit, kMaxGyroGravityMisfit);
-  EXPECT_NEAR(ten.best_scale, 0.1, 1e-12);  // a point of the grid (10^(-40/40))
+  EXPECT_NEAR(ten.best_scale, 0.1, kGridPointTol);
   EXPECT_LT(ten.best_misfit, kExactMisfit);
-  // The reversed gyroscope turns gravity the other way: twice the tilt off for small angles.
   const GyroGravityFit reversed = gyro_gravity_fit(-gyr, acc, kRate);
-  EXPECT_NEAR(reversed.misfit, 2.0, 0.05);
+  EXPECT_NEAR(reversed.misfit, 2.0, kReversedMisfitTol);
+  std::printf("reversed gyroscope: misfit %.4f\n", reversed.misfit);
 }
 
 TEST(Plausibility, AccelerometerMedianAgainstGravity) {
