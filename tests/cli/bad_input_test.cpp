@@ -332,18 +332,20 @@ INSTANTIATE_TEST_SUITE_P(Cases, BadInputTest, ::testing::ValuesIn(cases()),
 
 // The femur and tibia IMU files of one trial swapped: well-formed, in the right units, turning as far as the clusters
 // they are paired with, so only the mounting check (pipeline stage) sees it: an error naming the trial, nothing
-// written. A study that declares its own fits may scatter (limits.alignment_spread_deg) runs.
+// written. A study that declares its own fits may scatter (limits.alignment_spread_deg) runs. (T08: with the wrong
+// alignment its two accelerometers still find gravity in one half-space, 53 deg apart; swapped files of some other
+// trials, T01 and T05, also fail the gravity check at 96 and 90.1 deg.)
 TEST(SwappedImuFiles, AreAnErrorOfTheRunUnlessTheStudyAllowsTheSpread) {
   testing::TempDir dir("swapped-imus");
   testing::copy_sample_trials(dir.path());
-  const fs::path trial = dir.path() / "trials" / "T05";
+  const fs::path trial = dir.path() / "trials" / "T08";
   fs::rename(trial / "imu_femur.csv", trial / "swap.csv");
   fs::rename(trial / "imu_tibia.csv", trial / "imu_femur.csv");
   fs::rename(trial / "swap.csv", trial / "imu_tibia.csv");
   const std::string run = "-q run '" + (dir.path() / "study.yaml").string() + "' --no-report";
   auto r = testing::run_imualign(run);
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_THAT(r.err, ::testing::HasSubstr("trial T05: the femur IMU's own sensor-to-cluster rotation is "));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("trial T08: the femur IMU's own sensor-to-cluster rotation is "));
   EXPECT_THAT(r.err, ::testing::HasSubstr("(limits.alignment_spread_deg)"));
   EXPECT_FALSE(fs::exists(dir.path() / "results"));
   add_to_study(dir.path(), "limits: {alignment_spread_deg: 180}\n");

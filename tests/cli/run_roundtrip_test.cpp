@@ -28,6 +28,9 @@ constexpr double kCsvDigitsTolDeg = 1e-8;
 // with their clusters to ~1 % (sample study 0.993-1.005; 3 % bound).
 constexpr double kPhantomClusterFitMaxMm = 1.0;
 constexpr double kPhantomAccMedianTol_m_s2 = 1.5;
+// The two IMUs' mean specific forces in the lab (both gravity): within 0.22 deg on the sample study; 1 deg is far
+// beyond the phantom's noise and alignment error.
+constexpr double kPhantomGravityAngleMaxDeg = 1.0;
 constexpr double kPhantomTurnRatioTol = 0.03;
 
 std::vector<std::vector<std::string>> read_csv_rows(const std::filesystem::path& path) {
@@ -57,8 +60,9 @@ TEST(RunRoundTrip, SimulateCheckRunWritesTablesMatchingTheInMemoryPipeline) {
   // The plausibility figures beside their limits (a simulated study in the right units: well inside them).
   EXPECT_THAT(r.out, ::testing::HasSubstr("plausibility per trial, femur / tibia (limits: cluster fit <= 5 mm; "
                                           "median |acc| 3.27 to 29.4 m/s^2; gyroscope turn / accelerometer tilt "
-                                          ">= 0.333; gravity turned by the gyroscope misses by <= 2 x the tilt; - = "
-                                          "not judged)"));
+                                          ">= 0.333; gravity turned by the gyroscope misses by <= 2 x the tilt, and by "
+                                          "less than 1.5 x the miss with the gyroscope's sign reversed; - = not "
+                                          "judged)"));
 
   r = run_imualign(fmt::format("--quiet run '{}' --no-report", (study_dir / "study.yaml").string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -75,12 +79,18 @@ TEST(RunRoundTrip, SimulateCheckRunWritesTablesMatchingTheInMemoryPipeline) {
       // Judged where the trial has 10 quasi-static lags with tilt, and then within the limit.
       if (!p["gyro_gravity_misfit"][b].is_null()) {
         EXPECT_LE(p["gyro_gravity_misfit"][b].get<double>(), kMaxGyroGravityMisfit) << trial["id"];
+        // Where gravity tilts too little to tell the sign, reversing may fit a little better (up to 1.19 times
+        // over 432 phantom recordings), never by the sign check's margin.
+        EXPECT_LE(p["gyro_gravity_misfit"][b].get<double>(),
+                  kMinReversedSignGain * p["gyro_gravity_misfit_reversed"][b].get<double>())
+            << trial["id"];
       }
     }
   }
   for (const auto& t : run_json["tracking"]) {
     EXPECT_NEAR(t["imu_to_cluster_turn_ratio_femur"].get<double>(), 1.0, kPhantomTurnRatioTol) << t["trial"];
     EXPECT_NEAR(t["imu_to_cluster_turn_ratio_tibia"].get<double>(), 1.0, kPhantomTurnRatioTol) << t["trial"];
+    EXPECT_LT(t["gravity_angle_femur_to_tibia_deg"].get<double>(), kPhantomGravityAngleMaxDeg) << t["trial"];
   }
 
   // The table read back equals what the pipeline computes on the study read from the same files.

@@ -49,11 +49,44 @@ TEST(Plausibility, SampleStudyGyroscopesTurnAsFarAsGravityTiltsAndPredictItsTurn
       EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << trial.info.id;
       EXPECT_FALSE(std::isfinite(f.best_scale)) << trial.info.id << ": scanned although the unit fits";
       EXPECT_EQ(gyro_gravity_problem(r, f), "") << trial.info.id;
+      // The declared sign turns gravity the right way: on this study reversing it never fits better (measured
+      // 1.00-9.8 times worse), and the sign check leaves these recordings alone.
+      EXPECT_GE(f.misfit_reversed, f.misfit) << trial.info.id;
       misfit_lo = std::min(misfit_lo, f.misfit);
       misfit_hi = std::max(misfit_hi, f.misfit);
     }
   std::printf("sample study: gyroscope / tilt ratio %.3f-%.3f, gyroscope-gravity misfit %.3f-%.3f\n", lo, hi,
               misfit_lo, misfit_hi);
+}
+
+TEST(Plausibility, AGyroscopeOfTheOppositeSignIsTold) {
+  // Every recording of the sample study with x, y and z negated. The misfit alone stays at or below the unit
+  // check's bound in most of them (about twice the tilt); the reversed sign then fits as the right one did.
+  // Those whose right-sign recording tilts too little to tell the sign (horizontal-plane trials, where reversing
+  // fits at most 1.5 times worse) pass; the others, with the declared sign fitting by more than that margin, are
+  // told, and none is told as a unit mistake.
+  const LoadedStudy loaded = read_study(testing::source_path("sample_trials/study.yaml"));
+  int told = 0, expected = 0;
+  for (const Trial& trial : loaded.study.trials)
+    for (const ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
+      const GyroGravityFit right = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      const Series3 negated = -imu->gyr_rad_s;
+      const GyroGravityFit f = gyro_gravity_fit(negated, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      // Reversing a reversed gyroscope is the recording itself: the same rotations, summed in the same order.
+      EXPECT_DOUBLE_EQ(f.misfit_reversed, right.misfit) << trial.info.id;
+      const std::string problem = gyro_gravity_problem(negated, imu->acc_m_s2, loaded.study.sample_rate_hz);
+      const bool should = right.misfit_reversed > kMinReversedSignGain * right.misfit;
+      expected += should;
+      if (should) {
+        EXPECT_THAT(problem, HasSubstr("the gyroscope turns the wrong way")) << trial.info.id;
+        EXPECT_THAT(problem, ::testing::Not(HasSubstr("57.3 times too large"))) << trial.info.id;
+        ++told;
+      }
+    }
+  // 24 of the 36 recordings (measured); at least half must be told for the check to be worth its cost.
+  EXPECT_EQ(told, expected);
+  EXPECT_GE(told, 18);
+  std::printf("sample study, gyroscope negated: %d of 36 recordings told\n", told);
 }
 
 TEST(Plausibility, RealWalkingExportsPassBothChecks) {
@@ -77,6 +110,7 @@ TEST(Plausibility, RealWalkingExportsPassBothChecks) {
     const GyroGravityFit f = gyro_gravity_fit(t.gyr_rad_s, t.acc_m_s2, t.rate_hz);
     if (std::isfinite(f.misfit)) {
       EXPECT_LE(f.misfit, kMaxRightUnitMisfit) << file;
+      EXPECT_GE(f.misfit_reversed, f.misfit) << file;  // measured 1.07 and 2.08 times as large
       // The same recording 57.3 times too large (deg/s declared rad/s) is refused.
       EXPECT_THAT(gyro_gravity_problem(t.gyr_rad_s * kDegPerRad, t.acc_m_s2, t.rate_hz),
                   HasSubstr("57.3 times too large"))
@@ -156,6 +190,8 @@ TEST(Plausibility, GyroscopeGravityMisfitIsExactOnAnExactRecording) {
   EXPECT_LT(ten.best_misfit, kExactMisfit);
   const GyroGravityFit reversed = gyro_gravity_fit(-gyr, acc, kRate);
   EXPECT_NEAR(reversed.misfit, 2.0, kReversedMisfitTol);
+  EXPECT_LT(reversed.misfit_reversed, kExactMisfit);
+  EXPECT_THAT(gyro_gravity_problem(-gyr, acc, kRate), HasSubstr("the gyroscope turns the wrong way"));
   std::printf("reversed gyroscope: misfit %.4f\n", reversed.misfit);
 }
 

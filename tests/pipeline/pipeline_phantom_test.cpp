@@ -325,3 +325,46 @@ TEST(RateUnits, AGyroscopeInAnotherUnitIsAnErrorNamingTheTrialAndBone) {
 
 }  // namespace
 }  // namespace imualign
+
+namespace imualign {
+namespace {
+
+// Both IMUs measure the same gravity: in the lab frame their mean specific forces agree (measured within 0.22 deg
+// over the sample study; a degree is far beyond the phantom's noise). One accelerometer negated (gravity's
+// direction reported instead of the specific force) puts them 180 deg apart, an error naming the trial; both
+// negated cannot be told apart from a lab upside down, and are accepted.
+constexpr double kGravityAgreementTolDeg = 1.0;
+// A negated accelerometer points exactly the other way, up to the means' noise.
+constexpr double kOppositeGravityTolDeg = 1.0;
+
+TEST(GravityAgreement, AnAccelerometerOfTheOppositeSignIsAnErrorNamingTheTrial) {
+  const PhantomStudy phantom = short_paper_study(5, 3);
+  const PipelineResult ok = run_pipeline(phantom.study, PipelineOptions{}, PipelineRunOptions{});
+  for (const TrialTracking& t : ok.tracking) EXPECT_LT(t.gravity_angle_femur_to_tibia_deg, kGravityAgreementTolDeg);
+  PhantomStudy wrong = phantom;
+  wrong.study.trials[2].imu_tibia.acc_m_s2 *= -1.0;
+  try {
+    (void)run_pipeline(wrong.study, PipelineOptions{}, PipelineRunOptions{});
+    ADD_FAILURE() << "a negated tibia accelerometer was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(std::string(e.what()),
+                ::testing::HasSubstr("trial " + wrong.study.trials[2].info.id + ": in the lab frame"));
+    EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("one accelerometer has the opposite sign"));
+  }
+  PipelineRunOptions unchecked;
+  unchecked.check_plausibility = false;
+  const PipelineResult r = run_pipeline(wrong.study, PipelineOptions{}, unchecked);
+  EXPECT_NEAR(r.tracking[2].gravity_angle_femur_to_tibia_deg, 180.0, kOppositeGravityTolDeg);
+  PhantomStudy both = wrong;
+  both.study.trials[2].imu_femur.acc_m_s2 *= -1.0;
+  const PipelineResult consistent = run_pipeline(both.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_LT(consistent.tracking[2].gravity_angle_femur_to_tibia_deg, kGravityAgreementTolDeg);
+  // No accelerometer recorded (all zeros): nothing to judge.
+  PhantomStudy none = phantom;
+  none.study.trials[0].imu_tibia.acc_m_s2.setZero();
+  const PipelineResult without = run_pipeline(none.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_TRUE(std::isnan(without.tracking[0].gravity_angle_femur_to_tibia_deg));
+}
+
+}  // namespace
+}  // namespace imualign

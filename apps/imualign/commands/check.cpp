@@ -221,16 +221,17 @@ void print_inventory(const LoadedStudy& loaded) {
   };
   fmt::print("\nplausibility per trial, femur / tibia (limits: cluster fit <= {:g} mm; median |acc| {:.3g} to {:.3g} "
              "m/s^2; gyroscope turn / accelerometer tilt >= {:.3g}; gravity turned by the gyroscope misses by <= "
-             "{:g} x the tilt; - = not judged)\n",
+             "{:g} x the tilt, and by less than {:g} x the miss with the gyroscope's sign reversed; - = not judged)\n",
              loaded.limits.cluster_fit_m * 1e3, kStandardGravity_m_s2 / kMaxGravityRatio,
-             kStandardGravity_m_s2 * kMaxGravityRatio, kMinGyroToTiltRatio, kMaxGyroGravityMisfit);
-  fmt::print("{:<10} {:>22} {:>22} {:>22} {:>22}\n", "trial", "cluster fit mm", "median |acc| m/s^2",
-             "gyroscope / tilt", "gravity miss / tilt");
+             kStandardGravity_m_s2 * kMaxGravityRatio, kMinGyroToTiltRatio, kMaxGyroGravityMisfit,
+             kMinReversedSignGain);
+  fmt::print("{:<10} {:>22} {:>22} {:>22} {:>22} {:>22}\n", "trial", "cluster fit mm", "median |acc| m/s^2",
+             "gyroscope / tilt", "gravity miss / tilt", "reversed miss / tilt");
   for (std::size_t i = 0; i < s.trials.size(); ++i) {
     const TrialInventory& inv = loaded.inventory[i];
-    fmt::print("{:<10} {:>22} {:>22} {:>22} {:>22}\n", s.trials[i].info.id, pair(inv.cluster_fit_mm, "{:.2f}"),
+    fmt::print("{:<10} {:>22} {:>22} {:>22} {:>22} {:>22}\n", s.trials[i].info.id, pair(inv.cluster_fit_mm, "{:.2f}"),
                pair(inv.acc_median_m_s2, "{:.2f}"), pair(inv.gyro_tilt_ratio, "{:.2f}"),
-               pair(inv.gyro_gravity_misfit, "{:.2f}"));
+               pair(inv.gyro_gravity_misfit, "{:.2f}"), pair(inv.gyro_gravity_misfit_reversed, "{:.2f}"));
   }
   if (w.placement == WindowPlacement::active)
     fmt::print("{} active windows found in {} trials{}\n", total_windows, s.trials.size(),

@@ -94,7 +94,8 @@ nlohmann::json configuration_json(const LoadedStudy& loaded, const std::string& 
       trial["plausibility"] = {{"cluster_fit_mm", figures(inv.cluster_fit_mm)},
                                {"acc_median_m_s2", figures(inv.acc_median_m_s2)},
                                {"gyro_tilt_ratio", figures(inv.gyro_tilt_ratio)},
-                               {"gyro_gravity_misfit", figures(inv.gyro_gravity_misfit)}};
+                               {"gyro_gravity_misfit", figures(inv.gyro_gravity_misfit)},
+                               {"gyro_gravity_misfit_reversed", figures(inv.gyro_gravity_misfit_reversed)}};
       if (!inv.imu_pairing.empty()) {
         trial["imu_pairing"] = inv.imu_pairing;
         trial["imu_leading_samples_dropped"] = inv.imu_leading_samples_dropped;

@@ -10,6 +10,7 @@
 
 #include "imualign/core/butterworth.h"
 #include "imualign/core/error.h"
+#include "imualign/core/numeric_constants.h"
 #include "imualign/core/summed_rows.h"
 #include "imualign/geometry/anatomical_frame.h"
 #include "imualign/geometry/rotation.h"
@@ -213,6 +214,60 @@ void flag_alignment_residuals(const Study& study, const BoneAlignment& alignment
                                    "(0.1 s gives about 3 times), or the IMU file may not be this trial's",
                                    to_string(bone), a.residual_rms_rad_s, a.residual_rms_rad_s / median, median)});
   }
+}
+
+// Both IMUs of a trial measure the same gravity, so in the lab frame (each sample turned by its cluster's pose and
+// the bone's sensor-to-cluster alignment) their mean specific forces point the same way: gravity, plus the mean of
+// each IMU's linear acceleration, which a bounded motion keeps near zero. Over the sample study's trials they lie
+// within 0.22 deg of each other. An accelerometer of the opposite sign (x, y and z negated: gravity's direction
+// reported instead of the specific force) puts them 180 deg apart, and nothing else sees that mistake: gravity turned
+// by the gyroscope lands where the negated accelerometer says (the reader's check), the paper's models use no
+// accelerometer, and the IMU-only knee angles move (0.3-0.5 deg more RMSE on the sample study), silently. The bound
+// is the half-space (90 deg): the sign is what is judged, and alignment errors or skin motion of tens of degrees do
+// not reach it (the real-data example's markers and IMUs of two labs' subjects give 32 deg; a trial whose IMU files
+// are swapped, run with the pooled alignment anyway, gives 51-102 deg on the sample study). A consistent sign over
+// both IMUs cannot be told without knowing which lab axis is up, and changes nothing (both filters see the same
+// flipped vertical). The angle is judged over at least kMinGravitySamples_s of valid poses with finite samples per
+// IMU.
+constexpr double kMaxGravityAngle_deg = 90.0;
+constexpr double kMinGravitySamples_s = 1.0;
+
+// The mean specific force of one IMU in the lab frame (m/s^2) over the frames with a valid pose and a finite
+// accelerometer sample, and how many there were; NaN when the accelerometer is all zeros (not recorded).
+std::pair<Eigen::Vector3d, long> mean_specific_force_in_lab(const Series3& acc_m_s2, const ClusterTrack& track,
+                                                            const Eigen::Quaterniond& ct_from_sensor) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  long n = 0;
+  bool any_nonzero = false;
+  const Eigen::Index rows =
+      std::min<Eigen::Index>(acc_m_s2.rows(), static_cast<Eigen::Index>(track.lab_from_ct_rotation.size()));
+  const Eigen::Matrix3d ct_from_sensor_m = ct_from_sensor.toRotationMatrix();
+  for (Eigen::Index k = 0; k < rows; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    if (!track.valid[ku] || !acc_m_s2.row(k).allFinite()) continue;
+    const Eigen::Vector3d a = acc_m_s2.row(k).transpose();
+    any_nonzero |= a.squaredNorm() > 0.0;
+    sum += track.lab_from_ct_rotation[ku] * (ct_from_sensor_m * a);
+    ++n;
+  }
+  if (!any_nonzero) return {Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()), 0};
+  return {sum / static_cast<double>(std::max<long>(n, 1)), n};
+}
+
+// The angle between the femur and tibia IMUs' mean specific forces in the lab frame, degrees; NaN when either has
+// fewer than kMinGravitySamples_s of samples, no accelerometer, or a mean of less than a tenth of gravity.
+double gravity_angle_femur_to_tibia_deg(const Trial& trial, const TrackedTrial& tracked,
+                                        const Eigen::Quaterniond& femur_ct_from_sensor,
+                                        const Eigen::Quaterniond& tibia_ct_from_sensor, double sample_rate_hz) {
+  const auto [femur, n_femur] =
+      mean_specific_force_in_lab(trial.imu_femur.acc_m_s2, tracked.femur, femur_ct_from_sensor);
+  const auto [tibia, n_tibia] =
+      mean_specific_force_in_lab(trial.imu_tibia.acc_m_s2, tracked.tibia, tibia_ct_from_sensor);
+  const double min_samples = kMinGravitySamples_s * sample_rate_hz;
+  if (static_cast<double>(std::min(n_femur, n_tibia)) < min_samples || !femur.allFinite() || !tibia.allFinite() ||
+      femur.norm() < 0.1 * kStandardGravity_m_s2 || tibia.norm() < 0.1 * kStandardGravity_m_s2)
+    return std::numeric_limits<double>::quiet_NaN();
+  return std::atan2(femur.cross(tibia).norm(), femur.dot(tibia)) / kDegToRad;
 }
 
 // Everything the models need for one trial, after alignment.
@@ -845,6 +900,18 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
     result.tracking[i].gyro_noise_tibia_rad_s = tibia_noise.sd_rad_s;
     result.tracking[i].gyro_noise_source_femur = femur_noise.source;
     result.tracking[i].gyro_noise_source_tibia = tibia_noise.source;
+    const double gravity_deg =
+        gravity_angle_femur_to_tibia_deg(study.trials[i], tracked[i], aligned[i].femur_ct_from_sensor,
+                                         aligned[i].tibia_ct_from_sensor, study.sample_rate_hz);
+    result.tracking[i].gravity_angle_femur_to_tibia_deg = gravity_deg;
+    if (run.check_plausibility && gravity_deg > kMaxGravityAngle_deg)
+      throw InputError(fmt::format(
+          "trial {}: in the lab frame (each sample turned by its cluster's pose and the sensor-to-cluster "
+          "alignment), the femur and tibia accelerometers find gravity {:.1f} deg apart (their mean specific "
+          "forces), where both IMUs measure the same gravity (expected within {:g} deg): one accelerometer has the "
+          "opposite sign (x, y and z negated, gravity's direction instead of the specific force; check the device's "
+          "convention or the export), or its axes are not its gyroscope's",
+          study.trials[i].info.id, gravity_deg, kMaxGravityAngle_deg));
   }
   result.timings.push_back({"sensor_alignment", seconds_since(t0)});
 

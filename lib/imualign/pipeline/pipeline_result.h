@@ -90,6 +90,9 @@ struct TrialTracking {
   double gyro_noise_tibia_rad_s = 0.0;
   std::string gyro_noise_source_femur;
   std::string gyro_noise_source_tibia;
+  /// The angle between the femur and tibia IMUs' mean specific forces in the lab frame (both gravity; pipeline.cpp,
+  /// kMaxGravityAngle_deg), degrees; NaN without enough valid poses or without accelerometers.
+  double gravity_angle_femur_to_tibia_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A marker-free study: one model's consensus axis of one bone in one trial (pipeline/imu_only.h), the robust

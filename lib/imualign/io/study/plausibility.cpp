@@ -112,6 +112,7 @@ GyroGravityFit gyro_gravity_fit(const Series3& gyr_rad_s, const Series3& acc_m_s
     return std::sqrt(err / tilted);
   };
   out.misfit = misfit(lags, 1.0);
+  out.misfit_reversed = misfit(lags, -1.0);
   if (!(out.misfit > kMaxGyroGravityMisfit)) return out;
   // The scan uses at most this many lags, spread evenly over the recording (an hour has ~14,000), so that it costs
   // at most 161 x 400 lags' rotations.
@@ -144,6 +145,16 @@ std::string gyro_gravity_problem(const GyroTiltRatio& r, const GyroGravityFit& f
                        "lags of {:g} s), but a rotation tilts the sensor by at most its own angle (expected 1 or "
                        "more, at least {:.3g}): check the gyroscope's unit (rad/s read as deg/s gives 0.0175)",
                        r.ratio, r.lags, kGyroTiltLag_s, kMinGyroToTiltRatio);
+  // The sign first: a negated gyroscope can also pass kMaxGyroGravityMisfit, and then the unit is not the cause.
+  if (f.misfit > kMinReversedSignGain * f.misfit_reversed)
+    return fmt::format("turned by the gyroscope, gravity's direction misses where the accelerometer finds it {:.3g} "
+                       "times as far as it tilts (RMS over {} lags of {:g} s), but only {:.3g} times with the "
+                       "gyroscope's sign reversed, where a gyroscope of the right sign always fits better than "
+                       "reversed: the gyroscope turns the wrong way against the accelerometer; check the sign of "
+                       "the gyroscope's axes (x, y and z all negated, or an export of the opposite rotation "
+                       "convention) and that the accelerometer's axes are the gyroscope's (one negated axis "
+                       "gives this too)",
+                       f.misfit, f.lags, kGyroTiltLag_s, f.misfit_reversed);
   if (!(f.misfit > kMaxGyroGravityMisfit)) return "";
   return fmt::format("turned by the gyroscope, gravity's direction misses where the accelerometer finds it {:.3g} "
                      "times as far as it tilts (RMS over {} lags of {:g} s), where a gyroscope in the right unit "

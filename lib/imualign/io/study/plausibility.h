@@ -90,15 +90,28 @@ struct GyroGravityFit {
   double misfit = std::numeric_limits<double>::quiet_NaN();       ///< at the declared unit
   double best_scale = std::numeric_limits<double>::quiet_NaN();   ///< only when misfit > kMaxGyroGravityMisfit
   double best_misfit = std::numeric_limits<double>::quiet_NaN();  ///< the misfit at best_scale
+  /// The misfit with the gyroscope's sign reversed (scale -1). A gyroscope of the declared sign turns gravity the
+  /// right way, so this is larger where the recording tilts enough to tell: 1.00-9.8 times its misfit over the
+  /// sample study's 36 recordings, 1.07-2.5 times over three real walking exports; where the limb's accelerations
+  /// swamp the tilt both are near 1 and reversing may fit a little better (at most 1.19 times over 432 recordings of
+  /// 12 simulated studies, all four presets). A gyroscope of the opposite sign (a negated axis set) misses by about
+  /// twice the tilt, near kMaxGyroGravityMisfit, and reversed fits as a right one does.
+  double misfit_reversed = std::numeric_limits<double>::quiet_NaN();
   long lags = 0;
 };
 GyroGravityFit gyro_gravity_fit(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
 /// Twice as far off as not turning at all: between the right unit's figures above (at most 1.25) and a gyroscope
 /// 57 times too large (at least 2.4).
 constexpr double kMaxGyroGravityMisfit = 2.0;
+/// The gyroscope's sign is reversed when reversing it fits gravity's turn this many times better (misfit over
+/// misfit_reversed): gyroscopes of the right sign reach at most 1.19 (432 phantom recordings, above), so 1.5 leaves a
+/// quarter of margin; the sample study's gyroscopes negated give 1.0-9.8, of which the 24 of 36 recordings beyond 1.5
+/// are caught (the others, horizontal-plane trials, tilt too little to tell).
+constexpr double kMinReversedSignGain = 1.5;
 
-/// The gyroscope against the accelerometer: the ratio below kMinGyroToTiltRatio (a gyroscope too small) or the
-/// misfit above kMaxGyroGravityMisfit (too large, or turning gravity the wrong way). Returns the first problem, with
+/// The gyroscope against the accelerometer: the ratio below kMinGyroToTiltRatio (a gyroscope too small), the
+/// misfit above kMaxGyroGravityMisfit (too large, or turning gravity the wrong way), or the reversed sign fitting
+/// kMinReversedSignGain times better (a gyroscope of the opposite sign). Returns the first problem, with
 /// the figures and the likely cause, or "" (also with fewer than 10 lags: too little tilt to judge).
 std::string gyro_gravity_problem(const Series3& gyr_rad_s, const Series3& acc_m_s2, double sample_rate_hz);
 /// The same from figures already computed (the study reader keeps them for `check` and run.json).

@@ -1123,6 +1123,7 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
       const GyroGravityFit gravity_fit = gyro_gravity_fit(imu->gyr_rad_s, imu->acc_m_s2, study.sample_rate_hz);
       inventory.gyro_tilt_ratio[b] = tilt_ratio.ratio;
       inventory.gyro_gravity_misfit[b] = gravity_fit.misfit;
+      inventory.gyro_gravity_misfit_reversed[b] = gravity_fit.misfit_reversed;
       const std::string problem = gravity_problem(imu->acc_m_s2);
       if (!problem.empty())
         throw InputError(*display, 0,

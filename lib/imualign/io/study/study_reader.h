@@ -80,6 +80,7 @@ struct TrialInventory {
   std::array<double, 2> acc_median_m_s2{kNoFigure, kNoFigure};  ///< median |acceleration|
   std::array<double, 2> gyro_tilt_ratio{kNoFigure, kNoFigure};  ///< gyroscope turn over accelerometer tilt
   std::array<double, 2> gyro_gravity_misfit{kNoFigure, kNoFigure};  ///< gravity turned by the gyroscope: miss / tilt
+  std::array<double, 2> gyro_gravity_misfit_reversed{kNoFigure, kNoFigure};  ///< the same, the gyroscope's sign reversed
   static constexpr double kNoFigure = std::numeric_limits<double>::quiet_NaN();
 };
 

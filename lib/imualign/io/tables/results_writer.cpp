@@ -195,7 +195,8 @@ nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& conf
                         {"gyro_noise_femur_rad_s", t.gyro_noise_femur_rad_s},
                         {"gyro_noise_tibia_rad_s", t.gyro_noise_tibia_rad_s},
                         {"gyro_noise_source_femur", t.gyro_noise_source_femur},
-                        {"gyro_noise_source_tibia", t.gyro_noise_source_tibia}});
+                        {"gyro_noise_source_tibia", t.gyro_noise_source_tibia},
+                        {"gravity_angle_femur_to_tibia_deg", json_number(t.gravity_angle_femur_to_tibia_deg)}});
   j["tracking"] = tracking;
   nlohmann::json flagged = nlohmann::json::array();
   for (const auto& f : result.flagged)
