@@ -9,6 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "imualign/core/numeric_constants.h"
 #include "support/matchers.h"
 
 namespace imualign {
@@ -181,6 +182,51 @@ TEST(ClockOffset, RejectsMismatchedInputs) {
   ClockOffsetOptions options;
   options.max_offset_s = -1.0;
   EXPECT_THROW(estimate_clock_offset({a}, {a}, options), std::invalid_argument);
+}
+
+// On one common grid (both rate norms at the IMU's 100 Hz, as a tracked study's poses are), the grid estimator
+// pairs the samples the general one pairs, but for a pair or two at the ends of the overlap and of gaps, which the
+// general estimator's lag times (i * step + l * step, not (i + l) * step exactly) put a rounding outside the optical
+// span or onto a NaN neighbour: measured 1.25 us apart in offset. 10 us is a hundredth of the estimate's accuracy
+// (kOffsetToleranceS); the correlations agree to the same few pairs in 2,500.
+constexpr double kGridAgreementS = 1e-5;
+constexpr double kGridCorrelationAgreement = 1e-4;
+
+TEST(ClockOffsetOnGrid, EqualsTheGeneralEstimatorOnACommonGrid) {
+  SeededRng rng(19);
+  const Eigen::Index n = 2500;
+  const double offset = 0.043;  // not a whole number of samples
+  Eigen::VectorXd t(n), g(n), o(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    t[i] = static_cast<double>(i) / kImuRateHz;
+    g[i] = omega_in_body(t[i], false).norm() + rng.normal(kGyroNoiseRadS);
+    // Marker time = IMU time + offset: the marker sample at t shows the motion of IMU time t - offset.
+    o[i] = omega_in_body(t[i] - offset, false).norm() + rng.normal(kGyroNoiseRadS);
+  }
+  for (Eigen::Index i = 700; i < 760; ++i) o[i] = kNaN;  // a tracking gap
+  ClockOffsetOptions options;
+  options.max_offset_s = 0.5;
+  const ClockOffsetResult general = estimate_clock_offset({RateNorm{t, g}}, {RateNorm{t, o}}, options);
+  const ClockOffsetResult grid = estimate_clock_offset_on_grid({g}, {o}, 1.0 / kImuRateHz, options);
+  ASSERT_TRUE(general.found) << general.problem;
+  ASSERT_TRUE(grid.found) << grid.problem;
+  EXPECT_NEAR(grid.offset_s, offset, kOffsetToleranceS);
+  EXPECT_NEAR(grid.offset_s, general.offset_s, kGridAgreementS);
+  EXPECT_NEAR(grid.peak_correlation, general.peak_correlation, kGridCorrelationAgreement);
+  EXPECT_NEAR(grid.second_peak_correlation, general.second_peak_correlation, kGridCorrelationAgreement);
+  EXPECT_EQ(grid.lags_evaluated, general.lags_evaluated);
+  // Unrelated motion is refused by both.
+  Eigen::VectorXd other(n);
+  for (Eigen::Index i = 0; i < n; ++i) other[i] = 1.0 + rng.normal(0.5);
+  EXPECT_FALSE(estimate_clock_offset_on_grid({g}, {other}, 1.0 / kImuRateHz, options).found);
+}
+
+TEST(ClockOffsetOnGrid, RejectsMismatchedInputs) {
+  const Eigen::VectorXd a = Eigen::VectorXd::Ones(10), b = Eigen::VectorXd::Ones(9);
+  EXPECT_THROW(estimate_clock_offset_on_grid({a}, {}, 0.01), std::invalid_argument);
+  EXPECT_THROW(estimate_clock_offset_on_grid({a}, {b}, 0.01), std::invalid_argument);
+  EXPECT_THROW(estimate_clock_offset_on_grid({a}, {a}, 0.0), std::invalid_argument);
+  EXPECT_THROW(estimate_clock_offset_on_grid({a}, {a}, std::nan("")), std::invalid_argument);
 }
 
 }  // namespace

@@ -235,7 +235,8 @@ TEST(Mounting, ATrialOutOfStepWithItsMarkersIsFlagged) {
   const auto out_of_step_flags = [](const PipelineResult& r) {
     std::vector<std::string> trials;
     for (const FlaggedWindow& f : r.flagged)
-      if (f.reason.find("out of step") != std::string::npos) trials.push_back(f.trial + " " + f.axis);
+      if (f.reason.find("out of step") != std::string::npos && !f.axis.empty())  // the residual flags, per bone
+        trials.push_back(f.trial + " " + f.axis);
     return trials;
   };
   const PhantomStudy phantom = short_paper_study(9, 5);
@@ -364,6 +365,51 @@ TEST(GravityAgreement, AnAccelerometerOfTheOppositeSignIsAnErrorNamingTheTrial) 
   none.study.trials[0].imu_tibia.acc_m_s2.setZero();
   const PipelineResult without = run_pipeline(none.study, PipelineOptions{}, PipelineRunOptions{});
   EXPECT_TRUE(std::isnan(without.tracking[0].gravity_angle_femur_to_tibia_deg));
+}
+
+}  // namespace
+}  // namespace imualign
+
+namespace imualign {
+namespace {
+
+// The clocks left after the declared sync: ~0 on a hardware-synchronised phantom (within 0.73 ms over the sample
+// study), the shift itself when every trial's IMUs run ahead of their markers by whole samples. 2 ms is well above
+// the first and a fifth of a sample.
+constexpr double kClockOffsetTolS = 0.002;
+
+std::vector<std::string> clock_flags(const PipelineResult& r) {
+  std::vector<std::string> trials;
+  for (const FlaggedWindow& f : r.flagged)
+    if (f.reason.find("after the declared sync") != std::string::npos) trials.push_back(f.trial);
+  return trials;
+}
+
+TEST(ClockOffsetInData, ALatencySharedByEveryTrialIsMeasuredAndFlagged) {
+  const PhantomStudy phantom = short_paper_study(9, 3);
+  const PipelineResult clean = run_pipeline(phantom.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_TRUE(clock_flags(clean).empty());
+  for (const TrialTracking& t : clean.tracking) EXPECT_NEAR(t.clock_offset_in_data_s, 0.0, kClockOffsetTolS) << t.trial;
+  PhantomStudy late = phantom;
+  constexpr Eigen::Index kShift = 3;  // samples at 100 Hz: 0.03 s, a latency too small for the residual flag
+  for (Trial& trial : late.study.trials)
+    for (ImuRecording* imu : {&trial.imu_femur, &trial.imu_tibia}) {
+      const Eigen::Index n = imu->gyr_rad_s.rows();
+      imu->gyr_rad_s.topRows(n - kShift) = Series3(imu->gyr_rad_s.bottomRows(n - kShift));
+      imu->acc_m_s2.topRows(n - kShift) = Series3(imu->acc_m_s2.bottomRows(n - kShift));
+    }
+  const PipelineResult r = run_pipeline(late.study, PipelineOptions{}, PipelineRunOptions{});
+  std::vector<std::string> ids;
+  for (const Trial& t : late.study.trials) ids.push_back(t.info.id);
+  EXPECT_EQ(clock_flags(r), ids);
+  // The IMUs show each motion 0.03 s early: the markers match them 0.03 s later.
+  for (const TrialTracking& t : r.tracking) EXPECT_NEAR(t.clock_offset_in_data_s, 0.03, kClockOffsetTolS) << t.trial;
+  // A sweep does not run the estimate.
+  PipelineRunOptions unchecked;
+  unchecked.check_plausibility = false;
+  const PipelineResult swept = run_pipeline(late.study, PipelineOptions{}, unchecked);
+  EXPECT_TRUE(clock_flags(swept).empty());
+  EXPECT_TRUE(std::isnan(swept.tracking[0].clock_offset_in_data_s));
 }
 
 }  // namespace

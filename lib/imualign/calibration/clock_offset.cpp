@@ -57,6 +57,65 @@ long finite_count(const Eigen::VectorXd& v) {
   return n;
 }
 
+// The peak of the correlation over lags (r[l + lags] at lag l steps, NaN where unusable), refined by the parabola
+// through it and its neighbours, with the second local maximum and the verdict; fills result (step_s set).
+void analyse_correlation(const std::vector<double>& r, long lags, const ClockOffsetOptions& options,
+                         ClockOffsetResult& result) {
+  long peak = -1;
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (std::isfinite(r[i]) && (peak < 0 || r[i] > r[static_cast<std::size_t>(peak)])) peak = static_cast<long>(i);
+  if (peak < 0) {
+    result.problem = fmt::format(
+        "no lag within +-{} s pairs {:.0f} % of the shorter recording's samples with a known rate (the optical one "
+        "where the cluster is tracked); the recordings do not overlap enough in time",
+        options.max_offset_s, 100.0 * options.min_overlap);
+    return;
+  }
+  const auto at = [&](long i) { return i >= 0 && i < static_cast<long>(r.size()) ? r[static_cast<std::size_t>(i)] : kNaN; };
+  const auto lag_s = [&](double i) { return (i - static_cast<double>(lags)) * result.step_s; };
+  result.peak_correlation = r[static_cast<std::size_t>(peak)];
+  double refined = static_cast<double>(peak);
+  const double left = at(peak - 1), right = at(peak + 1);
+  const bool edge = !std::isfinite(left) || !std::isfinite(right);
+  if (!edge) {
+    const double curvature = left - 2.0 * result.peak_correlation + right;
+    if (curvature < 0.0) refined += std::clamp(0.5 * (left - right) / curvature, -0.5, 0.5);
+  }
+  result.offset_s = lag_s(refined);
+
+  result.second_peak_correlation = -1.0;
+  const double separation = options.min_peak_separation_s / result.step_s;
+  for (long i = 0; i < static_cast<long>(r.size()); ++i) {
+    const double v = at(i);
+    if (!std::isfinite(v) || std::abs(static_cast<double>(i - peak)) < separation) continue;
+    const double a = at(i - 1), c = at(i + 1);
+    // A local maximum; a lag next to the end of the searched range counts, since the curve may rise beyond it.
+    if ((std::isfinite(a) && a > v) || (std::isfinite(c) && c > v)) continue;
+    if (v > result.second_peak_correlation) {
+      result.second_peak_correlation = v;
+      result.second_peak_offset_s = lag_s(static_cast<double>(i));
+    }
+  }
+
+  if (edge)
+    result.problem = fmt::format(
+        "the correlation is largest ({:.3f}) at {:.3f} s, the edge of the searched range (+-{} s, or of the lags "
+        "with enough overlap); raise max_offset_s or give the offset",
+        result.peak_correlation, result.offset_s, options.max_offset_s);
+  else if (result.peak_correlation < options.min_peak_correlation)
+    result.problem = fmt::format(
+        "the correlation peak ({:.3f} at {:.3f} s) is below {}: the gyroscope and the markers do not show the same "
+        "motion",
+        result.peak_correlation, result.offset_s, options.min_peak_correlation);
+  else if (result.second_peak_correlation > result.peak_correlation - options.ambiguity_margin)
+    result.problem = fmt::format(
+        "the correlation peak is ambiguous: {:.3f} at {:.3f} s, and {:.3f} at {:.3f} s (within {} of it); the motion "
+        "repeats itself, so give the offset (sync: {{offset_s: ...}})",
+        result.peak_correlation, result.offset_s, result.second_peak_correlation, result.second_peak_offset_s,
+        options.ambiguity_margin);
+  result.found = result.problem.empty();
+}
+
 }  // namespace
 
 void ClockOffsetOptions::validate() const {
@@ -189,59 +248,57 @@ ClockOffsetResult estimate_clock_offset(const std::vector<RateNorm>& inertial, c
     if (usable) r[static_cast<std::size_t>(l + lags)] = sum_r / static_cast<double>(inertial.size());
   }
 
-  long peak = -1;
-  for (std::size_t i = 0; i < r.size(); ++i)
-    if (std::isfinite(r[i]) && (peak < 0 || r[i] > r[static_cast<std::size_t>(peak)])) peak = static_cast<long>(i);
-  if (peak < 0) {
-    result.problem = fmt::format(
-        "no lag within +-{} s pairs {:.0f} % of the shorter recording's samples with a known rate (the optical one "
-        "where the cluster is tracked); the recordings do not overlap enough in time",
-        options.max_offset_s, 100.0 * options.min_overlap);
+  analyse_correlation(r, lags, options, result);
+  return result;
+}
+
+ClockOffsetResult estimate_clock_offset_on_grid(const std::vector<Eigen::VectorXd>& inertial_rate_rad_s,
+                                                const std::vector<Eigen::VectorXd>& optical_rate_rad_s, double step_s,
+                                                const ClockOffsetOptions& options) {
+  options.validate();
+  if (inertial_rate_rad_s.empty() || inertial_rate_rad_s.size() != optical_rate_rad_s.size())
+    throw std::invalid_argument("estimate_clock_offset_on_grid: one optical rate norm is needed per inertial one");
+  if (!(step_s > 0.0) || !std::isfinite(step_s))
+    throw std::invalid_argument(fmt::format("estimate_clock_offset_on_grid: step_s must be positive, got {}", step_s));
+  const Eigen::Index n = inertial_rate_rad_s[0].size();
+  for (std::size_t b = 0; b < inertial_rate_rad_s.size(); ++b)
+    if (inertial_rate_rad_s[b].size() != n || optical_rate_rad_s[b].size() != n)
+      throw std::invalid_argument("estimate_clock_offset_on_grid: the series differ in length");
+  ClockOffsetResult result;
+  if (n < 3) {
+    result.problem = "too few inertial samples to correlate";
     return result;
   }
-  const auto at = [&](long i) { return i >= 0 && i < static_cast<long>(r.size()) ? r[static_cast<std::size_t>(i)] : kNaN; };
-  const auto lag_s = [&](double i) { return (i - static_cast<double>(lags)) * result.step_s; };
-  result.peak_correlation = r[static_cast<std::size_t>(peak)];
-  double refined = static_cast<double>(peak);
-  const double left = at(peak - 1), right = at(peak + 1);
-  const bool edge = !std::isfinite(left) || !std::isfinite(right);
-  if (!edge) {
-    const double curvature = left - 2.0 * result.peak_correlation + right;
-    if (curvature < 0.0) refined += std::clamp(0.5 * (left - right) / curvature, -0.5, 0.5);
+  result.step_s = step_s;
+  const long lags = static_cast<long>(std::floor(options.max_offset_s / step_s));
+  std::vector<double> r(static_cast<std::size_t>(2 * lags + 1), kNaN);
+  // Centred copies (as the general estimator centres on each series' finite mean) with NaN where unknown.
+  std::vector<Eigen::VectorXd> g, o;
+  std::vector<long> needed;
+  for (std::size_t b = 0; b < inertial_rate_rad_s.size(); ++b) {
+    g.push_back(inertial_rate_rad_s[b].array() - finite_mean(inertial_rate_rad_s[b]));
+    o.push_back(optical_rate_rad_s[b].array() - finite_mean(optical_rate_rad_s[b]));
+    const long shorter = std::min(finite_count(inertial_rate_rad_s[b]), finite_count(optical_rate_rad_s[b]));
+    needed.push_back(std::max(3L, static_cast<long>(std::ceil(options.min_overlap * static_cast<double>(shorter)))));
   }
-  result.offset_s = lag_s(refined);
-
-  result.second_peak_correlation = -1.0;
-  const double separation = options.min_peak_separation_s / result.step_s;
-  for (long i = 0; i < static_cast<long>(r.size()); ++i) {
-    const double v = at(i);
-    if (!std::isfinite(v) || std::abs(static_cast<double>(i - peak)) < separation) continue;
-    const double a = at(i - 1), c = at(i + 1);
-    // A local maximum; a lag next to the end of the searched range counts, since the curve may rise beyond it.
-    if ((std::isfinite(a) && a > v) || (std::isfinite(c) && c > v)) continue;
-    if (v > result.second_peak_correlation) {
-      result.second_peak_correlation = v;
-      result.second_peak_offset_s = lag_s(static_cast<double>(i));
+  for (long l = -lags; l <= lags; ++l) {
+    double sum_r = 0.0;
+    bool usable = true;
+    const Eigen::Index begin = std::max<Eigen::Index>(0, -l), end = std::min<Eigen::Index>(n, n - l);
+    for (std::size_t b = 0; b < g.size() && usable; ++b) {
+      Moments m;
+      const double* gb = g[b].data();
+      const double* ob = o[b].data() + l;
+      for (Eigen::Index i = begin; i < end; ++i)
+        if (std::isfinite(gb[i]) && std::isfinite(ob[i])) m.add(gb[i], ob[i]);
+      const double rb = m.correlation();
+      if (m.n < static_cast<double>(needed[b]) || !std::isfinite(rb)) usable = false;
+      sum_r += rb;
     }
+    ++result.lags_evaluated;
+    if (usable) r[static_cast<std::size_t>(l + lags)] = sum_r / static_cast<double>(g.size());
   }
-
-  if (edge)
-    result.problem = fmt::format(
-        "the correlation is largest ({:.3f}) at {:.3f} s, the edge of the searched range (+-{} s, or of the lags "
-        "with enough overlap); raise max_offset_s or give the offset",
-        result.peak_correlation, result.offset_s, options.max_offset_s);
-  else if (result.peak_correlation < options.min_peak_correlation)
-    result.problem = fmt::format(
-        "the correlation peak ({:.3f} at {:.3f} s) is below {}: the gyroscope and the markers do not show the same "
-        "motion",
-        result.peak_correlation, result.offset_s, options.min_peak_correlation);
-  else if (result.second_peak_correlation > result.peak_correlation - options.ambiguity_margin)
-    result.problem = fmt::format(
-        "the correlation peak is ambiguous: {:.3f} at {:.3f} s, and {:.3f} at {:.3f} s (within {} of it); the motion "
-        "repeats itself, so give the offset (sync: {{offset_s: ...}})",
-        result.peak_correlation, result.offset_s, result.second_peak_correlation, result.second_peak_offset_s,
-        options.ambiguity_margin);
-  result.found = result.problem.empty();
+  analyse_correlation(r, lags, options, result);
   return result;
 }
 

@@ -12,6 +12,7 @@
 #include "imualign/core/error.h"
 #include "imualign/core/numeric_constants.h"
 #include "imualign/core/summed_rows.h"
+#include "imualign/calibration/clock_offset.h"
 #include "imualign/geometry/anatomical_frame.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
@@ -131,6 +132,35 @@ double imu_to_cluster_rate_ratio(const Series3& gyr_rad_s, const RotationSeries&
   if (lags < kRateCheckMinLags || std::sqrt(optical / static_cast<double>(lags)) < kRateCheckMinAngle_rad)
     return std::numeric_limits<double>::quiet_NaN();
   return std::sqrt(imu / optical);
+}
+
+// Once the declared sync is applied (hardware: frame i is sample i; or the given or estimated offset), the IMU and
+// marker clocks agree, so the clock-offset estimate of `sync: estimate` (calibration/clock_offset.h: the lag that
+// best correlates each bone's gyroscope rate norm with its cluster's), run again on the tracked trial, finds about 0:
+// within 0.73 ms on the sample study, and the shift itself (to 0.7 ms) when its IMUs are moved by 2-10 samples. A
+// trial whose data put the clocks further apart than kMaxResidualClockOffset_s (1.5 samples at 100 Hz, 20 times the
+// sample study's largest) is flagged: a latency the hardware sync does not remove, or a wrong offset_s. 0.03 s out
+// of step raises the alignment residual by only 1.25 times, too little for the residual flag, and a latency shared
+// by every trial moves no trial's residual away from the study's median. Lags within kResidualClockOffsetRange_s are
+// searched: a shared 0.15 s already fails the mounting check (179 deg), so the range covers the offsets nothing else
+// sees. Cost: ~0.3 ms CPU per 3000-sample trial.
+constexpr double kMaxResidualClockOffset_s = 0.015;
+constexpr double kResidualClockOffsetRange_s = 0.2;
+
+ClockOffsetResult residual_clock_offset(const Trial& trial, const TrackedTrial& tracked, double sample_rate_hz) {
+  ClockOffsetOptions o;
+  o.max_offset_s = kResidualClockOffsetRange_s;
+  const Eigen::Index n = trial.imu_femur.gyr_rad_s.rows();
+  // The study's common time base (the tracked poses are on the IMU samples), from the rate: the files' own time
+  // columns were checked against it when the study was read.
+  const Eigen::VectorXd time_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / sample_rate_hz;
+  std::vector<Eigen::VectorXd> inertial, optical;
+  for (const auto& [imu, track] : {std::pair{&trial.imu_femur, &tracked.femur}, std::pair{&trial.imu_tibia, &tracked.tibia}}) {
+    inertial.push_back(rate_norm_from_gyroscope(imu->gyr_rad_s, time_s, o.baseline_s).rate_rad_s);
+    optical.push_back(
+        rate_norm_from_orientations(track->lab_from_ct_rotation, track->valid, time_s, o.baseline_s).rate_rad_s);
+  }
+  return estimate_clock_offset_on_grid(inertial, optical, 1.0 / sample_rate_hz, o);
 }
 
 struct BoneAlignment {
@@ -794,9 +824,12 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
 
   t0 = Clock::now();
   std::vector<TrackedTrial> tracked(study.trials.size());
+  std::vector<ClockOffsetResult> clock_offsets(study.trials.size());
   parallel_for(study.trials.size(), run.jobs, [&](std::size_t i) {
     tracked[i] = track_trial(study.trials[i], study.specimen, options);
     if (release) release->trials[i].markers = MarkerRecording();  // move-assigned: the old arrays are freed
+    if (run.check_plausibility && study.trials[i].imu_femur.gyr_rad_s.rows() >= 2)
+      clock_offsets[i] = residual_clock_offset(study.trials[i], tracked[i], study.sample_rate_hz);
   });
   for (std::size_t i = 0; i < study.trials.size(); ++i) {
     TrialTracking tt;
@@ -835,6 +868,20 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
             "way: check the gyroscope's unit (units.gyroscope in study.yaml, or the file's own; deg/s read as rad/s "
             "gives 57.3, rad/s read as deg/s 0.0175) and that the IMU file is this bone's",
             tt.trial, bone, ratio, kRateCheckLag_s, kMaxImuToClusterRateRatio));
+    if (clock_offsets[i].found) {
+      tt.clock_offset_in_data_s = clock_offsets[i].offset_s;
+      tt.clock_offset_peak_correlation = clock_offsets[i].peak_correlation;
+      if (std::abs(tt.clock_offset_in_data_s) > kMaxResidualClockOffset_s)
+        result.flagged.push_back(
+            {tt.trial, 0, "", "",
+             fmt::format("IMU and marker recordings {:.3f} s out of step after the declared sync (the markers' "
+                         "rotation rate matches the gyroscopes' best {:.3f} s {}, correlation {:.2f}; more than "
+                         "{:g} s): a latency the sync does not remove, or a wrong sync offset_s; `sync: estimate` "
+                         "in study.yaml finds it from the data",
+                         std::abs(tt.clock_offset_in_data_s), std::abs(tt.clock_offset_in_data_s),
+                         tt.clock_offset_in_data_s > 0.0 ? "later" : "earlier", tt.clock_offset_peak_correlation,
+                         kMaxResidualClockOffset_s)});
+    }
     result.tracking.push_back(tt);
     // The later stages need only each track's rotations and validity (memory per trial).
     for (ClusterTrack* track : {&tracked[i].femur, &tracked[i].tibia}) {

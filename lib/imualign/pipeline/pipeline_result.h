@@ -93,6 +93,11 @@ struct TrialTracking {
   /// The angle between the femur and tibia IMUs' mean specific forces in the lab frame (both gravity; pipeline.cpp,
   /// kMaxGravityAngle_deg), degrees; NaN without enough valid poses or without accelerometers.
   double gravity_angle_femur_to_tibia_deg = std::numeric_limits<double>::quiet_NaN();
+  /// The clock offset the data still show after the declared sync (marker time = IMU time + offset, s; ~0 when the
+  /// clocks agree; pipeline.cpp, kMaxResidualClockOffset_s) and its correlation peak; NaN where the estimate found
+  /// no clear peak within +-0.35 s, or was not run (sweeps).
+  double clock_offset_in_data_s = std::numeric_limits<double>::quiet_NaN();
+  double clock_offset_peak_correlation = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A marker-free study: one model's consensus axis of one bone in one trial (pipeline/imu_only.h), the robust

@@ -196,7 +196,9 @@ nlohmann::json run_json(const PipelineResult& result, const nlohmann::json& conf
                         {"gyro_noise_tibia_rad_s", t.gyro_noise_tibia_rad_s},
                         {"gyro_noise_source_femur", t.gyro_noise_source_femur},
                         {"gyro_noise_source_tibia", t.gyro_noise_source_tibia},
-                        {"gravity_angle_femur_to_tibia_deg", json_number(t.gravity_angle_femur_to_tibia_deg)}});
+                        {"gravity_angle_femur_to_tibia_deg", json_number(t.gravity_angle_femur_to_tibia_deg)},
+                        {"clock_offset_in_data_s", json_number(t.clock_offset_in_data_s)},
+                        {"clock_offset_peak_correlation", json_number(t.clock_offset_peak_correlation)}});
   j["tracking"] = tracking;
   nlohmann::json flagged = nlohmann::json::array();
   for (const auto& f : result.flagged)
