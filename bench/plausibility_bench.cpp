@@ -1,7 +1,8 @@
 // The study reader's gyroscope-against-accelerometer checks (io/study/plausibility.h) on one recording of the sample
 // study (T01's femur IMU, 3000 samples at 100 Hz): the ratio of turn to tilt, the misfit of gravity turned by the
-// gyroscope at its declared unit (what every read of a study pays per IMU), and the same recording 57.3 times too
-// large, where the misfit exceeds its limit and the scan over 161 scales runs (the error path).
+// gyroscope at its declared unit and with its sign reversed (what every read of a study pays per IMU), and the same
+// recording 57.3 times too large, where the misfit exceeds its limit and the scan over 161 scales runs (the error
+// path).
 #include <benchmark/benchmark.h>
 
 #include "imualign/io/study/plausibility.h"

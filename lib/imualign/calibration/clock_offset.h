@@ -70,7 +70,7 @@ ClockOffsetResult estimate_clock_offset(const std::vector<RateNorm>& inertial, c
 /// The same on one common time grid, step_s apart (sample i of every series at the same instant, as the poses of a
 /// tracked study are on its IMU samples): inertial_rate_rad_s[b] pairs with optical_rate_rad_s[b] (NaN where
 /// unknown), marker sample i + l with inertial sample i at lag l, offset l * step_s. With no interpolation it costs
-/// half of estimate_clock_offset on such a grid. It pairs the same samples, but for a pair or two at the ends of the
+/// a third of estimate_clock_offset on such a grid (bench/clock_offset_bench.cpp). It pairs the same samples, but for a pair or two at the ends of the
 /// overlap and of gaps that the general estimator's lag times put a rounding outside the optical span (offsets
 /// ~1 us apart; tests/calibration/clock_offset_test.cpp). Throws std::invalid_argument when the series differ in
 /// length or step_s is not positive.

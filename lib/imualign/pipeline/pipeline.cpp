@@ -143,7 +143,7 @@ double imu_to_cluster_rate_ratio(const Series3& gyr_rad_s, const RotationSeries&
 // of step raises the alignment residual by only 1.25 times, too little for the residual flag, and a latency shared
 // by every trial moves no trial's residual away from the study's median. Lags within kResidualClockOffsetRange_s are
 // searched: a shared 0.15 s already fails the mounting check (179 deg), so the range covers the offsets nothing else
-// sees. Cost: ~0.3 ms CPU per 3000-sample trial.
+// sees. Cost: ~0.36 ms CPU per 3000-sample trial (bench/clock_offset_bench.cpp).
 constexpr double kMaxResidualClockOffset_s = 0.015;
 constexpr double kResidualClockOffsetRange_s = 0.2;
 
