@@ -55,6 +55,28 @@ void retime(const fs::path& dir, const std::string& relative, double rate_hz) {
   });
 }
 
+/// Negates the given 0-based columns of every data row of a CSV.
+void negate_columns(const fs::path& dir, const std::string& relative, const std::vector<int>& columns) {
+  testing::edit_file(dir, relative, [&](std::string& text) {
+    std::istringstream in(text);
+    std::string line, out;
+    std::getline(in, line);
+    out = line + "\n";
+    while (std::getline(in, line)) {
+      std::vector<std::string> fields;
+      std::stringstream ss(line);
+      for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+      for (int c : columns) {
+        std::string& f = fields[static_cast<std::size_t>(c)];
+        f = f.front() == '-' ? f.substr(1) : "-" + f;
+      }
+      for (std::size_t i = 0; i < fields.size(); ++i) out += (i ? "," : "") + fields[i];
+      out += "\n";
+    }
+    text = out;
+  });
+}
+
 void add_to_study(const fs::path& dir, const std::string& yaml) {
   replace_text(dir, "study.yaml", "trials:\n", yaml + "trials:\n");
 }
@@ -197,7 +219,16 @@ std::vector<BadInput> cases() {
   c.push_back({"specimen-name-reused", "a tibia pin marker named like a femur one", text("specimen.yaml", "T1: [", "F1: ["), 2,
                "marker name 'F1' is also used in femur.cluster"});
   c.push_back({"specimen-side", "side: middle", text("specimen.yaml", "side: left", "side: middle"), 2, "side"});
+  c.push_back({"specimen-pins-swapped", "two femur pin markers' CT coordinates swapped (the pins nearly isosceles)",
+               text("specimen.yaml", "F1: [213.1359, 123.1682, -104.3239], F2: [224.5499, 90.15724, -42.12004]",
+                    "F1: [224.5499, 90.15724, -42.12004], F2: [213.1359, 123.1682, -104.3239]"),
+               2, "the femur cluster's markers fit the pin coordinates of specimen.yaml 3.37 times better relabelled"});
   // --- IMU CSV ---
+  c.push_back({"imu-gyro-negated", "a gyroscope of the opposite sign (x, y and z negated)",
+               [](const fs::path& d) { negate_columns(d, kImu, {1, 2, 3}); }, 2,
+               "imu_femur.csv: trial T01: turned by the gyroscope, gravity's direction misses where the accelerometer "
+               "finds it 1.82 times as far as it tilts (RMS over 99 lags of 0.5 s), but only 0.274 times with the "
+               "gyroscope's sign reversed"});
   c.push_back({"imu-header", "IMU header with a renamed column", text(kImu, "gyr_x", "gyro_x"), 2,
                "imu_femur.csv:1: wrong IMU header"});
   c.push_back({"imu-text", "a word in a number column", field(kImu, 50, 4, "abc"), 2,
@@ -352,6 +383,64 @@ TEST(SwappedImuFiles, AreAnErrorOfTheRunUnlessTheStudyAllowsTheSpread) {
   r = testing::run_imualign(run);
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
+
+// Mistakes the pipeline's own checks see (after tracking, so not in the table above, whose runs stop at the
+// pipeline's start): each is an error naming the trial and the likely cause, with nothing written.
+struct PipelineStageCase {
+  std::string id;
+  std::function<void(const fs::path& study)> breaks;
+  std::string message;
+};
+
+class PipelineStageBadInput : public ::testing::TestWithParam<PipelineStageCase> {};
+
+TEST_P(PipelineStageBadInput, IsAnErrorNamingTheTrialAndWritesNothing) {
+  const PipelineStageCase& bad = GetParam();
+  testing::TempDir dir("pipeline-stage-" + bad.id);
+  testing::copy_sample_trials(dir.path());
+  bad.breaks(dir.path());
+  const auto r = testing::run_imualign("-q run '" + (dir.path() / "study.yaml").string() + "' --no-report");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr(bad.message));
+  EXPECT_FALSE(fs::exists(dir.path() / "results"));
+}
+
+std::vector<PipelineStageCase> pipeline_stage_cases() {
+  const auto text = [](const char* file, std::string from, std::string to) {
+    return [=](const fs::path& d) { replace_text(d, file, from, to); };
+  };
+  const auto swap = [](const char* a, const char* b) {
+    return [=](const fs::path& d) {
+      replace_text(d, "specimen.yaml", std::string(a) + ":", "SWAP:");
+      replace_text(d, "specimen.yaml", std::string(b) + ":", std::string(a) + ":");
+      replace_text(d, "specimen.yaml", "SWAP:", std::string(b) + ":");
+    };
+  };
+  return {
+      {"side-wrong", text("specimen.yaml", "side: left", "side: right"),
+       "trial T01: the knee's flexion from the markers (Grood & Suntay, through the specimen's landmarks) runs from "
+       "-62 to -3 deg (5th to 95th percentile) and its axial rotation is -2 deg (median): a knee flexes the other "
+       "way; check `side:` (right here)"},
+      {"femur-condyles-swapped", swap("FMCC", "FLCC"),
+       "the femur's frame is turned half a turn about its long axis, so flexion runs backwards; check that the "
+       "femur's medial and lateral condyle centres (FMCC, FLCC) are not swapped"},
+      {"tibia-condyles-swapped", swap("TMCC", "TLCC"),
+       "axial rotation is -177 deg (median): the tibia's frame is turned half a turn about its long axis against the "
+       "femur's; check that the tibia's medial and lateral condyle centres (TMCC, TLCC) are not swapped"},
+      {"accelerometer-negated", [](const fs::path& d) { negate_columns(d, "trials/T04/imu_tibia.csv", {4, 5, 6}); },
+       "trial T04: in the lab frame (each sample turned by its cluster's pose and the sensor-to-cluster alignment), "
+       "the femur and tibia accelerometers find gravity 179.9 deg apart"},
+  };
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, PipelineStageBadInput, ::testing::ValuesIn(pipeline_stage_cases()),
+                         [](const ::testing::TestParamInfo<PipelineStageCase>& param_info) {
+                           std::string name = param_info.param.id;
+                           for (char& ch : name)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return name;
+                         });
 
 /// One row of the table in docs/reliability.md.
 std::string table_row(const BadInput& b) {

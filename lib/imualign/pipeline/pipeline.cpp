@@ -14,6 +14,7 @@
 #include "imualign/core/summed_rows.h"
 #include "imualign/calibration/clock_offset.h"
 #include "imualign/geometry/anatomical_frame.h"
+#include "imualign/geometry/joint_angles.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
@@ -161,6 +162,60 @@ ClockOffsetResult residual_clock_offset(const Trial& trial, const TrackedTrial& 
         rate_norm_from_orientations(track->lab_from_ct_rotation, track->valid, time_s, o.baseline_s).rate_rad_s);
   }
   return estimate_clock_offset_on_grid(inertial, optical, 1.0 / sample_rate_hz, o);
+}
+
+// A knee flexes one way and turns about its long axis by tens of degrees at most, so the Grood & Suntay angles of the
+// tracked trial (the markers' poses through the CT landmarks' anatomical frames) must show flexion as positive and
+// an axial rotation far from half a turn. Two mistakes in specimen.yaml break this while every other check passes,
+// and each flips the sign of an anatomical plane in every error: `side:` not the knee's (flexion runs negative:
+// -113 to -2 deg on the sample study declared right), and one bone's medial and lateral condyle centres swapped
+// (its frame turns half a turn about its long axis: axial rotation near 180 deg; the femur's also turns flexion
+// negative). Judged on every kKneeCheckStep-th frame with both poses valid, when there are kKneeCheckMinFrames of
+// them: the flexion is backwards when its 5th percentile lies further below 0 than its 95th above (over a range of
+// at least kKneeCheckMinRange_deg; a hyperextension of a few degrees has less), and turned when the median axial
+// rotation exceeds 90 deg either way (the sample study: flexion 2 to 113 deg, rotation -2 to 7 deg).
+constexpr std::size_t kKneeCheckStep = 10;
+constexpr std::size_t kKneeCheckMinFrames = 30;
+constexpr double kKneeCheckMinRange_deg = 20.0;
+constexpr double kKneeCheckMaxRotation_deg = 90.0;
+
+// The problem of a trial's optical knee angles, or "" (also with too few frames to judge).
+std::string knee_orientation_problem(const TrackedTrial& tracked, const AnatomicalFrames& frames, Side side) {
+  const std::size_t n = std::min(tracked.femur.lab_from_ct_rotation.size(), tracked.tibia.lab_from_ct_rotation.size());
+  const Eigen::Matrix3d femur_anat_from_ct = frames.femur_anat_from_ct.linear();
+  const Eigen::Matrix3d tibia_ct_from_anat = frames.tibia_anat_from_ct.linear().transpose();
+  std::vector<double> flexion, rotation;
+  for (std::size_t k = 0; k < n; k += kKneeCheckStep) {
+    if (!tracked.femur.valid[k] || !tracked.tibia.valid[k]) continue;
+    const Eigen::Matrix3d r = femur_anat_from_ct * tracked.femur.lab_from_ct_rotation[k].toRotationMatrix().transpose() *
+                              tracked.tibia.lab_from_ct_rotation[k].toRotationMatrix() * tibia_ct_from_anat;
+    const KneeAnglesDeg a = grood_suntay_angles(r, side);
+    flexion.push_back(a.flexion_deg);
+    rotation.push_back(a.internal_rotation_deg);
+  }
+  if (flexion.size() < kKneeCheckMinFrames) return "";
+  const auto quantile = [](std::vector<double> v, double q) {
+    const auto at = v.begin() + static_cast<long>(q * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), at, v.end());
+    return *at;
+  };
+  const double p5 = quantile(flexion, 0.05), p95 = quantile(flexion, 0.95), rot = quantile(rotation, 0.5);
+  const bool backwards = p95 - p5 >= kKneeCheckMinRange_deg && -p5 > p95;
+  const bool turned = std::abs(rot) > kKneeCheckMaxRotation_deg;
+  if (!backwards && !turned) return "";
+  const std::string figures =
+      fmt::format("the knee's flexion from the markers (Grood & Suntay, through the specimen's landmarks) runs from "
+                  "{:.0f} to {:.0f} deg (5th to 95th percentile) and its axial rotation is {:.0f} deg (median)",
+                  p5, p95, rot);
+  if (backwards && turned)
+    return figures + ": the femur's frame is turned half a turn about its long axis, so flexion runs backwards; "
+                     "check that the femur's medial and lateral condyle centres (FMCC, FLCC) are not swapped";
+  if (turned)
+    return figures + ": the tibia's frame is turned half a turn about its long axis against the femur's; check that "
+                     "the tibia's medial and lateral condyle centres (TMCC, TLCC) are not swapped";
+  return figures + fmt::format(": a knee flexes the other way; check `side:` ({} here) and that the condyle "
+                               "centres of both bones are not swapped medial for lateral",
+                               to_string(side));
 }
 
 struct BoneAlignment {
@@ -868,6 +923,10 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
             "way: check the gyroscope's unit (units.gyroscope in study.yaml, or the file's own; deg/s read as rad/s "
             "gives 57.3, rad/s read as deg/s 0.0175) and that the IMU file is this bone's",
             tt.trial, bone, ratio, kRateCheckLag_s, kMaxImuToClusterRateRatio));
+    if (run.check_plausibility) {
+      const std::string knee = knee_orientation_problem(tracked[i], frames, study.specimen.side);
+      if (!knee.empty()) throw InputError(fmt::format("trial {}: {} in specimen.yaml", tt.trial, knee));
+    }
     if (clock_offsets[i].found) {
       tt.clock_offset_in_data_s = clock_offsets[i].offset_s;
       tt.clock_offset_peak_correlation = clock_offsets[i].peak_correlation;

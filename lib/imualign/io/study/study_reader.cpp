@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cctype>
 #include <cmath>
 #include <future>
@@ -413,8 +414,10 @@ constexpr Eigen::Index kClusterCheckFrames = 64;
 
 /// The median rigid-fit RMS residual (metres) of `cluster` (CT coordinates) onto its markers in `m`, over up to
 /// kClusterCheckFrames frames spread over the trial with at least 3 of its markers seen; nullopt without such
-/// frames (a trial with the cluster hidden is a tracking gap, not a mismatch).
-std::optional<double> median_cluster_fit_m(const MarkerRecording& m, const std::vector<NamedPoint>& cluster) {
+/// frames (a trial with the cluster hidden is a tracking gap, not a mismatch). `order` (empty: the identity) gives
+/// the CT coordinates of cluster[order[i]] to the markers of cluster[i]: another labelling of the same cluster.
+std::optional<double> median_cluster_fit_m(const MarkerRecording& m, const std::vector<NamedPoint>& cluster,
+                                           const std::vector<std::size_t>& order = {}) {
   const Eigen::Index n = m.time_s.size();
   std::vector<const Series3*> tracks;
   Eigen::Matrix3Xd source(3, static_cast<Eigen::Index>(cluster.size()));
@@ -422,7 +425,7 @@ std::optional<double> median_cluster_fit_m(const MarkerRecording& m, const std::
     const auto it = std::find(m.names.begin(), m.names.end(), cluster[i].name);
     if (it == m.names.end()) return std::nullopt;
     tracks.push_back(&m.positions_in_lab[static_cast<std::size_t>(it - m.names.begin())]);
-    source.col(static_cast<Eigen::Index>(i)) = cluster[i].position_in_ct;
+    source.col(static_cast<Eigen::Index>(i)) = cluster[order.empty() ? i : order[i]].position_in_ct;
   }
   std::vector<double> rms;
   const Eigen::Index frames = std::min(n, kClusterCheckFrames);
@@ -437,6 +440,47 @@ std::optional<double> median_cluster_fit_m(const MarkerRecording& m, const std::
   if (rms.empty()) return std::nullopt;
   std::nth_element(rms.begin(), rms.begin() + static_cast<long>(rms.size() / 2), rms.end());
   return rms[rms.size() / 2];
+}
+
+/// A wrong labelling of a pin cluster fits its markers worse than the right one unless the cluster is symmetric:
+/// three pins whose two distances to the third are within a millimetre or two are nearly so, and with two labels
+/// swapped still fit within limits.cluster_fit_mm (the sample study's femur pins: 1.1 mm, against 0.3 mm labelled
+/// right). A rotation of the cluster by half a turn then takes the place of the right pose, and every axis error of
+/// that bone moves (by a median of 71 deg on the sample study, with exit status 0). So every other labelling (all
+/// orders for up to 4 pins, every swap of two for more) is fitted too, and one that fits kMinRelabelGain times better
+/// than the given labels is an error. The right labels of any cluster fit best by construction; a symmetric cluster
+/// fits two labellings alike, which is no error (its tracking is consistent either way).
+constexpr double kMinRelabelGain = 2.0;
+
+struct Relabelling {
+  std::vector<std::size_t> order;  ///< order[i]: the pin whose CT coordinates fit the markers labelled cluster[i]
+  double fit_m = 0.0;
+};
+
+/// The labelling of `cluster` other than the given one that fits best, when it fits kMinRelabelGain times better
+/// than `given_fit_m`; nullopt otherwise.
+std::optional<Relabelling> better_labelling(const MarkerRecording& m, const std::vector<NamedPoint>& cluster,
+                                            double given_fit_m) {
+  std::vector<std::vector<std::size_t>> orders;
+  std::vector<std::size_t> order(cluster.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  if (cluster.size() <= 4) {
+    while (std::next_permutation(order.begin(), order.end())) orders.push_back(order);
+  } else {
+    for (std::size_t a = 0; a < cluster.size(); ++a)
+      for (std::size_t b = a + 1; b < cluster.size(); ++b) {
+        std::vector<std::size_t> swapped = order;
+        std::swap(swapped[a], swapped[b]);
+        orders.push_back(swapped);
+      }
+  }
+  std::optional<Relabelling> best;
+  for (const auto& o : orders) {
+    const std::optional<double> fit = median_cluster_fit_m(m, cluster, o);
+    if (fit && (!best || *fit < best->fit_m)) best = Relabelling{o, *fit};
+  }
+  if (best && best->fit_m * kMinRelabelGain < given_fit_m) return best;
+  return std::nullopt;
 }
 
 MarkerRecording to_markers(const CsvTable& t, const MarkerColumns& columns, double to_m,
@@ -1152,6 +1196,24 @@ LoadedStudy read_study_document(const YamlDocument& doc, const fs::path& study_y
                                        "(marker_names), and that {} is this specimen's CT",
                                        trial_what, bone, joined(names), specimen_display, *fit_m * 1e3,
                                        lim.cluster_fit_m * 1e3, specimen_display));
+        }
+        if (fit_m) {
+          if (const std::optional<Relabelling> better = better_labelling(trial.markers, *cluster, *fit_m)) {
+            std::string labelled, pins;
+            for (std::size_t pin = 0; pin < cluster->size(); ++pin)
+              if (better->order[pin] != pin) {
+                labelled += (labelled.empty() ? "" : ", ") + (*cluster)[pin].name;
+                pins += (pins.empty() ? "" : ", ") + (*cluster)[better->order[pin]].name;
+              }
+            const std::string pairs = fmt::format("the markers labelled {} on the pins of {}", labelled, pins);
+            throw InputError(markers_display, 0,
+                             fmt::format("{}: the {} cluster's markers fit the pin coordinates of {} {:.3g} times "
+                                         "better relabelled ({}: median RMS residual {:.3g} mm, against {:.3g} mm as "
+                                         "labelled): the labels of the pins in {} or of the markers in the file are "
+                                         "swapped (the bone's pose would be off by a rotation the residual hides)",
+                                         trial_what, bone, specimen_display, *fit_m / better->fit_m, pairs,
+                                         better->fit_m * 1e3, *fit_m * 1e3, specimen_display));
+          }
         }
       }
     inventory.samples = static_cast<int>(samples);
