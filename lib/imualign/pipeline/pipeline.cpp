@@ -19,6 +19,7 @@
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/pipeline/imu_only.h"
+#include "imualign/pipeline/knee_orientation.h"
 #include "imualign/pipeline/model_lowpass.h"
 #include "imualign/pipeline/window_selection.h"
 #include "imualign/pipeline/window_trust.h"
@@ -164,22 +165,10 @@ ClockOffsetResult residual_clock_offset(const Trial& trial, const TrackedTrial& 
   return estimate_clock_offset_on_grid(inertial, optical, 1.0 / sample_rate_hz, o);
 }
 
-// A knee flexes one way and turns about its long axis by tens of degrees at most, so the Grood & Suntay angles of the
-// tracked trial (the markers' poses through the CT landmarks' anatomical frames) must show flexion as positive and
-// an axial rotation far from half a turn. Two mistakes in specimen.yaml break this while every other check passes,
-// and each flips the sign of an anatomical plane in every error: `side:` not the knee's (flexion runs negative:
-// -113 to -2 deg on the sample study declared right), and one bone's medial and lateral condyle centres swapped
-// (its frame turns half a turn about its long axis: axial rotation near 180 deg; the femur's also turns flexion
-// negative). Judged on every kKneeCheckStep-th frame with both poses valid, when there are kKneeCheckMinFrames of
-// them: the flexion is backwards when its 5th percentile lies further below 0 than its 95th above (over a range of
-// at least kKneeCheckMinRange_deg; a hyperextension of a few degrees has less), and turned when the median axial
-// rotation exceeds 90 deg either way (the sample study: flexion 2 to 113 deg, rotation -2 to 7 deg).
+// The knee's optical angles of a tracked trial, every kKneeCheckStep-th frame with both poses valid, judged by
+// pipeline/knee_orientation.h (side: and the condyle labels).
 constexpr std::size_t kKneeCheckStep = 10;
-constexpr std::size_t kKneeCheckMinFrames = 30;
-constexpr double kKneeCheckMinRange_deg = 20.0;
-constexpr double kKneeCheckMaxRotation_deg = 90.0;
 
-// The problem of a trial's optical knee angles, or "" (also with too few frames to judge).
 std::string knee_orientation_problem(const TrackedTrial& tracked, const AnatomicalFrames& frames, Side side) {
   const std::size_t n = std::min(tracked.femur.lab_from_ct_rotation.size(), tracked.tibia.lab_from_ct_rotation.size());
   const Eigen::Matrix3d femur_anat_from_ct = frames.femur_anat_from_ct.linear();
@@ -193,29 +182,7 @@ std::string knee_orientation_problem(const TrackedTrial& tracked, const Anatomic
     flexion.push_back(a.flexion_deg);
     rotation.push_back(a.internal_rotation_deg);
   }
-  if (flexion.size() < kKneeCheckMinFrames) return "";
-  const auto quantile = [](std::vector<double> v, double q) {
-    const auto at = v.begin() + static_cast<long>(q * static_cast<double>(v.size() - 1));
-    std::nth_element(v.begin(), at, v.end());
-    return *at;
-  };
-  const double p5 = quantile(flexion, 0.05), p95 = quantile(flexion, 0.95), rot = quantile(rotation, 0.5);
-  const bool backwards = p95 - p5 >= kKneeCheckMinRange_deg && -p5 > p95;
-  const bool turned = std::abs(rot) > kKneeCheckMaxRotation_deg;
-  if (!backwards && !turned) return "";
-  const std::string figures =
-      fmt::format("the knee's flexion from the markers (Grood & Suntay, through the specimen's landmarks) runs from "
-                  "{:.0f} to {:.0f} deg (5th to 95th percentile) and its axial rotation is {:.0f} deg (median)",
-                  p5, p95, rot);
-  if (backwards && turned)
-    return figures + ": the femur's frame is turned half a turn about its long axis, so flexion runs backwards; "
-                     "check that the femur's medial and lateral condyle centres (FMCC, FLCC) are not swapped";
-  if (turned)
-    return figures + ": the tibia's frame is turned half a turn about its long axis against the femur's; check that "
-                     "the tibia's medial and lateral condyle centres (TMCC, TLCC) are not swapped";
-  return figures + fmt::format(": a knee flexes the other way; check `side:` ({} here) and that the condyle "
-                               "centres of both bones are not swapped medial for lateral",
-                               to_string(side));
+  return knee_orientation_problem(flexion, rotation, side);
 }
 
 struct BoneAlignment {
