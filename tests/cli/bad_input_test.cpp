@@ -331,6 +331,13 @@ std::vector<BadInput> cases() {
   return c;
 }
 
+/// A case id as a test name (gtest allows letters, digits and underscores).
+std::string test_name(std::string id) {
+  for (char& ch : id)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return id;
+}
+
 class BadInputTest : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(BadInputTest, ExitsWithOneErrorLineAndWritesNothing) {
@@ -354,12 +361,7 @@ TEST_P(BadInputTest, ExitsWithOneErrorLineAndWritesNothing) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, BadInputTest, ::testing::ValuesIn(cases()),
-                         [](const ::testing::TestParamInfo<BadInput>& param_info) {
-                           std::string name = param_info.param.id;
-                           for (char& ch : name)
-                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                           return name;
-                         });
+                         [](const ::testing::TestParamInfo<BadInput>& info) { return test_name(info.param.id); });
 
 // The femur and tibia IMU files of one trial swapped: well-formed, in the right units, turning as far as the clusters
 // they are paired with, so only the mounting check (pipeline stage) sees it: an error naming the trial, nothing
@@ -435,11 +437,8 @@ std::vector<PipelineStageCase> pipeline_stage_cases() {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, PipelineStageBadInput, ::testing::ValuesIn(pipeline_stage_cases()),
-                         [](const ::testing::TestParamInfo<PipelineStageCase>& param_info) {
-                           std::string name = param_info.param.id;
-                           for (char& ch : name)
-                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                           return name;
+                         [](const ::testing::TestParamInfo<PipelineStageCase>& info) {
+                           return test_name(info.param.id);
                          });
 
 /// One row of the table in docs/reliability.md.
