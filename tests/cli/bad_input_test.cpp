@@ -361,7 +361,7 @@ TEST_P(BadInputTest, ExitsWithOneErrorLineAndWritesNothing) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, BadInputTest, ::testing::ValuesIn(cases()),
-                         [](const ::testing::TestParamInfo<BadInput>& info) { return test_name(info.param.id); });
+                         [](const ::testing::TestParamInfo<BadInput>& p) { return test_name(p.param.id); });
 
 // The femur and tibia IMU files of one trial swapped: well-formed, in the right units, turning as far as the clusters
 // they are paired with, so only the mounting check (pipeline stage) sees it: an error naming the trial, nothing
@@ -437,8 +437,8 @@ std::vector<PipelineStageCase> pipeline_stage_cases() {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, PipelineStageBadInput, ::testing::ValuesIn(pipeline_stage_cases()),
-                         [](const ::testing::TestParamInfo<PipelineStageCase>& info) {
-                           return test_name(info.param.id);
+                         [](const ::testing::TestParamInfo<PipelineStageCase>& p) {
+                           return test_name(p.param.id);
                          });
 
 /// One row of the table in docs/reliability.md.
