@@ -224,6 +224,28 @@ TEST(Estimate, AValueNoMotionImuRecordsIsAnErrorOrWithImplausibleGapACountedGap)
   EXPECT_EQ(estimate["implausible"]["on_implausible"], "gap");
 }
 
+// A 1e150 gyroscope value on one line of a study IMU CSV (its square does not overflow, so nothing downstream
+// would notice): exit 2 with the file and the line, before any output. The error used to name the sample only.
+TEST(Estimate, AHugeGyroscopeValueIsAnErrorNamingFileAndLine) {
+  testing::TempDir dir("estimate-huge");
+  testing::copy_sample_trials(dir.path() / "study");
+  const fs::path trial = dir.path() / "study" / "trials" / "T01";
+  // Line 501 (the header is line 1) is sample 500: its gyr_y becomes 1e150 rad/s.
+  testing::edit_file(trial, "imu_femur.csv", [](std::string& t) {
+    std::size_t row = 0;
+    for (int line = 1; line < 501; ++line) row = t.find('\n', row) + 1;
+    const std::size_t gyr_x = t.find(',', row) + 1, gyr_y = t.find(',', gyr_x) + 1;
+    t.replace(gyr_y, t.find(',', gyr_y) - gyr_y, "1e150");
+  });
+  const std::string femur = (trial / "imu_femur.csv").string();
+  const auto r = testing::run_imualign("-q estimate '" + femur + "' '" + (trial / "imu_tibia.csv").string() +
+                                       "' -o '" + (dir.path() / "out").string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("imualign: error: " + femur +
+                               ":501: sample 500 of 3000: angular rate 1e+150 rad/s is outside the plausible range"));
+  EXPECT_FALSE(fs::exists(dir.path() / "out"));
+}
+
 // Rewrites a study IMU CSV (time_s, gyr_x..z, acc_x..z) cell by cell, each column group times its factor.
 void rescale_imu_csv(std::string& t, double time_factor, double gyr_factor, double acc_factor) {
   std::istringstream in(t);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "io/study_fixture.h"
 
 namespace imualign {
@@ -172,6 +173,25 @@ TEST_F(StudyReaderTest, MarkersInAnotherUnitThanTheClusterAreRefused) {
   // A study whose clusters are not rigid to 5 mm (a skin plate) raises the bound and is read.
   replace_in_file(study_, "trials:\n", "limits: {cluster_fit_mm: 200}\ntrials:\n");
   EXPECT_NO_THROW(read_study(study_));
+}
+
+TEST_F(StudyReaderTest, IMULimitsMayBeLoweredButNotRaisedAboveThePhysicalRange) {
+  // The models refuse readings beyond core/physical_limits.h's ranges whatever the study says, so a study limit
+  // above them would only move the error from the file's line to a model's sample index: refused at its line.
+  replace_in_file(study_, "trials:\n", "limits: {gyroscope_deg_s: 8000}\ntrials:\n");
+  EXPECT_THAT(read_error().message(), HasSubstr("limits.gyroscope_deg_s: expected at most 4000"));
+  replace_in_file(study_, "gyroscope_deg_s: 8000", "accelerometer_g: 64");
+  EXPECT_THAT(read_error().message(), HasSubstr("limits.accelerometer_g: expected at most 32"));
+  // The maxima themselves are the library's limits to the bit (4000 * kDegToRad is one rounding above), and a
+  // lower limit is taken as given.
+  replace_in_file(study_, "accelerometer_g: 64", "gyroscope_deg_s: 4000, accelerometer_g: 32");
+  const PlausibilityLimits at_maximum = read_study(study_).limits;
+  EXPECT_EQ(at_maximum.gyroscope_rad_s, kMaxGyroscope_rad_s);
+  EXPECT_EQ(at_maximum.accelerometer_m_s2, kMaxAccelerometer_m_s2);
+  replace_in_file(study_, "gyroscope_deg_s: 4000, accelerometer_g: 32", "gyroscope_deg_s: 2000, accelerometer_g: 16");
+  const PlausibilityLimits lowered = read_study(study_).limits;
+  EXPECT_EQ(lowered.gyroscope_rad_s, 2000.0 * kDegToRad);
+  EXPECT_EQ(lowered.accelerometer_m_s2, 16.0 * kStandardGravity_m_s2);
 }
 
 TEST_F(StudyReaderTest, AccelerometerInGUnderMetresPerSecondSquaredIsRefused) {

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <tuple>
 
@@ -168,8 +169,14 @@ int estimate(const EstimateOptions& o, const GlobalOptions& global) {
   // --implausible gap a counted gap.
   PlausibilityLimits limits;
   limits.on_implausible = o.implausible == "gap" ? OnImplausible::gap : OnImplausible::error;
-  const long implausible_femur = apply_imu_limits(femur, limits);
-  const long implausible_tibia = apply_imu_limits(tibia, limits);
+  // A study CSV has one sample per line after its header, so an error names the line; the foreign readers'
+  // tables keep no line per sample, and their errors name the sample.
+  const auto line_of = [](const ImuTable& imu) -> std::function<long(Eigen::Index)> {
+    if (imu.format != "csv") return {};
+    return [](Eigen::Index i) { return CsvTable::line_of_row(static_cast<std::size_t>(i)); };
+  };
+  const long implausible_femur = apply_imu_limits(femur, limits, line_of(femur));
+  const long implausible_tibia = apply_imu_limits(tibia, limits, line_of(tibia));
   for (const ImuTable* imu : {&femur, &tibia}) {
     if (const std::string problem = gravity_problem(imu->acc_m_s2); !problem.empty())
       throw InputError(imu->source, 0, problem);

@@ -16,6 +16,14 @@ namespace imualign {
 void PlausibilityLimits::validate() const {
   for (double v : {gyroscope_rad_s, accelerometer_m_s2, marker_m, specimen_m, cluster_fit_m, alignment_spread_deg})
     require(std::isfinite(v) && v > 0.0, "limits: every limit must be a positive number");
+  // The models and the orientation stage refuse readings beyond core/physical_limits.h's ranges whatever a study
+  // says, so a higher limit here would only move the error from the reader (file, line) to a model (a sample index).
+  require(gyroscope_rad_s <= kMaxGyroscope_rad_s,
+          fmt::format("limits: the gyroscope limit must be at most {:g} deg/s, got {:g}", kMaxGyroscope_deg_s,
+                      gyroscope_rad_s / kDegToRad));
+  require(accelerometer_m_s2 <= kMaxAccelerometer_m_s2,
+          fmt::format("limits: the accelerometer limit must be at most {:g} g, got {:g}",
+                      kMaxAccelerometer_g, accelerometer_m_s2 / kStandardGravity_m_s2));
   require(std::isfinite(rate_tolerance) && rate_tolerance > 0.0 && rate_tolerance < 0.5,
           "limits: rate_tolerance must be in (0, 0.5)");
 }
@@ -189,7 +197,8 @@ std::string gravity_problem(const Series3& acc_m_s2) {
                      median, kMaxGravityRatio);
 }
 
-long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits) {
+long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits,
+                      const std::function<long(Eigen::Index)>& line_of_sample) {
   long gaps = 0;
   const Eigen::Index n = std::max(imu.gyr_rad_s.rows(), imu.acc_m_s2.rows());
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -204,7 +213,7 @@ long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits) {
         const double v = (*series)(i, k);
         if (std::isnan(v) || std::abs(v) <= limit) continue;
         if (limits.on_implausible == OnImplausible::error)
-          throw InputError(imu.source, 0,
+          throw InputError(imu.source, line_of_sample ? line_of_sample(i) : 0,
                            fmt::format("sample {} of {}: {} {:.6g} {} is outside the plausible range of +-{:g} {} "
                                        "of a motion IMU's {} (a corrupt value, or a wrong unit); --implausible gap "
                                        "reads such samples as gaps",

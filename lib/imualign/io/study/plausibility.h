@@ -3,10 +3,12 @@
 // unit, a sensor fault): by default it is an InputError naming file, line and column; with
 // `limits: {on_implausible: gap}` in study.yaml it becomes a gap (NaN) that tracking and the models treat as
 // missing, counted per trial. Defaults cover the devices of the field (docs/reliability.md).
+#include <functional>
 #include <limits>
 #include <string>
 
 #include "imualign/core/numeric_constants.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/core/series.h"
 #include "imualign/formats/imu_table.h"
 
@@ -15,11 +17,11 @@ namespace imualign {
 enum class OnImplausible { error, gap };
 
 struct PlausibilityLimits {
-  /// |each gyroscope component| <= this, rad/s; default 4000 deg/s (69.8 rad/s): twice the +-2000 deg/s range of
-  /// the usual motion IMUs (Xsens MTw, APDM Opal, Delsys, Noraxon), the top of the ranges sold for sport IMUs.
-  double gyroscope_rad_s = 4000.0 * 3.14159265358979323846 / 180.0;
-  /// |each accelerometer component| <= this, m/s^2; default 32 g (313.8 m/s^2): twice the 16 g class of motion IMUs.
-  double accelerometer_m_s2 = 32.0 * kStandardGravity_m_s2;
+  /// |each gyroscope component| <= this, rad/s; default and maximum 4000 deg/s (69.8 rad/s), kMaxGyroscope_rad_s of
+  /// core/physical_limits.h, which the models and the orientation stage also enforce: a study may lower it only.
+  double gyroscope_rad_s = kMaxGyroscope_rad_s;
+  /// |each accelerometer component| <= this, m/s^2; default and maximum 32 g (313.8 m/s^2), kMaxAccelerometer_m_s2.
+  double accelerometer_m_s2 = kMaxAccelerometer_m_s2;
   /// |each marker coordinate| <= this, metres from the lab origin; default 50 m: well beyond any capture volume
   /// (the largest are tens of metres), well below a value that overflows later stages.
   double marker_m = 50.0;
@@ -39,7 +41,8 @@ struct PlausibilityLimits {
   double rate_tolerance = 0.01;
   OnImplausible on_implausible = OnImplausible::error;
 
-  void validate() const;  ///< throws InputError unless every limit is finite and positive
+  /// Throws InputError unless every limit is finite and positive, and the IMU limits at most core/physical_limits.h's.
+  void validate() const;
 };
 
 std::string to_string(OnImplausible v);
@@ -120,7 +123,9 @@ std::string gyro_gravity_problem(const GyroTiltRatio& ratio, const GyroGravityFi
 /// Applies the gyroscope and accelerometer limits to an IMU recording read outside a study (`imualign estimate`):
 /// a sample with a component beyond its bound is, by `limits.on_implausible`, an InputError naming the file, the
 /// sample and the value, or a gap (its gyroscope and accelerometer rows NaN, as a dropped sample). Returns the
-/// number of samples made gaps.
-long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits);
+/// number of samples made gaps. line_of_sample, when given, maps a 0-based sample to its 1-based line in the file
+/// (a text format with one sample per line), which the InputError then names; without it the error has no line.
+long apply_imu_limits(ImuTable& imu, const PlausibilityLimits& limits,
+                      const std::function<long(Eigen::Index)>& line_of_sample = {});
 
 }  // namespace imualign

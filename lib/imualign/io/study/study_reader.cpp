@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cmath>
 #include <future>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -24,6 +25,7 @@
 #include "imualign/io/yaml/pipeline_options_yaml.h"
 #include "imualign/io/yaml/yaml_util.h"
 #include "imualign/core/numeric_constants.h"
+#include "imualign/core/physical_limits.h"
 
 namespace imualign {
 namespace {
@@ -580,15 +582,25 @@ PlausibilityLimits parse_limits(const YamlDocument& doc, const YAML::Node& node)
                         "alignment_spread_deg", "rate_tolerance", "on_implausible"},
                  "limits");
   PlausibilityLimits limits;
-  const auto positive = [&](const char* key, double& value, double factor) {
+  // maximum (in the key's unit) and maximum_si: the IMU limits may be lowered only, as the models refuse readings
+  // beyond core/physical_limits.h's ranges whatever the study says; the maximum itself is that range exactly
+  // (4000 * kDegToRad is one rounding above kMaxGyroscope_rad_s).
+  const auto positive = [&](const char* key, double& value, double factor,
+                            double maximum = std::numeric_limits<double>::infinity(),
+                            double maximum_si = std::numeric_limits<double>::infinity()) {
     if (const auto n = doc.optional(node, key)) {
       const double v = doc.get_double(*n, yaml_path("limits", key));
       if (!(v > 0.0)) doc.fail(*n, fmt::format("limits.{}: expected a positive number, found {}", key, n->Scalar()));
-      value = v * factor;
+      if (!(v <= maximum))
+        doc.fail(*n, fmt::format("limits.{}: expected at most {:g} (the physical range the models accept, "
+                                 "docs/reliability.md), found {}",
+                                 key, maximum, n->Scalar()));
+      value = std::min(v * factor, maximum_si);
     }
   };
-  positive("gyroscope_deg_s", limits.gyroscope_rad_s, kDegToRad);
-  positive("accelerometer_g", limits.accelerometer_m_s2, kStandardGravity_m_s2);
+  positive("gyroscope_deg_s", limits.gyroscope_rad_s, kDegToRad, kMaxGyroscope_deg_s, kMaxGyroscope_rad_s);
+  positive("accelerometer_g", limits.accelerometer_m_s2, kStandardGravity_m_s2, kMaxAccelerometer_g,
+           kMaxAccelerometer_m_s2);
   positive("markers_m", limits.marker_m, 1.0);
   positive("specimen_m", limits.specimen_m, 1.0);
   positive("cluster_fit_mm", limits.cluster_fit_m, 1e-3);
