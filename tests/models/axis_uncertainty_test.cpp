@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "imualign/core/error.h"
 
@@ -117,6 +118,14 @@ TEST(AxisUncertainty, UnconstrainedAxisGetsTheCapAndNoVarianceGivesNaN) {
   // Identity information, sigma^2 = 1e-4: sqrt(1e-4 * 2) rad.
   EXPECT_NEAR(axis_sd_deg(Eigen::Matrix4d::Identity(), true, 1e-4), std::sqrt(2e-4) * 180.0 / M_PI, 1e-12);
   EXPECT_DOUBLE_EQ(residual_variance(3.0, 10.0), 1.0);
+}
+
+TEST(AxisUncertainty, ANegativeCostOrVarianceIsRefusedNotReadAsCertainty) {
+  // A negative variance was clamped to 0: an axis known to 0 deg from a broken input.
+  EXPECT_THROW(residual_variance(-1.0, 100.0), InputError);
+  EXPECT_THROW(axis_sd_deg(Eigen::Matrix4d::Identity(), true, -1e-3), InputError);
+  EXPECT_THROW(axis_sd_deg(Eigen::Matrix4d::Identity(), false, -std::numeric_limits<double>::infinity()), InputError);
+  EXPECT_EQ(residual_variance(0.0, 100.0), 0.0);  // a perfect fit is a variance of 0, not an error
 }
 
 TEST(BlockBootstrap, ReplicatesAreConsecutiveBlocksInRangeAndSeeded) {

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/models/axis_consensus.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/hinge.h"
@@ -56,12 +58,69 @@ TEST(EstimatorEdgeCases, RatesWhoseSquaresOverflowAreRefused) {
   one_huge_sample(5, 0) = 1e300;
   using Pair = std::pair<const Series3*, const Series3*>;
   const RotationSeries& r = m.tibia_sensor_from_femur_sensor;
+  // Beyond any gyroscope's range, they are refused by the physical limit (core/physical_limits.h).
   for (const auto& [wf, wt] : {Pair{&huge_femur, &huge_tibia}, Pair{&one_huge_sample, &m.omega_tibia_in_sensor}}) {
-    expect_input_error([&] { estimate_hinge_norm(*wf, *wt); }, "overflow");
-    expect_input_error([&] { estimate_hinge_rotation(*wf, *wt, r); }, "overflow");
-    expect_input_error([&] { estimate_two_axes(*wf, *wt, r); }, "overflow");
-    expect_input_error([&] { estimate_two_axes_pca(*wf, *wt, r); }, "overflow");
-    expect_input_error([&] { estimate_knee_2dof(*wf, *wt, r); }, "overflow");
+    expect_input_error([&] { estimate_hinge_norm(*wf, *wt); }, "physical range");
+    expect_input_error([&] { estimate_hinge_rotation(*wf, *wt, r); }, "physical range");
+    expect_input_error([&] { estimate_two_axes(*wf, *wt, r); }, "physical range");
+    expect_input_error([&] { estimate_two_axes_pca(*wf, *wt, r); }, "physical range");
+    expect_input_error([&] { estimate_knee_2dof(*wf, *wt, r); }, "physical range");
+  }
+}
+
+// One sample no gyroscope reads, whose square does not overflow (1e150, and 1e154 just below overflow) or that
+// is merely implausible (1000 rad/s, 57,000 deg/s): every estimator refuses it, naming the series and the sample.
+// Before, all were fitted: on a 500-sample phantom window Eq. (2)'s femur axis moved by 61-72 deg (converged with
+// the 1e150 sample), and the two-axes and 2-DoF models reported converged.
+constexpr Eigen::Index kBadSample = 17;
+TEST(EstimatorEdgeCases, ARateNoGyroscopeReadsIsRefusedNamingTheSeriesAndSample) {
+  const KneeMotion m = motion(200);
+  const RotationSeries& r = m.tibia_sensor_from_femur_sensor;
+  for (const double bad : {1e150, -1e154, 1000.0}) {
+    for (const bool femur : {true, false}) {
+      SCOPED_TRACE(::testing::Message() << bad << (femur ? " femur" : " tibia"));
+      Series3 wf = m.omega_femur_in_sensor, wt = m.omega_tibia_in_sensor;
+      (femur ? wf : wt)(kBadSample, 1) = bad;
+      const std::string named =
+          std::string(femur ? "omega_femur_in_sensor" : "omega_tibia_in_sensor") + " sample 17 (0-based)";
+      expect_input_error([&] { estimate_hinge_norm(wf, wt); }, named);
+      expect_input_error([&] { estimate_hinge_rotation(wf, wt, r); }, named);
+      expect_input_error([&] { estimate_two_axes(wf, wt, r); }, named);
+      expect_input_error([&] { estimate_two_axes_pca(wf, wt, r); }, named);
+      expect_input_error([&] { estimate_knee_2dof(wf, wt, r); }, named);
+      expect_input_error([&] { two_axes_bootstrap_spread(wf, wt, r, {}, false, {}, {}); }, named);
+      expect_input_error([&] { estimate_hinge_norm(wf, wt); }, "physical range of +-69.8 rad/s (4000 deg/s)");
+    }
+  }
+}
+
+// The limit itself is a reading: a sample at +-kMaxGyroscope_rad_s in every component is fitted, not refused.
+TEST(EstimatorEdgeCases, ARateAtThePhysicalLimitIsAccepted) {
+  const KneeMotion m = motion(200);
+  Series3 wf = m.omega_femur_in_sensor;
+  wf.row(kBadSample) << kMaxGyroscope_rad_s, -kMaxGyroscope_rad_s, kMaxGyroscope_rad_s;
+  const RotationSeries& r = m.tibia_sensor_from_femur_sensor;
+  EXPECT_NO_THROW(estimate_hinge_norm(wf, m.omega_tibia_in_sensor));
+  EXPECT_NO_THROW(estimate_hinge_rotation(wf, m.omega_tibia_in_sensor, r));
+  EXPECT_NO_THROW(estimate_two_axes(wf, m.omega_tibia_in_sensor, r));
+  EXPECT_NO_THROW(estimate_knee_2dof(wf, m.omega_tibia_in_sensor, r));
+}
+
+// The accelerometer term's specific force beyond +-32 g (a 1e150 sample) is refused by name, also in a window
+// without motion; before, it was fitted into the joint positions.
+TEST(EstimatorEdgeCases, AnAccelerationNoAccelerometerReadsIsRefusedByName) {
+  const Eigen::Index n = 50;
+  const Series3 still = Series3::Zero(n, 3);
+  const RotationSeries identity(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
+  HingeOptions o;
+  o.accelerometer_weight = 0.3;
+  for (const double bad : {1e150, -400.0}) {
+    SCOPED_TRACE(bad);
+    HingeAccelerometers acc{Series3::Zero(n, 3), Series3::Zero(n, 3), Series3::Zero(n, 3), Series3::Zero(n, 3)};
+    acc.acc_tibia_in_sensor(3, 2) = bad;
+    expect_input_error([&] { estimate_hinge_norm(still, still, acc, o); }, "acc_tibia_in_sensor sample 3 (0-based)");
+    expect_input_error([&] { estimate_hinge_rotation(still, still, identity, acc, o); },
+                       "beyond the accelerometer's physical range");
   }
 }
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -214,6 +215,35 @@ TEST(HingeAngleFusion, BadInputsAreRefused) {
   options = {};
   options.bend_sign = 0;
   EXPECT_THROW(hinge_flexion_angle_fusion(w, w, w, w, kRateHz, x, x, o, o, options), std::invalid_argument);
+}
+
+// A reading no sensor records (+-Inf, which was skipped as a gap; 1e150, which was integrated into every later
+// angle) is refused naming its series and sample, and an axis whose squared norm overflows (normalised to zero: a
+// flexion of 0 throughout) by name. A NaN sample stays a gap.
+TEST(HingeAngleFusion, ReadingsBeyondThePhysicalRangeAndUnnormalisableAxesAreRefused) {
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), o = Eigen::Vector3d::Zero();
+  const char* names[] = {"omega_femur_in_sensor", "omega_tibia_in_sensor", "acc_femur_in_sensor",
+                         "acc_tibia_in_sensor"};
+  for (int which = 0; which < 4; ++which)
+    for (const double bad : {std::numeric_limits<double>::infinity(), 1e150}) {
+      SCOPED_TRACE(::testing::Message() << names[which] << " " << bad);
+      Series3 s[4] = {Series3::Zero(10, 3), Series3::Zero(10, 3), Series3::Zero(10, 3), Series3::Zero(10, 3)};
+      s[which](5, 2) = bad;
+      try {
+        (void)hinge_flexion_angle_fusion(s[0], s[1], s[2], s[3], kRateHz, x, x, o, o);
+        ADD_FAILURE() << "no exception";
+      } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find(std::string(names[which]) + " sample 5 (0-based)"), std::string::npos)
+            << e.what();
+      }
+      s[which](5, 2) = std::nan("");
+      EXPECT_NO_THROW(hinge_flexion_angle_fusion(s[0], s[1], s[2], s[3], kRateHz, x, x, o, o));
+    }
+  const Series3 w = Series3::Zero(10, 3);
+  EXPECT_THROW(hinge_flexion_angle_fusion(w, w, w, w, kRateHz, Eigen::Vector3d::Constant(1e200), x, o, o),
+               std::invalid_argument);
+  EXPECT_THROW(hinge_flexion_angle_fusion(w, w, w, w, kRateHz, x, Eigen::Vector3d::Constant(1e-200), o, o),
+               std::invalid_argument);
 }
 
 }  // namespace

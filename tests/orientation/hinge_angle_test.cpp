@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "imualign/geometry/rotation.h"
 #include "imualign/orientation/hinge_heading.h"
@@ -101,6 +102,47 @@ TEST(HingeAngle, BadInputsAreRefused) {
   options.bend_sign = 0;
   EXPECT_THROW(hinge_flexion_angle(q, ValidMask(10, 1), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(), options),
                std::invalid_argument);
+}
+
+/// The message of the std::invalid_argument f throws; "" when it throws none.
+template <class F>
+std::string invalid_argument_of(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// An orientation marked valid that is no rotation (NaN, which made every later angle NaN through the unwrapping;
+// twice a unit quaternion, which scaled r_T by four and could flip the unwrapping) is refused by sample. An
+// axis whose squared norm overflows (1e200, normalised to zero: a flexion of 0 throughout) or underflows (1e-200,
+// left unnormalised) is refused by name. An invalid sample's orientation is not read.
+TEST(HingeAngle, NonUnitOrientationsAndUnnormalisableAxesAreRefused) {
+  const std::size_t n = 10;
+  for (const double scale : {std::nan(""), 2.0, 0.0}) {
+    SCOPED_TRACE(scale);
+    RotationSeries q(n, Eigen::Quaterniond::Identity());
+    q[4].coeffs() *= scale;
+    const std::string m = invalid_argument_of(
+        [&] { (void)hinge_flexion_angle(q, ValidMask(n, 1), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX()); });
+    EXPECT_NE(m.find("femur_from_tibia sample 4 (0-based)"), std::string::npos) << m;
+    ValidMask gap(n, 1);
+    gap[4] = 0;
+    EXPECT_NO_THROW(hinge_flexion_angle(q, gap, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX()));
+  }
+  const RotationSeries q(n, Eigen::Quaterniond::Identity());
+  for (const double size : {1e200, 1e-200}) {
+    SCOPED_TRACE(size);
+    const Eigen::Vector3d axis = size * Eigen::Vector3d::UnitX();
+    EXPECT_NE(invalid_argument_of([&] { (void)hinge_flexion_angle(q, ValidMask(n, 1), axis, Eigen::Vector3d::UnitX()); })
+                  .find("axis_in_femur_sensor"),
+              std::string::npos);
+    EXPECT_NE(invalid_argument_of([&] { (void)hinge_flexion_angle(q, ValidMask(n, 1), Eigen::Vector3d::UnitX(), axis); })
+                  .find("axis_in_tibia_sensor"),
+              std::string::npos);
+  }
 }
 
 }  // namespace

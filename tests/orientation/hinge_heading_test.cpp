@@ -3,10 +3,12 @@
 // femur_from_tibia is recovered without drift, while the uncorrected one drifts by degrees per minute.
 #include "imualign/orientation/hinge_heading.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "imualign/geometry/rotation.h"
 #include "imualign/orientation/vqf_basic.h"
@@ -96,6 +98,31 @@ TEST(HingeHeading, AVerticalAxisCarriesNoHeadingAndBadInputsAreRefused) {
                                       Eigen::Vector3d::UnitX(), kRateHz),
                std::invalid_argument);
   EXPECT_THROW(estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX(), kRateHz),
+               std::invalid_argument);
+  // An orientation marked valid that is no rotation: NaN made every later prefix sum NaN (no sample valid after it,
+  // nothing said); twice a unit quaternion weighted the sample four times. Refused by series and sample; an invalid
+  // sample's orientation is not read.
+  for (const double scale : {std::nan(""), 2.0}) {
+    RotationSeries broken = q;
+    broken[7].coeffs() *= scale;
+    for (const bool femur : {true, false}) {
+      try {
+        (void)estimate_hinge_heading(femur ? broken : q, valid, femur ? q : broken, valid, Eigen::Vector3d::UnitX(),
+                                     Eigen::Vector3d::UnitX(), kRateHz);
+        ADD_FAILURE() << "no exception for scale " << scale;
+      } catch (const std::invalid_argument& e) {
+        EXPECT_THAT(e.what(), ::testing::HasSubstr(std::string(femur ? "earth_from_femur_sensor" : "earth_from_tibia_sensor") +
+                                                   " sample 7 (0-based)"));
+      }
+    }
+    ValidMask gap = valid;
+    gap[7] = 0;
+    EXPECT_NO_THROW(
+        estimate_hinge_heading(broken, gap, q, valid, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(), kRateHz));
+  }
+  // An axis whose squared norm overflows normalised to the zero vector: no sample had weight, silently.
+  EXPECT_THROW(estimate_hinge_heading(q, valid, q, valid, Eigen::Vector3d::Constant(1e200), Eigen::Vector3d::UnitX(),
+                                      kRateHz),
                std::invalid_argument);
   HingeHeadingOptions bad;
   bad.window_s = 0.0;

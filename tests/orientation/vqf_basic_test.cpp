@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
+#include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/simulation/phantom.h"
 #include "orientation/orientation_fixture.h"
@@ -173,6 +177,42 @@ TEST(VqfBasic, MissingSamplesAreSkippedAndBadOptionsRefused) {
   EXPECT_THROW(estimate_orientation_vqf_basic(gyr, acc, kRateHz, bad), std::invalid_argument);
   bad.tau_acc_s = 1e-4;  // cut-off above fs / 2
   EXPECT_THROW(estimate_orientation_vqf_basic(gyr, acc, kRateHz, bad), std::invalid_argument);
+}
+
+/// The message of the std::invalid_argument f throws; "" when it throws none.
+template <class F>
+std::string invalid_argument_of(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A reading no sensor records is refused, naming the series and the sample: +-Inf, which was skipped as if it
+// were a dropped (NaN) sample, and finite values beyond +-4000 deg/s or +-32 g whose squares do not overflow
+// (1e150, 1000 rad/s, 400 m/s^2), which were integrated into every later orientation or tilted it.
+TEST(VqfBasic, AReadingBeyondThePhysicalRangeIsRefusedNotIntegrated) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (const bool gyroscope : {true, false})
+    for (const double bad : gyroscope ? std::vector<double>{kInf, -kInf, 1e150, 1000.0}
+                                      : std::vector<double>{kInf, 1e150, -400.0}) {
+      SCOPED_TRACE(::testing::Message() << (gyroscope ? "gyroscope " : "accelerometer ") << bad);
+      Series3 gyr = Series3::Zero(10, 3), acc = Series3::Zero(10, 3);
+      acc.col(2).setConstant(kG);
+      (gyroscope ? gyr : acc)(6, 0) = bad;
+      const std::string m = invalid_argument_of([&] { (void)estimate_orientation_vqf_basic(gyr, acc, kRateHz); });
+      EXPECT_NE(m.find(std::string(gyroscope ? "gyr_rad_s" : "acc_m_s2") + " sample 6 (0-based)"), std::string::npos)
+          << m;
+      EXPECT_NE(m.find("physical range"), std::string::npos) << m;
+    }
+  // At the limits themselves the filter runs.
+  Series3 gyr = Series3::Zero(10, 3), acc = Series3::Zero(10, 3);
+  acc.col(2).setConstant(kG);
+  gyr(6, 0) = kMaxGyroscope_rad_s;
+  acc(7, 1) = -kMaxAccelerometer_m_s2;
+  EXPECT_EQ(estimate_orientation_vqf_basic(gyr, acc, kRateHz).samples_used, 10);
 }
 
 }  // namespace

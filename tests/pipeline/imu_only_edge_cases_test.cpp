@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "imualign/core/physical_limits.h"
 #include "imualign/orientation/vqf_basic.h"
 #include "imualign/pipeline/imu_only.h"
 #include "imualign/simulation/phantom.h"
@@ -231,13 +232,12 @@ TEST(ImuOnlyEdgeCases, AllNaNAccelerometerGivesAxesButNoFlexion) {
   EXPECT_FALSE(r.fusion_note.empty());
 }
 
-/// An overflowing gyroscope sample (its square is infinite) is refused by the hinge model (InputError) with a
-/// message.
+/// An overflowing gyroscope sample (its square is infinite) is refused, naming the recording's series and sample.
 TEST(ImuOnlyEdgeCases, AnOverflowingGyroscopeSampleIsRefused) {
   Pair p = hinge_pair();
   p.femur.gyr_rad_s.row(kDroppedSample).setConstant(1e300);
   const std::string m = message_of([&] { (void)estimate_imu_only(p.femur, p.tibia, kRateHz, consecutive()); });
-  EXPECT_NE(m.find("angular velocity too large"), std::string::npos) << m;
+  EXPECT_NE(m.find("femur.gyr_rad_s sample 1234 (0-based) has 1e+300 rad/s"), std::string::npos) << m;
 }
 
 /// A finite sample whose squared norm overflows, outside every window (so the hinge model never sees it): the
@@ -258,10 +258,46 @@ TEST(ImuOnlyEdgeCases, AnOverflowingSampleIsRefusedByTheOrientationFilter) {
       EXPECT_NE(direct.find("sample 2000"), std::string::npos) << big << " " << gyroscope << ": " << direct;
       EXPECT_THROW(estimate_imu_only(p.femur, p.tibia, kRateHz, o), std::invalid_argument) << big << " " << gyroscope;
     }
-  // Large but representable values are used as given (the readers' limits judge plausibility).
+}
+
+/// A reading no IMU records, passed straight to the library (the readers' limits never saw it): a 1e150 gyroscope
+/// sample, whose square does not overflow, was fitted by Eq. (2) and integrated by the orientation filter, and the
+/// flexion curve moved by up to 66 deg from the clean recording's with nothing said (100 rad/s: 71 deg; a 1e150
+/// m/s^2 accelerometer sample: 342 deg, measured on this recording with the consecutive windows); +-Inf was read
+/// as a gap.
+/// Each is refused with std::invalid_argument naming the recording's series and the sample, for both bones and
+/// both sensors; a sample at the physical limits themselves is a reading, and runs.
+TEST(ImuOnlyEdgeCases, AReadingBeyondThePhysicalRangeIsRefusedByNameNotFitted) {
+  struct Case {
+    bool femur, gyroscope;
+    double value;
+    const char* named;
+  };
+  for (const Case& c : {Case{true, true, 1e150, "femur.gyr_rad_s sample 1234 (0-based) has 1e+150 rad/s"},
+                        Case{false, true, -1e154, "tibia.gyr_rad_s sample 1234 (0-based) has -1e+154 rad/s"},
+                        Case{true, true, kInf, "femur.gyr_rad_s sample 1234 (0-based) has inf rad/s"},
+                        Case{false, true, 100.0, "tibia.gyr_rad_s sample 1234 (0-based) has 100 rad/s"},
+                        Case{true, false, 1e150, "femur.acc_m_s2 sample 1234 (0-based) has 1e+150 m/s^2"},
+                        Case{false, false, -kInf, "tibia.acc_m_s2 sample 1234 (0-based) has -inf m/s^2"}}) {
+    SCOPED_TRACE(c.named);
+    Pair p = hinge_pair();
+    ImuRecording& r = c.femur ? p.femur : p.tibia;
+    (c.gyroscope ? r.gyr_rad_s : r.acc_m_s2)(kDroppedSample, 1) = c.value;
+    for (const ImuOnlyOptions& o : {consecutive(), ImuOnlyOptions{}}) {
+      std::string m;
+      try {
+        (void)estimate_imu_only(p.femur, p.tibia, kRateHz, o);
+      } catch (const std::invalid_argument& e) {
+        m = e.what();
+      }
+      EXPECT_NE(m.find(c.named), std::string::npos) << m;
+      EXPECT_NE(m.find("physical range"), std::string::npos) << m;
+    }
+  }
   Pair p = hinge_pair();
-  p.femur.acc_m_s2.row(kOverflowSample).setConstant(1e150);
-  EXPECT_NO_THROW(estimate_orientation_vqf_basic(p.femur.gyr_rad_s, p.femur.acc_m_s2, kRateHz));
+  p.femur.gyr_rad_s(kDroppedSample, 0) = kMaxGyroscope_rad_s;
+  p.tibia.acc_m_s2(kDroppedSample, 2) = -kMaxAccelerometer_m_s2;
+  EXPECT_NO_THROW(estimate_imu_only(p.femur, p.tibia, kRateHz, consecutive()));
 }
 
 /// An accelerometer gap (3 s of NaN on the tibia's) while the knee moves: the orientation filter carries the

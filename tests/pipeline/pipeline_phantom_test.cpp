@@ -3,6 +3,7 @@
 #include <map>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/pipeline/pipeline.h"
 #include "imualign/simulation/phantom.h"
@@ -315,9 +316,20 @@ TEST(RateUnits, AGyroscopeInAnotherUnitIsAnErrorNamingTheTrialAndBone) {
                                                               ": the tibia IMU turns "));
       EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("check the gyroscope's unit (units.gyroscope"));
     }
-    // A sweep (simulated units, right by construction) runs without the check.
+    // A sweep (simulated units, right by construction) runs without the check. A gyroscope 57 times too large
+    // exceeds the physical range (core/physical_limits.h), which the models refuse whatever the run options.
     PipelineRunOptions unchecked;
     unchecked.check_plausibility = false;
+    if (factor > 1.0) {
+      ASSERT_GT(wrong.study.trials[1].imu_tibia.gyr_rad_s.cwiseAbs().maxCoeff(), kMaxGyroscope_rad_s);
+      try {
+        (void)run_pipeline(wrong.study, PipelineOptions{}, unchecked);
+        ADD_FAILURE() << "a tibia gyroscope beyond the physical range was fitted";
+      } catch (const InputError& e) {
+        EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("beyond the gyroscope's physical range"));
+      }
+      continue;
+    }
     const PipelineResult r = run_pipeline(wrong.study, PipelineOptions{}, unchecked);
     EXPECT_NEAR(r.tracking[1].turn_ratio_tibia, factor, kTurnRatioTol * factor);
   }

@@ -15,12 +15,12 @@ namespace imualign {
 constexpr double kMaxAxisSdDeg = 90.0;
 
 /// sigma^2 = 2 cost / (rows - parameters), the residual variance of a least-squares fit with `rows` residuals
-/// (NaN when rows <= parameters).
+/// (NaN when rows <= parameters). Throws InputError for a negative cost.
 double residual_variance(double cost, double rows, int parameters = 4);
 
 /// The RMS angle (deg) of one axis' estimate: sqrt(sigma^2 trace(S^-1)), S the information of the femur axis
 /// (parameters 0-1 of J^T J) or of the tibia axis (2-3) with the other axis free; capped at kMaxAxisSdDeg.
-/// NaN when the variance is NaN.
+/// NaN when the variance is NaN; throws InputError for a negative one.
 double axis_sd_deg(const Eigen::Matrix4d& normal_matrix, bool femur, double residual_variance);
 
 }  // namespace imualign

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/gauss_newton.h"
 #include "imualign/models/sphere_chart.h"
@@ -372,9 +373,10 @@ void check_hinge_inputs(const Series3& omega_femur, const Series3& omega_tibia, 
   require(omega_femur.rows() == omega_tibia.rows(),
           fmt::format("hinge model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
   require(omega_femur.allFinite() && omega_tibia.allFinite(), "hinge model: non-finite angular velocity");
-  // Finite rates whose squares overflow (|omega| ~ 1e154 rad/s) would make the cost and J^T J infinite.
-  require(std::isfinite(omega_femur.squaredNorm() + omega_tibia.squaredNorm()),
-          "hinge model: angular velocity too large (its sum of squares overflows)");
+  // A rate no gyroscope reads (a corrupt 1e150 sample, also one whose square would overflow the cost) would pull
+  // the axes towards itself and still converge.
+  require_plausible_imu(omega_femur, ImuQuantity::gyroscope, "hinge model", "omega_femur_in_sensor");
+  require_plausible_imu(omega_tibia, ImuQuantity::gyroscope, "hinge model", "omega_tibia_in_sensor");
   if (tibia_from_femur) {
     require(tibia_from_femur->size() == static_cast<std::size_t>(omega_femur.rows()),
             fmt::format("hinge model: {} relative orientations for {} samples", tibia_from_femur->size(),

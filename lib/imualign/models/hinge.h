@@ -94,6 +94,10 @@ struct HingeResult {
   int weight_updates = 0;  ///< refits of the variance weighting (0 without it)
 };
 
+/// Inputs of every estimator below: at least one sample, femur and tibia of the same length, every gyroscope
+/// component finite and within core/physical_limits.h's range (+-4000 deg/s), R_t unit quaternions; otherwise an
+/// InputError naming the series (a window without motion is a result, identifiable false, not an error).
+///
 /// Paper Eq. (2): no relative orientation needed.
 HingeResult estimate_hinge_norm(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const HingeOptions& options = {});

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/sphere_chart.h"
 
@@ -91,6 +92,10 @@ void check_hinge_accelerometers(const Series3& omega_femur, const Series3& omega
   require(acc.acc_femur_in_sensor.allFinite() && acc.acc_tibia_in_sensor.allFinite() &&
               acc.omega_dot_femur_in_sensor.allFinite() && acc.omega_dot_tibia_in_sensor.allFinite(),
           "hinge accelerometer term: non-finite accelerometer or angular-acceleration sample");
+  require_plausible_imu(acc.acc_femur_in_sensor, ImuQuantity::accelerometer, "hinge accelerometer term",
+                        "acc_femur_in_sensor");
+  require_plausible_imu(acc.acc_tibia_in_sensor, ImuQuantity::accelerometer, "hinge accelerometer term",
+                        "acc_tibia_in_sensor");
 }
 
 namespace {

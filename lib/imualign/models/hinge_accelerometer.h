@@ -40,7 +40,8 @@ struct HingeAccelerometers {
   Series3 omega_dot_tibia_in_sensor;    ///< rad/s^2
 };
 
-/// Throws InputError unless every series of `acc` has the samples of the gyroscope series and is finite.
+/// Throws InputError unless every series of `acc` has the samples of the gyroscope series and is finite, and the
+/// accelerometers lie within core/physical_limits.h's range (+-32 g).
 void check_hinge_accelerometers(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                 const HingeAccelerometers& acc);
 

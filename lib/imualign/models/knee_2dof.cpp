@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
 #include "imualign/models/gauss_newton.h"
 #include "imualign/models/sphere_chart.h"
@@ -51,9 +52,9 @@ void check_knee_2dof_inputs(const Series3& omega_femur, const Series3& omega_tib
   require(omega_femur.rows() == omega_tibia.rows(),
           fmt::format("knee_2dof model: {} femur and {} tibia samples", omega_femur.rows(), omega_tibia.rows()));
   require(omega_femur.allFinite() && omega_tibia.allFinite(), "knee_2dof model: non-finite angular velocity");
-  // Finite rates whose squares overflow (|omega| ~ 1e154 rad/s) would make the cost and J^T J infinite.
-  require(std::isfinite(omega_femur.squaredNorm() + omega_tibia.squaredNorm()),
-          "knee_2dof model: angular velocity too large (its sum of squares overflows)");
+  // A rate no gyroscope reads (also one whose square would overflow the cost) would move the axes.
+  require_plausible_imu(omega_femur, ImuQuantity::gyroscope, "knee_2dof model", "omega_femur_in_sensor");
+  require_plausible_imu(omega_tibia, ImuQuantity::gyroscope, "knee_2dof model", "omega_tibia_in_sensor");
   require(tibia_from_femur.size() == static_cast<std::size_t>(omega_femur.rows()),
           fmt::format("knee_2dof model: {} relative orientations for {} samples", tibia_from_femur.size(),
                       omega_femur.rows()));

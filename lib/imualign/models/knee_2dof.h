@@ -71,6 +71,8 @@ struct Knee2DofResult {
   Eigen::Matrix4d normal_matrix = Eigen::Matrix4d::Zero();
 };
 
+/// Throws InputError on an empty window, lengths that differ, a gyroscope component not finite or beyond
+/// core/physical_limits.h's +-4000 deg/s, or an R_t that is not a unit quaternion.
 Knee2DofResult estimate_knee_2dof(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                                   const RotationSeries& tibia_sensor_from_femur_sensor,
                                   const Knee2DofOptions& options = {});

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "imualign/core/error.h"
+#include "imualign/core/physical_limits.h"
 
 namespace imualign {
 
@@ -150,9 +151,10 @@ TwoAxesRates two_axes_rates(const Series3& omega_femur, const Series3& omega_tib
           fmt::format("two-axes model: {} relative orientations for {} samples", tibia_from_femur.size(),
                       omega_femur.rows()));
   require(omega_femur.allFinite() && omega_tibia.allFinite(), "two-axes model: non-finite angular velocity");
-  // Finite rates whose squares overflow (|omega| ~ 1e154 rad/s) would make |omega_r| and the scatters infinite.
-  require(std::isfinite(omega_femur.squaredNorm() + omega_tibia.squaredNorm()),
-          "two-axes model: angular velocity too large (its sum of squares overflows)");
+  // A rate no gyroscope reads (also one whose square would make |omega_r| and the scatters infinite) would move
+  // the axes.
+  require_plausible_imu(omega_femur, ImuQuantity::gyroscope, "two-axes model", "omega_femur_in_sensor");
+  require_plausible_imu(omega_tibia, ImuQuantity::gyroscope, "two-axes model", "omega_tibia_in_sensor");
   TwoAxesRates r;
   r.relative_in_femur.resize(omega_femur.rows(), 3);
   r.relative_rate.resize(omega_femur.rows());

@@ -54,7 +54,8 @@ struct TwoAxesRates {
   double tibia_rate_rms = 0.0;                    ///< RMS of omega_T
 };
 
-/// Checks the inputs (sizes, finite rates, unit quaternions) and computes the rates.
+/// Checks the inputs (sizes, finite rates within core/physical_limits.h's +-4000 deg/s, unit quaternions; an
+/// InputError naming the series otherwise) and computes the rates.
 TwoAxesRates two_axes_rates(const Series3& omega_femur_in_sensor, const Series3& omega_tibia_in_sensor,
                             const RotationSeries& tibia_sensor_from_femur_sensor);
 

@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "imualign/orientation/orientation_inputs.h"
+
 namespace imualign {
 
 void HingeAngleOptions::validate() const {
@@ -21,9 +23,9 @@ HingeAngleResult hinge_flexion_angle(const RotationSeries& femur_from_tibia, con
   options.validate();
   const std::size_t n = femur_from_tibia.size();
   if (valid.size() != n) throw std::invalid_argument("hinge_flexion_angle: orientations and mask differ in length");
-  if (!axis_in_femur_sensor.allFinite() || !axis_in_tibia_sensor.allFinite() || axis_in_femur_sensor.norm() == 0.0 ||
-      axis_in_tibia_sensor.norm() == 0.0)
-    throw std::invalid_argument("hinge_flexion_angle: the axes must be finite and non-zero");
+  require_usable_axis(axis_in_femur_sensor, "hinge_flexion_angle", "axis_in_femur_sensor");
+  require_usable_axis(axis_in_tibia_sensor, "hinge_flexion_angle", "axis_in_tibia_sensor");
+  require_unit_orientations(femur_from_tibia, valid, "hinge_flexion_angle", "femur_from_tibia");
   const Eigen::Vector3d j_f = axis_in_femur_sensor.normalized();
   const Eigen::Vector3d j_t = axis_in_tibia_sensor.normalized();
 

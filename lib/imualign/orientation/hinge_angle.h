@@ -26,8 +26,9 @@ struct HingeAngleResult {
   long reference_sample = -1;       ///< the sample used as zero
 };
 
-/// Throws std::invalid_argument when the series and mask differ in length, an axis is zero or not finite, the
-/// reference sample is invalid, or no sample is valid.
+/// Throws std::invalid_argument when the series and mask differ in length, an axis is zero or not finite (or its
+/// squared norm overflows or underflows), an orientation marked valid is not a unit quaternion, the reference
+/// sample is invalid, or no sample is valid.
 HingeAngleResult hinge_flexion_angle(const RotationSeries& femur_from_tibia, const ValidMask& valid,
                                      const Eigen::Vector3d& axis_in_femur_sensor,
                                      const Eigen::Vector3d& axis_in_tibia_sensor,

@@ -6,6 +6,11 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "imualign/core/physical_limits.h"
+#include "imualign/orientation/orientation_inputs.h"
 
 namespace imualign {
 namespace {
@@ -58,9 +63,16 @@ HingeAngleFusionResult hinge_flexion_angle_fusion(const Series3& omega_femur_in_
   if (!(sample_rate_hz > 0.0) || !std::isfinite(sample_rate_hz))
     throw std::invalid_argument(
         fmt::format("hinge_flexion_angle_fusion: sample_rate_hz must be positive, got {}", sample_rate_hz));
-  if (!axis_femur_in_sensor.allFinite() || !axis_tibia_in_sensor.allFinite() || axis_femur_in_sensor.norm() == 0.0 ||
-      axis_tibia_in_sensor.norm() == 0.0)
-    throw std::invalid_argument("hinge_flexion_angle_fusion: the axes must be finite and non-zero");
+  require_usable_axis(axis_femur_in_sensor, "hinge_flexion_angle_fusion", "axis_femur_in_sensor");
+  require_usable_axis(axis_tibia_in_sensor, "hinge_flexion_angle_fusion", "axis_tibia_in_sensor");
+  // NaN samples are gaps (skipped below); a reading beyond the physical range (+-Inf included) is not.
+  for (const auto& [series, quantity, name] :
+       {std::tuple{&omega_femur_in_sensor, ImuQuantity::gyroscope, "omega_femur_in_sensor"},
+        std::tuple{&omega_tibia_in_sensor, ImuQuantity::gyroscope, "omega_tibia_in_sensor"},
+        std::tuple{&acc_femur_in_sensor, ImuQuantity::accelerometer, "acc_femur_in_sensor"},
+        std::tuple{&acc_tibia_in_sensor, ImuQuantity::accelerometer, "acc_tibia_in_sensor"}})
+    if (const std::string problem = implausible_imu_sample(*series, quantity, name); !problem.empty())
+      throw std::invalid_argument("hinge_flexion_angle_fusion: " + problem);
   if (!joint_femur_in_sensor.allFinite() || !joint_tibia_in_sensor.allFinite())
     throw std::invalid_argument("hinge_flexion_angle_fusion: the joint positions must be finite");
 

@@ -45,8 +45,10 @@ struct HingeAngleFusionResult {
 
 /// All series have one row per sample at sample_rate_hz; omega_dot is their central difference. Joint positions
 /// o_F, o_T are in metres from each sensor origin to a point on the hinge axis (models/hinge_accelerometer.h).
-/// Throws std::invalid_argument when lengths differ, a series has fewer than 3 samples, the rate is not positive,
-/// an axis is zero or not finite, a joint position is not finite, or the options are invalid.
+/// NaN samples are gaps. Throws std::invalid_argument when lengths differ, a series has fewer than 3 samples, the
+/// rate is not positive, an axis is zero or not finite (or its squared norm overflows or underflows), a gyroscope
+/// or accelerometer component lies beyond core/physical_limits.h's range (+-Inf included), a joint position is
+/// not finite, or the options are invalid.
 HingeAngleFusionResult hinge_flexion_angle_fusion(const Series3& omega_femur_in_sensor,
                                                   const Series3& omega_tibia_in_sensor,
                                                   const Series3& acc_femur_in_sensor, const Series3& acc_tibia_in_sensor,

@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "imualign/orientation/orientation_inputs.h"
+
 namespace imualign {
 
 void HingeHeadingOptions::validate(double sample_rate_hz) const {
@@ -27,9 +29,10 @@ HingeHeadingResult estimate_hinge_heading(const RotationSeries& earth_from_femur
   const std::size_t n = earth_from_femur_sensor.size();
   if (earth_from_tibia_sensor.size() != n || femur_valid.size() != n || tibia_valid.size() != n)
     throw std::invalid_argument("estimate_hinge_heading: orientations and masks differ in length");
-  if (!axis_in_femur_sensor.allFinite() || !axis_in_tibia_sensor.allFinite() || axis_in_femur_sensor.norm() == 0.0 ||
-      axis_in_tibia_sensor.norm() == 0.0)
-    throw std::invalid_argument("estimate_hinge_heading: the axes must be finite and non-zero");
+  require_usable_axis(axis_in_femur_sensor, "estimate_hinge_heading", "axis_in_femur_sensor");
+  require_usable_axis(axis_in_tibia_sensor, "estimate_hinge_heading", "axis_in_tibia_sensor");
+  require_unit_orientations(earth_from_femur_sensor, femur_valid, "estimate_hinge_heading", "earth_from_femur_sensor");
+  require_unit_orientations(earth_from_tibia_sensor, tibia_valid, "estimate_hinge_heading", "earth_from_tibia_sensor");
   const Eigen::Vector3d j_f = axis_in_femur_sensor.normalized();
   const Eigen::Vector3d j_t = axis_in_tibia_sensor.normalized();
 

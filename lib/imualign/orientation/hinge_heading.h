@@ -36,8 +36,8 @@ struct HingeHeadingResult {
   int samples_used = 0;              ///< samples with a weight that entered some window
 };
 
-/// Throws std::invalid_argument when the series differ in length, an axis is not finite or zero, or the options
-/// are invalid.
+/// Throws std::invalid_argument when the series differ in length, an axis is not finite or zero (or its squared
+/// norm overflows or underflows), an orientation marked valid is not a unit quaternion, or the options are invalid.
 HingeHeadingResult estimate_hinge_heading(const RotationSeries& earth_from_femur_sensor, const ValidMask& femur_valid,
                                           const RotationSeries& earth_from_tibia_sensor, const ValidMask& tibia_valid,
                                           const Eigen::Vector3d& axis_in_femur_sensor,

@@ -4,8 +4,11 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <tuple>
 
 #include "imualign/core/butterworth.h"
+#include "imualign/core/physical_limits.h"
 
 namespace imualign {
 namespace {
@@ -45,6 +48,12 @@ VqfBasicResult estimate_orientation_vqf_basic(const Series3& gyr_rad_s, const Se
   options.validate(sample_rate_hz);
   if (gyr_rad_s.rows() != acc_m_s2.rows())
     throw std::invalid_argument("estimate_orientation_vqf_basic: gyroscope and accelerometer differ in length");
+  // NaN samples are gaps (below); a reading beyond the physical range (+-Inf included) is not: it would turn the
+  // orientation of every later sample (a 1e150 rad/s gyroscope sample) or tilt it for the rest of the recording.
+  for (const auto& [series, quantity, name] : {std::tuple{&gyr_rad_s, ImuQuantity::gyroscope, "gyr_rad_s"},
+                                               std::tuple{&acc_m_s2, ImuQuantity::accelerometer, "acc_m_s2"}})
+    if (const std::string problem = implausible_imu_sample(*series, quantity, name); !problem.empty())
+      throw std::invalid_argument("estimate_orientation_vqf_basic: " + problem);
   const Eigen::Index n = gyr_rad_s.rows();
   const double ts = 1.0 / sample_rate_hz;
   LowPass3 lp;
@@ -65,13 +74,7 @@ VqfBasicResult estimate_orientation_vqf_basic(const Series3& gyr_rad_s, const Se
     const Eigen::Vector3d w = gyr_rad_s.row(k).transpose();
     const Eigen::Vector3d a = acc_m_s2.row(k).transpose();
     if (!w.allFinite()) continue;
-    // A finite sample whose squared norm overflows (components beyond ~1e154) would turn the state into NaN for
-    // every later sample, still marked valid.
     const bool a_finite = a.allFinite();
-    if (!std::isfinite(w.squaredNorm()) || (a_finite && !std::isfinite(a.squaredNorm())))
-      throw std::invalid_argument(fmt::format(
-          "estimate_orientation_vqf_basic: sample {}: {} too large (its squared norm overflows)", k,
-          std::isfinite(w.squaredNorm()) ? "acceleration" : "angular velocity"));
     // Strapdown integration of the gyroscope.
     const double angle = w.norm() * ts;
     if (angle > 0.0) q_gyr = (q_gyr * Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / w.norm()))).normalized();

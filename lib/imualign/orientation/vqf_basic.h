@@ -40,7 +40,8 @@ struct VqfBasicResult {
 /// sensor at rest reads +9.81 along its up axis), both in the sensor frame. A sample with a NaN is marked invalid:
 /// without the gyroscope the filter holds its state; without the accelerometer only, it integrates the gyroscope
 /// (the rotation over an accelerometer gap is not lost) and skips the inclination correction. Throws std::invalid_argument when the series differ in
-/// length, the options are invalid, or a sample's squared norm overflows (no rate or force a sensor can read).
+/// length, the options are invalid, or a component lies beyond the physical range of core/physical_limits.h
+/// (+-4000 deg/s, +-32 g; +-Inf included): no rate or force a sensor reads.
 VqfBasicResult estimate_orientation_vqf_basic(const Series3& gyr_rad_s, const Series3& acc_m_s2,
                                               double sample_rate_hz, const VqfBasicOptions& options = {});
 

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include "imualign/core/butterworth.h"
+#include "imualign/core/physical_limits.h"
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/block_bootstrap.h"
 #include "imualign/models/hinge_accelerometer.h"
@@ -290,6 +292,15 @@ ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& t
         "estimate_imu_only: the two recordings must have the same samples, got femur gyr_rad_s {}, acc_m_s2 {}; "
         "tibia gyr_rad_s {}, acc_m_s2 {} rows",
         n, femur.acc_m_s2.rows(), tibia.gyr_rad_s.rows(), tibia.acc_m_s2.rows()));
+  // NaN samples are gaps; a reading no IMU records (+-Inf, a corrupt 1e150) is refused here, by its recording's
+  // name, before it moves an axis, the orientation or the flexion.
+  for (const auto& [series, quantity, name] :
+       {std::tuple{&femur.gyr_rad_s, ImuQuantity::gyroscope, "femur.gyr_rad_s"},
+        std::tuple{&femur.acc_m_s2, ImuQuantity::accelerometer, "femur.acc_m_s2"},
+        std::tuple{&tibia.gyr_rad_s, ImuQuantity::gyroscope, "tibia.gyr_rad_s"},
+        std::tuple{&tibia.acc_m_s2, ImuQuantity::accelerometer, "tibia.acc_m_s2"}})
+    if (const std::string problem = implausible_imu_sample(*series, quantity, name); !problem.empty())
+      throw std::invalid_argument("estimate_imu_only: " + problem);
   ImuOnlyResult out;
   out.samples = static_cast<int>(n);
   out.flexion_deg.assign(static_cast<std::size_t>(n), kNaN);  // per input sample, also when the path stops early

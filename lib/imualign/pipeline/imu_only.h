@@ -173,7 +173,9 @@ struct ImuOnlyResult {
 };
 
 /// Runs the IMU-only path on two recordings of the same length and rate (samples i of both are simultaneous).
-/// Throws std::invalid_argument on mismatched inputs or invalid options.
+/// A NaN component makes its sample a gap (skipped by the windows and filters). Throws std::invalid_argument on
+/// mismatched inputs, invalid options, or a component beyond the physical range of core/physical_limits.h
+/// (+-4000 deg/s, +-32 g; +-Inf included), naming the series and the sample.
 ImuOnlyResult estimate_imu_only(const ImuRecording& femur, const ImuRecording& tibia, double sample_rate_hz,
                                 const ImuOnlyOptions& options = {});
 
