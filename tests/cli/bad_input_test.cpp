@@ -109,6 +109,9 @@ std::vector<BadInput> cases() {
                2, "study.yaml:12: unknown key 'gyro'"});
   c.push_back({"limits-negative", "negative limit", [](const fs::path& d) { add_to_study(d, "limits: {markers_m: -1}\n"); }, 2,
                "limits.markers_m: expected a positive number, found -1"});
+  c.push_back({"limits-gyro-above-range", "gyroscope_deg_s above the 4000 the models accept",
+               [](const fs::path& d) { add_to_study(d, "limits: {gyroscope_deg_s: 8000}\n"); }, 2,
+               "limits.gyroscope_deg_s: expected at most 4000 (the physical range the models accept"});
   c.push_back({"limits-policy", "on_implausible not error|gap",
                [](const fs::path& d) { add_to_study(d, "limits: {on_implausible: clamp}\n"); }, 2, "limits.on_implausible"});
   c.push_back({"limits-cluster-fit", "cluster_fit_mm of 0",
