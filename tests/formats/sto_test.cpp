@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include "imualign/formats/registry.h"
 #include "imualign/formats/text_lines.h"
 #include "input_error_matchers.h"
 #include "support/real_data.h"
@@ -62,7 +63,7 @@ TEST(Sto, Version3QuaternionAndVec3Cells) {
   const StoTable t = parse_sto(
       "DataRate=100.000000\nDataType=Quaternion\nversion=3\nendheader\n"
       "time\tpelvis_imu\ttibia_r_imu\n"
-      "0\t-2,0,0,0\t0.5,0.5,0.5,-0.5\n"
+      "0\t-0.999,0,0,0\t0.5,0.5,0.5,-0.5\n"
       "0.01\tNaN\t0.5,0.5,0.5,-0.5\n",
       "a.sto");
   EXPECT_EQ(t.components, 4);
@@ -194,6 +195,117 @@ TEST(Sto, LabelsThatAreNotUtf8AreReadAsLatin1WithAWarning) {
   EXPECT_NE(std::find(t.warnings.begin(), t.warnings.end(), std::string(text::kNotUtf8Warning)), t.warnings.end());
 }
 
+// ---- found by the STO/IS2B review (sto-is2b-review): each failed before its fix ----------------------------------
+
+/// A quaternion table of three IMU rows at 100 Hz, for the orientation tests below.
+std::string quaternion_table(const std::string& rows) {
+  return "DataRate=100.000000\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.2\nendheader\ntime\tq\n" + rows;
+}
+
+TEST(StoBad, TimeThatRepeatsOrDecreasesIsAnError) {
+  // OpenSim's TimeSeriesTable refuses a time column that does not strictly increase; the reader warned and went on.
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0\t1\n0.01\t2\n0.01\t3\n", "b.sto"), "b.sto", 6,
+                     "time does not increase: 0.01 follows 0.01 on line 5");
+  EXPECT_INPUT_ERROR(parse_sto("x\nendheader\ntime\ta\n0.02\t1\n\n0.01\t2\n", "b.sto"), "b.sto", 6,
+                     "time does not increase: 0.01 follows 0.02 on line 4");
+}
+
+TEST(StoBad, VectorCellWithSomeComponentsMissingIsAnError) {
+  // "1,,0,0" and a row cut after a comma ("0.5,0.5,0.5,") were read with a NaN component: an uncounted gap.
+  EXPECT_INPUT_ERROR(parse_sto(quaternion_table("0\t1,,0,0\n"), "b.sto"), "b.sto", 7, "1 of its 4 Quaternion");
+  EXPECT_INPUT_ERROR(parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t0.5,0.5,0.5,"), "b.sto"), "b.sto", 8,
+                     "column 'q': '0.5,0.5,0.5,' has 1 of its 4");
+  EXPECT_INPUT_ERROR(parse_sto(quaternion_table("0\tnan,0,0,1\n"), "b.sto"), "b.sto", 7, "empty or NaN");
+  EXPECT_INPUT_ERROR(parse_sto("DataType=Vec3\nendheader\ntime\tm\n0\t1,2,NaN\n", "v.sto"), "v.sto", 4,
+                     "1 of its 3 Vec3");
+  // A whole-cell gap stays a gap.
+  const StoTable t = parse_sto(quaternion_table("0\tnan,nan,nan,nan\n0.01\t\n0.02\t1,0,0,0\n"), "a.sto");
+  ASSERT_EQ(t.rows(), 3);
+  EXPECT_TRUE(t.values.row(0).hasNaN());
+  EXPECT_TRUE(t.values.row(1).hasNaN());
+  EXPECT_DOUBLE_EQ(t.values(2, 0), 1.0);
+}
+
+TEST(StoBad, QuaternionThatIsNotUnitIsAnErrorNotARotation) {
+  // Normalising made (2, 0, 0, 0) and (1e300, 0, 0, 0) the identity; (1e300, 1e300, 1e300, 1e300) overflowed the
+  // norm to inf and became an uncounted gap.
+  for (const char* cell : {"2,0,0,0", "1e300,0,0,0", "1e300,1e300,1e300,1e300", "0.5,0.5,0,0"}) {
+    const StoTable t = parse_sto(quaternion_table(std::string("0\t1,0,0,0\n0.01\t") + cell + "\n"), "b.sto");
+    EXPECT_INPUT_ERROR(sto_orientation(t, "q"), "b.sto", 8, "expected a unit quaternion");
+  }
+  // Printed with few digits, a unit quaternion is still one: 0.71^2 * 2 = 1.0082.
+  const ImuTable imu = sto_orientation(parse_sto(quaternion_table("0\t0.71,0.71,0,0\n"), "a.sto"), "q");
+  EXPECT_NEAR(imu.global_from_sensor[0].norm(), 1.0, kExact);
+}
+
+TEST(Sto, OrientationGapsAreCountedAndMissingTimesInserted) {
+  // Before: NaN cells were uncounted gaps, and a time step of two periods was read as one (every later sample one
+  // period early, the rate (rows - 1) / span 25 % low).
+  const StoTable t = parse_sto(quaternion_table("0\t1,0,0,0\n0.01\tNaN\n0.02\t0,0,0,0\n0.04\t0,1,0,0\n0.05\t"
+                                                "0,0,1,0\n"),
+                               "a.sto");
+  const ImuTable imu = sto_orientation(t, "q");
+  ASSERT_EQ(imu.samples(), 6);
+  EXPECT_EQ(imu.dropped_samples, 1);
+  EXPECT_DOUBLE_EQ(imu.rate_hz, 100.0);
+  EXPECT_EQ(imu.rate_source, "header");
+  EXPECT_TRUE(std::isnan(imu.global_from_sensor[1].w()));  // the NaN cell
+  EXPECT_TRUE(std::isnan(imu.global_from_sensor[2].w()));  // the all-zero placeholder
+  EXPECT_TRUE(std::isnan(imu.global_from_sensor[3].w()));  // the missing 0.03 s
+  EXPECT_TRUE(std::isnan(imu.time_s[3]));
+  EXPECT_DOUBLE_EQ(imu.global_from_sensor[4].x(), 1.0);
+  EXPECT_NEAR(imu.time_s[4], 0.04, kExact);
+  const auto has = [&](const std::string& w) {
+    return std::find(imu.warnings.begin(), imu.warnings.end(), w) != imu.warnings.end();
+  };
+  EXPECT_TRUE(has("1 empty or NaN quaternion cells read as gaps"));
+  EXPECT_TRUE(has("1 all-zero quaternions read as gaps"));
+  EXPECT_TRUE(has("1 samples missing from the time column inserted as gaps"));
+  EXPECT_EQ(imu.warnings.size(), 3u);  // parse_sto's "DataRate disagrees" came from the span without the gap
+  // Without DataRate the period is the median step, the rate the span's with the missing sample counted.
+  const ImuTable u = sto_orientation(
+      parse_sto("DataType=Quaternion\nendheader\ntime\tq\n0\t1,0,0,0\n0.02\t1,0,0,0\n0.06\t1,0,0,0\n0.08\t1,0,0,0\n",
+                "u.sto"),
+      "q");
+  EXPECT_EQ(u.samples(), 5);
+  EXPECT_EQ(u.dropped_samples, 1);
+  EXPECT_NEAR(u.rate_hz, 50.0, 1e-9);
+  EXPECT_EQ(u.rate_source, "time column");
+}
+
+TEST(StoBad, OrientationTimeOffTheSampleGridIsAnError) {
+  // A step of 1.5 periods is neither one sample nor a dropped one: the time base is not uniform.
+  const StoTable t = parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t1,0,0,0\n0.025\t1,0,0,0\n0.035\t1,0,0,0\n"), "b.sto");
+  EXPECT_INPUT_ERROR(sto_orientation(t, "q"), "b.sto", 9, "expected a whole number of periods");
+  // A jump of 1e6 periods is not a gap of a sampled recording (it would insert a million NaN rows).
+  const StoTable u = parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t1,0,0,0\n10000\t1,0,0,0\n"), "b.sto");
+  EXPECT_INPUT_ERROR(sto_orientation(u, "q"), "b.sto", 9, "expected a whole number of periods");
+}
+
+TEST(StoBad, OrientationOfATableWithoutRowsIsAnError) {
+  // Before: an ImuTable of 0 samples, with only a table warning.
+  EXPECT_INPUT_ERROR(sto_orientation(parse_sto(quaternion_table(""), "b.sto"), "q"), "b.sto", 6, "no data rows");
+}
+
+TEST(Sto, EndsWithoutNewlineWithCrLfTrailingTabsAndABom) {
+  const StoTable t = parse_sto(
+      "\xEF\xBB\xBF" "Results\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=no\t\r\nendheader\t\r\n"
+      "Time\ta\tb\t\r\n0\t1\t2\t\r\n0.5\t3\t4",
+      "a.sto");
+  EXPECT_EQ(t.columns, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(t.rows(), 2);
+  EXPECT_DOUBLE_EQ(t.values(1, 1), 4.0);
+  EXPECT_TRUE(t.warnings.empty());
+}
+
+TEST(StoReal, AnIkMotPassedAsImuDataIsRefusedAsNotQuaternions) {
+  IMUALIGN_REAL_DATA_OR_SKIP(path, "sto/opensim/leg69_IK_swing.mot");
+  // Before: "the table has 32 columns; name one as the sensor", and naming one gave the DataType error.
+  for (const std::string sensor : {"", "knee_angle_r"})
+    EXPECT_INPUT_ERROR(read_imu_recording(RecordingRequest{path, "leg69.mot", "", sensor, 0.0}), "leg69.mot", 7,
+                       "DataType is double, not Quaternion: no orientation columns, so not IMU data");
+}
+
 // ---- real files ----------------------------------------------------------------------------------------------
 
 TEST(StoReal, Subject01WalkGrfSimmHeader) {
@@ -244,6 +356,9 @@ TEST(StoReal, OrientationQuatsVersion3) {
   EXPECT_EQ(femur.samples(), 6);
   EXPECT_NEAR(femur.time_s[5], 0.05, kExact);
   EXPECT_NEAR(femur.global_from_sensor[0].w(), t.values(0, 8), kUnitNorm);
+  EXPECT_EQ(femur.dropped_samples, 0);
+  EXPECT_EQ(femur.rate_source, "header");
+  EXPECT_TRUE(femur.warnings.empty()) << femur.warnings.front();
   EXPECT_THROW(read_sto_orientation(path, "femur_imu"), InputError);
 }
 

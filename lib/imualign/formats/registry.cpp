@@ -55,6 +55,8 @@ const std::vector<Entry>& registry() {
        {},
        [](const RecordingRequest& r, const std::string& name) {
          const StoTable table = parse_sto(read_file_bytes(r.path, name).view(), name);
+         // A table that is not of quaternions is refused as such before any column is asked for.
+         if (table.components != 4) return sto_orientation(table, r.sensor);
          if (r.sensor.empty() && table.columns.size() != 1) {
            std::string present;
            for (const std::string& c : table.columns) present += (present.empty() ? "" : ", ") + c;

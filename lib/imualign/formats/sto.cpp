@@ -229,8 +229,25 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
         throw InputError(file, line.number,
                          fmt::format("column '{}': expected {} comma-separated numbers ({}), found {}",
                                      text::escaped(labels[c]), table.components, table.data_type, parts.size()));
-      for (const auto p : parts) cells.push_back(text::parse_number(p, file, line.number, labels[c], true));
+      // A gap is the whole cell ("NaN", "nan,nan,nan,nan"); a cell with some components missing ("1,,0,0", a row cut
+      // after a comma) is no vector at all.
+      std::size_t missing = 0;
+      for (const auto p : parts) {
+        cells.push_back(text::parse_number(p, file, line.number, labels[c], true));
+        missing += std::isnan(cells.back()) ? 1 : 0;
+      }
+      if (missing != 0 && missing != parts.size())
+        throw InputError(file, line.number,
+                         fmt::format("column '{}': '{}' has {} of its {} {} components empty or NaN; expected all {} "
+                                     "numbers, or a gap (an empty or NaN cell)",
+                                     text::escaped(labels[c]), text::escaped(cell), missing, parts.size(),
+                                     table.data_type, parts.size()));
     }
+    if (times.size() >= 2 && !(times.back() > times[times.size() - 2]))
+      throw InputError(file, line.number,
+                       fmt::format("time does not increase: {:.17g} follows {:.17g} on line {}", times.back(),
+                                   times[times.size() - 2], table.row_lines.back()));
+    table.row_lines.push_back(line.number);
   }
   const long rows = static_cast<long>(times.size());
   table.time_s = Eigen::Map<const Eigen::VectorXd>(times.data(), rows);
@@ -246,11 +263,6 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
   if (n_columns && *n_columns != static_cast<long>(ncols))
     table.warnings.push_back(fmt::format("line {}: header says {} columns, the table has {} (with time); using {}",
                                          n_columns_line, *n_columns, ncols, ncols));
-  for (long r = 1; r < rows; ++r)
-    if (!(times[static_cast<std::size_t>(r)] > times[static_cast<std::size_t>(r) - 1])) {
-      table.warnings.push_back(fmt::format("time does not increase at data row {}", r + 1));
-      break;
-    }
   const std::optional<double> span_rate =
       rows >= 2 && times.back() > times.front()
           ? std::optional<double>(static_cast<double>(rows - 1) / (times.back() - times.front()))
@@ -288,37 +300,108 @@ StoTable read_sto(const std::filesystem::path& path) {
 ImuTable sto_orientation(const StoTable& table, const std::string& column) {
   if (table.components != 4)
     throw InputError(table.source, table.labels_line,
-                     fmt::format("DataType is {}, not Quaternion: no orientation columns", table.data_type));
+                     fmt::format("DataType is {}, not Quaternion: no orientation columns, so not IMU data (the table{}"
+                                 " has columns {}{})",
+                                 table.data_type, table.name.empty() ? "" : " '" + text::escaped(table.name) + "'",
+                                 text::join_names(table.columns, 8),
+                                 table.in_degrees ? "; inDegrees=yes: angles, e.g. joint angles" : ""));
   const int c = table.column(column);
   if (c < 0)
     throw InputError(
         table.source, table.labels_line,
         fmt::format("no column '{}' (columns: {})", text::escaped(column), text::join_names(table.columns)));
+  const long rows = table.rows();
+  if (rows == 0) throw InputError(table.source, table.labels_line, "no data rows after the column labels");
+  const auto line_of = [&](long r) {
+    return static_cast<std::size_t>(r) < table.row_lines.size() ? table.row_lines[static_cast<std::size_t>(r)] : 0L;
+  };
+
+  // The sample period for counting dropped samples: DataRate where it agrees with the median time step, else the
+  // median step (dropped samples lengthen the span, not the median).
+  std::optional<double> header_rate_hz;
+  for (const auto& [key, value] : table.header)
+    if (iequals(key, "DataRate")) header_rate_hz = text::try_parse_number(value).value;  // checked > 0 by parse_sto
+  double period_s = header_rate_hz ? 1.0 / *header_rate_hz : 0.0;
+  if (rows >= 2) {
+    std::vector<double> steps(static_cast<std::size_t>(rows - 1));
+    for (long r = 1; r < rows; ++r) steps[static_cast<std::size_t>(r - 1)] = table.time_s[r] - table.time_s[r - 1];
+    const std::size_t mid = (steps.size() - 1) / 2;  // the lower median: of two steps, the shorter
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(mid), steps.end());
+    const double median_step = steps[mid];
+    if (!(period_s > 0.0) || std::abs(median_step - period_s) > kStoStepJitterPeriods * period_s)
+      period_s = median_step;
+  }
+
   ImuTable imu;
   imu.source = table.source;
   imu.format = "sto";
   imu.sensor = column;
-  imu.rate_hz = table.rate_hz;
-  imu.rate_source = table.rate_source;
-  imu.time_s = table.time_s;
-  imu.global_from_sensor.reserve(static_cast<std::size_t>(table.rows()));
-  long zero = 0;
-  for (long r = 0; r < table.rows(); ++r) {
-    const Eigen::Index k = static_cast<Eigen::Index>(c) * 4;
-    Eigen::Quaterniond q(table.values(r, k), table.values(r, k + 1), table.values(r, k + 2), table.values(r, k + 3));
-    const double n = q.norm();
-    if (!std::isfinite(n) || n < 1e-6) {
-      if (std::isfinite(n)) ++zero;
-      q = Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN);
-    } else {
-      q.coeffs() /= n;
+  std::vector<double> time;
+  time.reserve(static_cast<std::size_t>(rows));
+  imu.global_from_sensor.reserve(static_cast<std::size_t>(rows));
+  const Eigen::Quaterniond nan_quat(kNaN, kNaN, kNaN, kNaN);
+  long zero = 0, empty = 0;
+  for (long r = 0; r < rows; ++r) {
+    if (r > 0) {
+      // Rows on a uniform time base: a step of k periods is k - 1 dropped samples.
+      const double periods = (table.time_s[r] - table.time_s[r - 1]) / period_s;
+      const double whole = std::round(periods);
+      if (!std::isfinite(periods) || whole < 1.0 || std::abs(periods - whole) > kStoStepJitterPeriods ||
+          static_cast<double>(imu.dropped_samples) + (whole - 1.0) >
+              static_cast<double>(kStoMaxInsertedPerRow * rows))
+        throw InputError(table.source, line_of(r),
+                         fmt::format("time steps from {:.17g} to {:.17g} s, {:.4g} sample periods of {:.6g} s: "
+                                     "expected a whole number of periods (a uniformly sampled recording, gaps a few "
+                                     "rows long)",
+                                     table.time_s[r - 1], table.time_s[r], periods, period_s));
+      for (long k = 1; k < static_cast<long>(whole); ++k) {
+        time.push_back(kNaN);
+        imu.global_from_sensor.push_back(nan_quat);
+        ++imu.dropped_samples;
+      }
     }
+    const Eigen::Index k = static_cast<Eigen::Index>(c) * 4;
+    const Eigen::Vector4d wxyz = table.values.row(r).segment<4>(k).transpose();
+    Eigen::Quaterniond q = nan_quat;
+    if (wxyz.hasNaN()) {
+      ++empty;  // the reader keeps only whole-cell gaps
+    } else if ((wxyz.array() == 0.0).all()) {
+      ++zero;  // an all-zero quaternion is a writer's placeholder, not an orientation
+    } else {
+      const double n = wxyz.stableNorm();  // no overflow for components near 1e300
+      if (!(std::abs(n - 1.0) <= kStoQuaternionNormTolerance))
+        throw InputError(table.source, line_of(r),
+                         fmt::format("column '{}': quaternion ({:g}, {:g}, {:g}, {:g}) has norm {:.6g}; expected a "
+                                     "unit quaternion (w, x, y, z) within {} (not an orientation: another column or "
+                                     "quantity?)",
+                                     text::escaped(column), wxyz[0], wxyz[1], wxyz[2], wxyz[3], n,
+                                     kStoQuaternionNormTolerance));
+      q = Eigen::Quaterniond(wxyz[0] / n, wxyz[1] / n, wxyz[2] / n, wxyz[3] / n);
+    }
+    time.push_back(table.time_s[r]);
     imu.global_from_sensor.push_back(q);
+  }
+  imu.time_s = Eigen::Map<const Eigen::VectorXd>(time.data(), static_cast<Eigen::Index>(time.size()));
+  // The rate over the whole span, dropped samples counted; DataRate where it agrees (as parse_sto).
+  if (rows >= 2) {
+    const double span_rate_hz = static_cast<double>(imu.samples() - 1) / (table.time_s[rows - 1] - table.time_s[0]);
+    const bool header_agrees =
+        header_rate_hz && std::abs(span_rate_hz - *header_rate_hz) <= kDataRateAgreementRelative * *header_rate_hz;
+    imu.rate_hz = header_agrees ? *header_rate_hz : span_rate_hz;
+    imu.rate_source = header_agrees ? "header" : "time column";
+  } else {
+    imu.rate_hz = table.rate_hz;
+    imu.rate_source = table.rate_source;
   }
   imu.info.emplace_back("header", table.header_form);
   imu.info.emplace_back("DataType", table.data_type);
-  imu.warnings = table.warnings;
+  for (const std::string& w : table.warnings)  // DataRate against a span that lacked the dropped samples: moot
+    if (!(imu.rate_source == "header" && w.rfind("DataRate ", 0) == 0)) imu.warnings.push_back(w);
   if (zero > 0) imu.warnings.push_back(fmt::format("{} all-zero quaternions read as gaps", zero));
+  if (empty > 0) imu.warnings.push_back(fmt::format("{} empty or NaN quaternion cells read as gaps", empty));
+  if (imu.dropped_samples > 0)
+    imu.warnings.push_back(
+        fmt::format("{} samples missing from the time column inserted as gaps", imu.dropped_samples));
   return imu;
 }
 

@@ -15,6 +15,17 @@
 
 namespace imualign {
 
+/// |norm - 1| of an orientation quaternion read from a table: a unit quaternion printed with only 2 decimals is off by
+/// at most 4 x 0.005 = 0.02 (OpenSim prints 16 digits: ~1e-9), so 0.05 accepts every printed rotation, and refuses
+/// four numbers of another meaning (a norm of 2, 1e300) that normalising would silently turn into a rotation.
+inline constexpr double kStoQuaternionNormTolerance = 0.05;
+/// A time step may deviate from a whole number of sample periods by this fraction of a period (printing and clock
+/// jitter stay far below; half a period would make the count of dropped samples ambiguous).
+inline constexpr double kStoStepJitterPeriods = 0.25;
+/// Most NaN rows inserted for dropped samples per row read (the Xsens reader's limit): beyond it the time column is
+/// not a sampled recording with gaps.
+inline constexpr long kStoMaxInsertedPerRow = 4;
+
 struct StoTable {
   std::string source;                                       ///< the file as named in messages
   std::string name;                                         ///< the first header line when it is a name ("Results")
@@ -29,6 +40,7 @@ struct StoTable {
   std::vector<std::string> columns;                         ///< labels after `time`, trimmed
   /// rows x (columns x components): component k of column c is column c * components + k; NaN where missing.
   Eigen::MatrixXd values;
+  std::vector<long> row_lines;        ///< the file line of each data row (for later messages)
   long labels_line = 0;               ///< line of the column labels (for later messages)
   std::vector<std::string> warnings;  ///< header counts that disagree with the data, ...
 
@@ -38,12 +50,17 @@ struct StoTable {
 };
 
 /// Reads an STO/MOT table. Where nRows/nColumns/datarows/datacolumns or DataRate disagree with the data, the data
-/// win and a warning says so. Throws InputError(file, line, ...) on broken input.
+/// win and a warning says so. Throws InputError(file, line, ...) on broken input, among it a time column that does
+/// not strictly increase (as OpenSim's TimeSeriesTable) and a Vec3/Quaternion cell with some components missing.
 StoTable read_sto(const std::filesystem::path& path);
 StoTable parse_sto(std::string_view text, const std::string& display_name);
 
 /// The orientation column `column` of a DataType=Quaternion table as an ImuTable (orientation only, w x y z,
-/// normalised, sign kept). Throws InputError naming the columns present when `column` is not there.
+/// normalised, sign kept) on a uniform time base: a time step of k sample periods inserts k - 1 NaN rows
+/// (dropped_samples); empty, NaN and all-zero cells are gaps, counted in a warning. Throws InputError naming the
+/// file and line when `column` is not there (listing the columns present), when the table has no rows, when a
+/// quaternion's norm is not 1 within kStoQuaternionNormTolerance (not a rotation: a wrong column or unit) and when
+/// a time step is not a whole number of sample periods.
 ImuTable read_sto_orientation(const std::filesystem::path& path, const std::string& column);
 ImuTable sto_orientation(const StoTable& table, const std::string& column);
 
