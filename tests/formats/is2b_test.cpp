@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <optional>
 
@@ -69,12 +70,13 @@ matvar_t* to_matvar(const Node& n) {
   return Mat_VarCreate(n.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, d.data(), 0);
 }
 
-void write_mat(const fs::path& path, const std::vector<Node>& vars, mat_ft version = MAT_FT_MAT5) {
+void write_mat(const fs::path& path, const std::vector<Node>& vars, mat_ft version = MAT_FT_MAT5,
+               matio_compression compression = MAT_COMPRESSION_NONE) {
   mat_t* mat = Mat_CreateVer(path.string().c_str(), nullptr, version);
   ASSERT_NE(mat, nullptr);
   for (const Node& v : vars) {
     matvar_t* m = to_matvar(v);
-    EXPECT_EQ(Mat_VarWrite(mat, m, MAT_COMPRESSION_NONE), 0);
+    EXPECT_EQ(Mat_VarWrite(mat, m, compression), 0);
     Mat_VarFree(m);
   }
   Mat_Close(mat);
@@ -379,6 +381,61 @@ TEST_F(Is2bFiles, TruncatedAndForeignFilesAreInputErrors) {
   fs::remove(trial_path());
   EXPECT_THAT([&] { (void)read_is2b_trial(trial_path()); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("file not found")));
+}
+
+// ---- found by the STO/IS2B review (sto-is2b-review): each failed before its fix ----------------------------------
+
+TEST_F(Is2bFiles, CompressedV5ReadsAndADamagedByteInItIsAnInputError) {
+  // MATLAB's `save` writes compressed v5 (v7) by default. libmatio inflates only what it needs and never checks
+  // zlib's checksum: one flipped byte gave wrong IMU numbers without an error.
+  write_mat(trial_path(), good_trial(), MAT_FT_MAT5, MAT_COMPRESSION_ZLIB);
+  const Is2bTrial good = read_is2b_trial(trial_path());
+  EXPECT_EQ(good.femur_imu.gyr_rad_s(2, 2), 22.0);
+  EXPECT_EQ(good.kin.flexion_deg[4], 9.0);
+  std::string bytes;
+  {
+    std::ifstream in(trial_path(), std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  // The first variable's tag is at byte 128; its zlib stream follows the 8-byte tag.
+  constexpr std::size_t kFirstStream = 128 + 8;
+  ASSERT_GT(bytes.size(), kFirstStream + 64);
+  long silently_wrong = 0, refused = 0;
+  for (std::size_t at_byte = kFirstStream; at_byte < bytes.size(); at_byte += 7) {
+    std::string damaged = bytes;
+    damaged[at_byte] = static_cast<char>(damaged[at_byte] ^ 0x5a);
+    { std::ofstream(trial_path(), std::ios::binary) << damaged; }
+    try {
+      const Is2bTrial t = read_is2b_trial(trial_path());
+      // Read without an error: then every number must be the original's.
+      const bool same = t.femur_imu.gyr_rad_s == good.femur_imu.gyr_rad_s &&
+                        t.tibia_imu.acc_m_s2 == good.tibia_imu.acc_m_s2 &&
+                        t.kin.rotation_deg == good.kin.rotation_deg &&
+                        t.femur_traj.markers[0].position_m == good.femur_traj.markers[0].position_m;
+      if (!same) ++silently_wrong;
+      EXPECT_TRUE(same) << "byte " << at_byte << " flipped: read without error, numbers changed";
+    } catch (const InputError& e) {
+      ++refused;
+      EXPECT_EQ(e.file(), "V_30_s_110.mat") << e.what();
+    }
+  }
+  EXPECT_EQ(silently_wrong, 0);
+  EXPECT_GT(refused, 0);
+  // A damaged byte inside the stream names the variable's byte offset and zlib's verdict.
+  std::string damaged = bytes;
+  damaged[kFirstStream + 40] = static_cast<char>(damaged[kFirstStream + 40] ^ 0x5a);
+  { std::ofstream(trial_path(), std::ios::binary) << damaged; }
+  EXPECT_THAT([&] { (void)read_is2b_trial(trial_path()); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("byte 128: compressed variable is damaged")));
+}
+
+TEST_F(Is2bFiles, SampleRateOutsideThePlausibleRangeIsRefused) {
+  // Before: any positive fs was taken, so the sample period (0.01 s) stored as fs made every time 10^4 times too long.
+  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 0.01; }),
+              HasSubstr("imu.femur.fs: 0.01 Hz is not a plausible IMU sample rate"));
+  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 1e6; }),
+              HasSubstr("imu.femur.fs: 1000000 Hz is not a plausible IMU sample rate"));
+  EXPECT_EQ(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 60.0; }), "");
 }
 
 TEST_F(Is2bFiles, CtAndAlignFieldErrors) {

@@ -5,6 +5,7 @@
 #include <matio.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -35,6 +36,11 @@ constexpr double kQuaternionNormTol = 1e-3;
 /// 1 MiB of slack for small files) cannot be stored in it, so it is refused before libmatio allocates for it.
 constexpr std::uint64_t kMaxZlibExpansion = 1032;
 constexpr std::uint64_t kDeclaredSlackBytes = std::uint64_t{1} << 20;
+/// imu.<bone>.fs must lie in this range, Hz (the Xsens reader's): the dataset's IMUs run at 100 Hz, and a value
+/// outside is not a sample rate (the sample period 0.01 s stored instead, a rate in kHz) and would make every time
+/// wrong by that factor.
+constexpr double kMinPlausibleRate_hz = 1.0;
+constexpr double kMaxPlausibleRate_hz = 10000.0;
 /// Deepest struct nesting examined (IS2B nests 4 levels: traj.femur.o.O1).
 constexpr int kMaxNesting = 32;
 /// Size of the MAT-file text header (v5 and v7.3): a shorter file cannot be a MAT file.
@@ -70,6 +76,11 @@ struct Matio {
   decltype(&::Mat_VarReadNextInfo) VarReadNextInfo = nullptr;
   decltype(&::Mat_VarSetStructFieldByName) VarSetStructFieldByName = nullptr;
   decltype(&::Mat_VarWrite) VarWrite = nullptr;
+  // zlib through libmatio's own dependency (dlsym on libmatio's handle also searches the libraries it brought), to
+  // check compressed v5 variables whole; nullptr when this libmatio has no zlib (it then reads no compressed ones).
+  decltype(&::inflateInit2_) InflateInit2 = nullptr;
+  decltype(&::inflate) Inflate = nullptr;
+  decltype(&::inflateEnd) InflateEnd = nullptr;
 };
 
 /// The loaded library, with matio's log routed to matio_log; it stays loaded for the life of the process. Throws
@@ -105,6 +116,12 @@ const Matio& matio() {
     bind(m.VarReadNextInfo, "Mat_VarReadNextInfo");
     bind(m.VarSetStructFieldByName, "Mat_VarSetStructFieldByName");
     bind(m.VarWrite, "Mat_VarWrite");
+    const auto bind_optional = [&](auto& function, const char* name) {
+      if (void* const symbol = ::dlsym(handle, name)) std::memcpy(&function, &symbol, sizeof function);
+    };
+    bind_optional(m.InflateInit2, "inflateInit2_");
+    bind_optional(m.Inflate, "inflate");
+    bind_optional(m.InflateEnd, "inflateEnd");
     m.LogInitFunc("imualign", &matio_log);
     return m;
   }();
@@ -254,8 +271,44 @@ class MatReader {
       if (bytes > size - offset - 8)
         fail("", fmt::format("byte {}: variable declares {} bytes, but the file ends {} bytes later (file truncated?)",
                              offset, bytes, size - offset - 8));
+      if (type == kMiCompressed) check_compressed(in, offset, bytes, size);
       offset += 8 + std::min<std::uint64_t>(padded, size - offset - 8);
     }
+  }
+
+  /// A compressed variable (miCOMPRESSED: MATLAB's default format since v7) inflated whole, to its end and zlib's
+  /// checksum. libmatio inflates only the bytes it needs and never checks the checksum, so one damaged byte gives
+  /// wrong numbers without an error (measured on a 200-double field: 26 to 199 values wrong, some with nothing
+  /// logged). `offset` is the element's tag; `bytes` (its length) is inside the file.
+  void check_compressed(std::ifstream& in, std::uintmax_t offset, std::uint64_t bytes, std::uintmax_t size) const {
+    const Matio& m = matio();
+    if (!m.InflateInit2 || !m.Inflate || !m.InflateEnd) return;
+    std::vector<unsigned char> input(static_cast<std::size_t>(bytes));
+    in.seekg(static_cast<std::streamoff>(offset + 8));
+    in.read(reinterpret_cast<char*>(input.data()), static_cast<std::streamsize>(bytes));
+    if (!in) fail("", fmt::format("byte {}: cannot read the compressed variable", offset));
+    z_stream z{};
+    if (m.InflateInit2(&z, MAX_WBITS, ZLIB_VERSION, static_cast<int>(sizeof(z_stream))) != Z_OK)
+      fail("", "cannot initialise zlib to check a compressed variable");
+    z.next_in = input.data();
+    z.avail_in = static_cast<uInt>(bytes);  // bytes came from a 32-bit tag
+    std::vector<unsigned char> out(std::size_t{1} << 16);
+    const std::uint64_t limit = kMaxZlibExpansion * size + kDeclaredSlackBytes;
+    std::uint64_t inflated = 0;
+    int rc = Z_OK;
+    while (rc == Z_OK && inflated <= limit) {
+      z.next_out = out.data();
+      z.avail_out = static_cast<uInt>(out.size());
+      rc = m.Inflate(&z, Z_NO_FLUSH);
+      inflated += out.size() - z.avail_out;
+    }
+    const std::string zlib_message = z.msg ? z.msg : "";
+    m.InflateEnd(&z);
+    if (rc == Z_STREAM_END) return;
+    const std::string why = inflated > limit    ? std::string("it inflates beyond any size the file could hold")
+                            : rc == Z_BUF_ERROR ? std::string("its zlib stream ends before its end marker")
+                                                : "zlib: " + (zlib_message.empty() ? std::to_string(rc) : zlib_message);
+    fail("", fmt::format("byte {}: compressed variable is damaged: {} (file corrupted or truncated?)", offset, why));
   }
 
   /// MAT v7.3 goes through HDF5, which can crash on a damaged file (fuzzing found a segfault in H5HG_read under
@@ -470,6 +523,10 @@ Is2bImu read_imu(const MatReader& r, matvar_t* imu, const std::string& bone, boo
     const double fs_hz = r.doubles(f, path + ".fs", "a double scalar (sample rate, Hz)", 1, 1)(0, 0);
     if (!std::isfinite(fs_hz) || fs_hz <= 0.0)
       r.fail(path + ".fs", fmt::format("expected a positive sample rate in Hz, found {}", fs_hz));
+    if (fs_hz < kMinPlausibleRate_hz || fs_hz > kMaxPlausibleRate_hz)
+      r.fail(path + ".fs", fmt::format("{} Hz is not a plausible IMU sample rate (expected {} to {} Hz; the dataset's "
+                                       "is 100): a sample period or another unit?",
+                                       fs_hz, kMinPlausibleRate_hz, kMaxPlausibleRate_hz));
     out.fs_hz = fs_hz;
   }
   return out;
