@@ -1,6 +1,7 @@
 #include "imualign/core/small_decompositions.h"
 #include "imualign/models/axis_consensus.h"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 #include <algorithm>
