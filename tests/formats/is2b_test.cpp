@@ -431,9 +431,13 @@ TEST_F(Is2bFiles, CompressedV5ReadsAndADamagedByteInItIsAnInputError) {
 
 TEST_F(Is2bFiles, SampleRateOutsideThePlausibleRangeIsRefused) {
   // Before: any positive fs was taken, so the sample period (0.01 s) stored as fs made every time 10^4 times too long.
-  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 0.01; }),
+  EXPECT_THAT(error_of([](auto& v) {
+                at(v, {"imu", "femur", "fs"})->value(0, 0) = 0.01;
+              }),
               HasSubstr("imu.femur.fs: 0.01 Hz is not a plausible IMU sample rate"));
-  EXPECT_THAT(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 1e6; }),
+  EXPECT_THAT(error_of([](auto& v) {
+                at(v, {"imu", "femur", "fs"})->value(0, 0) = 1e6;
+              }),
               HasSubstr("imu.femur.fs: 1000000 Hz is not a plausible IMU sample rate"));
   EXPECT_EQ(error_of([](auto& v) { at(v, {"imu", "femur", "fs"})->value(0, 0) = 60.0; }), "");
 }

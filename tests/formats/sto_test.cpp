@@ -275,7 +275,8 @@ TEST(Sto, OrientationGapsAreCountedAndMissingTimesInserted) {
 
 TEST(StoBad, OrientationTimeOffTheSampleGridIsAnError) {
   // A step of 1.5 periods is neither one sample nor a dropped one: the time base is not uniform.
-  const StoTable t = parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t1,0,0,0\n0.025\t1,0,0,0\n0.035\t1,0,0,0\n"), "b.sto");
+  const StoTable t =
+      parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t1,0,0,0\n0.025\t1,0,0,0\n0.035\t1,0,0,0\n"), "b.sto");
   EXPECT_INPUT_ERROR(sto_orientation(t, "q"), "b.sto", 9, "expected a whole number of periods");
   // A jump of 1e6 periods is not a gap of a sampled recording (it would insert a million NaN rows).
   const StoTable u = parse_sto(quaternion_table("0\t1,0,0,0\n0.01\t1,0,0,0\n10000\t1,0,0,0\n"), "b.sto");
@@ -289,7 +290,8 @@ TEST(StoBad, OrientationOfATableWithoutRowsIsAnError) {
 
 TEST(Sto, EndsWithoutNewlineWithCrLfTrailingTabsAndABom) {
   const StoTable t = parse_sto(
-      "\xEF\xBB\xBF" "Results\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=no\t\r\nendheader\t\r\n"
+      "\xEF\xBB\xBF"
+      "Results\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=no\t\r\nendheader\t\r\n"
       "Time\ta\tb\t\r\n0\t1\t2\t\r\n0.5\t3\t4",
       "a.sto");
   EXPECT_EQ(t.columns, (std::vector<std::string>{"a", "b"}));

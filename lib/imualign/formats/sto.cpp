@@ -347,8 +347,7 @@ ImuTable sto_orientation(const StoTable& table, const std::string& column) {
       const double periods = (table.time_s[r] - table.time_s[r - 1]) / period_s;
       const double whole = std::round(periods);
       if (!std::isfinite(periods) || whole < 1.0 || std::abs(periods - whole) > kStoStepJitterPeriods ||
-          static_cast<double>(imu.dropped_samples) + (whole - 1.0) >
-              static_cast<double>(kStoMaxInsertedPerRow * rows))
+          static_cast<double>(imu.dropped_samples) + (whole - 1.0) > static_cast<double>(kStoMaxInsertedPerRow * rows))
         throw InputError(table.source, line_of(r),
                          fmt::format("time steps from {:.17g} to {:.17g} s, {:.4g} sample periods of {:.6g} s: "
                                      "expected a whole number of periods (a uniformly sampled recording, gaps a few "
@@ -370,12 +369,12 @@ ImuTable sto_orientation(const StoTable& table, const std::string& column) {
     } else {
       const double n = wxyz.stableNorm();  // no overflow for components near 1e300
       if (!(std::abs(n - 1.0) <= kStoQuaternionNormTolerance))
-        throw InputError(table.source, line_of(r),
-                         fmt::format("column '{}': quaternion ({:g}, {:g}, {:g}, {:g}) has norm {:.6g}; expected a "
-                                     "unit quaternion (w, x, y, z) within {} (not an orientation: another column or "
-                                     "quantity?)",
-                                     text::escaped(column), wxyz[0], wxyz[1], wxyz[2], wxyz[3], n,
-                                     kStoQuaternionNormTolerance));
+        throw InputError(
+            table.source, line_of(r),
+            fmt::format("column '{}': quaternion ({:g}, {:g}, {:g}, {:g}) has norm {:.6g}; expected a "
+                        "unit quaternion (w, x, y, z) within {} (not an orientation: another column or "
+                        "quantity?)",
+                        text::escaped(column), wxyz[0], wxyz[1], wxyz[2], wxyz[3], n, kStoQuaternionNormTolerance));
       q = Eigen::Quaterniond(wxyz[0] / n, wxyz[1] / n, wxyz[2] / n, wxyz[3] / n);
     }
     time.push_back(table.time_s[r]);
