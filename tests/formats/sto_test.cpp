@@ -289,6 +289,7 @@ TEST(StoBad, OrientationOfATableWithoutRowsIsAnError) {
 }
 
 TEST(Sto, EndsWithoutNewlineWithCrLfTrailingTabsAndABom) {
+  // Not a defect (this passed before): the review's cases of line ends, padding and `Time` together in one file.
   const StoTable t = parse_sto(
       "\xEF\xBB\xBF"
       "Results\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=no\t\r\nendheader\t\r\n"

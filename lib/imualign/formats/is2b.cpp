@@ -43,6 +43,8 @@ constexpr double kMinPlausibleRate_hz = 1.0;
 constexpr double kMaxPlausibleRate_hz = 10000.0;
 /// Deepest struct nesting examined (IS2B nests 4 levels: traj.femur.o.O1).
 constexpr int kMaxNesting = 32;
+/// Most struct fields (over all elements and levels) in one top-level variable: a trial has about 50.
+constexpr std::uint64_t kMaxStructFields = std::uint64_t{1} << 20;
 /// Size of the MAT-file text header (v5 and v7.3): a shorter file cannot be a MAT file.
 constexpr std::uintmax_t kMatHeaderBytes = 128;
 
@@ -344,7 +346,8 @@ class MatReader {
     // The header first (no data): a crafted file may declare dimensions far beyond what it holds, and libmatio
     // would allocate them before finding out.
     if (MatVar info{matio().VarReadInfo(mat_.get(), name.c_str())}) {
-      const std::uint64_t declared = declared_bytes(info.get(), 0);
+      std::uint64_t budget = kMaxStructFields;
+      const std::uint64_t declared = declared_bytes(info.get(), 0, budget);
       const std::uint64_t limit =
           std::min<std::uint64_t>(kMaxInputFileBytes, kMaxZlibExpansion * file_size_ + kDeclaredSlackBytes);
       if (declared > limit)
@@ -427,8 +430,10 @@ class MatReader {
     return (a != 0 && b > std::numeric_limits<std::uint64_t>::max() / a) ? std::numeric_limits<std::uint64_t>::max()
                                                                          : a * b;
   }
-  /// Bytes of data a variable's header declares (structs: the sum over their fields), saturating.
-  static std::uint64_t declared_bytes(matvar_t* v, int depth) {
+  /// Bytes of data a variable's header declares (structs: the sum over their fields), saturating. `budget` counts
+  /// the struct fields still to visit over the whole tree: nested struct arrays multiply (a 4 KB fuzzed file kept the
+  /// walk busy for minutes with 2^20 fields per level), and a tree of more than kMaxStructFields is refused as huge.
+  static std::uint64_t declared_bytes(matvar_t* v, int depth, std::uint64_t& budget) {
     constexpr std::uint64_t kHuge = std::numeric_limits<std::uint64_t>::max();
     if (v == nullptr) return 0;
     if (depth > kMaxNesting || v->rank < 0 || (v->rank > 0 && v->dims == nullptr)) return kHuge;
@@ -436,11 +441,13 @@ class MatReader {
     for (int i = 0; i < v->rank; ++i) numel = saturating_mul(numel, v->dims[i]);
     if (v->class_type == MAT_C_STRUCT) {
       const unsigned fields = matio().VarGetNumberOfFields(v);
-      if (saturating_mul(numel, fields) > (std::uint64_t{1} << 20)) return kHuge;
+      const std::uint64_t here = saturating_mul(numel, fields);
+      if (here > budget) return kHuge;
+      budget -= here;
       std::uint64_t total = 0;
       for (std::uint64_t e = 0; e < numel; ++e)
         for (unsigned f = 0; f < fields; ++f) {
-          const std::uint64_t b = declared_bytes(matio().VarGetStructFieldByIndex(v, f, e), depth + 1);
+          const std::uint64_t b = declared_bytes(matio().VarGetStructFieldByIndex(v, f, e), depth + 1, budget);
           total = b > kHuge - total ? kHuge : total + b;
         }
       return total;
