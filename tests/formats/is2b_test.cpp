@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <matio.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -468,6 +469,20 @@ namespace {
 
 // A damaged MAT v7.3 file found by fuzzing tests/fuzz/fuzz_is2b.cpp (an HDF5 file with mutated bytes): reading it
 // in-process segfaults inside libhdf5 (H5HG_read under Mat_VarRead). The forked probe turns that into an InputError.
+// A damaged MAT v5 file found by fuzzing in the STO/IS2B review (a mutation of a small uncompressed trial): its header
+// declares a struct array of enormous dimensions without fields, and the reader's check of the declared sizes looped
+// over its elements (stopped after 10 minutes). A struct without fields now counts as no data.
+TEST(Is2bDamagedV5, StructArrayWithoutFieldsIsRefusedPromptly) {
+  TempDir dir("is2b_damaged");
+  const fs::path path = dir.path() / "V_30_s_110.mat";
+  fs::copy_file(testing::source_path("tests/formats/fixtures/damaged_v5_nested_struct_arrays_hang.mat"), path);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_THROW((void)read_is2b_trial(path), InputError);
+  // Refused in well under a second on an idle machine; 30 s leaves room for a loaded one and a sanitizer build.
+  constexpr double kMaxSeconds = 30.0;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), kMaxSeconds);
+}
+
 TEST(Is2bDamagedV73, HdfCrashBecomesAnInputError) {
   if (!mat73_supported()) GTEST_SKIP() << "libmatio without HDF5";
   TempDir dir("is2b_damaged");

@@ -218,7 +218,8 @@ TEST(StoBad, VectorCellWithSomeComponentsMissingIsAnError) {
   EXPECT_INPUT_ERROR(parse_sto(quaternion_table("0\tnan,0,0,1\n"), "b.sto"), "b.sto", 7, "empty or NaN");
   EXPECT_INPUT_ERROR(parse_sto("DataType=Vec3\nendheader\ntime\tm\n0\t1,2,NaN\n", "v.sto"), "v.sto", 4,
                      "1 of its 3 Vec3");
-  // A whole-cell gap stays a gap.
+  // A whole-cell gap stays a gap, also the last cell of a row that only a tab ends ("0.01\t": before, the row was
+  // split at blanks, as one field, and refused).
   const StoTable t = parse_sto(quaternion_table("0\tnan,nan,nan,nan\n0.01\t\n0.02\t1,0,0,0\n"), "a.sto");
   ASSERT_EQ(t.rows(), 3);
   EXPECT_TRUE(t.values.row(0).hasNaN());

@@ -441,6 +441,7 @@ class MatReader {
     for (int i = 0; i < v->rank; ++i) numel = saturating_mul(numel, v->dims[i]);
     if (v->class_type == MAT_C_STRUCT) {
       const unsigned fields = matio().VarGetNumberOfFields(v);
+      if (fields == 0) return 0;  // no data, however many elements (the walk below would loop over them all)
       const std::uint64_t here = saturating_mul(numel, fields);
       if (here > budget) return kHuge;
       budget -= here;

@@ -184,10 +184,15 @@ StoTable parse_sto(std::string_view text, const std::string& display_name) {
     if (text::is_blank_line(line.text)) continue;
     // Tab-separated labels over blank-separated rows (writers that align the numbers with spaces): a row without a
     // tab is split at runs of blanks.
-    const text::Delimiter row_delimiter = delimiter == text::Delimiter::tab &&
-                                                  text::trim(line.text).find('\t') == std::string_view::npos
-                                              ? text::Delimiter::whitespace
-                                              : delimiter;
+    text::Delimiter row_delimiter = delimiter;
+    if (delimiter == text::Delimiter::tab && text::trim(line.text).find('\t') == std::string_view::npos) {
+      row_delimiter = text::Delimiter::whitespace;
+      // ... except a row whose only tabs end it: "0.01\t" under "time\tq" is a tab row with an empty last cell.
+      if (unpadded(line.text).find('\t') != std::string_view::npos) {
+        text::split_fields(unpadded(line.text), text::Delimiter::tab, fields, file, line.number);
+        if (fields.size() >= ncols) row_delimiter = text::Delimiter::tab;
+      }
+    }
     text::split_fields(unpadded(line.text), row_delimiter, fields, file, line.number);
     std::size_t last = fields.size();
     while (last > ncols && text::is_blank_line(fields[last - 1])) --last;
