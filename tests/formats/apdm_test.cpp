@@ -2,6 +2,7 @@
 
 #include "imualign/formats/registry.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -35,10 +36,29 @@ std::string format7(const std::string& rows) {
 }
 const std::string kRow1 =
     "1000000,1,2,3,0.1,0.2,0.3,10,20,30,4636858284341460992.000000,1,0,0,0,"
-    "4,5,6,0.4,0.5,0.6,40,50,60,4636858284341460992.000000,0,0,0,2\n";
+    "4,5,6,0.4,0.5,0.6,40,50,60,4636858284341460992.000000,0,0,0,1.01\n";
 const std::string kRow2 =
     "1010000,1,2,3,0.1,0.2,0.3,10,20,30,4636858284341460992.000000,1,0,0,0,"
-    "4,5,6,0.4,0.5,0.6,40,50,60,4636858284341460992.000000,0,0,0,2\n";
+    "4,5,6,0.4,0.5,0.6,40,50,60,4636858284341460992.000000,0,0,0,1.01\n";
+
+// Four numbers whose norm is not 1 are not an orientation (another column, a corrupted file): an error at the line,
+// where normalising would have made (0, 0, 0, 2) a rotation. All zeros stays a gap (a writer's placeholder).
+TEST(Apdm, AnOrientationThatIsNotAUnitQuaternionIsAnError) {
+  const std::string head = "Time,A/Orientation/S,A/Orientation/X,A/Orientation/Y,A/Orientation/Z\n0,1,0,0,0\n";
+  for (const char* row : {"10000,0,0,0,2\n", "10000,1e300,0,0,0\n", "10000,0.5,0,0,0\n"}) {
+    try {
+      (void)parse_apdm(head + row, "o.csv");
+      ADD_FAILURE() << "accepted " << row;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("o.csv:3: A/Orientation"));
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("expected a unit quaternion"));
+    }
+  }
+  const ImuTable t = parse_apdm(head + "10000,0,0,0,0\n20000,0.7071068,0,0,0.7071068\n", "o.csv");
+  ASSERT_EQ(t.global_from_sensor.size(), 3u);
+  EXPECT_TRUE(std::isnan(t.global_from_sensor[1].w()));
+  EXPECT_NEAR(t.global_from_sensor[2].norm(), 1.0, kExact);
+}
 
 TEST(Apdm, Format7PicksSensorByLabelOrDevice) {
   ApdmOptions by_label;
@@ -50,7 +70,7 @@ TEST(Apdm, Format7PicksSensorByLabelOrDevice) {
   EXPECT_DOUBLE_EQ(a.acc_m_s2(0, 0), 4.0);
   EXPECT_DOUBLE_EQ(a.gyr_rad_s(1, 2), 0.6);
   EXPECT_DOUBLE_EQ(a.mag(0, 1), 50.0);
-  EXPECT_DOUBLE_EQ(a.global_from_sensor[0].z(), 1.0);  // normalised
+  EXPECT_DOUBLE_EQ(a.global_from_sensor[0].z(), 1.0);  // normalised (printed 1.01)
   EXPECT_NEAR(a.time_s[1], 0.01, kExact);              // microseconds -> seconds from the first sample
   EXPECT_NEAR(a.rate_hz, 100.0, 1e-9);
   EXPECT_EQ(a.rate_source, "time column");

@@ -2,6 +2,7 @@
 
 #include "imualign/formats/registry.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -37,7 +38,7 @@ TEST(Xsens, OldHeaderTabQuaternionFile) {
   const std::string text =
       old_header() +
       "PacketCounter\tSampleTimeFine\tAcc_X\tAcc_Y\tAcc_Z\tGyr_X\tGyr_Y\tGyr_Z\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n"
-      "00010\t\t1\t2\t3\t0.1\t0.2\t0.3\t-2\t0\t0\t0\n"
+      "00010\t\t1\t2\t3\t0.1\t0.2\t0.3\t-1.02\t0\t0\t0\n"
       "00011\t\t4\t5\t6\t0.4\t0.5\t0.6\t0\t0\t0\t1\n";
   const ImuTable t = parse_xsens(text, "dir/trial-000_00B4227C.txt");
   EXPECT_EQ(t.format, "xsens");
@@ -50,9 +51,27 @@ TEST(Xsens, OldHeaderTabQuaternionFile) {
   EXPECT_DOUBLE_EQ(t.gyr_rad_s(0, 1), 0.2);
   EXPECT_EQ(t.mag.rows(), 0);
   ASSERT_EQ(t.global_from_sensor.size(), 2u);
-  EXPECT_DOUBLE_EQ(t.global_from_sensor[0].w(), -1.0);  // normalised, sign kept
+  EXPECT_DOUBLE_EQ(t.global_from_sensor[0].w(), -1.0);  // normalised (printed -1.02), sign kept
   EXPECT_DOUBLE_EQ(t.global_from_sensor[1].z(), 1.0);
   EXPECT_EQ(t.dropped_samples, 0);
+}
+
+// Quat_q0..q3 whose norm is not 1 are not an orientation: an error at the line, where normalising would have made
+// (2, 0, 0, 0) the identity. All zeros stays a gap, counted.
+TEST(Xsens, AQuaternionThatIsNotUnitIsAnError) {
+  const std::string head = old_header() + "PacketCounter\tQuat_q0\tQuat_q1\tQuat_q2\tQuat_q3\n00010\t1\t0\t0\t0\n";
+  for (const char* row : {"00011\t2\t0\t0\t0\n", "00011\t0\t1e300\t1e300\t0\n", "00011\t0.9\t0\t0\t0\n"}) {
+    try {
+      (void)parse_xsens(head + row, "dir/trial-000_00B4227C.txt");
+      ADD_FAILURE() << "accepted " << row;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("00B4227C.txt:8: Quat_q0..q3"));
+      EXPECT_THAT(e.what(), ::testing::HasSubstr("expected a unit quaternion"));
+    }
+  }
+  const ImuTable t = parse_xsens(head + "00011\t0\t0\t0\t0\n", "dir/trial-000_00B4227C.txt");
+  ASSERT_EQ(t.global_from_sensor.size(), 2u);
+  EXPECT_TRUE(std::isnan(t.global_from_sensor[1].w()));
 }
 
 TEST(Xsens, NewHeaderCommaNoRateUsesSampleTimeFineAcrossTheWrap) {

@@ -478,6 +478,15 @@ ImuTable parse_apdm(std::string_view text, const std::string& display_name, cons
         v[a] = text::parse_number(fields[c], file, line.number, column_name, true, decimal_comma) * scale[g][a];
         gap |= std::isnan(v[a]);
       }
+      if (g == 3 && !gap && !(v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0 && v[3] == 0.0)) {
+        const double norm = Eigen::Vector4d(v[0], v[1], v[2], v[3]).stableNorm();
+        if (!(std::abs(norm - 1.0) <= kQuaternionNormTolerance))
+          throw InputError(file, line.number,
+                           fmt::format("{}/Orientation ({:g}, {:g}, {:g}, {:g}) has norm {:.6g}; expected a unit "
+                                       "quaternion (S = w first) within {} (not an orientation: another column or "
+                                       "quantity?)",
+                                       sensor.label, v[0], v[1], v[2], v[3], norm, kQuaternionNormTolerance));
+      }
       for (std::size_t a = 0; a < n; ++a) data[g].push_back(gap ? kNaN : v[a]);
     }
   }

@@ -11,6 +11,13 @@
 
 namespace imualign {
 
+/// |norm - 1| of an orientation quaternion read from a file (STO, Xsens Quat_q0..q3, APDM Orientation S,X,Y,Z): a
+/// unit quaternion printed with only 2 decimals is off by at most 4 x 0.005 = 0.02 (the exports print 6 to 16
+/// digits: 1e-6 to 1e-9), so 0.05 accepts every printed rotation, and refuses four numbers of another meaning (a
+/// norm of 2, 1e300) that normalising would silently turn into a rotation. An all-zero quaternion is a writer's
+/// placeholder for a missing sample, read as a gap.
+inline constexpr double kQuaternionNormTolerance = 0.05;
+
 struct ImuTable {
   std::string source;                ///< the file as named in messages
   std::string format;                ///< "xsens", "apdm", "sto", "csv"

@@ -15,10 +15,9 @@
 
 namespace imualign {
 
-/// |norm - 1| of an orientation quaternion read from a table: a unit quaternion printed with only 2 decimals is off by
-/// at most 4 x 0.005 = 0.02 (OpenSim prints 16 digits: ~1e-9), so 0.05 accepts every printed rotation, and refuses
-/// four numbers of another meaning (a norm of 2, 1e300) that normalising would silently turn into a rotation.
-inline constexpr double kStoQuaternionNormTolerance = 0.05;
+/// |norm - 1| of an orientation quaternion read from a table: formats/imu_table.h, kQuaternionNormTolerance (OpenSim
+/// prints 16 digits: ~1e-9).
+inline constexpr double kStoQuaternionNormTolerance = kQuaternionNormTolerance;
 /// A time step may deviate from a whole number of sample periods by this fraction of a period (printing and clock
 /// jitter stay far below; half a period would make the count of dropped samples ambiguous).
 inline constexpr double kStoStepJitterPeriods = 0.25;

@@ -566,12 +566,19 @@ ImuTable parse_xsens(std::string_view text, const std::string& display_name, con
     if (orientation == Orientation::quat) {
       Eigen::Quaterniond q(num(col.quat[0], true), num(col.quat[1], true), num(col.quat[2], true),
                            num(col.quat[3], true));
-      const double n = q.norm();
-      if (!std::isfinite(n))
-        q = kNaNQuat;
-      else if (n < 1e-6) {  // an all-zero quaternion is a device placeholder, not an orientation
+      const bool any_nan = q.coeffs().hasNaN();
+      const double n = any_nan ? kNaN : q.coeffs().stableNorm();  // no overflow for components near 1e300
+      if (any_nan)
+        q = kNaNQuat;  // an empty or NaN field: a gap
+      else if (q.coeffs().isZero(0.0)) {  // an all-zero quaternion is a device placeholder, not an orientation
         q = kNaNQuat;
         ++bad_quat;
+      } else if (!(std::abs(n - 1.0) <= kQuaternionNormTolerance)) {
+        throw InputError(file, line.number,
+                         fmt::format("Quat_q0..q3 ({:g}, {:g}, {:g}, {:g}) has norm {:.6g}; expected a unit "
+                                     "quaternion (q0 = w first) within {} (not an orientation: another column or "
+                                     "quantity?)",
+                                     q.w(), q.x(), q.y(), q.z(), n, kQuaternionNormTolerance));
       } else {
         q.coeffs() /= n;  // normalised, sign kept
       }
