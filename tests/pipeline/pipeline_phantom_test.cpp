@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <map>
 
+#include "imualign/calibration/clock_offset.h"
 #include "imualign/core/error.h"
 #include "imualign/core/physical_limits.h"
 #include "imualign/geometry/rotation.h"
@@ -422,6 +423,32 @@ TEST(ClockOffsetInData, ALatencySharedByEveryTrialIsMeasuredAndFlagged) {
   const PipelineResult swept = run_pipeline(late.study, PipelineOptions{}, unchecked);
   EXPECT_TRUE(clock_flags(swept).empty());
   EXPECT_TRUE(std::isnan(swept.tracking[0].clock_offset_in_data_s));
+}
+
+// A study of one trial whose IMU files are another trial's: no other trial for the mounting check or the residual
+// flag to compare with, but the rate norms do not correlate (below 0.5 at every lag), so the trial is flagged; its
+// own files correlate at 0.9 or more (0.93-0.99 on the sample study). (The third trial's files instead fail the
+// gravity check, 93 deg: the other trial's IMUs are turned otherwise against these clusters.)
+constexpr double kOwnRecordingMinCorrelation = 0.9;
+
+TEST(ClockOffsetInData, IMUFilesOfAnotherRecordingAreFlagged) {
+  const PhantomStudy phantom = short_paper_study(9, 3);
+  const auto motion_flags = [](const PipelineResult& r) {
+    int n = 0;
+    for (const FlaggedWindow& f : r.flagged) n += f.reason.find("do not show the same motion") != std::string::npos;
+    return n;
+  };
+  PhantomStudy own = phantom;
+  own.study.trials.resize(1);
+  const PipelineResult right = run_pipeline(own.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_EQ(motion_flags(right), 0);
+  EXPECT_GT(right.tracking[0].clock_offset_peak_correlation, kOwnRecordingMinCorrelation);
+  PhantomStudy other = own;
+  other.study.trials[0].imu_femur = phantom.study.trials[1].imu_femur;
+  other.study.trials[0].imu_tibia = phantom.study.trials[1].imu_tibia;
+  const PipelineResult r = run_pipeline(other.study, PipelineOptions{}, PipelineRunOptions{});
+  EXPECT_EQ(motion_flags(r), 1);
+  EXPECT_LT(r.tracking[0].clock_offset_peak_correlation, ClockOffsetOptions{}.min_peak_correlation);
 }
 
 }  // namespace

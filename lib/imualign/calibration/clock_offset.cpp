@@ -69,6 +69,7 @@ void analyse_correlation(const std::vector<double>& r, long lags, const ClockOff
         "no lag within +-{} s pairs {:.0f} % of the shorter recording's samples with a known rate (the optical one "
         "where the cluster is tracked); the recordings do not overlap enough in time",
         options.max_offset_s, 100.0 * options.min_overlap);
+    result.peak_correlation = kNaN;  // no correlation was computed
     return;
   }
   const auto at = [&](long i) { return i >= 0 && i < static_cast<long>(r.size()) ? r[static_cast<std::size_t>(i)] : kNaN; };

@@ -45,7 +45,7 @@ struct ClockOffsetResult {
   bool found = false;            ///< false: see problem; offset_s is the best lag found regardless
   std::string problem;           ///< why the offset is refused (ambiguous, weak, at the edge, too little overlap)
   double offset_s = 0.0;         ///< marker time = inertial time + offset_s, refined
-  double peak_correlation = 0.0;          ///< r at the grid peak
+  double peak_correlation = 0.0;          ///< r at the grid peak; NaN when no lag paired enough samples
   double second_peak_correlation = 0.0;   ///< largest other local maximum; -1 when there is none
   double second_peak_offset_s = 0.0;      ///< its lag
   double step_s = 0.0;                    ///< lag grid step (one inertial sample)

@@ -145,7 +145,10 @@ double imu_to_cluster_rate_ratio(const Series3& gyr_rad_s, const RotationSeries&
 // of step raises the alignment residual by only 1.25 times, too little for the residual flag, and a latency shared
 // by every trial moves no trial's residual away from the study's median. Lags within kResidualClockOffsetRange_s are
 // searched: a shared 0.15 s already fails the mounting check (179 deg), so the range covers the offsets nothing else
-// sees. Cost: ~0.36 ms CPU per 3000-sample trial (bench/clock_offset_bench.cpp).
+// sees. Cost: ~0.36 ms CPU per 3000-sample trial (bench/clock_offset_bench.cpp). The same estimate tells IMU and
+// marker files of different recordings: their rate norms do not correlate (a single-trial study with another
+// trial's IMU files: no peak above 0.5, where the trial's own give 0.93-0.99; a study of one trial has no other
+// trial for the mounting check or the residual flag to compare with), and such a trial is flagged.
 constexpr double kMaxResidualClockOffset_s = 0.015;
 constexpr double kResidualClockOffsetRange_s = 0.2;
 
@@ -894,9 +897,21 @@ PipelineResult run_pipeline_impl(const Study& study, const PipelineOptions& opti
       const std::string knee = knee_orientation_problem(tracked[i], frames, study.specimen.side);
       if (!knee.empty()) throw InputError(fmt::format("trial {}: {} in specimen.yaml", tt.trial, knee));
     }
+    if (run.check_plausibility && clock_offsets[i].lags_evaluated > 0 &&
+        std::isfinite(clock_offsets[i].peak_correlation)) {
+      tt.clock_offset_peak_correlation = clock_offsets[i].peak_correlation;
+      if (tt.clock_offset_peak_correlation < ClockOffsetOptions{}.min_peak_correlation)
+        result.flagged.push_back(
+            {tt.trial, 0, "", "",
+             fmt::format("IMU and marker recordings do not show the same motion: the gyroscopes' rate norms "
+                         "correlate with the clusters' at most {:.2f} within +-{:g} s of the declared sync (a "
+                         "trial's own recordings: 0.93-0.99 on the sample study; below {:g}): check that the IMU and "
+                         "marker files are this trial's, and the sync",
+                         tt.clock_offset_peak_correlation, kResidualClockOffsetRange_s,
+                         ClockOffsetOptions{}.min_peak_correlation)});
+    }
     if (clock_offsets[i].found) {
       tt.clock_offset_in_data_s = clock_offsets[i].offset_s;
-      tt.clock_offset_peak_correlation = clock_offsets[i].peak_correlation;
       if (std::abs(tt.clock_offset_in_data_s) > kMaxResidualClockOffset_s)
         result.flagged.push_back(
             {tt.trial, 0, "", "",

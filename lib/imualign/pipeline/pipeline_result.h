@@ -94,8 +94,9 @@ struct TrialTracking {
   /// kMaxGravityAngle_deg), degrees; NaN without enough valid poses or without accelerometers.
   double gravity_angle_femur_to_tibia_deg = std::numeric_limits<double>::quiet_NaN();
   /// The clock offset the data still show after the declared sync (marker time = IMU time + offset, s; ~0 when the
-  /// clocks agree; pipeline.cpp, kMaxResidualClockOffset_s) and its correlation peak; NaN where the estimate found
-  /// no clear peak within +-0.35 s, or was not run (sweeps).
+  /// clocks agree; pipeline.cpp, kMaxResidualClockOffset_s), NaN where the estimate found no clear peak within
+  /// +-0.2 s; and the largest correlation of the rate norms within that range (below 0.5: the recordings do not show
+  /// the same motion, flagged). Both NaN where the estimate was not run (sweeps).
   double clock_offset_in_data_s = std::numeric_limits<double>::quiet_NaN();
   double clock_offset_peak_correlation = std::numeric_limits<double>::quiet_NaN();
 };
