@@ -107,12 +107,7 @@ TEST(HingeAngle, BadInputsAreRefused) {
 /// The message of the std::invalid_argument f throws; "" when it throws none.
 template <class F>
 std::string invalid_argument_of(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
+  return testing::thrown_message<std::invalid_argument>(std::forward<F>(f));
 }
 
 // An orientation marked valid that is no rotation (NaN, which made every later angle NaN through the unwrapping;

@@ -182,12 +182,7 @@ TEST(VqfBasic, MissingSamplesAreSkippedAndBadOptionsRefused) {
 /// The message of the std::invalid_argument f throws; "" when it throws none.
 template <class F>
 std::string invalid_argument_of(F&& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
+  return testing::thrown_message<std::invalid_argument>(std::forward<F>(f));
 }
 
 // A reading no sensor records is refused, naming the series and the sample: +-Inf, which was skipped as if it

@@ -14,6 +14,7 @@
 #include "imualign/orientation/vqf_basic.h"
 #include "imualign/pipeline/imu_only.h"
 #include "imualign/simulation/phantom.h"
+#include "support/matchers.h"
 
 namespace imualign {
 namespace {
@@ -54,12 +55,7 @@ ImuOnlyOptions consecutive() {
 /// The message of the exception (std::invalid_argument or InputError) that f throws; "" when it throws none.
 template <class F>
 std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
+  return testing::thrown_message(std::forward<F>(f));
 }
 
 bool any_finite(const std::vector<double>& v) {

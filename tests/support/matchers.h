@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <exception>
 #include <random>
 #include <string>
 
@@ -55,5 +56,17 @@ class SeededRng {
 
 /// Path inside the source tree (tests read committed fixtures from there).
 std::string source_path(const std::string& relative);
+
+/// The message of the exception of type E (or derived) that f throws; "" when it throws none. Other exceptions
+/// propagate, failing the test.
+template <class E = std::exception, class F>
+std::string thrown_message(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return "";
+}
 
 }  // namespace imualign::testing
