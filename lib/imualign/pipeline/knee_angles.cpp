@@ -24,6 +24,14 @@ void KneeAngleOptions::validate(double sample_rate_hz) const {
   o.validate(sample_rate_hz);
 }
 
+Eigen::Matrix3d femur_anat_from_tibia_anat(const AnatomicalFrames& frames, const Eigen::Quaterniond& lab_from_femur_ct,
+                                           const Eigen::Quaterniond& lab_from_tibia_ct) {
+  const Eigen::Matrix3d femur_anat_from_ct = frames.femur_anat_from_ct.linear();
+  const Eigen::Matrix3d tibia_ct_from_anat = frames.tibia_anat_from_ct.linear().transpose();
+  return femur_anat_from_ct * lab_from_femur_ct.toRotationMatrix().transpose() * lab_from_tibia_ct.toRotationMatrix() *
+         tibia_ct_from_anat;
+}
+
 OpticalKneeAngles optical_knee_angles(const RotationSeries& lab_from_femur_ct, const ValidMask& femur_valid,
                                       const RotationSeries& lab_from_tibia_ct, const ValidMask& tibia_valid,
                                       const AnatomicalFrames& frames, Side side) {
@@ -31,8 +39,6 @@ OpticalKneeAngles optical_knee_angles(const RotationSeries& lab_from_femur_ct, c
   if (femur_valid.size() != n || lab_from_tibia_ct.size() != n || tibia_valid.size() != n)
     throw std::invalid_argument(fmt::format("optical_knee_angles: series of {}, {}, {} and {} samples", n,
                                             femur_valid.size(), lab_from_tibia_ct.size(), tibia_valid.size()));
-  const Eigen::Matrix3d femur_anat_from_ct = frames.femur_anat_from_ct.linear();
-  const Eigen::Matrix3d tibia_ct_from_anat = frames.tibia_anat_from_ct.linear().transpose();
   OpticalKneeAngles out;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   out.flexion_deg.assign(n, nan);
@@ -40,10 +46,8 @@ OpticalKneeAngles optical_knee_angles(const RotationSeries& lab_from_femur_ct, c
   out.adduction_deg.assign(n, nan);
   for (std::size_t k = 0; k < n; ++k) {
     if (!femur_valid[k] || !tibia_valid[k]) continue;
-    // femur_anat_from_tibia_anat = femur_anat_from_ct * ct_from_lab_F * lab_from_ct_T * tibia_ct_from_anat
-    const Eigen::Matrix3d r = femur_anat_from_ct * lab_from_femur_ct[k].toRotationMatrix().transpose() *
-                              lab_from_tibia_ct[k].toRotationMatrix() * tibia_ct_from_anat;
-    const KneeAnglesDeg a = grood_suntay_angles(r, side);
+    const KneeAnglesDeg a =
+        grood_suntay_angles(femur_anat_from_tibia_anat(frames, lab_from_femur_ct[k], lab_from_tibia_ct[k]), side);
     out.flexion_deg[k] = a.flexion_deg;
     out.internal_rotation_deg[k] = a.internal_rotation_deg;
     out.adduction_deg[k] = a.adduction_deg;

@@ -69,6 +69,11 @@ struct TrialKneeAngles {
   int sign_corrected_sign = 1;
 };
 
+/// The knee's rotation of one sample, femur_anat_from_tibia_anat = femur_anat_from_ct * ct_from_lab_F * lab_from_ct_T
+/// * tibia_ct_from_anat, from the two tracked cluster rotations (the input of geometry/joint_angles.h).
+Eigen::Matrix3d femur_anat_from_tibia_anat(const AnatomicalFrames& frames, const Eigen::Quaterniond& lab_from_femur_ct,
+                                           const Eigen::Quaterniond& lab_from_tibia_ct);
+
 /// Optical Grood & Suntay angles of one trial. lab_from_*_ct: the tracked cluster rotations per sample
 /// (geometry/cluster_tracking.h), valid where *_valid is 1. Throws std::invalid_argument on differing lengths.
 OpticalKneeAngles optical_knee_angles(const RotationSeries& lab_from_femur_ct, const ValidMask& femur_valid,

@@ -19,6 +19,7 @@
 #include "imualign/models/axis_uncertainty.h"
 #include "imualign/models/two_axes_uncertainty.h"
 #include "imualign/pipeline/imu_only.h"
+#include "imualign/pipeline/knee_angles.h"
 #include "imualign/pipeline/knee_orientation.h"
 #include "imualign/pipeline/model_lowpass.h"
 #include "imualign/pipeline/window_selection.h"
@@ -174,14 +175,12 @@ constexpr std::size_t kKneeCheckStep = 10;
 
 std::string knee_orientation_problem(const TrackedTrial& tracked, const AnatomicalFrames& frames, Side side) {
   const std::size_t n = std::min(tracked.femur.lab_from_ct_rotation.size(), tracked.tibia.lab_from_ct_rotation.size());
-  const Eigen::Matrix3d femur_anat_from_ct = frames.femur_anat_from_ct.linear();
-  const Eigen::Matrix3d tibia_ct_from_anat = frames.tibia_anat_from_ct.linear().transpose();
   std::vector<double> flexion, rotation;
   for (std::size_t k = 0; k < n; k += kKneeCheckStep) {
     if (!tracked.femur.valid[k] || !tracked.tibia.valid[k]) continue;
-    const Eigen::Matrix3d r = femur_anat_from_ct * tracked.femur.lab_from_ct_rotation[k].toRotationMatrix().transpose() *
-                              tracked.tibia.lab_from_ct_rotation[k].toRotationMatrix() * tibia_ct_from_anat;
-    const KneeAnglesDeg a = grood_suntay_angles(r, side);
+    const KneeAnglesDeg a = grood_suntay_angles(
+        femur_anat_from_tibia_anat(frames, tracked.femur.lab_from_ct_rotation[k], tracked.tibia.lab_from_ct_rotation[k]),
+        side);
     flexion.push_back(a.flexion_deg);
     rotation.push_back(a.internal_rotation_deg);
   }
